@@ -1,0 +1,284 @@
+"""Point-mass aircraft data: aerodynamics (Eqs. 39-42), thrust (Eq. 22), control bounds (Eqs. 43-44).
+
+The paper's aircraft is Bryson-Desai-Hoffman's "airplane 2" (Ref. 15). The paper gives C_Lalpha(M)
+and C_D0(M) as polynomials, the weight (34,000 lb) and the bounds; it omits the reference area and the
+maximum-thrust table. NOTES.md supplies *substitutes* for both (S = 530 ft^2 and the 1969 T_max
+table); they are marked as such in ``config/aircraft.yaml``.
+
+Everything here evaluates either one flight (Python floats: the fast path of a control loop) or many
+flights at once (numpy arrays that broadcast), with a single copy of each formula: see
+:func:`tf_core.dynamics.ops_for`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from .atmosphere import ExponentialAtmosphere
+from .errors import InputError
+from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+
+BDH_1969_MACH = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
+BDH_1969_ALTITUDE_FT = (0.0, 5e3, 10e3, 15e3, 20e3, 25e3, 30e3, 40e3, 50e3, 70e3)
+# Substitute T_max(M, y), thousands of lbf (NOTES.md: Bryson-Desai-Hoffman 1969); rows Mach, columns y.
+BDH_1969_THRUST_KLBF = (
+    (24.2, 24.0, 20.3, 17.3, 14.5, 12.2, 10.2, 5.7, 3.4, 0.1),
+    (28.0, 24.6, 21.1, 18.1, 15.2, 12.8, 10.7, 6.5, 3.9, 0.2),
+    (28.3, 25.2, 21.9, 18.7, 15.9, 13.4, 11.2, 7.3, 4.4, 0.4),
+    (30.8, 27.2, 23.8, 20.5, 17.3, 14.7, 12.3, 8.1, 4.9, 0.8),
+    (34.5, 30.3, 26.6, 23.2, 19.8, 16.8, 14.1, 9.4, 5.6, 1.1),
+    (37.9, 34.3, 30.4, 26.8, 23.3, 19.8, 16.8, 11.2, 6.8, 1.4),
+    (36.1, 38.0, 34.9, 31.3, 27.3, 23.6, 20.1, 13.4, 8.3, 1.7),
+    (34.3, 36.6, 38.5, 36.1, 31.6, 28.1, 24.2, 16.2, 10.0, 2.2),
+    (32.5, 35.2, 42.1, 38.7, 35.7, 32.0, 28.1, 19.3, 11.9, 2.9),
+    (30.7, 33.8, 45.7, 41.3, 39.8, 34.6, 31.1, 21.7, 13.3, 3.1),
+)
+
+CL_ALPHA_COEFFS_PER_RAD = (2.2371, 0.34008, -0.2615, 0.01085)  # Eq. 41, powers M^0..M^3
+CD0_COEFFS = (0.0065, -0.0022187, -0.01649, 0.043848, -0.028402, 0.005493)  # Eq. 42, M^0..M^5
+
+
+def _check_finite(name: str, value: float, lo: float | None = None, lo_open: bool = False) -> None:
+    if not math.isfinite(value):
+        raise InputError(f"{name} = {value!r} is not finite")
+    if lo is not None and (value <= lo if lo_open else value < lo):
+        bracket = "(" if lo_open else "["
+        raise InputError(f"{name} = {value!r}: allowed range {bracket}{lo:g}, inf)")
+
+
+def polyval(coeffs: tuple[float, ...], x):
+    """Horner evaluation of ``sum(c_k x^k)`` (coefficients lowest power first); floats or arrays."""
+    acc = coeffs[-1]
+    for c in coeffs[-2::-1]:
+        acc = acc * x + c
+    return acc
+
+
+class ThrustSample(NamedTuple):
+    """Result of a thrust-table look-up."""
+
+    thrust_lbf: float | np.ndarray
+    """Maximum thrust T_max(M, y), lbf."""
+    clamped: bool | np.ndarray
+    """True where (M, y) lay outside the table and was clamped to its edge."""
+
+
+@dataclass(frozen=True)
+class ThrustTable:
+    """Maximum thrust T_max(M, y) by bilinear interpolation (Eq. 22; "linear interpolations" in Sec. IV).
+
+    Outside the table the arguments are clamped to its edges (the thrust is held at the boundary value,
+    never extrapolated, so it can not turn negative) and the look-up reports ``clamped=True``; the
+    simulation counts such evaluations so that a run that left the data is visible in its report.
+
+    Parameters
+    ----------
+    mach : tuple of float, shape (m,)
+        Strictly increasing Mach numbers (rows).
+    altitude_ft : tuple of float, shape (n,)
+        Strictly increasing altitudes y, ft (columns).
+    thrust_lbf : tuple of tuple of float, shape (m, n)
+        T_max at the grid points, lbf (>= 0).
+    """
+
+    mach: tuple[float, ...] = BDH_1969_MACH
+    altitude_ft: tuple[float, ...] = BDH_1969_ALTITUDE_FT
+    thrust_lbf: tuple[tuple[float, ...], ...] = tuple(
+        tuple(1000.0 * t for t in row) for row in BDH_1969_THRUST_KLBF
+    )
+    _grid: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for name, axis in (("mach", self.mach), ("altitude_ft", self.altitude_ft)):
+            if len(axis) < 2:
+                raise InputError(f"thrust table {name}: needs at least 2 values, got {len(axis)}")
+            for i, value in enumerate(axis):
+                _check_finite(f"thrust table {name}[{i}]", value)
+                if i and not value > axis[i - 1]:
+                    raise InputError(
+                        f"thrust table {name}[{i}] = {value:g}: axis values must be strictly increasing "
+                        f"(previous {axis[i - 1]:g})"
+                    )
+        if len(self.thrust_lbf) != len(self.mach):
+            raise InputError(
+                f"thrust table thrust_lbf: {len(self.thrust_lbf)} rows, expected one per Mach ({len(self.mach)})"
+            )
+        for i, row in enumerate(self.thrust_lbf):
+            if len(row) != len(self.altitude_ft):
+                raise InputError(
+                    f"thrust table thrust_lbf[{i}]: {len(row)} values, expected one per altitude "
+                    f"({len(self.altitude_ft)})"
+                )
+            for j, value in enumerate(row):
+                _check_finite(f"thrust table thrust_lbf[{i}][{j}]", value, lo=0.0)
+        object.__setattr__(self, "_grid", np.asarray(self.thrust_lbf, dtype=float))
+
+    def __call__(self, mach, altitude_ft) -> ThrustSample:
+        """T_max(M, y) in lbf, floats or broadcasting numpy arrays."""
+        if isinstance(mach, np.ndarray) or isinstance(altitude_ft, np.ndarray):
+            return self._lookup_array(np.asarray(mach, float), np.asarray(altitude_ft, float))
+        return self._lookup_scalar(float(mach), float(altitude_ft))
+
+    def _lookup_scalar(self, mach: float, altitude_ft: float) -> ThrustSample:
+        ms, ys = self.mach, self.altitude_ft
+        m = min(max(mach, ms[0]), ms[-1])
+        y = min(max(altitude_ft, ys[0]), ys[-1])
+        clamped = m != mach or y != altitude_ft
+        i = min(bisect.bisect_right(ms, m), len(ms) - 1) - 1
+        j = min(bisect.bisect_right(ys, y), len(ys) - 1) - 1
+        u = (m - ms[i]) / (ms[i + 1] - ms[i])
+        v = (y - ys[j]) / (ys[j + 1] - ys[j])
+        t0, t1 = self.thrust_lbf[i], self.thrust_lbf[i + 1]
+        thrust = (1 - u) * ((1 - v) * t0[j] + v * t0[j + 1]) + u * ((1 - v) * t1[j] + v * t1[j + 1])
+        return ThrustSample(thrust, clamped)
+
+    def _lookup_array(self, mach: np.ndarray, altitude_ft: np.ndarray) -> ThrustSample:
+        ms = np.asarray(self.mach)
+        ys = np.asarray(self.altitude_ft)
+        mach, altitude_ft = np.broadcast_arrays(mach, altitude_ft)
+        m = np.clip(mach, ms[0], ms[-1])
+        y = np.clip(altitude_ft, ys[0], ys[-1])
+        clamped = (m != mach) | (y != altitude_ft)
+        i = np.clip(np.searchsorted(ms, m, side="right") - 1, 0, len(ms) - 2)
+        j = np.clip(np.searchsorted(ys, y, side="right") - 1, 0, len(ys) - 2)
+        u = (m - ms[i]) / (ms[i + 1] - ms[i])
+        v = (y - ys[j]) / (ys[j + 1] - ys[j])
+        g = self._grid
+        thrust = (1 - u) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + u * ((1 - v) * g[i + 1, j] + v * g[i + 1, j + 1])
+        return ThrustSample(thrust, clamped)
+
+
+class StateTerms(NamedTuple):
+    """Quantities that depend on the state only (not on the controls), in the paper's units.
+
+    All are dimensionless ratios to the weight W; each is a float or an array over flights.
+    """
+
+    a_tmax: float | np.ndarray
+    """A_Tmax = T_max(M, y) / W (Eq. 21 with eta = 1)."""
+    qs_w: float | np.ndarray
+    """q S / W, dynamic pressure times reference area over weight (Eq. 23)."""
+    cl_alpha: float | np.ndarray
+    """C_Lalpha(M), per rad (Eq. 41, times the model-error factor of Eq. 55)."""
+    cd0: float | np.ndarray
+    """C_D0(M) (Eq. 42, times the model-error factor of Eq. 55)."""
+    thrust_clamped: bool | np.ndarray
+    """True where the thrust table was left and clamped."""
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """Point-mass fighter model of Sec. IV.
+
+    Parameters
+    ----------
+    weight_lbf : float
+        Weight W, lbf (constant; paper: 34,000 lb).
+    reference_area_ft2 : float
+        Wing reference area S, ft^2 (*substitute*: 530 ft^2, the paper gives none).
+    atmosphere : ExponentialAtmosphere
+        Density model (scale height 23,800 ft).
+    thrust : ThrustTable
+        T_max(M, y) (*substitute* table).
+    cl_alpha_coeffs_per_rad, cd0_coeffs : tuple of float
+        Polynomial coefficients in M, lowest power first (Eqs. 41-42).
+    alpha_min_rad, alpha_max_rad : float
+        Angle-of-attack bounds, rad (Eq. 43: -10 deg and 20 deg).
+    eta_min, eta_max : float
+        Throttle bounds, dimensionless in [0, 1] (Eq. 44).
+    cl_alpha_factor, cd0_factor : float
+        Multipliers on C_Lalpha and C_D0 for the model-error study (Eq. 55: 0.7 and 2.0); 1 nominally.
+    """
+
+    weight_lbf: float = 34_000.0
+    reference_area_ft2: float = 530.0
+    atmosphere: ExponentialAtmosphere = field(default_factory=ExponentialAtmosphere)
+    thrust: ThrustTable = field(default_factory=ThrustTable)
+    cl_alpha_coeffs_per_rad: tuple[float, ...] = CL_ALPHA_COEFFS_PER_RAD
+    cd0_coeffs: tuple[float, ...] = CD0_COEFFS
+    alpha_min_rad: float = math.radians(-10.0)
+    alpha_max_rad: float = math.radians(20.0)
+    eta_min: float = 0.0
+    eta_max: float = 1.0
+    cl_alpha_factor: float = 1.0
+    cd0_factor: float = 1.0
+    # Derived constants, computed once.
+    _qs_w_coeff: float = field(init=False, repr=False, compare=False)
+    _cla: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _cd0: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        _check_finite("weight_lbf", self.weight_lbf, lo=0.0, lo_open=True)
+        _check_finite("reference_area_ft2", self.reference_area_ft2, lo=0.0, lo_open=True)
+        _check_finite("cl_alpha_factor", self.cl_alpha_factor, lo=0.0, lo_open=True)
+        _check_finite("cd0_factor", self.cd0_factor, lo=0.0)
+        for name in ("alpha_min_rad", "alpha_max_rad", "eta_min", "eta_max"):
+            _check_finite(name, getattr(self, name))
+        if not -math.pi / 2 < self.alpha_min_rad < self.alpha_max_rad < math.pi / 2:
+            raise InputError(
+                f"alpha bounds [{self.alpha_min_rad:g}, {self.alpha_max_rad:g}] rad: need "
+                "-pi/2 < alpha_min_rad < alpha_max_rad < pi/2"
+            )
+        if not 0.0 <= self.eta_min < self.eta_max <= 1.0:
+            raise InputError(f"throttle bounds [{self.eta_min:g}, {self.eta_max:g}]: need 0 <= eta_min < eta_max <= 1")
+        # q S / W = (1/2) rho0 exp(-y/H) (V v_s)^2 S / W   (Eq. 23 over W, in the units of Eq. 20)
+        coeff = 0.5 * self.atmosphere.rho0_slug_ft3 * SPEED_OF_SOUND_FTPS**2 * self.reference_area_ft2 / self.weight_lbf
+        object.__setattr__(self, "_qs_w_coeff", coeff)
+        object.__setattr__(self, "_cla", tuple(c * self.cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad))
+        object.__setattr__(self, "_cd0", tuple(c * self.cd0_factor for c in self.cd0_coeffs))
+
+    @property
+    def control_lower(self) -> tuple[float, float]:
+        """Lower bounds (eta, alpha_rad) of Eqs. 43-44."""
+        return (self.eta_min, self.alpha_min_rad)
+
+    @property
+    def control_upper(self) -> tuple[float, float]:
+        """Upper bounds (eta, alpha_rad) of Eqs. 43-44."""
+        return (self.eta_max, self.alpha_max_rad)
+
+    def with_model_error(self, cl_alpha_factor: float, cd0_factor: float) -> Aircraft:
+        """The same aircraft with C_Lalpha and C_D0 scaled (Eq. 55: 0.7 and 2.0)."""
+        from dataclasses import replace
+
+        return replace(self, cl_alpha_factor=cl_alpha_factor, cd0_factor=cd0_factor)
+
+    def cl_alpha(self, mach):
+        """C_Lalpha(M) per rad, Eq. 41 (times ``cl_alpha_factor``)."""
+        return polyval(self._cla, mach)
+
+    def cd0(self, mach):
+        """C_D0(M), Eq. 42 (times ``cd0_factor``)."""
+        return polyval(self._cd0, mach)
+
+    def state_terms(self, h, V) -> StateTerms:
+        """Control-independent force terms at dimensionless altitude ``h`` and speed ``V`` (= Mach).
+
+        Parameters
+        ----------
+        h, V : float or ndarray
+            Dimensionless altitude g y / v_s^2 and speed v / v_s (Eq. 20), broadcasting.
+
+        Returns
+        -------
+        StateTerms
+            A_Tmax, qS/W, C_Lalpha, C_D0 and the thrust-clamp flag.
+        """
+        altitude_ft = h * LENGTH_SCALE_FT
+        thrust = self.thrust(V, altitude_ft)
+        if isinstance(altitude_ft, np.ndarray) or isinstance(V, np.ndarray):
+            density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
+        else:
+            density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
+        return StateTerms(
+            a_tmax=thrust.thrust_lbf / self.weight_lbf,
+            qs_w=self._qs_w_coeff * density_ratio * V * V,
+            cl_alpha=polyval(self._cla, V),
+            cd0=polyval(self._cd0, V),
+            thrust_clamped=thrust.clamped,
+        )

@@ -1,0 +1,143 @@
+"""Point-mass equations of motion in the vertical plane (Eqs. 17-23; with wind, Eqs. 56-58).
+
+Two equivalent forms of the same model:
+
+* downrange form (the paper's): independent variable X, state (h, V, gamma),
+  ``h' = tan(gamma)``, ``V' = f_V``, ``gamma' = f_gamma`` (Eqs. 17-19);
+* time form (what the plant simulation node integrates): independent variable tau = g t / v_s,
+  state (X, h, V, gamma), obtained by multiplying the downrange form by ``dX/dtau = V cos(gamma)``.
+
+Every function accepts Python floats (one flight, the fast path) or numpy arrays broadcasting over
+flights, with a single copy of each equation: :func:`ops_for` picks ``math`` or ``numpy``
+elementary functions from the argument types.
+"""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+from typing import NamedTuple
+
+import numpy as np
+
+from .aircraft import Aircraft, StateTerms
+from .wind import VerticalWind
+
+MATH_OPS = SimpleNamespace(sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, sqrt=math.sqrt)
+NUMPY_OPS = SimpleNamespace(sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, sqrt=np.sqrt)
+
+
+def ops_for(*values) -> SimpleNamespace:
+    """Elementary functions for these arguments: numpy's if any is an array, else ``math``'s."""
+    for value in values:
+        if isinstance(value, np.ndarray):
+            return NUMPY_OPS
+    return MATH_OPS
+
+
+class Forces(NamedTuple):
+    """Specific forces over weight (Eq. 21), dimensionless."""
+
+    a_t: float | np.ndarray
+    """A_T = eta T_max / W (Eq. 22)."""
+    a_l: float | np.ndarray
+    """A_L = q S C_Lalpha alpha / W (Eqs. 23, 39)."""
+    a_d: float | np.ndarray
+    """A_D = q S (C_D0 + C_Lalpha alpha^2) / W (Eqs. 23, 40)."""
+
+
+def forces(terms: StateTerms, eta, alpha) -> Forces:
+    """Eqs. 21-23 with the aerodynamic model of Eqs. 39-40 (alpha in rad)."""
+    qs_cla = terms.qs_w * terms.cl_alpha
+    return Forces(eta * terms.a_tmax, qs_cla * alpha, terms.qs_w * terms.cd0 + qs_cla * alpha * alpha)
+
+
+class PathRates(NamedTuple):
+    """Right-hand sides of Eqs. 18-19 (derivatives with respect to X)."""
+
+    f_v: float | np.ndarray
+    f_gamma: float | np.ndarray
+
+
+def path_rates(terms: StateTerms, V, gamma, eta, alpha) -> PathRates:
+    """``f_V`` and ``f_gamma`` of Eqs. 18-19 for given state terms and controls (alpha in rad)."""
+    ops = ops_for(V, gamma, eta, alpha)
+    ca, sa = ops.cos(alpha), ops.sin(alpha)
+    cg = ops.cos(gamma)
+    a_t, a_l, a_d = forces(terms, eta, alpha)
+    v_cg = V * cg
+    return PathRates(
+        (a_t * ca - a_d - ops.sin(gamma)) / v_cg,  # Eq. 18
+        (a_t * sa + a_l - cg) / (V * v_cg),  # Eq. 19
+    )
+
+
+class DownrangeRates(NamedTuple):
+    """d/dX of (h, V, gamma)."""
+
+    dh: float | np.ndarray
+    dv: float | np.ndarray
+    dgamma: float | np.ndarray
+
+
+def downrange_rates(
+    aircraft: Aircraft, X, h, V, gamma, eta, alpha, wind: VerticalWind | None = None
+) -> DownrangeRates:
+    """Eqs. 17-19 (Eqs. 56-58 when ``wind`` is given): d(h, V, gamma)/dX.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    X, h, V, gamma : float or ndarray
+        Dimensionless downrange and altitude (Eq. 20), speed V = Mach, flight-path angle (rad).
+    eta, alpha : float or ndarray
+        Throttle (dimensionless) and angle of attack (rad).
+    wind : callable, optional
+        Vertical wind ``X -> (W, W_X)`` (dimensionless, Eq. 59); None for calm air.
+    """
+    ops = ops_for(X, h, V, gamma, eta, alpha)
+    terms = aircraft.state_terms(h, V)
+    f_v, f_gamma = path_rates(terms, V, gamma, eta, alpha)
+    dh = ops.tan(gamma)  # Eq. 17
+    if wind is None:
+        return DownrangeRates(dh, f_v, f_gamma)
+    w, w_x = wind(X)
+    cg = ops.cos(gamma)
+    return DownrangeRates(
+        dh + w / (V * cg),  # Eq. 56
+        f_v - w_x * ops.sin(gamma),  # Eq. 57
+        f_gamma - w_x * cg / V,  # Eq. 58
+    )
+
+
+class TimeRates(NamedTuple):
+    """d/dtau of (X, h, V, gamma), tau = g t / v_s."""
+
+    dx: float | np.ndarray
+    dh: float | np.ndarray
+    dv: float | np.ndarray
+    dgamma: float | np.ndarray
+
+
+def time_rates(aircraft: Aircraft, X, h, V, gamma, eta, alpha, wind: VerticalWind | None = None) -> TimeRates:
+    """Time form of Eqs. 17-19 / 56-58: the downrange rates times dX/dtau = V cos(gamma).
+
+    In dimensional terms: dx/dt = v cos(gamma), dy/dt = v sin(gamma) + w,
+    dv/dt = g (A_T cos(alpha) - A_D - sin(gamma)) - ..., the wind terms following Eqs. 56-58.
+    Singular only at gamma = +-90 deg, like the downrange form.
+    """
+    ops = ops_for(X, h, V, gamma, eta, alpha)
+    terms = aircraft.state_terms(h, V)
+    a_t, a_l, a_d = forces(terms, eta, alpha)
+    ca, sa = ops.cos(alpha), ops.sin(alpha)
+    cg, sg = ops.cos(gamma), ops.sin(gamma)
+    dx = V * cg
+    dh = V * sg
+    dv = a_t * ca - a_d - sg
+    dgamma = (a_t * sa + a_l - cg) / V
+    if wind is not None:
+        w, w_x = wind(X)
+        dh = dh + w
+        dv = dv - dx * w_x * sg
+        dgamma = dgamma - w_x * cg * cg
+    return TimeRates(dx, dh, dv, dgamma)

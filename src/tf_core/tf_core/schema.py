@@ -1,0 +1,174 @@
+"""Validation primitives for configuration mappings (YAML files, ROS parameter dicts).
+
+Every loader in the core reads its mapping through a :class:`Section`, so that every error names the
+source file, the dotted field path and the allowed range, and unknown keys are never silently ignored.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from typing import Any
+
+from .errors import ConfigError
+
+
+class Section:
+    """A validated view of one mapping in a configuration source.
+
+    Parameters
+    ----------
+    data : Mapping
+        The mapping to read (e.g. a parsed YAML document or one of its sub-mappings).
+    source : str
+        Name of the file or other source, used in error messages.
+    path : str, optional
+        Dotted path of this section inside the source ("" for the document root).
+
+    Notes
+    -----
+    Call :meth:`finish` after reading every field: it rejects keys that were never read, so that a
+    misspelt key is an error rather than a silently ignored value.
+    """
+
+    def __init__(self, data: Any, source: str, path: str = "") -> None:
+        if not isinstance(data, Mapping):
+            raise ConfigError(source, path or "<root>", f"expected a mapping, got {type(data).__name__}")
+        self.data = data
+        self.source = source
+        self.path = path
+        self._read: set[str] = set()
+
+    def field(self, key: str) -> str:
+        """Dotted path of ``key`` in this section."""
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str, message: str) -> ConfigError:
+        """A :class:`ConfigError` for ``key`` of this section."""
+        return ConfigError(self.source, self.field(key), message)
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        """The unvalidated value of ``key``; missing keys are an error unless ``default`` is given."""
+        self._read.add(key)
+        if key not in self.data:
+            if default is ...:
+                raise self.error(key, "missing required key")
+            return default
+        return self.data[key]
+
+    def section(self, key: str, default: Any = ...) -> Section:
+        value = self.raw(key, default)
+        return Section(value, self.source, self.field(key))
+
+    def number(
+        self,
+        key: str,
+        default: Any = ...,
+        *,
+        lo: float | None = None,
+        hi: float | None = None,
+        lo_open: bool = False,
+        hi_open: bool = False,
+    ) -> float:
+        """A finite real number in ``[lo, hi]`` (open ends where ``lo_open``/``hi_open``)."""
+        value = self.raw(key, default)
+        return check_number(value, self.source, self.field(key), lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
+
+    def integer(self, key: str, default: Any = ..., *, lo: int | None = None, hi: int | None = None) -> int:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.error(key, f"expected an integer, got {value!r}")
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise self.error(key, f"{value} is outside the allowed range {_range_text(lo, hi, False, False)}")
+        return value
+
+    def boolean(self, key: str, default: Any = ...) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise self.error(key, f"expected true or false, got {value!r}")
+        return value
+
+    def string(self, key: str, default: Any = ..., *, choices: Iterable[str] | None = None) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.error(key, f"expected a string, got {value!r}")
+        if choices is not None:
+            allowed = tuple(choices)
+            if value not in allowed:
+                raise self.error(key, f"{value!r} is not one of {', '.join(repr(c) for c in allowed)}")
+        return value
+
+    def numbers(
+        self,
+        key: str,
+        default: Any = ...,
+        *,
+        min_len: int = 1,
+        increasing: bool = False,
+        lo: float | None = None,
+        hi: float | None = None,
+    ) -> tuple[float, ...]:
+        """A list of finite numbers; ``increasing`` requires strictly increasing values."""
+        value = self.raw(key, default)
+        field = self.field(key)
+        if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
+            raise ConfigError(self.source, field, f"expected a list of numbers, got {value!r}")
+        if len(value) < min_len:
+            raise ConfigError(self.source, field, f"expected at least {min_len} values, got {len(value)}")
+        out = tuple(
+            check_number(v, self.source, f"{field}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value)
+        )
+        if increasing:
+            for i in range(1, len(out)):
+                if not out[i] > out[i - 1]:
+                    raise ConfigError(
+                        self.source,
+                        f"{field}[{i}]",
+                        f"values must be strictly increasing, but {out[i]} follows {out[i - 1]}",
+                    )
+        return out
+
+    def finish(self) -> None:
+        """Reject keys that were present but never read."""
+        unknown = sorted(str(k) for k in self.data if k not in self._read)
+        if unknown:
+            raise ConfigError(
+                self.source,
+                self.field(unknown[0]),
+                f"unknown key (allowed keys here: {', '.join(sorted(self._read)) or 'none'})",
+            )
+
+
+def _range_text(lo, hi, lo_open, hi_open) -> str:
+    left = "(" if lo_open else "["
+    right = ")" if hi_open else "]"
+    lo_text = "-inf" if lo is None else f"{lo:g}"
+    hi_text = "inf" if hi is None else f"{hi:g}"
+    return f"{left}{lo_text}, {hi_text}{right}"
+
+
+def check_number(
+    value: Any,
+    source: str,
+    field: str,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    hi_open: bool = False,
+) -> float:
+    """Validate one finite number against ``[lo, hi]`` and return it as a float."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(source, field, f"expected a number, got {value!r}")
+    value = float(value)
+    allowed = _range_text(lo, hi, lo_open, hi_open)
+    if not math.isfinite(value):
+        raise ConfigError(source, field, f"{value} is not finite (allowed range {allowed})")
+    too_low = lo is not None and (value <= lo if lo_open else value < lo)
+    too_high = hi is not None and (value >= hi if hi_open else value > hi)
+    if too_low or too_high:
+        raise ConfigError(source, field, f"{value:g} is outside the allowed range {allowed}")
+    return value

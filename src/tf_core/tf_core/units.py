@@ -1,0 +1,84 @@
+"""Scaling of the paper's dimensionless variables (Lu & Pierson 1995, Eq. 20).
+
+The core works in the paper's dimensionless units:
+
+* downrange ``X = g x / v_s**2`` and altitude ``h = g y / v_s**2`` (``x``, ``y`` in ft),
+* speed ``V = v / v_s`` (so Mach ``M = V``),
+* dimensionless time ``tau = g t / v_s`` (``t`` in s), so that ``dX/dtau = V cos(gamma)``.
+
+The aircraft data of the paper are imperial (ft, lbf, slug), so imperial is the core's dimensional
+system; SI appears only at the ROS boundary, through the ``*_to_si`` helpers below (REP 103).
+"""
+
+from __future__ import annotations
+
+G_FTPS2: float = 32.174
+"""Gravitational acceleration g, ft/s^2."""
+
+SPEED_OF_SOUND_FTPS: float = 1114.9
+"""Speed of sound v_s used by the paper (M = 1.0 <-> 1114.9 ft/s), ft/s."""
+
+LENGTH_SCALE_FT: float = SPEED_OF_SOUND_FTPS**2 / G_FTPS2
+"""v_s**2 / g = 38,634.6 ft: one dimensionless unit of X or h, ft."""
+
+TIME_SCALE_S: float = SPEED_OF_SOUND_FTPS / G_FTPS2
+"""v_s / g = 34.652 s: one dimensionless unit of time tau, s."""
+
+FT_TO_M: float = 0.3048
+"""Exact international foot, m/ft."""
+
+LBF_TO_N: float = 4.4482216152605
+"""Pound-force, N/lbf."""
+
+SLUG_FT3_TO_KG_M3: float = 515.378818
+"""Density, (kg/m^3)/(slug/ft^3)."""
+
+
+def ft_to_dimensionless(length_ft):
+    """Eq. 20: x or y in ft to X or h (dimensionless). Works on floats and numpy arrays."""
+    return length_ft / LENGTH_SCALE_FT
+
+
+def dimensionless_to_ft(length):
+    """Inverse of Eq. 20 for lengths: X or h to ft."""
+    return length * LENGTH_SCALE_FT
+
+
+def fps_to_dimensionless(speed_fps):
+    """Eq. 20: v in ft/s to V = v / v_s (= Mach number)."""
+    return speed_fps / SPEED_OF_SOUND_FTPS
+
+
+def dimensionless_to_fps(speed):
+    """Inverse of Eq. 20 for speeds: V to ft/s."""
+    return speed * SPEED_OF_SOUND_FTPS
+
+
+def seconds_to_dimensionless(time_s):
+    """Time t in s to tau = g t / v_s."""
+    return time_s / TIME_SCALE_S
+
+
+def dimensionless_to_seconds(tau):
+    """tau to t in s."""
+    return tau * TIME_SCALE_S
+
+
+def length_to_si(length):
+    """Dimensionless length (X or h) to metres."""
+    return length * LENGTH_SCALE_FT * FT_TO_M
+
+
+def length_from_si(length_m):
+    """Metres to dimensionless length (X or h)."""
+    return length_m / (LENGTH_SCALE_FT * FT_TO_M)
+
+
+def speed_to_si(speed):
+    """Dimensionless speed V to m/s."""
+    return speed * SPEED_OF_SOUND_FTPS * FT_TO_M
+
+
+def speed_from_si(speed_mps):
+    """m/s to dimensionless speed V."""
+    return speed_mps / (SPEED_OF_SOUND_FTPS * FT_TO_M)
