@@ -15,9 +15,10 @@ import heapq
 import io
 import struct
 import zlib
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterator, NamedTuple
+from typing import NamedTuple
 
 import zstandard
 from mcap.data_stream import ReadDataStream
@@ -86,7 +87,8 @@ def _decompress(chunk: Chunk, offset: int) -> bytes:
         data = chunk.data
     elif chunk.compression == 'zstd':
         try:
-            data = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+            data = zstandard.ZstdDecompressor().decompress(
+                chunk.data, max_output_size=chunk.uncompressed_size)
         except zstandard.ZstdError as exc:
             raise _Damaged(offset, f'zstd chunk does not decompress: {exc}') from None
     elif chunk.compression == 'lz4':
@@ -100,7 +102,8 @@ def _decompress(chunk: Chunk, offset: int) -> bytes:
     else:
         raise _Damaged(offset, f'unsupported chunk compression {chunk.compression!r}')
     if len(data) != chunk.uncompressed_size:
-        raise _Damaged(offset, f'chunk decompresses to {len(data)} bytes, header says {chunk.uncompressed_size}')
+        raise _Damaged(offset, f'chunk decompresses to {len(data)} bytes, '
+                               f'header says {chunk.uncompressed_size}')
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
         raise _Damaged(offset, 'chunk CRC mismatch')
     return data
@@ -219,15 +222,23 @@ class McapScanner:
                 cid = msg.channel_id
                 contents.channel_counts[cid] = contents.channel_counts.get(cid, 0) + 1
                 t = msg.log_time
-                contents.start_time_ns = t if contents.start_time_ns is None else min(t, contents.start_time_ns)
-                contents.end_time_ns = t if contents.end_time_ns is None else max(t, contents.end_time_ns)
+                first, last = contents.start_time_ns, contents.end_time_ns
+                contents.start_time_ns = t if first is None else min(t, first)
+                contents.end_time_ns = t if last is None else max(t, last)
 
         try:
             if buf[:8] != MAGIC:
                 raise _Damaged(0, 'does not start with the MCAP magic bytes')
+            data_ended = False
             for offset, opcode, content in _walk(buf[8:], 8, end_ok=True):
-                if opcode == Opcode.DATA_END:
+                if opcode == Opcode.FOOTER:
                     break
+                if opcode == Opcode.DATA_END:
+                    data_ended = True
+                if data_ended:
+                    # Summary records repeat what the data section declared; walking them
+                    # only checks that the file is complete.
+                    continue
                 if opcode == Opcode.CHUNK:
                     chunk = _parse(opcode, content, offset)
                     skip = (not count and contents.from_summary
@@ -253,8 +264,8 @@ class McapScanner:
                         yield heapq.heappop(heap)[2]
                     for msg in batch:
                         serial += 1
-                        heapq.heappush(heap, (msg.log_time, serial,
-                                              RawRecord(msg.channel_id, msg.log_time, msg.publish_time, msg.data)))
+                        record = RawRecord(msg.channel_id, msg.log_time, msg.publish_time, msg.data)
+                        heapq.heappush(heap, (msg.log_time, serial, record))
                 else:
                     record = _parse(opcode, content, offset)
                     if isinstance(record, Message):
@@ -271,6 +282,9 @@ class McapScanner:
                     else:
                         self._declare(contents, record)
             else:
+                if data_ended:
+                    raise _Damaged(len(buf), 'file ends inside the summary section (no Footer record); '
+                                             'all messages were read')
                 raise _Damaged(len(buf), 'file ends before the data section is closed (no DataEnd record); '
                                          'the writer was probably interrupted')
         except _Damaged as exc:

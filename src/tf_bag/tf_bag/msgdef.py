@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import os
 import re
-from functools import lru_cache
+from functools import cache
 from pathlib import Path
 
 from tf_bag.errors import BagError
@@ -74,7 +74,7 @@ def _dependencies(text: str, package: str) -> set[str]:
     return deps
 
 
-@lru_cache(maxsize=None)
+@cache
 def _load(type_name: str) -> tuple[str, tuple[str, ...]]:
     package, _, name = split_type(type_name)
     path = _find(package, name, '.msg')
