@@ -120,22 +120,32 @@ class ThrustTable:
 
     def __call__(self, mach, altitude_ft) -> ThrustSample:
         """T_max(M, y) in lbf, floats or broadcasting numpy arrays."""
+        if type(mach) is float and type(altitude_ft) is float:
+            return self._lookup_scalar(mach, altitude_ft)
         if isinstance(mach, np.ndarray) or isinstance(altitude_ft, np.ndarray):
             return self._lookup_array(np.asarray(mach, float), np.asarray(altitude_ft, float))
         return self._lookup_scalar(float(mach), float(altitude_ft))
 
     def _lookup_scalar(self, mach: float, altitude_ft: float) -> ThrustSample:
         ms, ys = self.mach, self.altitude_ft
-        m = min(max(mach, ms[0]), ms[-1])
-        y = min(max(altitude_ft, ys[0]), ys[-1])
-        clamped = m != mach or y != altitude_ft
-        i = min(bisect.bisect_right(ms, m), len(ms) - 1) - 1
-        j = min(bisect.bisect_right(ys, y), len(ys) - 1) - 1
+        clamped = False
+        m, y = mach, altitude_ft
+        if m < ms[0] or m > ms[-1]:
+            m, clamped = (ms[0] if m < ms[0] else ms[-1]), True
+        if y < ys[0] or y > ys[-1]:
+            y, clamped = (ys[0] if y < ys[0] else ys[-1]), True
+        i = bisect.bisect_right(ms, m) - 1
+        if i > len(ms) - 2:
+            i = len(ms) - 2
+        j = bisect.bisect_right(ys, y) - 1
+        if j > len(ys) - 2:
+            j = len(ys) - 2
         u = (m - ms[i]) / (ms[i + 1] - ms[i])
         v = (y - ys[j]) / (ys[j + 1] - ys[j])
         t0, t1 = self.thrust_lbf[i], self.thrust_lbf[i + 1]
-        thrust = (1 - u) * ((1 - v) * t0[j] + v * t0[j + 1]) + u * ((1 - v) * t1[j] + v * t1[j + 1])
-        return ThrustSample(thrust, clamped)
+        a, b = t0[j], t0[j + 1]
+        c, d = t1[j], t1[j + 1]
+        return ThrustSample(a + v * (b - a) + u * ((c - a) + v * (d - c - b + a)), clamped)
 
     def _lookup_array(self, mach: np.ndarray, altitude_ft: np.ndarray) -> ThrustSample:
         ms = np.asarray(self.mach)
@@ -271,10 +281,10 @@ class Aircraft:
         """
         altitude_ft = h * LENGTH_SCALE_FT
         thrust = self.thrust(V, altitude_ft)
-        if isinstance(altitude_ft, np.ndarray) or isinstance(V, np.ndarray):
-            density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
-        else:
+        if type(altitude_ft) is float:
             density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
+        else:
+            density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
         return StateTerms(
             a_tmax=thrust.thrust_lbf / self.weight_lbf,
             qs_w=self._qs_w_coeff * density_ratio * V * V,

@@ -30,7 +30,7 @@ NUMPY_OPS = SimpleNamespace(sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, 
 def ops_for(*values) -> SimpleNamespace:
     """Elementary functions for these arguments: numpy's if any is an array, else ``math``'s."""
     for value in values:
-        if isinstance(value, np.ndarray):
+        if type(value) is not float and isinstance(value, np.ndarray):
             return NUMPY_OPS
     return MATH_OPS
 

@@ -1,0 +1,170 @@
+"""Configuration files: loading and validation in one place.
+
+Every loader reads YAML (``yaml.safe_load``) through :class:`tf_core.schema.Section`, so a missing or
+unknown key, a non-finite number or a value outside its range raises :class:`ConfigError` naming the
+file, the dotted field and the allowed range. Files live in ``config/`` (see :func:`config_dir`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .aircraft import Aircraft, ThrustTable
+from .atmosphere import ExponentialAtmosphere
+from .errors import ConfigError, InputError
+from .reference import ReferenceProblem
+from .schema import Section
+from .terrain import Terrain, terrain_from_section
+
+AIRCRAFT_SUBSTITUTABLE = ("reference_area_ft2", "thrust")
+"""Aircraft fields the paper leaves out; ``substitutes`` must list those taken from elsewhere."""
+
+
+def config_dir() -> Path:
+    """Directory of the default configuration files.
+
+    ``$TF_CONFIG_DIR`` if set; else the repository's ``config/`` (source or editable install); else
+    the ``share/tf_core/config`` directory of an installed (colcon) package.
+    """
+    env = os.environ.get("TF_CONFIG_DIR")
+    if env:
+        return Path(env)
+    repo = Path(__file__).resolve().parents[3] / "config"
+    if (repo / "aircraft.yaml").is_file():
+        return repo
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("tf_core")) / "config"
+    except Exception as exc:  # ament raises its own lookup errors; say where we looked
+        raise ConfigError("tf_core", "config_dir", f"no config/ found at {repo} nor in the ament index") from exc
+
+
+def read_yaml(path: str | Path) -> tuple[Any, str]:
+    """Parse one YAML file; returns (document, source name). Syntax errors become ConfigError."""
+    path = Path(path)
+    source = str(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(source, "<file>", f"cannot read: {exc.strerror}") from exc
+    try:
+        return yaml.safe_load(text), source
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "<file>"
+        raise ConfigError(source, where, f"not valid YAML: {getattr(exc, 'problem', exc)}") from exc
+
+
+def aircraft_from_section(sec: Section) -> Aircraft:
+    """Build an :class:`Aircraft` from a mapping (schema: ``config/aircraft.yaml``)."""
+    weight = sec.number("weight_lbf", lo=0.0, lo_open=True, hi=1e7)
+    area = sec.number("reference_area_ft2", lo=0.0, lo_open=True, hi=1e5)
+    atm = sec.section("atmosphere")
+    atmosphere = ExponentialAtmosphere(
+        atm.number("sea_level_density_slug_ft3", lo=0.0, lo_open=True, hi=1.0),
+        atm.number("scale_height_ft", lo=0.0, lo_open=True, hi=1e6),
+    )
+    atm.finish()
+    aero = sec.section("aerodynamics")
+    cla = aero.numbers("cl_alpha_per_rad_coeffs")
+    cd0 = aero.numbers("cd0_coeffs")
+    cla_factor = aero.number("cl_alpha_factor", 1.0, lo=0.0, lo_open=True, hi=10.0)
+    cd0_factor = aero.number("cd0_factor", 1.0, lo=0.0, hi=10.0)
+    aero.finish()
+    bounds = sec.section("bounds")
+    a_min = bounds.number("alpha_min_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True)
+    a_max = bounds.number("alpha_max_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True)
+    if not a_min < a_max:
+        raise bounds.error("alpha_max_deg", f"{a_max:g} must be greater than alpha_min_deg = {a_min:g}")
+    e_min = bounds.number("eta_min", lo=0.0, hi=1.0)
+    e_max = bounds.number("eta_max", lo=0.0, hi=1.0)
+    if not e_min < e_max:
+        raise bounds.error("eta_max", f"{e_max:g} must be greater than eta_min = {e_min:g}")
+    bounds.finish()
+    thrust = sec.section("thrust")
+    mach = thrust.numbers("mach", min_len=2, increasing=True, lo=0.0, hi=10.0)
+    alt = thrust.numbers("altitude_ft", min_len=2, increasing=True, lo=-2000.0, hi=3e5)
+    rows = thrust.raw("max_thrust_klbf")
+    if not isinstance(rows, list) or len(rows) != len(mach):
+        raise thrust.error("max_thrust_klbf", f"expected {len(mach)} rows (one per Mach number)")
+    table = []
+    for i, _row in enumerate(rows):
+        row_sec = Section({"row": _row}, sec.source, thrust.field(f"max_thrust_klbf[{i}]"))
+        values = row_sec.numbers("row", min_len=len(alt), lo=0.0, hi=1e4)
+        if len(values) != len(alt):
+            raise thrust.error(f"max_thrust_klbf[{i}]", f"expected {len(alt)} values (one per altitude)")
+        table.append(tuple(1000.0 * v for v in values))
+    thrust.finish()
+    substitutes = sec.raw("substitutes", [])
+    if not isinstance(substitutes, list) or any(s not in AIRCRAFT_SUBSTITUTABLE for s in substitutes):
+        raise sec.error("substitutes", f"a list drawn from {', '.join(AIRCRAFT_SUBSTITUTABLE)}")
+    sec.raw("description", "")
+    sec.finish()
+    try:
+        return Aircraft(
+            weight_lbf=weight,
+            reference_area_ft2=area,
+            atmosphere=atmosphere,
+            thrust=ThrustTable(mach, alt, tuple(table)),
+            cl_alpha_coeffs_per_rad=cla,
+            cd0_coeffs=cd0,
+            alpha_min_rad=math.radians(a_min),
+            alpha_max_rad=math.radians(a_max),
+            eta_min=e_min,
+            eta_max=e_max,
+            cl_alpha_factor=cla_factor,
+            cd0_factor=cd0_factor,
+        )
+    except InputError as exc:
+        raise ConfigError(sec.source, sec.path or "<root>", str(exc)) from exc
+
+
+def load_aircraft(path: str | Path | None = None) -> Aircraft:
+    """Load ``config/aircraft.yaml`` (or ``path``)."""
+    doc, source = read_yaml(path or config_dir() / "aircraft.yaml")
+    return aircraft_from_section(Section(doc, source))
+
+
+def reference_problem_from_section(sec: Section) -> ReferenceProblem:
+    """Build a :class:`ReferenceProblem` (schema: ``config/reference.yaml``)."""
+    initial = sec.section("initial")
+    final = sec.section("final")
+    throttle = sec.section("throttle_band")
+    values = dict(
+        initial_altitude_ft=initial.number("altitude_ft", lo=-2000.0, hi=1e5),
+        initial_gamma_deg=initial.number("gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
+        initial_speed_fps=initial.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
+        final_altitude_ft=final.number("altitude_ft", lo=-2000.0, hi=1e5),
+        final_gamma_deg=final.number("gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
+        final_speed_fps=final.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
+        eta_low=throttle.number("eta_low", lo=0.0, hi=1.0),
+        eta_high=throttle.number("eta_high", lo=0.0, hi=1.0),
+        phi=sec.number("phi", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        step=sec.number("step", 1e-4, lo=0.0, hi=0.01, lo_open=True),
+    )
+    if not values["eta_low"] < values["eta_high"]:
+        raise throttle.error("eta_high", f"{values['eta_high']:g} must be greater than eta_low = {values['eta_low']:g}")
+    for s in (initial, final, throttle):
+        s.finish()
+    sec.raw("description", "")
+    sec.finish()
+    return ReferenceProblem(**values)
+
+
+def load_reference_problem(path: str | Path | None = None) -> ReferenceProblem:
+    """Load ``config/reference.yaml`` (or ``path``)."""
+    doc, source = read_yaml(path or config_dir() / "reference.yaml")
+    return reference_problem_from_section(Section(doc, source))
+
+
+def load_terrain(path: str | Path | None = None) -> Terrain:
+    """Load ``config/terrain.yaml`` (or ``path``); a relative CSV path is resolved beside the file."""
+    path = Path(path or config_dir() / "terrain.yaml")
+    doc, source = read_yaml(path)
+    return terrain_from_section(Section(doc, source), path.parent)
