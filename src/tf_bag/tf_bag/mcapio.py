@@ -226,10 +226,10 @@ class McapScanner:
                 contents.start_time_ns = t if first is None else min(t, first)
                 contents.end_time_ns = t if last is None else max(t, last)
 
+        data_ended = False
         try:
             if buf[:8] != MAGIC:
                 raise _Damaged(0, 'does not start with the MCAP magic bytes')
-            data_ended = False
             for offset, opcode, content in _walk(buf[8:], 8, end_ok=True):
                 if opcode == Opcode.FOOTER:
                     break
@@ -288,7 +288,10 @@ class McapScanner:
                 raise _Damaged(len(buf), 'file ends before the data section is closed (no DataEnd record); '
                                          'the writer was probably interrupted')
         except _Damaged as exc:
-            contents.damage = Damage(str(self.path), exc.offset, exc.reason)
+            reason = exc.reason
+            if data_ended and 'summary section' not in reason:
+                reason = f'in the summary section (all messages were read): {reason}'
+            contents.damage = Damage(str(self.path), exc.offset, reason)
         while heap:
             yield heapq.heappop(heap)[2]
 
