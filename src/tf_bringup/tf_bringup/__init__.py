@@ -1,0 +1,1 @@
+"""Launcher of the terrain-following node suite (``tf-fly``)."""

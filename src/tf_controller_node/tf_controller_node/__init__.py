@@ -1,0 +1,1 @@
+"""Predictive terrain-following controller node."""

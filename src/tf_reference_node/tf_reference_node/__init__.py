@@ -1,0 +1,1 @@
+"""Reference trajectory node of the terrain-following suite."""

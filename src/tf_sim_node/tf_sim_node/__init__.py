@@ -1,0 +1,1 @@
+"""Plant simulation node of the terrain-following suite."""
