@@ -51,18 +51,21 @@ class Player(Node):
         Start again at the end.
     clock_hz
         Publish ``/clock`` at this rate in Hz (bag time); None for no clock.
+    context
+        The rclpy context (default: the global one).
     """
 
     def __init__(self, reader: Reader, *, rate: float = 1.0, start_offset_ns: int = 0,
                  topics: Iterable[str] | None = None, remaps: dict[str, str] | None = None,
-                 loop: bool = False, clock_hz: float | None = None, node_name: str = 'tf_bag_player') -> None:
+                 loop: bool = False, clock_hz: float | None = None, node_name: str = 'tf_bag_player',
+                 context=None) -> None:
         if not rate > 0:
             raise BagError(f'play: rate must be > 0, got {rate}')
         if start_offset_ns < 0:
             raise BagError(f'play: start offset must be >= 0 ns, got {start_offset_ns}')
         if clock_hz is not None and not clock_hz > 0:
             raise BagError(f'play: clock rate must be > 0 Hz, got {clock_hz}')
-        super().__init__(node_name)
+        super().__init__(node_name, context=context)
         self.reader = reader
         self.rate = rate
         self.loop = loop

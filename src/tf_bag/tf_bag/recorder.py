@@ -40,12 +40,14 @@ class Recorder(Node):
         How often, in seconds, the graph is polled for new topics.
     flush_period_s
         How often, in seconds, the writer's open chunk is flushed to disk.
+    context
+        The rclpy context (default: the global one).
     """
 
     def __init__(self, writer: Writer, topics: Sequence[str] = (), *, all_topics: bool = False,
                  depth: int = 10_000, discovery_period_s: float = 0.1, flush_period_s: float = 0.5,
-                 node_name: str = 'tf_bag_recorder') -> None:
-        super().__init__(node_name)
+                 node_name: str = 'tf_bag_recorder', context=None) -> None:
+        super().__init__(node_name, context=context)
         if not topics and not all_topics:
             raise BagError('recorder: give topics to record or all_topics=True')
         if depth <= 0:

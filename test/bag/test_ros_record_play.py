@@ -1,0 +1,165 @@
+"""Recorder and player against live ROS topics (loopback DDS, private domain)."""
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+N = 5000
+
+
+def _spin_for(executor, seconds: float, until=lambda: False) -> None:
+    end = time.monotonic() + seconds
+    while time.monotonic() < end and not until():
+        executor.spin_once(timeout_sec=0.01)
+
+
+def test_record_counted_stream_and_latched_topic(tmp_path: Path, ros_context):
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String, UInt32
+
+    node = Node('counted_publisher', context=ros_context)
+    latched = node.create_publisher(
+        String, '/latched', QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                                       reliability=ReliabilityPolicy.RELIABLE))
+    latched.publish(String(data='published before the recorder started'))
+    reliable = QoSProfile(depth=N, reliability=ReliabilityPolicy.RELIABLE)
+    counted = node.create_publisher(UInt32, '/count', reliable)
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    bag = tmp_path / 'rec'
+    proc = subprocess.Popen([sys.executable, '-m', 'tf_bag.cli', 'record', '--out', str(bag),
+                             '--topics', '/count', '/latched'])
+    try:
+        _spin_for(executor, 15.0, until=lambda: counted.get_subscription_count() > 0
+                  and latched.get_subscription_count() > 0)
+        assert counted.get_subscription_count() > 0, 'recorder never subscribed'
+        t0 = time.monotonic()
+        for i in range(N):
+            counted.publish(UInt32(data=i))
+            # Pace to ~2,500 msg/s: fast enough for the requirement, even on a loaded machine.
+            while time.monotonic() - t0 < i / 2500:
+                pass
+        rate = N / (time.monotonic() - t0)
+        _spin_for(executor, 1.5)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=20) == 0
+        executor.shutdown()
+        node.destroy_node()
+    assert rate >= 2000
+    with AnyReader([bag]) as reader:
+        conns = {c.topic: c for c in reader.connections}
+        values = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages([conns['/count']])]
+        latched_msgs = [reader.deserialize(raw, c.msgtype).data
+                        for c, _, raw in reader.messages([conns['/latched']])]
+        assert conns['/latched'].ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
+    assert sorted(values) == list(range(N)), f'lost {N - len(set(values))} of {N}'
+    assert latched_msgs == ['published before the recorder started']
+
+
+@pytest.fixture
+def player_bag(tmp_path: Path) -> Path:
+    from std_msgs.msg import String
+
+    from tf_bag import QosProfile, Writer
+    from tf_bag.qos import Durability
+    bag = tmp_path / 'play'
+    with Writer(bag) as w:
+        latched = QosProfile(depth=1, durability=Durability.TRANSIENT_LOCAL)
+        w.add_topic('/latched', 'std_msgs/msg/String', [latched])
+        w.add_topic('/tick', 'std_msgs/msg/String', [QosProfile(depth=10)])
+        w.write('/latched', String(data='table'), 5_000_000_000)
+        for k in range(9):
+            w.write('/tick', String(data=str(k)), 5_000_000_000 + k * 50_000_000)
+    return bag
+
+
+def _play(reader, ros_context, subscribe, **kwargs):
+    """Run a Player on a thread while the test's node spins; return (published, wall seconds)."""
+    import threading
+
+    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.node import Node
+
+    from tf_bag.player import Player
+    node = Node('play_listener', context=ros_context)
+    got = subscribe(node)
+    player = Player(reader, context=ros_context, **kwargs)
+    executor = MultiThreadedExecutor(context=ros_context)
+    executor.add_node(node)
+    executor.add_node(player)
+    spin = threading.Thread(target=executor.spin, daemon=True)
+    spin.start()
+    time.sleep(0.5)  # discovery before the first volatile message
+    t0 = time.monotonic()
+    count = player.play()
+    wall = time.monotonic() - t0
+    time.sleep(0.3)
+    executor.shutdown()
+    spin.join(timeout=2)
+    return got, count, wall, player
+
+
+def test_play_talker_fixture(fixtures_dir, ros_context):
+    from tf_bag.reader import Reader
+
+    def subscribe(node):
+        from std_msgs.msg import String
+        got = []
+        node.create_subscription(String, '/chatter', lambda m: got.append(m.data), 50)
+        return got
+
+    with Reader(fixtures_dir / 'talker') as reader:
+        # Ten messages spread over 4.5 s: play at 8x with /topic remapped.
+        got, count, _, _ = _play(reader, ros_context, subscribe, rate=8.0, topics=['/topic'],
+                                 remaps={'/topic': '/chatter'})
+    assert count == 10
+    assert got == [f'Hello, world! {i}' for i in range(10)]
+
+
+def test_play_rate_latched_and_clock(player_bag, ros_context):
+    from tf_bag.reader import Reader
+
+    def subscribe(node):
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import String
+        got = {'tick': [], 'clock': []}
+        node.create_subscription(String, '/tick', lambda m: got['tick'].append(m.data), 50)
+        node.create_subscription(Clock, '/clock', lambda m: got['clock'].append(
+            m.clock.sec * 1_000_000_000 + m.clock.nanosec), 50)
+        return got
+
+    with Reader(player_bag) as reader:
+        slow, n_slow, wall_slow, _ = _play(reader, ros_context, subscribe, rate=1.0, clock_hz=50.0)
+        fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, rate=4.0)
+    assert n_slow == n_fast == 10
+    assert slow['tick'] == [str(k) for k in range(9)]
+    # 0.4 s of bag at 1x and 4x: the wall-time ratio is 4 in theory; allow scheduling noise.
+    assert 2.5 < wall_slow / wall_fast < 6.0
+    clock = slow['clock']
+    assert clock and all(5_000_000_000 <= c <= 5_400_000_000 for c in clock)
+    assert clock == sorted(clock)
+    # The latched message is still offered after playback: a late subscriber gets it.
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    from std_msgs.msg import String
+    late = Node('late_joiner', context=ros_context)
+    got = []
+    late.create_subscription(String, '/latched', lambda m: got.append(m.data),
+                             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    executor = SingleThreadedExecutor(context=ros_context)
+    executor.add_node(late)
+    executor.add_node(player)
+    _spin_for(executor, 5.0, until=lambda: bool(got))
+    executor.shutdown()
+    assert got == ['table']
+    assert rclpy.ok(context=ros_context)
