@@ -7,7 +7,7 @@ in the bag with rosbags' AnyReader. Prints the achieved publish rate and the los
 Run (DDS on loopback, private domain)::
 
     AMENT_PREFIX_PATH=.venv ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST ROS_DOMAIN_ID=21 \\
-        .venv/bin/python benchmarks/bench_recorder.py --count 20000
+        .venv/bin/python benchmarks/bench_recorder.py --count 10000 --rate 2500
 """
 
 import argparse
@@ -21,9 +21,9 @@ from pathlib import Path
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--count', type=int, default=20_000, help='messages to publish')
-    parser.add_argument('--rate', type=float, default=None,
-                        help='target msgs/s (default: as fast as possible)')
+    parser.add_argument('--count', type=int, default=10_000, help='messages to publish')
+    parser.add_argument('--rate', type=float, default=2500.0,
+                        help='target msgs/s (default 2500; 0 = as fast as possible)')
     args = parser.parse_args()
 
     import rclpy
