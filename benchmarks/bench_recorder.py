@@ -1,7 +1,7 @@
 """Benchmark (not a test): does ``tf-bag record`` keep up with a fast reliable stream?
 
-Starts ``tf-bag record`` in a subprocess, publishes a counted std_msgs/UInt32 stream as fast
-as possible (paced to ``--rate`` if given), stops the recorder with SIGINT and counts what is
+Starts ``tf-bag record`` in a subprocess, publishes a counted std_msgs/UInt32 stream paced to
+``--rate`` (default 2,500 msg/s; 0 for as fast as possible), stops the recorder with SIGINT and counts what is
 in the bag with rosbags' AnyReader. Prints the achieved publish rate and the loss count.
 
 Run (DDS on loopback, private domain)::
