@@ -40,7 +40,7 @@ def test_domain_id_is_set_and_valid() -> None:
 
 def test_network_namespace_has_only_loopback() -> None:
     if os.environ.get("TF_TEST_NETNS") != "1":
-        pytest.skip("suite not run in a private network namespace (unshare -n unavailable)")
+        pytest.skip("suite not run in a private network namespace (see the note of scripts/test)")
     names = sorted(name for _, name in socket.if_nameindex())
     assert names == ["lo"]
 
