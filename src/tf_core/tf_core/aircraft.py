@@ -106,7 +106,8 @@ class ThrustTable:
                     )
         if len(self.thrust_lbf) != len(self.mach):
             raise InputError(
-                f"thrust table thrust_lbf: {len(self.thrust_lbf)} rows, expected one per Mach ({len(self.mach)})"
+                f"thrust table thrust_lbf: {len(self.thrust_lbf)} rows, "
+                f"expected one per Mach ({len(self.mach)})"
             )
         for i, row in enumerate(self.thrust_lbf):
             if len(row) != len(self.altitude_ft):
@@ -159,7 +160,9 @@ class ThrustTable:
         u = (m - ms[i]) / (ms[i + 1] - ms[i])
         v = (y - ys[j]) / (ys[j + 1] - ys[j])
         g = self._grid
-        thrust = (1 - u) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + u * ((1 - v) * g[i + 1, j] + v * g[i + 1, j + 1])
+        thrust = (1 - u) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + u * (
+            (1 - v) * g[i + 1, j] + v * g[i + 1, j + 1]
+        )
         return ThrustSample(thrust, clamped)
 
 
@@ -235,11 +238,21 @@ class Aircraft:
                 "-pi/2 < alpha_min_rad < alpha_max_rad < pi/2"
             )
         if not 0.0 <= self.eta_min < self.eta_max <= 1.0:
-            raise InputError(f"throttle bounds [{self.eta_min:g}, {self.eta_max:g}]: need 0 <= eta_min < eta_max <= 1")
+            raise InputError(
+                f"throttle bounds [{self.eta_min:g}, {self.eta_max:g}]: need 0 <= eta_min < eta_max <= 1"
+            )
         # q S / W = (1/2) rho0 exp(-y/H) (V v_s)^2 S / W   (Eq. 23 over W, in the units of Eq. 20)
-        coeff = 0.5 * self.atmosphere.rho0_slug_ft3 * SPEED_OF_SOUND_FTPS**2 * self.reference_area_ft2 / self.weight_lbf
+        coeff = (
+            0.5
+            * self.atmosphere.rho0_slug_ft3
+            * SPEED_OF_SOUND_FTPS**2
+            * self.reference_area_ft2
+            / self.weight_lbf
+        )
         object.__setattr__(self, "_qs_w_coeff", coeff)
-        object.__setattr__(self, "_cla", tuple(c * self.cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad))
+        object.__setattr__(
+            self, "_cla", tuple(c * self.cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad)
+        )
         object.__setattr__(self, "_cd0", tuple(c * self.cd0_factor for c in self.cd0_coeffs))
 
     @property

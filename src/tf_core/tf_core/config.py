@@ -42,7 +42,9 @@ def config_dir() -> Path:
 
         return Path(get_package_share_directory("tf_core")) / "config"
     except Exception as exc:  # ament raises its own lookup errors; say where we looked
-        raise ConfigError("tf_core", "config_dir", f"no config/ found at {repo} nor in the ament index") from exc
+        raise ConfigError(
+            "tf_core", "config_dir", f"no config/ found at {repo} nor in the ament index"
+        ) from exc
 
 
 def read_yaml(path: str | Path) -> tuple[Any, str]:
@@ -149,7 +151,9 @@ def reference_problem_from_section(sec: Section) -> ReferenceProblem:
         step=sec.number("step", 1e-4, lo=0.0, hi=0.01, lo_open=True),
     )
     if not values["eta_low"] < values["eta_high"]:
-        raise throttle.error("eta_high", f"{values['eta_high']:g} must be greater than eta_low = {values['eta_low']:g}")
+        raise throttle.error(
+            "eta_high", f"{values['eta_high']:g} must be greater than eta_low = {values['eta_low']:g}"
+        )
     for s in (initial, final, throttle):
         s.finish()
     sec.raw("description", "")

@@ -33,7 +33,9 @@ def plot_reference(table, terrain, path: str | Path, title: str = "Terrain-follo
     ax = axes[0]
     ground = terrain.ground_ft(x_ft)
     ax.fill_between(x_ft, np.minimum(ground.min(), 0.0), ground, color="0.8", label="ground")
-    ax.plot(x_ft, ground + terrain.clearance_ft, "k--", lw=1, label=f"F = ground + {terrain.clearance_ft:g} ft")
+    ax.plot(
+        x_ft, ground + terrain.clearance_ft, "k--", lw=1, label=f"F = ground + {terrain.clearance_ft:g} ft"
+    )
     ax.plot(x_ft, table.h * LENGTH_SCALE_FT, "C0", lw=1.5, label="reference y*")
     ax.set_ylabel("altitude, ft")
     ax.legend(loc="upper left", fontsize=8)

@@ -78,7 +78,8 @@ class ReferenceProblem:
                 raise InputError(f"reference problem {name} = {value!r} is not finite")
         if not 0.0 <= self.eta_low < self.eta_high <= 1.0:
             raise InputError(
-                f"reference throttle band [{self.eta_low:g}, {self.eta_high:g}]: need 0 <= eta_low < eta_high <= 1"
+                f"reference throttle band [{self.eta_low:g}, {self.eta_high:g}]: "
+                "need 0 <= eta_low < eta_high <= 1"
             )
         if not 0.0 < self.phi < 1.0:
             raise InputError(f"reference phi = {self.phi:g}: allowed range (0, 1) (Eq. 27)")
@@ -91,7 +92,9 @@ class ReferenceProblem:
             if abs(getattr(self, name)) >= 90.0:
                 raise InputError(f"reference {name} = {getattr(self, name):g}: allowed range (-90, 90) deg")
         if self.boundary_tolerance_ft <= 0.0:
-            raise InputError(f"reference boundary_tolerance_ft = {self.boundary_tolerance_ft:g}: allowed range (0, inf)")
+            raise InputError(
+                f"reference boundary_tolerance_ft = {self.boundary_tolerance_ft:g}: allowed range (0, inf)"
+            )
 
 
 def trim_alpha(terms, V, gamma, gamma_rate, eta, alpha0=0.0, tol=1e-14, max_iter=30):
@@ -172,7 +175,9 @@ class ReferenceTable:
         n = len(self.X)
         for name in ("t_s", "h", "V", "gamma", "eta", "alpha", "dV", "dgamma"):
             if len(getattr(self, name)) != n:
-                raise InputError(f"reference table column {name}: {len(getattr(self, name))} rows, expected {n}")
+                raise InputError(
+                    f"reference table column {name}: {len(getattr(self, name))} rows, expected {n}"
+                )
         if n < 2:
             raise InputError(f"reference table: needs at least 2 rows, got {n}")
         for name in ("X", "t_s", "h", "V", "gamma", "eta", "alpha", "dV", "dgamma"):
@@ -184,9 +189,25 @@ class ReferenceTable:
         # bisect_right, which lands on the right-hand value exactly at a switch).
         d2h = self.dgamma / np.cos(self.gamma) ** 2
         object.__setattr__(self, "_x_list", self.X.tolist())
-        object.__setattr__(self, "_cols", [c.tolist() for c in (
-            self.h, np.tan(self.gamma), d2h, self.V, self.dV, self.gamma, self.dgamma,
-            self.eta, self.alpha, _piecewise_gradient(self.alpha, self.X))])
+        object.__setattr__(
+            self,
+            "_cols",
+            [
+                c.tolist()
+                for c in (
+                    self.h,
+                    np.tan(self.gamma),
+                    d2h,
+                    self.V,
+                    self.dV,
+                    self.gamma,
+                    self.dgamma,
+                    self.eta,
+                    self.alpha,
+                    _piecewise_gradient(self.alpha, self.X),
+                )
+            ],
+        )
 
     @property
     def x_final(self) -> float:
@@ -272,15 +293,23 @@ class ReferenceTable:
             "format": TABLE_FORMAT,
             "columns": list(TABLE_COLUMNS),
             "units": {
-                "X": "g x / v_s^2 (Eq. 20)", "t_s": "s", "h": "g y / v_s^2", "V": "v / v_s (Mach)",
-                "gamma": "rad", "eta": "1", "alpha": "rad", "dV_dX": "dV/dX", "dgamma_dX": "rad per unit X",
+                "X": "g x / v_s^2 (Eq. 20)",
+                "t_s": "s",
+                "h": "g y / v_s^2",
+                "V": "v / v_s (Mach)",
+                "gamma": "rad",
+                "eta": "1",
+                "alpha": "rad",
+                "dV_dX": "dV/dX",
+                "dgamma_dX": "rad per unit X",
             },
             "length_scale_ft": LENGTH_SCALE_FT,
             "speed_of_sound_fps": SPEED_OF_SOUND_FTPS,
             **self.metadata,
         }
-        data = np.column_stack([self.X, self.t_s, self.h, self.V, self.gamma, self.eta, self.alpha,
-                                self.dV, self.dgamma])
+        data = np.column_stack(
+            [self.X, self.t_s, self.h, self.V, self.gamma, self.eta, self.alpha, self.dV, self.dgamma]
+        )
         lines = ["# " + json.dumps(header, sort_keys=True), ",".join(TABLE_COLUMNS)]
         lines.extend(",".join(repr(v) for v in row) for row in data.tolist())
         path.write_text("\n".join(lines) + "\n", encoding="utf-8")
@@ -509,8 +538,11 @@ class ReferenceGenerator:
         for first, second in ((p.eta_high, p.eta_low), (p.eta_low, p.eta_high)):
             for xs in self._crossings(fwd[first], bwd[second]):
                 table = self._assemble(fwd[first], bwd[second], first, second, xs)
-                result.append(Candidate((first, second), xs, table.flight_time_s,
-                                        p.phi * table.flight_time_s / TIME_SCALE_S))
+                result.append(
+                    Candidate(
+                        (first, second), xs, table.flight_time_s, p.phi * table.flight_time_s / TIME_SCALE_S
+                    )
+                )
         return result, {"forward": fwd, "backward": bwd}
 
     def _backward(self, nodes: np.ndarray, eta: float) -> _Pass:
@@ -551,7 +583,9 @@ class ReferenceGenerator:
         k = min(max(k, 0), len(X) - 2)
         # partial RK4 steps to land exactly on the switch from both sides
         left = self._integrate(np.array([X[k], xs]), float(fwd.V[k]), first) if xs > X[k] else None
-        right = self._integrate(np.array([X[k + 1], xs]), float(bwd.V[k + 1]), second) if xs < X[k + 1] else None
+        right = (
+            self._integrate(np.array([X[k + 1], xs]), float(bwd.V[k + 1]), second) if xs < X[k + 1] else None
+        )
         V_left = float(left.V[-1]) if left else float(fwd.V[k])
         V_right = float(right.V[-1]) if right else float(bwd.V[k + 1])
         F_s, gam_s, grate_s = (float(c[0]) for c in self._terrain_at(np.array([xs])))
@@ -604,13 +638,28 @@ class ReferenceGenerator:
             "throttle_levels": list(best.levels),
             "final_mach": float(table.V[-1]),
             "candidates": [
-                {"levels": list(c.levels), "switch_ft": c.switch_X * LENGTH_SCALE_FT,
-                 "flight_time_s": c.flight_time_s, "cost_J": c.cost_J} for c in cands
+                {
+                    "levels": list(c.levels),
+                    "switch_ft": c.switch_X * LENGTH_SCALE_FT,
+                    "flight_time_s": c.flight_time_s,
+                    "cost_J": c.cost_J,
+                }
+                for c in cands
             ],
             "problem": asdict(p),
         }
-        return ReferenceTable(table.X, table.t_s, table.h, table.V, table.gamma, table.eta, table.alpha,
-                              table.dV, table.dgamma, metadata=metadata)
+        return ReferenceTable(
+            table.X,
+            table.t_s,
+            table.h,
+            table.V,
+            table.gamma,
+            table.eta,
+            table.alpha,
+            table.dV,
+            table.dgamma,
+            metadata=metadata,
+        )
 
     # -- independent check ------------------------------------------------------------------------
     def piecewise_flight(self, levels: Sequence[float], n_steps: int = 2000) -> tuple[float, float]:
@@ -632,7 +681,7 @@ def _piecewise_gradient(y: np.ndarray, X: np.ndarray) -> np.ndarray:
     """dy/dX by second-order differences within each run of increasing X (a switch splits runs)."""
     out = np.zeros_like(y)
     cuts = np.concatenate([[0], np.nonzero(np.diff(X) == 0.0)[0] + 1, [len(X)]])
-    for a, b in zip(cuts[:-1], cuts[1:]):
+    for a, b in zip(cuts[:-1], cuts[1:], strict=True):
         if b - a >= 3:
             out[a:b] = np.gradient(y[a:b], X[a:b], edge_order=2)
         elif b - a == 2:
@@ -643,7 +692,12 @@ def _piecewise_gradient(y: np.ndarray, X: np.ndarray) -> np.ndarray:
 def _hermite_scalar(s, h0, y0, d0, y1, d1):
     s2 = s * s
     s3 = s2 * s
-    return (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * h0 * d0 + (-2 * s3 + 3 * s2) * y1 + (s3 - s2) * h0 * d1
+    return (
+        (2 * s3 - 3 * s2 + 1) * y0
+        + (s3 - 2 * s2 + s) * h0 * d0
+        + (-2 * s3 + 3 * s2) * y1
+        + (s3 - s2) * h0 * d1
+    )
 
 
 def direct_piecewise_optimum(generator: ReferenceGenerator, n_pieces: int = 6, n_steps: int = 1200):

@@ -75,7 +75,9 @@ class Section:
     ) -> float:
         """A finite real number in ``[lo, hi]`` (open ends where ``lo_open``/``hi_open``)."""
         value = self.raw(key, default)
-        return check_number(value, self.source, self.field(key), lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
+        return check_number(
+            value, self.source, self.field(key), lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open
+        )
 
     def integer(self, key: str, default: Any = ..., *, lo: int | None = None, hi: int | None = None) -> int:
         value = self.raw(key, default)
@@ -118,9 +120,7 @@ class Section:
             raise ConfigError(self.source, field, f"expected a list of numbers, got {value!r}")
         if len(value) < min_len:
             raise ConfigError(self.source, field, f"expected at least {min_len} values, got {len(value)}")
-        out = tuple(
-            check_number(v, self.source, f"{field}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value)
-        )
+        out = tuple(check_number(v, self.source, f"{field}[{i}]", lo=lo, hi=hi) for i, v in enumerate(value))
         if increasing:
             for i in range(1, len(out)):
                 if not out[i] > out[i - 1]:

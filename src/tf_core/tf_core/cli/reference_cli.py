@@ -64,10 +64,12 @@ def generate(args: argparse.Namespace) -> int:
     else:
         print(f"reference written to {out / 'reference.csv'} ({summary['rows']} rows) and reference.png")
         print(f"  flight time        {summary['flight_time_s']:.3f} s (paper, own data: 70.7 s)")
-        print(f"  throttle           {summary['throttle_levels']} switching at "
-              + ", ".join(f"{x:.1f} ft" for x in summary["switch_points_ft"]))
+        print(
+            f"  throttle           {summary['throttle_levels']} switching at "
+            + ", ".join(f"{x:.1f} ft" for x in summary["switch_points_ft"])
+        )
         print(f"  final Mach         {summary['final_mach']:.9f}")
-        print(f"  alpha* range       {summary['alpha_range_deg'][0]:.3f} .. {summary['alpha_range_deg'][1]:.3f} deg")
+        print("  alpha* range       {:.3f} .. {:.3f} deg".format(*summary["alpha_range_deg"]))
         print(f"  dynamics residual  {summary['max_dynamics_residual']:.2e} (Eqs. 17-19)")
         print(f"  |h* - F| max       {summary['max_altitude_error_ft']:.2e} ft")
         print(f"  generated in       {elapsed:.2f} s")

@@ -1,0 +1,453 @@
+"""Closed-loop simulation of the terrain-following law (Sec. IV).
+
+Two modes share one plant and one controller core:
+
+* **paper mode** (:func:`simulate_paper`): RK4 in downrange X with step 1e-4, the controls solved by
+  the fixed-point law at every right-hand-side evaluation, as the paper did;
+* **sampled mode** (:func:`simulate_sampled`): a controller at a fixed rate in time with zero-order
+  hold, the plant integrated by RK4 sub-steps in time. This is exactly what the ROS nodes run: the
+  sim node owns a :class:`Plant`, the controller node a :class:`ControllerCore`.
+
+Integration steps never straddle a throttle switch of the reference (paper mode) nor the end of the
+flight x_f (both modes): a step that would is split there, because RK4 loses its order across a
+discontinuity of the right-hand side.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from .aircraft import Aircraft
+from .dynamics import downrange_rates, time_rates
+from .errors import InputError
+from .reference import ReferencePoint, ReferenceTable
+from .terrain import Terrain
+from .tf_law import LawResult, TerrainFollowingLaw
+from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S
+from .wind import VerticalWind
+
+
+class PlantState(NamedTuple):
+    """Plant state in the paper's units: X, h (Eq. 20), V (Mach), gamma (rad), and time t (s)."""
+
+    X: float
+    h: float
+    V: float
+    gamma: float
+    t_s: float
+
+
+@dataclass(frozen=True)
+class Dispersion:
+    """Initial errors relative to the reference at X = 0 (Eqs. 53-54), in the paper's units."""
+
+    altitude_ft: float = 0.0
+    speed_fps: float = 0.0
+    gamma_deg: float = 0.0
+
+    def initial_state(self, reference: ReferenceTable) -> PlantState:
+        r = reference.at(float(reference.X[0]))
+        return PlantState(
+            float(reference.X[0]),
+            r.h + self.altitude_ft / LENGTH_SCALE_FT,
+            r.V + self.speed_fps / SPEED_OF_SOUND_FTPS,
+            r.gamma + math.radians(self.gamma_deg),
+            0.0,
+        )
+
+
+def check_state(state: PlantState, where: str = "state") -> None:
+    """Reject a non-finite or physically impossible state with a message naming the field."""
+    for name, value in zip(PlantState._fields, state, strict=True):
+        if not math.isfinite(value):
+            raise InputError(f"{where}.{name} = {value!r} is not finite")
+    if state.V <= 0.0:
+        raise InputError(f"{where}.V = {state.V!r}: allowed range (0, inf) (Mach)")
+    if abs(state.gamma) >= 0.5 * math.pi:
+        raise InputError(f"{where}.gamma = {state.gamma!r} rad: allowed range (-pi/2, pi/2)")
+
+
+class Plant:
+    """The aircraft being flown: time-domain model of :func:`tf_core.dynamics.time_rates`.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The *plant's* aircraft (may differ from the controller's: Eq. 55).
+    wind : VerticalWind, optional
+        Eq. 59 wind, unknown to the controller.
+    """
+
+    def __init__(self, aircraft: Aircraft, wind: VerticalWind | None = None) -> None:
+        self.aircraft = aircraft
+        self.wind = wind
+
+    def _rk4(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
+        ac, w = self.aircraft, self.wind
+        X, h, V, g = s.X, s.h, s.V, s.gamma
+        k1 = time_rates(ac, X, h, V, g, eta, alpha, w)
+        half = 0.5 * dtau
+        k2 = time_rates(
+            ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w
+        )
+        k3 = time_rates(
+            ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w
+        )
+        k4 = time_rates(
+            ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w
+        )
+        c = dtau / 6.0
+        return PlantState(
+            X + c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+            h + c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+            V + c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+            g + c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+            s.t_s + dtau * TIME_SCALE_S,
+        )
+
+    def advance(
+        self,
+        state: PlantState,
+        dt_s: float,
+        eta: float,
+        alpha: float,
+        substeps: int,
+        x_stop: float | None = None,
+    ) -> PlantState:
+        """Integrate ``dt_s`` seconds with the controls held (zero-order hold) in ``substeps`` RK4 steps.
+
+        If ``x_stop`` is given and is reached inside the interval, the integration ends exactly there
+        (the last sub-step is shortened by Newton iteration on its length), so terminal errors are
+        evaluated at x_f itself.
+        """
+        if not (dt_s > 0.0 and substeps >= 1):
+            raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
+        dtau = dt_s / TIME_SCALE_S / substeps
+        s = state
+        for _ in range(substeps):
+            nxt = self._rk4(s, dtau, eta, alpha)
+            if x_stop is not None and nxt.X >= x_stop:
+                return self._land_on(s, x_stop, dtau, eta, alpha)
+            s = nxt
+        return s
+
+    def _land_on(self, s: PlantState, x_stop: float, dtau_max: float, eta: float, alpha: float) -> PlantState:
+        # X(tau) is monotone (V cos gamma > 0); secant iteration on the sub-step length.
+        lo, hi = 0.0, dtau_max
+        x_lo, x_hi = s.X, self._rk4(s, dtau_max, eta, alpha).X
+        out = s
+        for _ in range(60):
+            if x_hi == x_lo:
+                break
+            dt = lo + (x_stop - x_lo) * (hi - lo) / (x_hi - x_lo)
+            dt = min(max(dt, 0.0), dtau_max)
+            out = self._rk4(s, dt, eta, alpha)
+            if abs(out.X - x_stop) <= 1e-15:
+                break
+            if out.X < x_stop:
+                lo, x_lo = dt, out.X
+            else:
+                hi, x_hi = dt, out.X
+        return out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out
+
+
+class ControllerCore:
+    """The sampled controller: reference look-up, warm start, and one solve of the law per call.
+
+    The warm start carries the previous *correction* u - r* onto the current reference control, so a
+    flight on the reference starts every solve at its exact solution (one iteration), and a flight in
+    a transient starts at the previous solution's offset.
+    """
+
+    def __init__(self, law: TerrainFollowingLaw, reference: ReferenceTable) -> None:
+        self.law = law
+        self.reference = reference
+        self._offset: tuple[float, float] | None = None
+
+    def reset(self) -> None:
+        self._offset = None
+
+    def solve(
+        self, X: float, h: float, V: float, gamma: float, ref: ReferencePoint | None = None
+    ) -> LawResult:
+        ref = self.reference.at(X) if ref is None else ref
+        warm = None
+        if self._offset is not None:
+            warm = (ref.eta + self._offset[0], ref.alpha + self._offset[1])
+        res = self.law.solve(h, V, gamma, ref, warm)
+        self._offset = (res.eta - ref.eta, res.alpha - ref.alpha)
+        return res
+
+
+@dataclass
+class FlightLog:
+    """Time histories of one flight (one row per node or sample) and per-solve statistics.
+
+    Node columns are dimensionless as in the paper (X, h, V, gamma in rad) plus t_s in seconds; the
+    controls are those applied at the node (paper mode: the stage-1 solve of the RK4 step).
+    """
+
+    mode: str
+    X: list = field(default_factory=list)
+    t_s: list = field(default_factory=list)
+    h: list = field(default_factory=list)
+    V: list = field(default_factory=list)
+    gamma: list = field(default_factory=list)
+    eta: list = field(default_factory=list)
+    alpha: list = field(default_factory=list)
+    eta_saturated: list = field(default_factory=list)
+    alpha_saturated: list = field(default_factory=list)
+    solve_X: list = field(default_factory=list)
+    solve_iterations: list = field(default_factory=list)
+    solve_converged: list = field(default_factory=list)
+    ground_contact: dict | None = None
+    """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
+    ended: str = "x_final"
+    """Why the run stopped: "x_final" or "ground_contact"."""
+    thrust_clamped_solves: int = 0
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {
+            k: np.asarray(getattr(self, k))
+            for k in (
+                "X",
+                "t_s",
+                "h",
+                "V",
+                "gamma",
+                "eta",
+                "alpha",
+                "eta_saturated",
+                "alpha_saturated",
+                "solve_X",
+                "solve_iterations",
+                "solve_converged",
+            )
+        }
+
+    def record_node(self, s: PlantState, res: LawResult) -> None:
+        self.X.append(s.X)
+        self.t_s.append(s.t_s)
+        self.h.append(s.h)
+        self.V.append(s.V)
+        self.gamma.append(s.gamma)
+        self.eta.append(res.eta)
+        self.alpha.append(res.alpha)
+        self.eta_saturated.append(res.eta_saturated)
+        self.alpha_saturated.append(res.alpha_saturated)
+
+    def record_solve(self, X: float, res: LawResult) -> None:
+        self.solve_X.append(X)
+        self.solve_iterations.append(res.iterations)
+        self.solve_converged.append(res.converged)
+
+
+class GroundMonitor:
+    """Detects altitude below the ground (terrain without its clearance) and keeps the deepest point."""
+
+    def __init__(self, terrain: Terrain) -> None:
+        self.terrain = terrain
+        self.contact: dict | None = None
+
+    def check(self, s: PlantState) -> bool:
+        """True while the aircraft is below ground at state ``s``."""
+        x_ft = s.X * LENGTH_SCALE_FT
+        depth = self.terrain.ground_ft(x_ft) - s.h * LENGTH_SCALE_FT
+        if depth > 0.0:
+            if self.contact is None:
+                self.contact = {"x_ft": x_ft, "t_s": s.t_s, "depth_ft": depth}
+            else:
+                self.contact["depth_ft"] = max(self.contact["depth_ft"], depth)
+            return True
+        return False
+
+
+def _paper_grid(reference: ReferenceTable, step: float) -> np.ndarray:
+    """RK4 nodes in X at ``step``, with the reference's switch points and x_f inserted as breakpoints."""
+    x0, xf = float(reference.X[0]), reference.x_final
+    grid = np.arange(x0, xf, step)
+    extra = [xf, *reference.switch_points.tolist()]
+    grid = np.unique(np.concatenate([grid, extra]))
+    keep = np.concatenate([[True], np.diff(grid) > 1e-12 * step])
+    return grid[keep]
+
+
+def simulate_paper(
+    plant: Aircraft,
+    law: TerrainFollowingLaw,
+    reference: ReferenceTable,
+    terrain: Terrain,
+    initial: PlantState,
+    wind: VerticalWind | None = None,
+    step: float = 1e-4,
+    stop_on_ground_contact: bool = False,
+    progress: Callable[[float], None] | None = None,
+) -> FlightLog:
+    """Paper mode: RK4 in X, the law solved at every right-hand-side evaluation (Sec. IV).
+
+    Parameters
+    ----------
+    plant : Aircraft
+        The plant's aircraft (the law keeps its own, nominal, model).
+    law : TerrainFollowingLaw
+    reference : ReferenceTable
+    terrain : Terrain
+        For ground-contact detection.
+    initial : PlantState
+    wind : VerticalWind, optional
+    step : float
+        Dimensionless RK4 step in X (paper: 1e-4).
+    stop_on_ground_contact : bool
+        End the run at the first contact (else run on to x_f as the paper did).
+    progress : callable, optional
+        Called with the fraction of x_f flown, about 100 times per run.
+    """
+    check_state(initial, "initial")
+    if not 0.0 < step <= 0.01:
+        raise InputError(f"paper-mode step = {step!r}: allowed range (0, 0.01]")
+    grid = _paper_grid(reference, step)
+    mids = 0.5 * (grid[:-1] + grid[1:])
+    # X is the independent variable, so every RK4 stage point is known in advance.
+    ref_nodes = reference.at(grid)
+    ref_mids = reference.at(mids)
+    rn = [ReferencePoint(*vals) for vals in zip(*(c.tolist() for c in ref_nodes), strict=True)]
+    rm = [ReferencePoint(*vals) for vals in zip(*(c.tolist() for c in ref_mids), strict=True)]
+    log = FlightLog("paper")
+    ground = GroundMonitor(terrain)
+    # One warm-start offset per RK4 stage: the intermediate stage states sit off the trajectory by
+    # O(step^2) in a way that repeats from step to step, so each stage's correction u - r* is smooth
+    # along the flight while successive stages' are not. Carrying each stage's own offset makes the
+    # first fixed-point iterate nearly exact (one iteration, and no tolerance-sized bias on the reference).
+    offsets = [[0.0, 0.0] for _ in range(4)]
+    solve = law.solve
+    xs = grid.tolist()
+    n = len(xs)
+    # Left limits at the switches: the stage-4 evaluation at a switch belongs to the arc before it.
+    switch_set = set(reference.switch_points.tolist())
+    left_at = {}
+    for xsw in switch_set:
+        k = xs.index(xsw) if xsw in xs else None
+        if k is not None:
+            left_at[k] = _left_reference(reference, xsw)
+    every = max(1, n // 100)
+
+    def controls(X, h, V, g, ref, stage):
+        offset = offsets[stage]
+        res = solve(h, V, g, ref, (ref.eta + offset[0], ref.alpha + offset[1]))
+        offset[0], offset[1] = res.eta - ref.eta, res.alpha - ref.alpha
+        log.record_solve(X, res)
+        return res
+
+    def rates(X, h, V, g, res):
+        d = downrange_rates(plant, X, h, V, g, res.eta, res.alpha, wind)
+        return d[0], d[1], d[2], 1.0 / (V * math.cos(g))
+
+    X, h, V, g = initial.X, initial.h, initial.V, initial.gamma
+    tau = initial.t_s / TIME_SCALE_S
+    for k in range(n - 1):
+        s = xs[k + 1] - X
+        r1 = controls(X, h, V, g, rn[k], 0)
+        log.record_node(PlantState(X, h, V, g, tau * TIME_SCALE_S), r1)
+        if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
+            log.ended = "ground_contact"
+            break
+        k1 = rates(X, h, V, g, r1)
+        hs = 0.5 * s
+        Xm = X + hs
+        r2 = controls(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], rm[k], 1)
+        k2 = rates(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], r2)
+        r3 = controls(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], rm[k], 2)
+        k3 = rates(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], r3)
+        ref4 = left_at.get(k + 1, rn[k + 1])
+        X4 = xs[k + 1]
+        r4 = controls(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], ref4, 3)
+        k4 = rates(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], r4)
+        c = s / 6.0
+        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+        X = X4
+        if not (math.isfinite(h) and V > 0.0 and abs(g) < 0.5 * math.pi):
+            log.ended = "diverged"
+            break
+        if progress is not None and k % every == 0:
+            progress(X / reference.x_final)
+    else:
+        final = PlantState(X, h, V, g, tau * TIME_SCALE_S)
+        res = controls(X, h, V, g, rn[-1], 0)
+        log.record_node(final, res)
+        ground.check(final)
+    log.ground_contact = ground.contact
+    if progress is not None:
+        progress(1.0)
+    return log
+
+
+def _left_reference(reference: ReferenceTable, x_switch: float) -> ReferencePoint:
+    """Reference at a switch point taken from the arc that ends there (left limit)."""
+    X = reference.X
+    k = int(np.nonzero(X == x_switch)[0][0])  # first of the duplicate pair: left values
+    r = reference.at(float(np.nextafter(x_switch, -np.inf)))
+    return r._replace(
+        eta=float(reference.eta[k]),
+        alpha=float(reference.alpha[k]),
+        dV=float(reference.dV[k]),
+        V=float(reference.V[k]),
+    )
+
+
+def simulate_sampled(
+    plant: Plant,
+    controller: ControllerCore,
+    terrain: Terrain,
+    initial: PlantState,
+    rate_hz: float = 100.0,
+    substeps: int = 10,
+    stop_on_ground_contact: bool = False,
+    max_time_s: float = 600.0,
+    progress: Callable[[float], None] | None = None,
+) -> FlightLog:
+    """Sampled mode: controller at ``rate_hz`` with zero-order hold, plant RK4 in time (what the nodes run).
+
+    Each control period: solve on the current state, then integrate ``1 / rate_hz`` s in ``substeps``
+    RK4 steps with the command held. The run ends exactly at x_f (or at ground contact, if asked).
+    """
+    check_state(initial, "initial")
+    if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
+        raise InputError(f"rate_hz = {rate_hz!r}: allowed range (0, 10000] Hz")
+    if not (isinstance(substeps, int) and 1 <= substeps <= 1000):
+        raise InputError(f"substeps = {substeps!r}: allowed range [1, 1000]")
+    log = FlightLog(f"sampled@{rate_hz:g}Hz")
+    ground = GroundMonitor(terrain)
+    x_final = controller.reference.x_final
+    dt = 1.0 / rate_hz
+    s = initial
+    controller.reset()
+    last_report = -1
+    while True:
+        res = controller.solve(s.X, s.h, s.V, s.gamma)
+        log.record_node(s, res)
+        log.record_solve(s.X, res)
+        if ground.check(s) and stop_on_ground_contact:
+            log.ended = "ground_contact"
+            break
+        if s.X >= x_final:
+            break
+        if s.t_s > max_time_s:
+            log.ended = "timeout"
+            break
+        s = plant.advance(s, dt, res.eta, res.alpha, substeps, x_stop=x_final)
+        if not (math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi):
+            log.ended = "diverged"
+            break
+        if progress is not None and int(100 * s.X / x_final) > last_report:
+            last_report = int(100 * s.X / x_final)
+            progress(s.X / x_final)
+    log.ground_contact = ground.contact
+    return log

@@ -1,0 +1,251 @@
+"""The terrain-following predictive control law (Sec. III-IV, Eqs. 47-52; NOTES.md restatement).
+
+At each evaluation the law predicts the tracking errors one horizon delta ahead (Eqs. 7-8 specialised
+to h, V, gamma):
+
+    e_h = dh + delta (tan g - tan g*) + delta^2 / 2 (f_g(x, u) / cos^2 g - g*' / cos^2 g*)
+    e_V = dV + delta (f_V(x, u) - V*')
+    e_g = dg + delta (f_g(x, u) - g*')
+
+and makes J of Eq. 9 stationary in u = (eta, alpha), which gives the implicit law u = rho(u) (Eq. 13):
+
+    eta   = eta*   - delta / R1 (P G21 + Q_V G11 e_V + Q_g G21 e_g)
+    alpha = alpha* - delta / R2 (P G22 + Q_V G12 e_V + Q_g G22 e_g),   P = delta Q_h e_h / (2 cos^2 g)
+
+with the sensitivities G = d(f_V, f_g)/d(eta, alpha) of Eqs. 50-51. It is solved by the fixed-point
+iteration u_k = sat(rho(u_{k-1})) of Eqs. 15-16. The paper's Eqs. 47-48 are garbled in the source; the
+restatement is checked to 1e-12 against the general machinery of :mod:`tf_core.predictive`.
+
+One code path serves one flight (Python floats) and a batch of flights (numpy arrays): in a batch the
+iteration runs until every flight has converged or hit the cap, converged flights holding their value.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .aircraft import Aircraft
+from .dynamics import forces, ops_for
+from .errors import InputError
+from .reference import ReferencePoint
+
+
+def critical_q_h(delta: float, q_gamma: float) -> float:
+    """Q_h giving critical damping of the altitude error dynamics, Eq. 38: 2 (sqrt 2 - 1) Q_g / delta^2."""
+    return 2.0 * (math.sqrt(2.0) - 1.0) * q_gamma / (delta * delta)
+
+
+@dataclass(frozen=True)
+class LawParameters:
+    """Controller parameters (Eq. 52 defaults). Horizon and weights are dimensionless.
+
+    Parameters
+    ----------
+    delta : float
+        Prediction horizon in X (0.005, about 193 ft).
+    q_h, q_v, q_gamma : float
+        Weights Q_h (Q_1) and Q_V, Q_gamma (Q_2 = diag{Q_V, Q_gamma}) of Eq. 9.
+    r_eta, r_alpha : float
+        Control weights R = diag{R1, R2} (> 0: the law is nonlinear in u, Sec. II).
+    tolerance : float
+        Fixed-point tolerance on both controls (eta, and alpha in rad), Eq. 16 (paper: 1e-4).
+    max_iterations : int
+        Iteration cap; a solve that reaches it returns its last iterate flagged not converged.
+    """
+
+    delta: float = 0.005
+    q_h: float = 30_000.0
+    q_v: float = 1.0
+    q_gamma: float = 1.0
+    r_eta: float = 0.001
+    r_alpha: float = 0.2
+    tolerance: float = 1e-4
+    max_iterations: int = 50
+
+    def __post_init__(self) -> None:
+        limits = {
+            "delta": (0.0, 1.0),
+            "q_h": (0.0, 1e12),
+            "q_v": (0.0, 1e12),
+            "q_gamma": (0.0, 1e12),
+            "r_eta": (0.0, 1e12),
+            "r_alpha": (0.0, 1e12),
+            "tolerance": (0.0, 1.0),
+        }
+        for name, (lo, hi) in limits.items():
+            value = getattr(self, name)
+            strict = name in ("delta", "r_eta", "r_alpha", "tolerance")
+            if not (math.isfinite(value) and (value > lo if strict else value >= lo) and value <= hi):
+                bracket = "(" if strict else "["
+                raise InputError(f"controller {name} = {value!r}: allowed range {bracket}{lo:g}, {hi:g}]")
+        if (
+            isinstance(self.max_iterations, bool)
+            or not isinstance(self.max_iterations, int)
+            or not (1 <= self.max_iterations <= 10_000)
+        ):
+            raise InputError(f"controller max_iterations = {self.max_iterations!r}: allowed range [1, 10000]")
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class LawResult(NamedTuple):
+    """One solve of the law (floats, or arrays over a batch of flights)."""
+
+    eta: float | np.ndarray
+    """Throttle command, dimensionless in [eta_min, eta_max]."""
+    alpha: float | np.ndarray
+    """Angle-of-attack command, rad, in [alpha_min, alpha_max]."""
+    iterations: int | np.ndarray
+    """Fixed-point iterations used (Eq. 16)."""
+    converged: bool | np.ndarray
+    """Both controls changed by less than the tolerance in the last iteration."""
+    eta_saturated: bool | np.ndarray
+    """rho(u) asked for a throttle outside its bounds (Eq. 14), so eta is on a bound."""
+    alpha_saturated: bool | np.ndarray
+    """Likewise for alpha."""
+
+
+class PredictedErrors(NamedTuple):
+    """Predicted errors one horizon ahead (dimensionless; gamma in rad)."""
+
+    e_h: float | np.ndarray
+    e_v: float | np.ndarray
+    e_gamma: float | np.ndarray
+
+
+class TerrainFollowingLaw:
+    """The problem object of the aircraft law: built once from the model and the weights.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The controller's model (nominal; a plant with model error is a different Aircraft).
+    params : LawParameters
+
+    Notes
+    -----
+    State and reference are in the paper's units: h, V, gamma (rad) at the current downrange X;
+    the reference point comes from :meth:`ReferenceTable.at`.
+    """
+
+    def __init__(self, aircraft: Aircraft, params: LawParameters | None = None) -> None:
+        self.aircraft = aircraft
+        self.params = params or LawParameters()
+
+    # The map rho of Eq. 13 for this system, shared by the scalar and the batch path.
+    def rho(self, terms, h, V, gamma, ref: ReferencePoint, eta, alpha):
+        """Unsaturated right-hand side of the implicit law at controls (eta, alpha).
+
+        Returns (eta_new, alpha_new, PredictedErrors).
+        """
+        p = self.params
+        d = p.delta
+        ops = ops_for(h, V, gamma, eta, alpha, ref.h)
+        ca, sa = ops.cos(alpha), ops.sin(alpha)
+        cg, sg = ops.cos(gamma), ops.sin(gamma)
+        cg2 = cg * cg
+        a_t, a_l, a_d = forces(terms, eta, alpha)
+        v_cg = V * cg
+        v2_cg = V * v_cg
+        f_v = (a_t * ca - a_d - sg) / v_cg  # Eq. 18
+        f_g = (a_t * sa + a_l - cg) / v2_cg  # Eq. 19
+        cgs = ops.cos(ref.gamma)
+        e_h = (
+            (h - ref.h)
+            + d * (sg / cg - ops.tan(ref.gamma))
+            + 0.5 * d * d * (f_g / cg2 - ref.dgamma / (cgs * cgs))
+        )
+        e_v = (V - ref.V) + d * (f_v - ref.dV)
+        e_g = (gamma - ref.gamma) + d * (f_g - ref.dgamma)
+        # Eqs. 50-51
+        qs_cla = terms.qs_w * terms.cl_alpha
+        g11 = terms.a_tmax * ca / v_cg
+        g12 = -(a_t * sa + 2.0 * qs_cla * alpha) / v_cg
+        g21 = terms.a_tmax * sa / v2_cg
+        g22 = (a_t * ca + qs_cla) / v2_cg
+        P = 0.5 * d * p.q_h * e_h / cg2
+        qv_ev = p.q_v * e_v
+        qg_eg = p.q_gamma * e_g
+        eta_new = ref.eta - d / p.r_eta * (P * g21 + qv_ev * g11 + qg_eg * g21)
+        alpha_new = ref.alpha - d / p.r_alpha * (P * g22 + qv_ev * g12 + qg_eg * g22)
+        return eta_new, alpha_new, PredictedErrors(e_h, e_v, e_g)
+
+    def solve(self, h, V, gamma, ref: ReferencePoint, warm_start=None) -> LawResult:
+        """Solve u = sat(rho(u)) by fixed-point iteration (Eqs. 14-16); never raises on non-convergence.
+
+        Parameters
+        ----------
+        h, V, gamma : float or ndarray, shape (n,)
+            Dimensionless altitude, speed (Mach) and flight-path angle (rad) of the plant.
+        ref : ReferencePoint
+            Reference at the plant's current X (floats, or arrays of shape (n,)).
+        warm_start : (eta, alpha), optional
+            Initial iterate u^0; defaults to the reference control r* (Theorem 1 takes u^0 near r*).
+
+        Returns
+        -------
+        LawResult
+        """
+        ac = self.aircraft
+        p = self.params
+        terms = ac.state_terms(h, V)
+        eta, alpha = (ref.eta, ref.alpha) if warm_start is None else warm_start
+        if isinstance(h, np.ndarray) or isinstance(V, np.ndarray):
+            return self._solve_batch(terms, h, V, gamma, ref, eta, alpha)
+        lo_e, hi_e, lo_a, hi_a = ac.eta_min, ac.eta_max, ac.alpha_min_rad, ac.alpha_max_rad
+        tol = p.tolerance
+        eta, alpha = min(max(eta, lo_e), hi_e), min(max(alpha, lo_a), hi_a)
+        sat_e = sat_a = False
+        for k in range(1, p.max_iterations + 1):
+            e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha)
+            if not (e_raw == e_raw and a_raw == a_raw):  # NaN: keep the last iterate, report failure
+                return LawResult(eta, alpha, k, False, sat_e, sat_a)
+            sat_e = e_raw < lo_e or e_raw > hi_e
+            sat_a = a_raw < lo_a or a_raw > hi_a
+            e_new = min(max(e_raw, lo_e), hi_e)
+            a_new = min(max(a_raw, lo_a), hi_a)
+            done = abs(e_new - eta) < tol and abs(a_new - alpha) < tol
+            eta, alpha = e_new, a_new
+            if done:
+                return LawResult(eta, alpha, k, True, sat_e, sat_a)
+        return LawResult(eta, alpha, p.max_iterations, False, sat_e, sat_a)
+
+    def _solve_batch(self, terms, h, V, gamma, ref, eta, alpha) -> LawResult:
+        ac = self.aircraft
+        p = self.params
+        shape = np.broadcast(h, V, gamma).shape
+        eta = np.clip(np.broadcast_to(np.asarray(eta, float), shape), ac.eta_min, ac.eta_max)
+        alpha = np.clip(np.broadcast_to(np.asarray(alpha, float), shape), ac.alpha_min_rad, ac.alpha_max_rad)
+        iterations = np.zeros(shape, dtype=int)
+        converged = np.zeros(shape, dtype=bool)
+        failed = np.zeros(shape, dtype=bool)
+        sat_e = np.zeros(shape, dtype=bool)
+        sat_a = np.zeros(shape, dtype=bool)
+        for k in range(1, p.max_iterations + 1):
+            e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha)
+            active = ~(converged | failed)
+            finite = np.isfinite(e_raw) & np.isfinite(a_raw)
+            failed |= active & ~finite  # NaN: the flight keeps its last iterate, flagged not converged
+            update = active & finite
+            e_new = np.clip(e_raw, ac.eta_min, ac.eta_max)
+            a_new = np.clip(a_raw, ac.alpha_min_rad, ac.alpha_max_rad)
+            small = (np.abs(e_new - eta) < p.tolerance) & (np.abs(a_new - alpha) < p.tolerance)
+            sat_e = np.where(update, (e_raw < ac.eta_min) | (e_raw > ac.eta_max), sat_e)
+            sat_a = np.where(update, (a_raw < ac.alpha_min_rad) | (a_raw > ac.alpha_max_rad), sat_a)
+            eta = np.where(update, e_new, eta)
+            alpha = np.where(update, a_new, alpha)
+            iterations = np.where(active, k, iterations)
+            converged |= update & small
+            if (converged | failed).all():
+                break
+        return LawResult(eta, alpha, iterations, converged, sat_e, sat_a)
+
+    def predicted_errors(self, h, V, gamma, ref: ReferencePoint, eta, alpha) -> PredictedErrors:
+        """(e_h, e_V, e_gamma) one horizon ahead at controls (eta, alpha)."""
+        terms = self.aircraft.state_terms(h, V)
+        return self.rho(terms, h, V, gamma, ref, eta, alpha)[2]
