@@ -1,0 +1,135 @@
+"""Tracking metrics of a flight: the numbers Sec. IV reports and those that matter for terrain following.
+
+All metrics come from plain arrays (a :class:`~tf_core.simulation.FlightLog`, or topics read back from a
+bag), so a simulated flight, a flight through the ROS nodes and a replayed bag are scored by the same code.
+Outputs are in the paper's reporting units: ft, ft/s, deg.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .reference import ReferenceTable
+from .terrain import Terrain
+from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+
+
+def intervals(x_ft: np.ndarray, flags: np.ndarray) -> list[list[float]]:
+    """Runs of True in ``flags`` as [[x_start_ft, x_end_ft], ...] (inclusive sample positions)."""
+    flags = np.asarray(flags, bool)
+    out = []
+    if flags.size == 0:
+        return out
+    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    starts = np.nonzero(edges == 1)[0]
+    ends = np.nonzero(edges == -1)[0] - 1
+    for a, b in zip(starts, ends, strict=True):
+        out.append([float(x_ft[a]), float(x_ft[b])])
+    return out
+
+
+def flight_metrics(
+    arrays: dict[str, np.ndarray],
+    reference: ReferenceTable,
+    terrain: Terrain,
+    ended: str = "x_final",
+    ground_contact: dict | None = None,
+) -> dict[str, Any]:
+    """Score one flight.
+
+    Parameters
+    ----------
+    arrays : dict
+        Node columns X, t_s, h, V, gamma (dimensionless, rad), eta_saturated, alpha_saturated, and per-solve
+        columns solve_X, solve_iterations, solve_converged (see ``FlightLog.arrays``).
+    reference : ReferenceTable
+    terrain : Terrain
+    ended : str
+        Why the flight stopped ("x_final", "ground_contact", ...).
+    ground_contact : dict, optional
+        First contact as found during the run ({"x_ft", "t_s", "depth_ft"}); recomputed from the
+        samples if not given.
+
+    Returns
+    -------
+    dict
+        ``dy_f_ft``, ``dv_f_fps``, ``dgamma_f_deg`` (actual minus reference at the last sample, which is
+        x_f for a completed flight; None otherwise), ``min_dh_ft`` (lowest height above the reference:
+        negative is an overshoot below it), ``max_abs_dh_ft``, ``max_abs_dh_after_ft`` (after the first
+        10 % of x_f, the settled tracking error), ``min_ground_clearance_ft`` (lowest height above the
+        ground, i.e. the terrain without its clearance), ``crashed``, ``ground_contact``,
+        ``fp_one_iteration_share``, ``fp_max_iterations``, ``fp_max_iterations_x_ft``,
+        ``fp_not_converged``, ``saturation_intervals_ft`` ({"eta": [...], "alpha": [...]}),
+        ``flight_time_s``, ``final_x_ft``, ``samples``, ``solves``, ``ended``.
+    """
+    X = np.asarray(arrays["X"], float)
+    h = np.asarray(arrays["h"], float)
+    V = np.asarray(arrays["V"], float)
+    gamma = np.asarray(arrays["gamma"], float)
+    t_s = np.asarray(arrays["t_s"], float)
+    ref = reference.at(X)
+    x_ft = X * LENGTH_SCALE_FT
+    dh_ft = (h - ref.h) * LENGTH_SCALE_FT
+    ground_ft = terrain.ground_ft(x_ft)
+    clearance_ft = h * LENGTH_SCALE_FT - ground_ft
+    completed = ended == "x_final" and abs(X[-1] - reference.x_final) < 1e-9
+    if ground_contact is None and np.any(clearance_ft < 0.0):
+        i = int(np.argmax(clearance_ft < 0.0))
+        ground_contact = {
+            "x_ft": float(x_ft[i]),
+            "t_s": float(t_s[i]),
+            "depth_ft": float(-clearance_ft.min()),
+        }
+    it = np.asarray(arrays.get("solve_iterations", []), int)
+    sx = np.asarray(arrays.get("solve_X", []), float)
+    conv = np.asarray(arrays.get("solve_converged", []), bool)
+    settle = X > 0.1 * reference.x_final
+    out: dict[str, Any] = {
+        "dy_f_ft": float(dh_ft[-1]) if completed else None,
+        "dv_f_fps": float((V[-1] - ref.V[-1]) * SPEED_OF_SOUND_FTPS) if completed else None,
+        "dgamma_f_deg": float(math.degrees(gamma[-1] - ref.gamma[-1])) if completed else None,
+        "min_dh_ft": float(dh_ft.min()),
+        "min_dh_x_ft": float(x_ft[int(np.argmin(dh_ft))]),
+        "max_abs_dh_ft": float(np.max(np.abs(dh_ft))),
+        "max_abs_dh_after_ft": float(np.max(np.abs(dh_ft[settle]))) if settle.any() else None,
+        "min_ground_clearance_ft": float(clearance_ft.min()),
+        "min_ground_clearance_x_ft": float(x_ft[int(np.argmin(clearance_ft))]),
+        "crashed": ground_contact is not None,
+        "ground_contact": ground_contact,
+        "fp_one_iteration_share": float(np.mean(it == 1)) if it.size else None,
+        "fp_max_iterations": int(it.max()) if it.size else None,
+        "fp_max_iterations_x_ft": float(sx[int(np.argmax(it))] * LENGTH_SCALE_FT) if it.size else None,
+        "fp_not_converged": int(np.sum(~conv)) if conv.size else None,
+        "saturation_intervals_ft": {
+            "eta": intervals(x_ft, arrays.get("eta_saturated", np.zeros(len(X), bool))),
+            "alpha": intervals(x_ft, arrays.get("alpha_saturated", np.zeros(len(X), bool))),
+        },
+        "flight_time_s": float(t_s[-1] - t_s[0]),
+        "final_x_ft": float(x_ft[-1]),
+        "samples": int(len(X)),
+        "solves": int(it.size),
+        "ended": ended,
+    }
+    return out
+
+
+def compare_logs(
+    a: dict[str, np.ndarray], b: dict[str, np.ndarray], keys=("X", "h", "V", "gamma", "eta", "alpha")
+):
+    """Largest relative difference, per key, between two equally long sampled logs (for 1e-9 checks).
+
+    Each difference is scaled by the column's largest magnitude, so a column that crosses zero (gamma)
+    is not divided by zero.
+    """
+    out = {}
+    for k in keys:
+        x = np.asarray(a[k], float)
+        y = np.asarray(b[k], float)
+        if x.shape != y.shape:
+            raise ValueError(f"compare_logs: column {k} has {x.shape} vs {y.shape} samples")
+        scale = max(np.max(np.abs(x)), np.max(np.abs(y)), 1e-300)
+        out[k] = float(np.max(np.abs(x - y)) / scale)
+    return out

@@ -1,0 +1,196 @@
+"""Scenarios of Sec. IV as validated files (``config/scenarios/*.yaml``).
+
+A scenario fixes everything a flight needs beyond the aircraft, terrain and reference: the initial
+dispersion (Eqs. 53-54), the plant's model error (Eq. 55), the wind (Eqs. 56-59), the controller
+parameters (Eq. 52 and its variants), the simulation settings and the paper's reported numbers.
+
+Schema (every key validated; unknown keys rejected)::
+
+    name: str                          # must equal the file stem
+    description: str
+    initial_dispersion: {altitude_ft, speed_fps, gamma_deg}     # actual - reference at x = 0
+    plant: {cl_alpha_factor: (0, 10], cd0_factor: [0, 10]}       # Eq. 55 (plant only)
+    wind: {kind: none} | {kind: sinusoidal, amplitude_fps, wavelength_ft}   # Eq. 59
+    controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, tolerance, max_iterations}
+    simulation: {step, rate_hz, substeps, ground_contact: stop | continue}
+    paper: {dy_f_ft, dv_f_fps, dgamma_f_deg, figures, notes}   # optional, for reports
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .aircraft import Aircraft
+from .config import config_dir, read_yaml
+from .errors import ConfigError, InputError
+from .reference import ReferenceTable
+from .schema import Section
+from .simulation import ControllerCore, Dispersion, Plant, PlantState
+from .tf_law import LawParameters, TerrainFollowingLaw
+from .wind import SinusoidalVerticalWind
+
+GROUND_CONTACT_MODES = ("stop", "continue")
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How a scenario is flown.
+
+    Parameters
+    ----------
+    step : float
+        Paper mode: RK4 step in dimensionless X (paper: 1e-4).
+    rate_hz : float
+        Sampled mode and nodes: controller rate, Hz.
+    substeps : int
+        Sampled mode and nodes: RK4 sub-steps of the plant per control period.
+    ground_contact : str
+        "stop" ends the run at the first ground contact; "continue" flies on to x_f (the paper).
+    """
+
+    step: float = 1e-4
+    rate_hz: float = 100.0
+    substeps: int = 10
+    ground_contact: str = "stop"
+
+
+@dataclass(frozen=True)
+class PaperResult:
+    """What the paper reports for a scenario (Sec. IV), for side-by-side tables."""
+
+    dy_f_ft: float | None = None
+    dv_f_fps: float | None = None
+    dgamma_f_deg: float | None = None
+    figures: tuple[int, ...] = ()
+    notes: str = ""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One experiment of Sec. IV."""
+
+    name: str
+    description: str
+    dispersion: Dispersion = field(default_factory=Dispersion)
+    cl_alpha_factor: float = 1.0
+    cd0_factor: float = 1.0
+    wind: SinusoidalVerticalWind | None = None
+    law: LawParameters = field(default_factory=LawParameters)
+    simulation: SimulationSettings = field(default_factory=SimulationSettings)
+    paper: PaperResult = field(default_factory=PaperResult)
+
+    @property
+    def stop_on_ground_contact(self) -> bool:
+        return self.simulation.ground_contact == "stop"
+
+    def plant_aircraft(self, aircraft: Aircraft) -> Aircraft:
+        """The plant: the nominal aircraft with this scenario's model error (Eq. 55)."""
+        if self.cl_alpha_factor == 1.0 and self.cd0_factor == 1.0:
+            return aircraft
+        return aircraft.with_model_error(self.cl_alpha_factor, self.cd0_factor)
+
+    def plant(self, aircraft: Aircraft) -> Plant:
+        return Plant(self.plant_aircraft(aircraft), self.wind)
+
+    def controller_law(self, aircraft: Aircraft) -> TerrainFollowingLaw:
+        """The law on the *nominal* model (the controller is not told the model error or the wind)."""
+        return TerrainFollowingLaw(aircraft, self.law)
+
+    def controller(self, aircraft: Aircraft, reference: ReferenceTable) -> ControllerCore:
+        return ControllerCore(self.controller_law(aircraft), reference)
+
+    def initial_state(self, reference: ReferenceTable) -> PlantState:
+        return self.dispersion.initial_state(reference)
+
+
+def scenario_from_section(sec: Section) -> Scenario:
+    """Validate a scenario mapping (see the module docstring for the schema)."""
+    name = sec.string("name")
+    description = sec.string("description", "")
+    d = sec.section("initial_dispersion", {})
+    dispersion = Dispersion(
+        d.number("altitude_ft", 0.0, lo=-1e4, hi=1e5),
+        d.number("speed_fps", 0.0, lo=-1e4, hi=1e4),
+        d.number("gamma_deg", 0.0, lo=-89.0, hi=89.0),
+    )
+    d.finish()
+    p = sec.section("plant", {})
+    cla = p.number("cl_alpha_factor", 1.0, lo=0.0, lo_open=True, hi=10.0)
+    cd0 = p.number("cd0_factor", 1.0, lo=0.0, hi=10.0)
+    p.finish()
+    w = sec.section("wind", {"kind": "none"})
+    kind = w.string("kind", choices=("none", "sinusoidal"))
+    wind = None
+    if kind == "sinusoidal":
+        wind = SinusoidalVerticalWind(
+            w.number("amplitude_fps", lo=-1000.0, hi=1000.0),
+            w.number("wavelength_ft", lo=0.0, lo_open=True, hi=1e7),
+        )
+    w.finish()
+    c = sec.section("controller", {})
+    defaults = LawParameters()
+    law = LawParameters(
+        delta=c.number("delta", defaults.delta, lo=0.0, lo_open=True, hi=1.0),
+        q_h=c.number("q_h", defaults.q_h, lo=0.0, hi=1e12),
+        q_v=c.number("q_v", defaults.q_v, lo=0.0, hi=1e12),
+        q_gamma=c.number("q_gamma", defaults.q_gamma, lo=0.0, hi=1e12),
+        r_eta=c.number("r_eta", defaults.r_eta, lo=0.0, lo_open=True, hi=1e12),
+        r_alpha=c.number("r_alpha", defaults.r_alpha, lo=0.0, lo_open=True, hi=1e12),
+        tolerance=c.number("tolerance", defaults.tolerance, lo=0.0, lo_open=True, hi=1.0),
+        max_iterations=c.integer("max_iterations", defaults.max_iterations, lo=1, hi=10_000),
+    )
+    c.finish()
+    s = sec.section("simulation", {})
+    sim = SimulationSettings(
+        step=s.number("step", 1e-4, lo=0.0, lo_open=True, hi=0.01),
+        rate_hz=s.number("rate_hz", 100.0, lo=0.0, lo_open=True, hi=10_000.0),
+        substeps=s.integer("substeps", 10, lo=1, hi=1000),
+        ground_contact=s.string("ground_contact", "stop", choices=GROUND_CONTACT_MODES),
+    )
+    s.finish()
+    pp = sec.section("paper", {})
+
+    def opt(key):
+        return pp.number(key, lo=-1e9, hi=1e9) if pp.has(key) else None
+
+    figures = pp.raw("figures", [])
+    if not isinstance(figures, list) or not all(isinstance(f, int) and 1 <= f <= 9 for f in figures):
+        raise pp.error("figures", "a list of the paper's figure numbers, integers in [1, 9]")
+    paper = PaperResult(
+        opt("dy_f_ft"), opt("dv_f_fps"), opt("dgamma_f_deg"), tuple(figures), pp.string("notes", "")
+    )
+    pp.finish()
+    sec.finish()
+    return Scenario(name, description, dispersion, cla, cd0, wind, law, sim, paper)
+
+
+def scenario_path(name_or_path: str | Path) -> Path:
+    """``config/scenarios/<name>.yaml`` for a bare name, else the path itself."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.parent != Path("."):
+        return p
+    return config_dir() / "scenarios" / f"{p}.yaml"
+
+
+def list_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``config/scenarios/``."""
+    return sorted(p.stem for p in (config_dir() / "scenarios").glob("*.yaml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario by name (see :func:`list_scenarios`) or path."""
+    path = scenario_path(name_or_path)
+    if not path.is_file():
+        raise ConfigError(
+            str(path), "<file>", f"no such scenario; shipped scenarios: {', '.join(list_scenarios())}"
+        )
+    doc, source = read_yaml(path)
+    sec = Section(doc, source)
+    try:
+        scenario = scenario_from_section(sec)
+    except InputError as exc:
+        raise ConfigError(source, "<root>", str(exc)) from exc
+    if scenario.name != path.stem:
+        raise ConfigError(source, "name", f"{scenario.name!r} must equal the file name {path.stem!r}")
+    return scenario
