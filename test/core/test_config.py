@@ -203,7 +203,7 @@ def test_aircraft_validation_error(tmp_path, old, new, field, reason):
 
 
 THRUST_ROW_ERRORS = [
-    # (new first row, correct dotted field, reason, the part of the reason that holds today)
+    # (new first row, dotted field, reason, reason as first reported)
     pytest.param(
         FIRST_THRUST_ROW.replace(", 0.1]", "]"),
         "thrust.max_thrust_klbf[0]",
@@ -221,22 +221,6 @@ THRUST_ROW_ERRORS = [
 ]
 
 
-@pytest.mark.parametrize(("new", "field", "reason", "reason_today"), THRUST_ROW_ERRORS)
-def test_thrust_row_error_names_file_row_and_range(tmp_path, new, field, reason, reason_today):
-    # What holds today: the file, the row and the allowed count/range appear in the message.
-    path = _edited(tmp_path, AIRCRAFT_YAML, FIRST_THRUST_ROW, new, "aircraft.yaml")
-    with pytest.raises(
-        ConfigError, match=re.escape(f"{path}: thrust.max_thrust_klbf[0]") + r"\S*: .*" + reason_today
-    ):
-        load_aircraft(path)
-
-
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (reported): config.aircraft_from_section wraps each thrust row in "
-    "a private {'row': ...} Section, so the field reads thrust.max_thrust_klbf[0].row(...) and a "
-    "short row says 'expected at least 10 values'",
-)
 @pytest.mark.parametrize(("new", "field", "reason", "reason_today"), THRUST_ROW_ERRORS)
 def test_thrust_row_error_exact_field(tmp_path, new, field, reason, reason_today):
     path = _edited(tmp_path, AIRCRAFT_YAML, FIRST_THRUST_ROW, new, "aircraft.yaml")

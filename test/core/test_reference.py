@@ -442,7 +442,7 @@ def _truncate(n_lines):
 
 LOAD_ERRORS = [
     pytest.param(_drop_values(-1, 4), r"line 16830: 4 values, expected 9", id="truncated-mid-row"),
-    pytest.param(_truncate(2), r"line 1: expected '# ' and a JSON header", id="truncated-after-header"),
+    pytest.param(_truncate(2), r"line 3: 0 rows, but the header says 16828", id="truncated-after-header"),
     pytest.param(_set(0, "X,t_s,h"), r"line 1: expected '# ' and a JSON header", id="no-header"),
     pytest.param(_set(0, "# {not json"), r"line 1: header is not valid JSON", id="header-not-json"),
     pytest.param(
@@ -478,11 +478,6 @@ def test_load_errors_name_the_file_and_line(saved, tmp_path, edit, message):
         ReferenceTable.load(path)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="BUG (reported): the format has no row count or end marker, so a file "
-    "cut at a row boundary loads as a valid, shorter table",
-)
 def test_load_rejects_a_file_truncated_at_a_row_boundary(saved, tmp_path):
     path = _corrupt(saved, tmp_path, _truncate(10_000))
     with pytest.raises(InputError, match=f"^{path}: "):

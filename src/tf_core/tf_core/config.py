@@ -96,9 +96,9 @@ def aircraft_from_section(sec: Section) -> Aircraft:
     if not isinstance(rows, list) or len(rows) != len(mach):
         raise thrust.error("max_thrust_klbf", f"expected {len(mach)} rows (one per Mach number)")
     table = []
-    for i, _row in enumerate(rows):
-        row_sec = Section({"row": _row}, sec.source, thrust.field(f"max_thrust_klbf[{i}]"))
-        values = row_sec.numbers("row", min_len=len(alt), lo=0.0, hi=1e4)
+    row_view = Section({f"max_thrust_klbf[{i}]": r for i, r in enumerate(rows)}, sec.source, thrust.path)
+    for i in range(len(rows)):
+        values = row_view.numbers(f"max_thrust_klbf[{i}]", min_len=1, lo=0.0, hi=1e4)
         if len(values) != len(alt):
             raise thrust.error(f"max_thrust_klbf[{i}]", f"expected {len(alt)} values (one per altitude)")
         table.append(tuple(1000.0 * v for v in values))

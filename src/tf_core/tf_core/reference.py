@@ -303,6 +303,7 @@ class ReferenceTable:
                 "dV_dX": "dV/dX",
                 "dgamma_dX": "rad per unit X",
             },
+            "rows": int(len(self.X)),
             "length_scale_ft": LENGTH_SCALE_FT,
             "speed_of_sound_fps": SPEED_OF_SOUND_FTPS,
             **self.metadata,
@@ -324,7 +325,7 @@ class ReferenceTable:
         except OSError as exc:
             raise InputError(f"{path}: cannot read reference table ({exc.strerror})") from exc
         lines = text.splitlines()
-        if len(lines) < 4 or not lines[0].startswith("# "):
+        if not lines or not lines[0].startswith("# "):
             raise InputError(f"{path}: line 1: expected '# ' and a JSON header of format {TABLE_FORMAT}")
         try:
             header = json.loads(lines[0][2:])
@@ -332,7 +333,7 @@ class ReferenceTable:
             raise InputError(f"{path}: line 1: header is not valid JSON ({exc.msg})") from exc
         if header.get("format") != TABLE_FORMAT:
             raise InputError(f"{path}: line 1: format {header.get('format')!r}, expected {TABLE_FORMAT!r}")
-        if lines[1].split(",") != list(TABLE_COLUMNS):
+        if len(lines) < 2 or lines[1].split(",") != list(TABLE_COLUMNS):
             raise InputError(f"{path}: line 2: columns must be {','.join(TABLE_COLUMNS)}")
         rows = []
         for number, line in enumerate(lines[2:], start=3):
@@ -343,9 +344,18 @@ class ReferenceTable:
                 rows.append([float(p) for p in parts])
             except ValueError as exc:
                 raise InputError(f"{path}: line {number}: {exc}") from exc
-        data = np.array(rows).T
-        metadata = {k: v for k, v in header.items() if k not in ("format", "columns", "units")}
-        return cls(*data, metadata=metadata)
+        expected = header.get("rows")
+        if not isinstance(expected, int) or len(rows) != expected:
+            raise InputError(
+                f"{path}: line {len(lines) + 1}: {len(rows)} rows, but the header says {expected!r} "
+                "(truncated or edited file)"
+            )
+        data = np.array(rows, dtype=float).reshape(-1, len(TABLE_COLUMNS)).T
+        metadata = {k: v for k, v in header.items() if k not in ("format", "columns", "units", "rows")}
+        try:
+            return cls(*data, metadata=metadata)
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from exc
 
 
 def _hermite_point(s, h0, k, hc, hd, hdd, vc, vd, gc, gd, ec, ac, ad) -> ReferencePoint:

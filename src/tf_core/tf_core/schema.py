@@ -50,17 +50,20 @@ class Section:
     def has(self, key: str) -> bool:
         return key in self.data
 
-    def raw(self, key: str, default: Any = ...) -> Any:
-        """The unvalidated value of ``key``; missing keys are an error unless ``default`` is given."""
+    def raw(self, key: str, default: Any = ..., expected: str = "") -> Any:
+        """The unvalidated value of ``key``; missing keys are an error unless ``default`` is given.
+
+        ``expected`` describes the allowed values for the error message of a missing key.
+        """
         self._read.add(key)
         if key not in self.data:
             if default is ...:
-                raise self.error(key, "missing required key")
+                raise self.error(key, "missing required key" + (f" ({expected})" if expected else ""))
             return default
         return self.data[key]
 
     def section(self, key: str, default: Any = ...) -> Section:
-        value = self.raw(key, default)
+        value = self.raw(key, default, "a mapping")
         return Section(value, self.source, self.field(key))
 
     def number(
@@ -74,13 +77,13 @@ class Section:
         hi_open: bool = False,
     ) -> float:
         """A finite real number in ``[lo, hi]`` (open ends where ``lo_open``/``hi_open``)."""
-        value = self.raw(key, default)
+        value = self.raw(key, default, f"a number in {_range_text(lo, hi, lo_open, hi_open)}")
         return check_number(
             value, self.source, self.field(key), lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open
         )
 
     def integer(self, key: str, default: Any = ..., *, lo: int | None = None, hi: int | None = None) -> int:
-        value = self.raw(key, default)
+        value = self.raw(key, default, f"an integer in {_range_text(lo, hi, False, False)}")
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {value!r}")
         if (lo is not None and value < lo) or (hi is not None and value > hi):
@@ -88,17 +91,17 @@ class Section:
         return value
 
     def boolean(self, key: str, default: Any = ...) -> bool:
-        value = self.raw(key, default)
+        value = self.raw(key, default, "true or false")
         if not isinstance(value, bool):
             raise self.error(key, f"expected true or false, got {value!r}")
         return value
 
     def string(self, key: str, default: Any = ..., *, choices: Iterable[str] | None = None) -> str:
-        value = self.raw(key, default)
+        allowed = None if choices is None else tuple(choices)
+        value = self.raw(key, default, "one of " + ", ".join(map(repr, allowed)) if allowed else "a string")
         if not isinstance(value, str):
             raise self.error(key, f"expected a string, got {value!r}")
-        if choices is not None:
-            allowed = tuple(choices)
+        if allowed is not None:
             if value not in allowed:
                 raise self.error(key, f"{value!r} is not one of {', '.join(repr(c) for c in allowed)}")
         return value
@@ -114,7 +117,7 @@ class Section:
         hi: float | None = None,
     ) -> tuple[float, ...]:
         """A list of finite numbers; ``increasing`` requires strictly increasing values."""
-        value = self.raw(key, default)
+        value = self.raw(key, default, f"a list of at least {min_len} numbers")
         field = self.field(key)
         if isinstance(value, (str, bytes)) or not isinstance(value, Sequence):
             raise ConfigError(self.source, field, f"expected a list of numbers, got {value!r}")
