@@ -11,7 +11,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_ruff_check_is_clean() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "ruff", "check", "--no-cache", "--output-format=concise", "src", "test"],
+        [sys.executable, "-m", "ruff", "check", "--no-cache", "--output-format=concise"]
+        + ["src", "test", "benchmarks"],
         cwd=ROOT,
         capture_output=True,
         text=True,

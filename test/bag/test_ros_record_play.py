@@ -81,7 +81,7 @@ def player_bag(tmp_path: Path) -> Path:
     return bag
 
 
-def _play(reader, ros_context, subscribe, **kwargs):
+def _play(reader, ros_context, subscribe, received=lambda got, count: True, **kwargs):
     """Run a Player on a thread while the test's node spins; return (published, wall seconds)."""
     import threading
 
@@ -101,7 +101,12 @@ def _play(reader, ros_context, subscribe, **kwargs):
     t0 = time.monotonic()
     count = player.play()
     wall = time.monotonic() - t0
-    time.sleep(0.3)
+    # Delivery trails publication when the machine is busy: wait (bounded) for the subscriber to drain
+    # rather than for a fixed time, so a loaded machine does not drop the tail of the stream.
+    deadline = time.monotonic() + 10.0
+    while time.monotonic() < deadline and not received(got, count):
+        time.sleep(0.05)
+    time.sleep(0.2)
     executor.shutdown()
     spin.join(timeout=2)
     return got, count, wall, player
@@ -118,8 +123,8 @@ def test_play_talker_fixture(fixtures_dir, ros_context):
 
     with Reader(fixtures_dir / 'talker') as reader:
         # Ten messages spread over 4.5 s: play at 8x with /topic remapped.
-        got, count, _, _ = _play(reader, ros_context, subscribe, rate=8.0, topics=['/topic'],
-                                 remaps={'/topic': '/chatter'})
+        got, count, _, _ = _play(reader, ros_context, subscribe, lambda got, n: len(got) >= n, rate=8.0,
+                                 topics=['/topic'], remaps={'/topic': '/chatter'})
     assert count == 10
     assert got == [f'Hello, world! {i}' for i in range(10)]
 
@@ -137,8 +142,11 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
         return got
 
     with Reader(player_bag) as reader:
-        slow, n_slow, wall_slow, _ = _play(reader, ros_context, subscribe, rate=1.0, clock_hz=50.0)
-        fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, rate=4.0)
+        def ticks(got, n):
+            return len(got['tick']) >= 9
+
+        slow, n_slow, wall_slow, _ = _play(reader, ros_context, subscribe, ticks, rate=1.0, clock_hz=50.0)
+        fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, ticks, rate=4.0)
     assert n_slow == n_fast == 10
     assert slow['tick'] == [str(k) for k in range(9)]
     # 0.4 s of bag at 1x and 4x: the wall-time ratio is 4 in theory; allow scheduling noise.
