@@ -61,3 +61,109 @@ def plot_reference(table, terrain, path: str | Path, title: str = "Terrain-follo
 def degrees(x):
     """Radians to degrees for floats or arrays."""
     return np.degrees(x) if isinstance(x, np.ndarray) else math.degrees(x)
+
+
+# -- Sec. IV figures (Figs. 1-9) ----------------------------------------------------------------------
+ZOOM_FT = 12_000.0
+"""Right edge of the zoomed panel of the flight-history figures (the initial transient), ft."""
+
+
+def plot_altitude_histories(histories, reference, ground, path, title: str) -> Path:
+    """Altitude against downrange for several flights, with terrain and reference (Figs. 1, 4, 7).
+
+    Parameters
+    ----------
+    histories : list of (label, dict)
+        Each dict holds ``x_ft`` and ``y_ft`` arrays (ft).
+    reference : dict
+        ``x_ft``, ``y_ft`` of the reference altitude (terrain plus clearance).
+    ground : dict
+        ``x_ft``, ``ground_ft`` of the ground (terrain without clearance).
+    path : str or Path
+    title : str
+
+    Two panels: the whole flight, and its first :data:`ZOOM_FT` ft where the transient is.
+    """
+    path = Path(path)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 8), constrained_layout=True)
+    for ax, zoom in zip(axes, (False, True), strict=True):
+        gx, gy = ground["x_ft"], ground["ground_ft"]
+        ax.fill_between(gx, np.minimum(gy.min(), 0.0) - 300.0, gy, color="0.82", label="ground")
+        ax.plot(
+            reference["x_ft"], reference["y_ft"], "k--", lw=1.0, label="reference y* (terrain + clearance)"
+        )
+        for i, (label, s) in enumerate(histories):
+            ax.plot(s["x_ft"], s["y_ft"], color=f"C{i}", lw=1.4, label=label)
+        if zoom:
+            ax.set_xlim(0.0, ZOOM_FT)
+            ax.set_title(f"first {ZOOM_FT:,.0f} ft", fontsize=9)
+        else:
+            ax.set_xlim(0.0, float(reference["x_ft"][-1]))
+            ax.set_title(title)
+        ax.set_ylabel("altitude y, ft")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        top = max(float(np.max(s["y_ft"])) for _, s in histories)
+        ax.set_ylim(
+            min(float(gy.min()), min(float(np.min(s["y_ft"])) for _, s in histories)) - 150.0, top + 200.0
+        )
+    axes[-1].set_xlabel("downrange x, ft")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_control_histories(
+    histories,
+    key: str,
+    ylabel: str,
+    path,
+    title: str,
+    reference=None,
+    bounds=None,
+    extra: str | None = None,
+    extra_label: str = "",
+) -> Path:
+    """A control history against downrange for several flights (Figs. 2-3, 5-6, 8-9).
+
+    Parameters
+    ----------
+    histories : list of (label, dict)
+        Each dict holds ``x_ft`` and the column ``key`` (and ``extra`` if given).
+    key : str
+        Column to draw (e.g. ``alpha_deg`` or ``eta``).
+    ylabel : str
+    path : str or Path
+    title : str
+    reference : dict, optional
+        ``x_ft`` and the same ``key`` for the reference control (dashed).
+    bounds : (float, float), optional
+        Control bounds, drawn as dotted lines.
+    extra : str, optional
+        A second column per flight (Fig. 5's pitch theta), drawn dash-dotted.
+    extra_label : str
+    """
+    path = Path(path)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 7), constrained_layout=True)
+    for ax, zoom in zip(axes, (False, True), strict=True):
+        if reference is not None and key in reference:
+            ax.plot(reference["x_ft"], reference[key], "k--", lw=1.0, label="reference")
+        for i, (label, s) in enumerate(histories):
+            ax.plot(s["x_ft"], s[key], color=f"C{i}", lw=1.2, label=label)
+            if extra is not None:
+                ax.plot(
+                    s["x_ft"], s[extra], color=f"C{i + 2}", lw=1.2, ls="-.", label=f"{label}: {extra_label}"
+                )
+        if bounds is not None:
+            for b in bounds:
+                ax.axhline(b, color="0.4", lw=0.8, ls=":")
+        last = float(histories[0][1]["x_ft"][-1])
+        ax.set_xlim(0.0, ZOOM_FT if zoom else last)
+        ax.set_title(f"first {ZOOM_FT:,.0f} ft" if zoom else title, fontsize=9 if zoom else None)
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel("downrange x, ft")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
