@@ -26,9 +26,9 @@ from ..scenarios import list_scenarios
 class _Progress:
     """One status line per scenario on stderr: rewritten in place on a terminal, every 25 % otherwise."""
 
-    def __init__(self, names, stream=sys.stderr) -> None:
+    def __init__(self, names, stream=None) -> None:
         self.names = list(names)
-        self.stream = stream
+        self.stream = sys.stderr if stream is None else stream  # looked up now: tests swap sys.stderr
         self.tty = stream.isatty()
         self.last: tuple[int, int] = (-1, -1)
         self.t0 = time.perf_counter()
