@@ -29,7 +29,7 @@ class _Progress:
     def __init__(self, names, stream=None) -> None:
         self.names = list(names)
         self.stream = sys.stderr if stream is None else stream  # looked up now: tests swap sys.stderr
-        self.tty = stream.isatty()
+        self.tty = self.stream.isatty()
         self.last: tuple[int, int] = (-1, -1)
         self.t0 = time.perf_counter()
 
