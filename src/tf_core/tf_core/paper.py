@@ -474,7 +474,7 @@ def write_report(
             f"dy_f = {mm['dy_f_ft']:.2g} ft, dv_f = {mm['dv_f_fps']:.3g} ft/s, "
             f"dgamma_f = {mm['dgamma_f_deg']:.2g} deg: the controller's model "
             "has 1/0.7 of the plant's lift slope and half its drag, so a steady speed deficit remains; "
-            "alpha and throttle run higher than nominal as the paper describes (Figs. 5-6)."
+            "compare alpha and throttle with the paper's description (higher than nominal) in Figs. 5-6."
         )
     for n in ("wind0", "wind600"):
         if n in m:
@@ -485,7 +485,8 @@ def write_report(
                 f"dy_f = {mm['dy_f_ft']:.2g} ft, dv_f = {mm['dv_f_fps']:.3g} ft/s. The controller knows "
                 "nothing of the wind (Sec. IV), so errors at the wind's 3,500 ft period remain; "
                 f"only {mm['fp_one_iteration_share']:.0%} of the solves take one iteration because the "
-                "wind changes the state between successive solves faster than the warm start follows."
+                "warm start (the previous correction u - r* of the same RK4 stage) does not anticipate the "
+                "wind the controller is not told of; this explanation is our reading, not measured."
             )
     fp = [
         f"{n}: {m[n]['fp_one_iteration_share']:.1%} one iteration, max {m[n]['fp_max_iterations']} at "
