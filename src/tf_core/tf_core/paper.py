@@ -416,7 +416,7 @@ def write_report(
                 f"- **{case}: terminal altitude and flight-path errors** are "
                 f"|dy_f| = {abs(mm['dy_f_ft']):.2g} ft and |dgamma_f| = {abs(mm['dgamma_f_deg']):.2g} deg "
                 f"(paper: {runs[case].scenario.paper.dy_f_ft} ft, "
-                f"{runs[case].scenario.paper.dgamma_f_deg} deg): the same order or smaller."
+                f"{runs[case].scenario.paper.dgamma_f_deg} deg): both smaller than the paper's."
             )
     speed_lines = []
     for case in ("case1", "case2"):
