@@ -92,9 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print one JSON object keyed by scenario")
     parser.add_argument(
         "--scenario",
-        action="append",
+        action="extend",
+        nargs="+",
         metavar="NAME",
-        help=f"scenario to run (repeatable; default: all of {', '.join(PAPER_SCENARIOS)})",
+        help=f"scenarios to run (one or more, repeatable; default: all of {', '.join(PAPER_SCENARIOS)})",
     )
     parser.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     parser.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
