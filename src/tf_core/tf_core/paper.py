@@ -250,14 +250,9 @@ def saturation_table(runs: dict[str, ScenarioRun]) -> str:
 
 # -- figures -----------------------------------------------------------------------------------------
 def _series(run: ScenarioRun) -> dict[str, np.ndarray]:
-    a = run.log.arrays()
-    return {
-        "x_ft": a["X"] * LENGTH_SCALE_FT,
-        "y_ft": a["h"] * LENGTH_SCALE_FT,
-        "alpha_deg": np.degrees(a["alpha"]),
-        "theta_deg": np.degrees(a["alpha"] + a["gamma"]),
-        "eta": a["eta"],
-    }
+    from .plots import flight_series
+
+    return flight_series(run.log.arrays())
 
 
 def _label(run: ScenarioRun) -> str:

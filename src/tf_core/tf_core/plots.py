@@ -167,3 +167,51 @@ def plot_control_histories(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def flight_series(arrays: dict) -> dict[str, np.ndarray]:
+    """Plotting columns in the paper's reporting units (ft, deg) from flight arrays (core units)."""
+    X = np.asarray(arrays["X"], float)
+    return {
+        "x_ft": X * LENGTH_SCALE_FT,
+        "y_ft": np.asarray(arrays["h"], float) * LENGTH_SCALE_FT,
+        "alpha_deg": np.degrees(np.asarray(arrays["alpha"], float)),
+        "theta_deg": np.degrees(np.asarray(arrays["alpha"], float) + np.asarray(arrays["gamma"], float)),
+        "eta": np.asarray(arrays["eta"], float),
+    }
+
+
+def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = "flight") -> list[Path]:
+    """The three figures of one flight (altitude, angle of attack with pitch, throttle) into ``out``.
+
+    Returns the PNG paths: ``altitude.png``, ``alpha.png``, ``throttle.png``.
+    """
+    out = Path(out)
+    x_ref = reference.X * LENGTH_SCALE_FT
+    ref_series = {"x_ft": x_ref, "y_ft": reference.h * LENGTH_SCALE_FT}
+    ref_controls = {"x_ft": x_ref, "alpha_deg": np.degrees(reference.alpha), "eta": reference.eta}
+    ground = {"x_ft": x_ref, "ground_ft": terrain.ground_ft(x_ref)}
+    hist = [(title, flight_series(arrays))]
+    return [
+        plot_altitude_histories(hist, ref_series, ground, out / "altitude.png", f"{title}: altitude"),
+        plot_control_histories(
+            hist,
+            "alpha_deg",
+            "alpha and pitch theta, deg",
+            out / "alpha.png",
+            f"{title}: angle of attack",
+            reference=ref_controls,
+            bounds=(-10.0, 20.0),
+            extra="theta_deg",
+            extra_label="pitch theta = alpha + gamma",
+        ),
+        plot_control_histories(
+            hist,
+            "eta",
+            "throttle eta",
+            out / "throttle.png",
+            f"{title}: throttle",
+            reference=ref_controls,
+            bounds=(0.0, 1.0),
+        ),
+    ]
