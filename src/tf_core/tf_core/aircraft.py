@@ -224,6 +224,7 @@ class Aircraft:
     _qs_w_coeff: float = field(init=False, repr=False, compare=False)
     _cla: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _cd0: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _last: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         _check_finite("weight_lbf", self.weight_lbf, lo=0.0, lo_open=True)
@@ -254,6 +255,7 @@ class Aircraft:
             self, "_cla", tuple(c * self.cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad)
         )
         object.__setattr__(self, "_cd0", tuple(c * self.cd0_factor for c in self.cd0_coeffs))
+        object.__setattr__(self, "_last", (math.nan, math.nan, None))
 
     @property
     def control_lower(self) -> tuple[float, float]:
@@ -292,16 +294,27 @@ class Aircraft:
         StateTerms
             A_Tmax, qS/W, C_Lalpha, C_D0 and the thrust-clamp flag.
         """
+        scalar = type(h) is float and type(V) is float
+        if scalar:
+            # The law and the plant evaluate the same state in turn (paper mode: every RK4 stage), so
+            # one remembered entry halves the work. The entry is one tuple, replaced in a single
+            # assignment, so concurrent callers (a multi-threaded executor) never see a torn entry.
+            last = self._last
+            if last[0] == h and last[1] == V:
+                return last[2]
         altitude_ft = h * LENGTH_SCALE_FT
         thrust = self.thrust(V, altitude_ft)
-        if type(altitude_ft) is float:
+        if scalar:
             density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
         else:
             density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
-        return StateTerms(
+        terms = StateTerms(
             a_tmax=thrust.thrust_lbf / self.weight_lbf,
             qs_w=self._qs_w_coeff * density_ratio * V * V,
             cl_alpha=polyval(self._cla, V),
             cd0=polyval(self._cd0, V),
             thrust_clamped=thrust.clamped,
         )
+        if scalar:
+            object.__setattr__(self, "_last", (h, V, terms))
+        return terms

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft
-from .dynamics import forces, ops_for
+from .dynamics import MATH_OPS, forces, ops_for
 from .errors import InputError
 from .reference import ReferencePoint
 
@@ -138,14 +138,15 @@ class TerrainFollowingLaw:
         self.params = params or LawParameters()
 
     # The map rho of Eq. 13 for this system, shared by the scalar and the batch path.
-    def rho(self, terms, h, V, gamma, ref: ReferencePoint, eta, alpha):
+    def rho(self, terms, h, V, gamma, ref: ReferencePoint, eta, alpha, ops=None):
         """Unsaturated right-hand side of the implicit law at controls (eta, alpha).
 
-        Returns (eta_new, alpha_new, PredictedErrors).
+        ``ops`` (math or numpy elementary functions) may be given by a caller that knows the argument
+        kinds, to skip the type dispatch. Returns (eta_new, alpha_new, PredictedErrors).
         """
         p = self.params
         d = p.delta
-        ops = ops_for(h, V, gamma, eta, alpha, ref.h)
+        ops = ops or ops_for(h, V, gamma, eta, alpha, ref.h)
         ca, sa = ops.cos(alpha), ops.sin(alpha)
         cg, sg = ops.cos(gamma), ops.sin(gamma)
         cg2 = cg * cg
@@ -202,13 +203,13 @@ class TerrainFollowingLaw:
         eta, alpha = min(max(eta, lo_e), hi_e), min(max(alpha, lo_a), hi_a)
         sat_e = sat_a = False
         for k in range(1, p.max_iterations + 1):
-            e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha)
+            e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha, MATH_OPS)
             if not (e_raw == e_raw and a_raw == a_raw):  # NaN: keep the last iterate, report failure
                 return LawResult(eta, alpha, k, False, sat_e, sat_a)
             sat_e = e_raw < lo_e or e_raw > hi_e
             sat_a = a_raw < lo_a or a_raw > hi_a
-            e_new = min(max(e_raw, lo_e), hi_e)
-            a_new = min(max(a_raw, lo_a), hi_a)
+            e_new = lo_e if e_raw < lo_e else (hi_e if e_raw > hi_e else e_raw)
+            a_new = lo_a if a_raw < lo_a else (hi_a if a_raw > hi_a else a_raw)
             done = abs(e_new - eta) < tol and abs(a_new - alpha) < tol
             eta, alpha = e_new, a_new
             if done:
