@@ -63,6 +63,8 @@ def flight_metrics(
         ground, i.e. the terrain without its clearance), ``crashed``, ``ground_contact``,
         ``fp_one_iteration_share``, ``fp_max_iterations``, ``fp_max_iterations_x_ft``,
         ``fp_not_converged``, ``saturation_intervals_ft`` ({"eta": [...], "alpha": [...]}),
+        ``thrust_table_clamped_samples`` (samples where the plant left the T_max table and its edge
+        value was used),
         ``flight_time_s``, ``final_x_ft``, ``samples``, ``solves``, ``ended``.
     """
     X = np.asarray(arrays["X"], float)
@@ -107,6 +109,7 @@ def flight_metrics(
             "eta": intervals(x_ft, arrays.get("eta_saturated", np.zeros(len(X), bool))),
             "alpha": intervals(x_ft, arrays.get("alpha_saturated", np.zeros(len(X), bool))),
         },
+        "thrust_table_clamped_samples": int(np.sum(arrays.get("thrust_clamped", np.zeros(len(X), bool)))),
         "flight_time_s": float(t_s[-1] - t_s[0]),
         "final_x_ft": float(x_ft[-1]),
         "samples": int(len(X)),

@@ -202,6 +202,8 @@ class FlightLog:
     alpha: list = field(default_factory=list)
     eta_saturated: list = field(default_factory=list)
     alpha_saturated: list = field(default_factory=list)
+    thrust_clamped: list = field(default_factory=list)
+    """The plant's (M, y) lay outside the thrust table at the node, so T_max was clamped to its edge."""
     solve_X: list = field(default_factory=list)
     solve_iterations: list = field(default_factory=list)
     solve_converged: list = field(default_factory=list)
@@ -209,7 +211,6 @@ class FlightLog:
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
     ended: str = "x_final"
     """Why the run stopped: "x_final" or "ground_contact"."""
-    thrust_clamped_solves: int = 0
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -224,13 +225,14 @@ class FlightLog:
                 "alpha",
                 "eta_saturated",
                 "alpha_saturated",
+                "thrust_clamped",
                 "solve_X",
                 "solve_iterations",
                 "solve_converged",
             )
         }
 
-    def record_node(self, s: PlantState, res: LawResult) -> None:
+    def record_node(self, s: PlantState, res: LawResult, thrust_clamped: bool = False) -> None:
         self.X.append(s.X)
         self.t_s.append(s.t_s)
         self.h.append(s.h)
@@ -240,6 +242,7 @@ class FlightLog:
         self.alpha.append(res.alpha)
         self.eta_saturated.append(res.eta_saturated)
         self.alpha_saturated.append(res.alpha_saturated)
+        self.thrust_clamped.append(bool(thrust_clamped))
 
     def record_solve(self, X: float, res: LawResult) -> None:
         self.solve_X.append(X)
@@ -352,7 +355,9 @@ def simulate_paper(
     for k in range(n - 1):
         s = xs[k + 1] - X
         r1 = controls(X, h, V, g, rn[k], 0)
-        log.record_node(PlantState(X, h, V, g, tau * TIME_SCALE_S), r1)
+        log.record_node(
+            PlantState(X, h, V, g, tau * TIME_SCALE_S), r1, plant.state_terms(h, V).thrust_clamped
+        )
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
             log.ended = "ground_contact"
             break
@@ -381,7 +386,7 @@ def simulate_paper(
     else:
         final = PlantState(X, h, V, g, tau * TIME_SCALE_S)
         res = controls(X, h, V, g, rn[-1], 0)
-        log.record_node(final, res)
+        log.record_node(final, res, plant.state_terms(h, V).thrust_clamped)
         ground.check(final)
     log.ground_contact = ground.contact
     if progress is not None:
@@ -432,7 +437,7 @@ def simulate_sampled(
     last_report = -1
     while True:
         res = controller.solve(s.X, s.h, s.V, s.gamma)
-        log.record_node(s, res)
+        log.record_node(s, res, plant.aircraft.state_terms(s.h, s.V).thrust_clamped)
         log.record_solve(s.X, res)
         if ground.check(s) and stop_on_ground_contact:
             log.ended = "ground_contact"
