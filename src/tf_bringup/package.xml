@@ -7,7 +7,9 @@
   <maintainer email="tf-maintainers@example.com">Terrain-following project maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>tf_core</exec_depend>
+  <exec_depend>tf_ros</exec_depend>
   <exec_depend>tf_sim_node</exec_depend>
   <exec_depend>tf_controller_node</exec_depend>
   <exec_depend>tf_reference_node</exec_depend>

@@ -11,7 +11,9 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>tf_core</exec_depend>
+  <exec_depend>tf_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

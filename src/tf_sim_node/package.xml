@@ -13,7 +13,9 @@
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>tf_core</exec_depend>
+  <exec_depend>tf_ros</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,44 +1,316 @@
-"""Predictive terrain-following controller node.
+"""Predictive terrain-following controller node: the fixed-point law of Eqs. 47-52 on the latest state.
 
-Skeleton of issue 2: the node starts, spins and shuts down cleanly, and declares no parameters, topics
-or timers yet; issue 4 gives it its interfaces. Run it as ``tf_controller_node --ros-args ...``.
+Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
+
+* subscribes ``/tf/reference`` (latched) and, once the reference is in, ``/tf/state``;
+* publishes ``/tf/command`` (stamped with the state it answers) and ``/tf/controller/diagnostics``.
+
+Modes: ``lockstep`` solves on every new state (the sim waits for the answer; run with
+``use_sim_time:=true``); ``realtime`` solves on the latest state from a steady wall-clock timer at
+``rate_hz`` and counts deadline misses, loop latency and jitter.
+
+States that are not finite, impossible (v <= 0, |gamma| >= pi/2), in the wrong frame, or not newer than
+the last accepted one are rejected, counted by reason and never used. No reference within
+``reference_timeout_s``: the node logs an error and exits with status 1.
 """
 
 from __future__ import annotations
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+import time
 
-NODE_NAME = 'tf_controller_node'
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from tf_core.config import load_aircraft
+from tf_core.errors import TfCoreError
+from tf_core.interface import TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE, TOPIC_STATE
+from tf_core.scenarios import load_scenario
+from tf_core.simulation import ControllerCore
+from tf_core.tf_law import LawParameters, TerrainFollowingLaw
+from tf_ros import qos
+from tf_ros.messages import (
+    LEVEL_OK,
+    LEVEL_WARN,
+    StateError,
+    command_msg,
+    diagnostics_msg,
+    reference_from_msg,
+    state_from_msg,
+)
+from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.runner import EXIT_FAILURE, run
+from tf_ros.timing import LoopStats
+
+NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
+MODES = ("lockstep", "realtime")
+LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
+REJECT_REASONS = ("non_finite", "impossible", "malformed", "out_of_order")
+
+
+def parameter_specs(scenario_name: str) -> list[ParamSpec]:
+    """The controller's parameters; weights default to the scenario's (ranges as LawParameters)."""
+    sc = load_scenario(scenario_name)
+    law = sc.law
+    return [
+        ParamSpec(
+            "mode",
+            "lockstep",
+            "lockstep (solve on each state) or realtime (wall-clock timer)",
+            choices=MODES,
+            read_only=True,
+        ),
+        ParamSpec(
+            "rate_hz",
+            sc.simulation.rate_hz,
+            "control rate, Hz (realtime: timer rate; both: the deadline is 1/rate_hz)",
+            lo=0.0,
+            hi=10_000.0,
+            lo_open=True,
+            read_only=True,
+        ),
+        ParamSpec(
+            "delta",
+            law.delta,
+            "prediction horizon in dimensionless downrange X (Eq. 52)",
+            lo=0.0,
+            hi=1.0,
+            lo_open=True,
+        ),
+        ParamSpec("q_h", law.q_h, "altitude error weight Q_h (Eq. 9), dimensionless", lo=0.0, hi=1e12),
+        ParamSpec("q_v", law.q_v, "speed error weight Q_V (Eq. 9), dimensionless", lo=0.0, hi=1e12),
+        ParamSpec(
+            "q_gamma", law.q_gamma, "flight-path error weight Q_gamma (Eq. 9), dimensionless", lo=0.0, hi=1e12
+        ),
+        ParamSpec(
+            "r_eta", law.r_eta, "throttle weight R1 (Eq. 9), dimensionless", lo=0.0, hi=1e12, lo_open=True
+        ),
+        ParamSpec(
+            "r_alpha",
+            law.r_alpha,
+            "angle-of-attack weight R2 (Eq. 9), dimensionless",
+            lo=0.0,
+            hi=1e12,
+            lo_open=True,
+        ),
+        ParamSpec(
+            "tolerance",
+            law.tolerance,
+            "fixed-point tolerance on eta [1] and alpha [rad] (Eq. 16)",
+            lo=0.0,
+            hi=1.0,
+            lo_open=True,
+        ),
+        ParamSpec(
+            "max_iterations", law.max_iterations, "fixed-point iteration cap (Eqs. 15-16)", lo=1, hi=10_000
+        ),
+        ParamSpec(
+            "reference_timeout_s",
+            10.0,
+            f"longest wait for {TOPIC_REFERENCE} at start before exiting with status 1, s",
+            lo=0.1,
+            hi=3600.0,
+        ),
+        ParamSpec(
+            "aircraft_file",
+            "",
+            "controller's (nominal) aircraft YAML (empty: config/aircraft.yaml)",
+            read_only=True,
+        ),
+    ]
 
 
 class ControllerNode(Node):
-    """Predictive terrain-following controller node.
+    """Predictive terrain-following controller node (see the module docstring).
 
     A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
+
+    Parameters
+    ----------
+    node_name : str
+    context : rclpy Context, optional
     """
 
-    def __init__(self, node_name: str = NODE_NAME) -> None:
-        super().__init__(node_name)
-        self.get_logger().debug('started (skeleton: no interfaces declared yet)')
+    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
+        super().__init__(node_name, context=context, **kwargs)
+        self.done = Future()
+        scenario_name = declare(
+            self,
+            [
+                ParamSpec(
+                    "scenario",
+                    "case1",
+                    "scenario under config/scenarios/ (defaults of the weights)",
+                    read_only=True,
+                )
+            ],
+        )["scenario"]
+        try:
+            specs = parameter_specs(scenario_name)
+        except TfCoreError as exc:
+            raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
+        p = declare(self, specs, on_change=self.on_weights)
+        self.p = p
+        self.mode = p["mode"]
+        self.period_s = 1.0 / p["rate_hz"]
+        try:
+            self.aircraft = load_aircraft(p["aircraft_file"] or None)
+            self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
+        except TfCoreError as exc:
+            raise ParameterError(str(exc)) from None
+        self.core: ControllerCore | None = None
+        self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
+        self.last_ns = -1  # newest accepted stamp
+        self.solved_ns = -1  # stamp of the last state solved on
+        self.rejected = dict.fromkeys(REJECT_REASONS, 0)
+        self.solves = 0
+        self.not_converged = 0
+        self.deadline_misses = 0
+        self.solve_time_max_s = 0.0
+        self.loop: LoopStats | None = None
+        self.group = MutuallyExclusiveCallbackGroup()  # state, reference and timer never overlap
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.command_pub = None
+        self.diag_pub = None
+        self.create_subscription(
+            Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=self.group
+        )
+        self.reference_timer = self.create_timer(
+            p["reference_timeout_s"], self.on_reference_timeout, callback_group=self.group, clock=self.steady
+        )
+
+    # --- parameters and reference ---------------------------------------------------------------------
+
+    def on_weights(self, changes: dict) -> str | None:
+        """New weights mid-flight: validated by LawParameters; applied from the next solve."""
+        changed = {k: v for k, v in changes.items() if k in LAW_FIELDS}
+        if not changed:
+            return None
+        try:
+            params = LawParameters(**{**self.law_params.as_dict(), **changed})
+        except TfCoreError as exc:
+            return str(exc)
+        self.law_params = params
+        if self.core is not None:
+            self.core.law = TerrainFollowingLaw(self.aircraft, params)
+        self.get_logger().info(f"controller weights changed: {changed}")
+        return None
+
+    def on_reference_timeout(self) -> None:
+        self.reference_timer.cancel()
+        if self.core is None:
+            self.get_logger().error(
+                f"no reference on {TOPIC_REFERENCE} within reference_timeout_s = "
+                f"{self.p['reference_timeout_s']} s (is tf_reference_node running?); exiting"
+            )
+            self.done.set_result(EXIT_FAILURE)
+
+    def on_reference(self, msg: Float64MultiArray) -> None:
+        try:
+            table = reference_from_msg(msg)
+        except TfCoreError as exc:
+            self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
+            return
+        first = self.core is None
+        self.core = ControllerCore(TerrainFollowingLaw(self.aircraft, self.law_params), table)
+        self.reference_timer.cancel()
+        if not first:
+            self.get_logger().warning("a new reference arrived: solving against it from now on")
+            return
+        self.get_logger().info(
+            f"reference received: {len(table.X)} rows, flight time {table.flight_time_s:.2f} s"
+        )
+        # Subscribe to the state only now, so that a state is never received without a reference
+        # to solve it against (the sim's transient_local history delivers the newest one on matching).
+        self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
+        self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
+        self.create_subscription(
+            Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group
+        )
+        if self.mode == "realtime":
+            self.loop = LoopStats(self.period_s, time.monotonic())
+            self.create_timer(self.period_s, self.tick, callback_group=self.group, clock=self.steady)
+
+    # --- states and solves ----------------------------------------------------------------------------
+
+    def on_state(self, msg: Odometry) -> None:
+        try:
+            ns, state = state_from_msg(msg)
+        except StateError as exc:
+            self.rejected[exc.kind] += 1
+            self.get_logger().warning(
+                f"{TOPIC_STATE} rejected ({exc.kind}): {exc}", throttle_duration_sec=1.0
+            )
+            return
+        if ns <= self.last_ns:
+            self.rejected["out_of_order"] += 1
+            self.get_logger().warning(
+                f"{TOPIC_STATE} rejected (out_of_order): stamp {ns} ns is not newer than {self.last_ns} ns",
+                throttle_duration_sec=1.0,
+            )
+            return
+        self.last_ns = ns
+        self.latest = (ns, state)
+        if self.mode == "lockstep":
+            self.solve()
+
+    def tick(self) -> None:
+        self.loop.start(time.monotonic())
+        if self.latest is not None and self.latest[0] != self.solved_ns:
+            self.solve()
+        self.loop.finish(time.monotonic())
+
+    def solve(self) -> None:
+        ns, s = self.latest
+        t0 = time.perf_counter()
+        res = self.core.solve(s.X, s.h, s.V, s.gamma)
+        solve_s = time.perf_counter() - t0
+        self.command_pub.publish(command_msg(ns, res.eta, res.alpha))
+        self.solved_ns = ns
+        self.solves += 1
+        self.not_converged += not res.converged
+        self.solve_time_max_s = max(self.solve_time_max_s, solve_s)
+        if self.mode == "lockstep" and solve_s > self.period_s:
+            self.deadline_misses += 1  # would have missed its deadline in real time
+        values = {
+            "iterations": int(res.iterations),
+            "converged": bool(res.converged),
+            "eta_saturated": bool(res.eta_saturated),
+            "alpha_saturated": bool(res.alpha_saturated),
+            "eta": float(res.eta),
+            "alpha_rad": float(res.alpha),
+            "solve_time_us": round(solve_s * 1e6, 1),
+            "solve_time_max_us": round(self.solve_time_max_s * 1e6, 1),
+            "solves": self.solves,
+            "not_converged": self.not_converged,
+            "deadline_misses": self.deadline_misses if self.loop is None else self.loop.deadline_misses,
+            "rejected_messages": sum(self.rejected.values()),
+            **{f"rejected_{k}": v for k, v in self.rejected.items()},
+        }
+        if self.loop is not None:
+            values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
+        converged = bool(res.converged)
+        self.diag_pub.publish(
+            diagnostics_msg(
+                ns,
+                f"{self.get_name()}/solve",
+                LEVEL_OK if converged else LEVEL_WARN,
+                "converged" if converged else f"not converged after {res.iterations} iterations",
+                values,
+            )
+        )
 
 
-def main(args: list[str] | None = None) -> None:
-    """Console-script entry point: run the node until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console-script entry point: run until Ctrl-C, shutdown, or a missing reference (status 1)."""
+    return run(ControllerNode, NODE_NAME, args)
 
 
-if __name__ == '__main__':
-    main()
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,44 +1,106 @@
-"""Reference trajectory node of the terrain-following suite.
+"""Reference trajectory node: publishes the reference table, the terrain and the reference as paths.
 
-Skeleton of issue 2: the node starts, spins and shuts down cleanly, and declares no parameters, topics
-or timers yet; issue 4 gives it its interfaces. Run it as ``tf_reference_node --ros-args ...``.
+The table comes from ``reference_file`` (the CSV written by ``tf-reference generate``) or, if that is
+empty, is generated from the configuration files by inverse dynamics (about 1 s, done while the node
+is built, before it spins). It is published once on latched topics (reliable, transient_local, depth 1),
+so late subscribers get it too:
+
+* ``/tf/reference``: ``std_msgs/Float64MultiArray``, the whole table in SI (:mod:`tf_core.interface`);
+* ``/tf/reference_path``, ``/tf/terrain_path``: ``nav_msgs/Path`` in frame ``terrain`` with
+  ``path_poses`` poses, for visualisation (the ground is the terrain without its clearance).
 """
 
 from __future__ import annotations
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
+import numpy as np
+from nav_msgs.msg import Path
 from rclpy.node import Node
+from rclpy.task import Future
+from std_msgs.msg import Float64MultiArray
 
-NODE_NAME = 'tf_reference_node'
+from tf_core.config import load_aircraft, load_reference_problem, load_terrain
+from tf_core.errors import TfCoreError
+from tf_core.interface import LENGTH_M, TOPIC_REFERENCE, TOPIC_REFERENCE_PATH, TOPIC_TERRAIN_PATH
+from tf_core.reference import ReferenceGenerator, ReferenceTable
+from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
+from tf_ros import qos
+from tf_ros.messages import path_msg, reference_msg
+from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.runner import run
+
+NODE_NAME = "tf_reference_node"
 """Default node name, also the executable name."""
+
+PARAMETERS = [
+    ParamSpec(
+        "reference_file",
+        "",
+        "reference table CSV (tf-reference format); empty: generate from the configuration files",
+        read_only=True,
+    ),
+    ParamSpec(
+        "aircraft_file", "", "aircraft YAML for generation (empty: config/aircraft.yaml)", read_only=True
+    ),
+    ParamSpec("terrain_file", "", "terrain YAML (empty: config/terrain.yaml)", read_only=True),
+    ParamSpec(
+        "reference_problem_file", "", "reference problem YAML (empty: config/reference.yaml)", read_only=True
+    ),
+    ParamSpec(
+        "path_poses", 500, "poses in each of the two visualisation paths", lo=2, hi=100_000, read_only=True
+    ),
+]
 
 
 class ReferenceNode(Node):
-    """Reference trajectory node of the terrain-following suite.
+    """Reference trajectory node (see the module docstring).
 
     A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
+
+    Parameters
+    ----------
+    node_name : str
+    context : rclpy Context, optional
     """
 
-    def __init__(self, node_name: str = NODE_NAME) -> None:
-        super().__init__(node_name)
-        self.get_logger().debug('started (skeleton: no interfaces declared yet)')
+    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
+        super().__init__(node_name, context=context, **kwargs)
+        self.done = Future()
+        p = declare(self, PARAMETERS)
+        try:
+            terrain = load_terrain(p["terrain_file"] or None)
+            if p["reference_file"]:
+                self.table = ReferenceTable.load(p["reference_file"])
+                source = p["reference_file"]
+            else:
+                gen = ReferenceGenerator(
+                    load_aircraft(p["aircraft_file"] or None),
+                    terrain,
+                    load_reference_problem(p["reference_problem_file"] or None),
+                )
+                self.table = gen.generate()
+                source = "generated from the configuration files"
+        except (TfCoreError, OSError) as exc:
+            raise ParameterError(f"reference: {exc}") from None
+        t = self.table
+        x = np.linspace(t.X[0], t.x_final, p["path_poses"])
+        ref = t.at(x)
+        ground_m = terrain.ground_ft(x * LENGTH_SCALE_FT) * FT_TO_M
+        self.reference_pub = self.create_publisher(Float64MultiArray, TOPIC_REFERENCE, qos.LATCHED)
+        self.reference_path_pub = self.create_publisher(Path, TOPIC_REFERENCE_PATH, qos.LATCHED)
+        self.terrain_path_pub = self.create_publisher(Path, TOPIC_TERRAIN_PATH, qos.LATCHED)
+        self.reference_pub.publish(reference_msg(t))
+        self.reference_path_pub.publish(path_msg(x * LENGTH_M, ref.h * LENGTH_M, ref.gamma))
+        self.terrain_path_pub.publish(path_msg(x * LENGTH_M, ground_m))
+        self.get_logger().info(
+            f"reference published ({source}): {len(t.X)} rows, x_f = {t.x_final * LENGTH_M:.1f} m, "
+            f"flight time {t.flight_time_s:.2f} s"
+        )
 
 
-def main(args: list[str] | None = None) -> None:
-    """Console-script entry point: run the node until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ReferenceNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console-script entry point: publish, then spin (keeping the latched topics) until Ctrl-C."""
+    return run(ReferenceNode, NODE_NAME, args)
 
 
-if __name__ == '__main__':
-    main()
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,44 +1,516 @@
-"""Plant simulation node of the terrain-following suite.
+"""Plant simulation node: integrates the aircraft, holds the latest command, publishes the state.
 
-Skeleton of issue 2: the node starts, spins and shuts down cleanly, and declares no parameters, topics
-or timers yet; issue 4 gives it its interfaces. Run it as ``tf_sim_node --ros-args ...``.
+Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
+
+* subscribes ``/tf/reference`` (latched; gives the initial state and x_f) and ``/tf/command``;
+* publishes ``/tf/state``, ``/clock`` (lock-step only) and ``/tf/flight_status`` (latched).
+
+Modes (parameter ``mode``):
+
+* ``lockstep``: publish the state at t_k (and /clock), wait for the command stamped t_k, advance one
+  period with it held, repeat. Nothing else paces the loop, so it runs as fast as the nodes answer and
+  reproduces :func:`tf_core.simulation.simulate_sampled`. No command within ``controller_timeout_s``
+  ends the flight with ``controller_timeout``.
+* ``realtime``: a steady wall-clock timer at ``rate_hz`` advances the plant with the last command
+  received. A command older than ``stale_command_timeout_s`` is reported (``stale_command``, the flight
+  goes on with the held command); a fresh command reports ``flying`` again (a restarted controller
+  took over); none for ``controller_timeout_s`` ends the flight.
+
+``/tf/flight_status`` events: ``waiting`` (for the reference or the subscribers), ``flying``,
+``ground_contact`` (with x and depth; final if ``ground_contact`` is ``stop``), ``stale_command``, and the
+final ``x_final``, ``time_limit``, ``diverged``, ``controller_timeout``. A final status has
+``final: true``; after it the node publishes nothing more, and exits if ``exit_on_end`` is set.
 """
 
 from __future__ import annotations
 
-import rclpy
-from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+import time
 
-NODE_NAME = 'tf_sim_node'
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Odometry
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
+from rclpy.clock import Clock, ClockType
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from tf_core.config import load_aircraft, load_terrain
+from tf_core.errors import TfCoreError
+from tf_core.interface import (
+    LENGTH_M,
+    TOPIC_CLOCK,
+    TOPIC_COMMAND,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_STATE,
+)
+from tf_core.scenarios import GROUND_CONTACT_MODES, load_scenario
+from tf_core.units import FT_TO_M
+from tf_ros import qos
+from tf_ros.messages import (
+    LEVEL_ERROR,
+    LEVEL_OK,
+    LEVEL_WARN,
+    clock_msg,
+    command_from_msg,
+    reference_from_msg,
+    stamp_ns,
+    state_msg,
+    status_msg,
+)
+from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
+from tf_ros.timing import LoopStats
+
+from .flight import Flight, PlantSettings
+
+NODE_NAME = "tf_sim_node"
 """Default node name, also the executable name."""
+MODES = ("lockstep", "realtime")
+SUPERVISOR_PERIOD_S = 0.05
+"""Period of the wall-clock check for timeouts and for the subscribers to start, s."""
+LINGER_S = 0.5
+"""With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
+FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+
+
+def parameter_specs(scenario_name: str) -> list[ParamSpec]:
+    """The sim node's parameters, with defaults from the scenario (SI units)."""
+    sc = load_scenario(scenario_name)
+    ps = PlantSettings.from_scenario(sc)
+    ro = True  # plant and timing settings are fixed for a flight
+    return [
+        ParamSpec(
+            "mode",
+            "lockstep",
+            "time mode: lockstep (simulated time, /clock) or realtime (wall clock)",
+            choices=MODES,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "rate_hz",
+            sc.simulation.rate_hz,
+            "control rate, Hz (plant advances 1/rate_hz s per command)",
+            lo=0.0,
+            hi=10_000.0,
+            lo_open=True,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "substeps",
+            sc.simulation.substeps,
+            "RK4 sub-steps of the plant per control period",
+            lo=1,
+            hi=1000,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "dispersion_altitude_m",
+            ps.dispersion_altitude_m,
+            "initial altitude minus reference at x = 0, m (Eqs. 53-54)",
+            lo=-3048.0,
+            hi=30480.0,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "dispersion_speed_mps",
+            ps.dispersion_speed_mps,
+            "initial speed minus reference at x = 0, m/s",
+            lo=-3048.0,
+            hi=3048.0,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "dispersion_gamma_rad",
+            ps.dispersion_gamma_rad,
+            "initial flight-path angle minus reference at x = 0, rad",
+            lo=-1.55,
+            hi=1.55,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "cl_alpha_factor",
+            ps.cl_alpha_factor,
+            "plant lift-slope factor (Eq. 55), 1 = nominal",
+            lo=0.0,
+            hi=10.0,
+            lo_open=True,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "cd0_factor",
+            ps.cd0_factor,
+            "plant zero-lift drag factor (Eq. 55), 1 = nominal",
+            lo=0.0,
+            hi=10.0,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "wind_amplitude_mps",
+            ps.wind_amplitude_mps,
+            "vertical wind amplitude w0 of Eq. 59, m/s (0 = no wind)",
+            lo=-304.8,
+            hi=304.8,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "wind_wavelength_m",
+            ps.wind_wavelength_m,
+            "vertical wind wavelength of Eq. 59, m",
+            lo=0.0,
+            hi=3.048e6,
+            lo_open=True,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "ground_contact",
+            sc.simulation.ground_contact,
+            "at ground contact: stop the flight, or continue to x_f (the paper)",
+            choices=GROUND_CONTACT_MODES,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "max_flight_time_s",
+            600.0,
+            "simulated time after which the flight ends (time_limit), s",
+            lo=0.0,
+            hi=3600.0,
+            lo_open=True,
+            read_only=ro,
+        ),
+        ParamSpec(
+            "controller_timeout_s",
+            10.0,
+            "longest wait for a command (lock-step: for the command of a state; real time: "
+            "since the last command) before the flight ends with controller_timeout, s",
+            lo=0.05,
+            hi=3600.0,
+        ),
+        ParamSpec(
+            "stale_command_timeout_s",
+            0.1,
+            "real time: a command older than this is reported stale (controller lost), s",
+            lo=0.001,
+            hi=60.0,
+        ),
+        ParamSpec(
+            "reference_timeout_s", 30.0, "longest wait for /tf/reference at start, s", lo=0.1, hi=3600.0
+        ),
+        ParamSpec(
+            "wait_for_subscribers",
+            1,
+            "the flight starts once /tf/state has this many subscriptions (controller, monitors)",
+            lo=0,
+            hi=100,
+            read_only=ro,
+        ),
+        ParamSpec("exit_on_end", False, "exit the process after the final status", read_only=ro),
+        ParamSpec("aircraft_file", "", "aircraft YAML (empty: config/aircraft.yaml)", read_only=ro),
+        ParamSpec("terrain_file", "", "terrain YAML (empty: config/terrain.yaml)", read_only=ro),
+    ]
 
 
 class SimNode(Node):
-    """Plant simulation node of the terrain-following suite.
+    """Plant simulation node (see the module docstring for topics, modes and events).
 
     A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
+
+    Parameters
+    ----------
+    node_name : str
+    context : rclpy Context, optional
     """
 
-    def __init__(self, node_name: str = NODE_NAME) -> None:
-        super().__init__(node_name)
-        self.get_logger().debug('started (skeleton: no interfaces declared yet)')
+    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
+        super().__init__(node_name, context=context, **kwargs)
+        self.done = Future()
+        scenario_name = declare(
+            self, [ParamSpec("scenario", "case1", "scenario under config/scenarios/", read_only=True)]
+        )["scenario"]
+        try:
+            specs = parameter_specs(scenario_name)
+        except TfCoreError as exc:
+            raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
+        p = declare(self, specs)
+        self.mode = p["mode"]
+        self.rate_hz = p["rate_hz"]
+        self.scenario = PlantSettings(*(p[f] for f in PlantSettings.__dataclass_fields__)).apply(
+            load_scenario(scenario_name)
+        )
+        try:
+            self.aircraft = load_aircraft(p["aircraft_file"] or None)
+            self.terrain = load_terrain(p["terrain_file"] or None)
+        except TfCoreError as exc:
+            raise ParameterError(f"aircraft_file/terrain_file: {exc}") from None
+        self.p = p
+        self.flight: Flight | None = None
+        self.waiting_since = time.monotonic()
+        self.pending_ns: int | None = None  # lock-step: stamp of the state awaiting its command
+        self.command: tuple[float, float] | None = None  # real time: held (eta, alpha)
+        self.command_rx = 0.0
+        self.stale = False
+        self.stale_events = 0
+        self.ignored_commands = 0
+        self.rejected_commands = 0
+        self.loop: LoopStats | None = None
+        self.wall_start = 0.0
+        self.t_start_s = 0.0
+
+        # One mutually exclusive group: on a MultiThreadedExecutor the command callback and the timers
+        # of this node never run at the same time, so the flight state needs no lock.
+        group = MutuallyExclusiveCallbackGroup()
+        self.steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.state_pub = self.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
+        self.clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos.CLOCK)
+        self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
+        self.create_subscription(
+            Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=group
+        )
+        self.create_subscription(
+            JointState, TOPIC_COMMAND, self.on_command, qos.STREAM_LATEST_SUB, callback_group=group
+        )
+        self.supervisor = self.create_timer(
+            SUPERVISOR_PERIOD_S, self.supervise, callback_group=group, clock=self.steady
+        )
+        self.group = group
+        self.step_timer = None
+        self.publish_status("waiting", LEVEL_OK, f"waiting for {TOPIC_REFERENCE}")
+
+    # --- status ---------------------------------------------------------------------------------------
+
+    def publish_status(self, event: str, level: int, message: str, **values) -> None:
+        final = event in FINAL_EVENTS or (event == "ground_contact" and self.p["ground_contact"] == "stop")
+        base = {"final": final, "mode": self.mode}
+        if self.flight is not None:
+            s = self.flight.state
+            base.update(t_s=s.t_s, x_m=s.X * LENGTH_M, y_m=s.h * LENGTH_M, steps=self.flight.steps)
+            contact = self.flight.ground.contact
+            base["ground_contact"] = contact is not None
+            if contact is not None:
+                base.update(
+                    contact_x_m=contact["x_ft"] * FT_TO_M,
+                    contact_t_s=contact["t_s"],
+                    contact_depth_m=contact["depth_ft"] * FT_TO_M,
+                )
+        if final:
+            wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
+            base.update(
+                stale_events=self.stale_events,
+                ignored_commands=self.ignored_commands,
+                rejected_commands=self.rejected_commands,
+                wall_time_s=wall,
+            )
+            if self.flight is not None and wall > 0.0:
+                base["real_time_factor"] = (self.flight.state.t_s - self.t_start_s) / wall
+                message += f" (wall {wall:.2f} s, real-time factor {base['real_time_factor']:.1f})"
+            if self.loop is not None:
+                base.update({f"loop_{k}": v for k, v in self.loop.summary().items()})
+        self.status_pub.publish(
+            status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
+        )
+        log = self.get_logger()
+        (log.error if level == LEVEL_ERROR else log.warning if level == LEVEL_WARN else log.info)(
+            f"{event}: {message}"
+        )
+        if final:
+            self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
+
+    def end(self, status: int) -> None:
+        self.supervisor.cancel()
+        if self.step_timer is not None:
+            self.step_timer.cancel()
+        self.pending_ns = None
+        if self.flight is not None and self.flight.ended is None:
+            self.flight.ended = "aborted"
+        if self.p["exit_on_end"]:
+
+            def finish():
+                if not self.done.done():
+                    self.done.set_result(status)
+
+            self.create_timer(LINGER_S, finish, callback_group=self.group, clock=self.steady)
+
+    # --- inputs ---------------------------------------------------------------------------------------
+
+    def on_reference(self, msg: Float64MultiArray) -> None:
+        if self.flight is not None:
+            self.get_logger().warning(
+                "a new reference arrived mid-flight: ignored (the flight keeps its own)"
+            )
+            return
+        try:
+            table = reference_from_msg(msg)
+            self.flight = Flight(
+                self.scenario,
+                self.aircraft,
+                self.terrain,
+                table,
+                self.rate_hz,
+                self.p["substeps"],
+                self.p["ground_contact"] == "stop",
+                self.p["max_flight_time_s"],
+            )
+        except TfCoreError as exc:
+            self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
+            return
+        self.waiting_since = time.monotonic()
+        self.publish_status(
+            "waiting",
+            LEVEL_OK,
+            f"reference received; waiting for {self.p['wait_for_subscribers']} "
+            f"subscriber(s) on {TOPIC_STATE}",
+        )
+
+    def on_command(self, msg: JointState) -> None:
+        try:
+            ns, cmd = command_from_msg(msg)
+        except TfCoreError as exc:
+            self.rejected_commands += 1
+            self.get_logger().warning(f"{TOPIC_COMMAND} rejected: {exc}")
+            return
+        if self.mode == "realtime":
+            if self.flight is None or self.flight.ended is not None:
+                return
+            self.command = (cmd.eta, cmd.alpha_rad)
+            self.command_rx = time.monotonic()
+            if self.stale:
+                self.stale = False
+                self.publish_status("flying", LEVEL_OK, "commands resumed: the controller took over again")
+            return
+        if ns != self.pending_ns:
+            # A restarted controller answering an old state, or a duplicate: not the awaited command.
+            self.ignored_commands += 1
+            return
+        self.pending_ns = None
+        self.advance(cmd.eta, cmd.alpha_rad)
+
+    # --- the loop -------------------------------------------------------------------------------------
+
+    def supervise(self) -> None:
+        """Wall-clock checks: the reference, the subscribers to start, the lock-step command timeout."""
+        now = time.monotonic()
+        if self.flight is None:
+            if now - self.waiting_since > self.p["reference_timeout_s"]:
+                self.get_logger().error(
+                    f"no reference on {TOPIC_REFERENCE} within reference_timeout_s = "
+                    f"{self.p['reference_timeout_s']} s (is tf_reference_node running?)"
+                )
+                self.supervisor.cancel()
+                self.done.set_result(EXIT_FAILURE)
+            return
+        if self.wall_start == 0.0:
+            have = self.state_pub.get_subscription_count()
+            if have >= self.p["wait_for_subscribers"]:
+                self.start()
+            elif now - self.waiting_since > self.p["controller_timeout_s"]:
+                self.publish_status(
+                    "controller_timeout",
+                    LEVEL_ERROR,
+                    f"only {have} of {self.p['wait_for_subscribers']} subscribers on "
+                    f"{TOPIC_STATE} after controller_timeout_s = {self.p['controller_timeout_s']} s",
+                )
+            return
+        if self.mode == "lockstep" and self.pending_ns is not None:
+            if now - self.sent_at > self.p["controller_timeout_s"]:
+                self.publish_status(
+                    "controller_timeout",
+                    LEVEL_ERROR,
+                    f"no command for the state at t = {self.pending_ns * 1e-9:.3f} s within "
+                    f"controller_timeout_s = {self.p['controller_timeout_s']} s",
+                )
+
+    def start(self) -> None:
+        self.wall_start = time.monotonic()
+        self.t_start_s = self.flight.state.t_s
+        self.publish_status("flying", LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
+        if self.mode == "lockstep":
+            self.send_state()
+        else:
+            period = 1.0 / self.rate_hz
+            self.loop = LoopStats(period, time.monotonic())
+            self.step_timer = self.create_timer(
+                period, self.tick, callback_group=self.group, clock=self.steady
+            )
+            self.send_state()
+
+    def send_state(self) -> None:
+        s = self.flight.state
+        ns = stamp_ns(s.t_s)
+        if self.mode == "lockstep":
+            self.pending_ns = ns
+            self.sent_at = time.monotonic()
+        self.state_pub.publish(state_msg(s))
+        if self.mode == "lockstep":
+            # After the state: the controller solves on the state, /clock only moves the nodes' clocks.
+            self.clock_pub.publish(clock_msg(ns))
+
+    def advance(self, eta: float, alpha: float) -> None:
+        events = self.flight.step(eta, alpha)
+        for event in events:
+            self.report(event)
+        if self.flight.ended is None:
+            self.send_state()
+
+    def report(self, event: str) -> None:
+        f = self.flight
+        if event == "ground_contact":
+            c = f.ground.contact
+            stop = self.p["ground_contact"] == "stop"
+            self.publish_status(
+                "ground_contact",
+                LEVEL_ERROR if stop else LEVEL_WARN,
+                f"ground contact at x = {c['x_ft'] * FT_TO_M:.1f} m, t = {c['t_s']:.2f} s, "
+                f"{c['depth_ft'] * FT_TO_M:.2f} m below ground" + ("" if stop else "; flying on to x_f"),
+            )
+        elif event == "x_final":
+            self.publish_status("x_final", LEVEL_OK, f"x_f reached at t = {f.state.t_s:.3f} s")
+        elif event == "time_limit":
+            self.publish_status(
+                "time_limit", LEVEL_OK, f"max_flight_time_s = {self.p['max_flight_time_s']} s reached"
+            )
+        elif event == "diverged":
+            self.publish_status("diverged", LEVEL_ERROR, f"the plant state diverged: {f.state}")
+
+    def tick(self) -> None:
+        """Real-time step: advance one period with the held command, publish the state."""
+        now = time.monotonic()
+        self.loop.start(now)
+        if self.command is None:
+            if now - self.wall_start > self.p["controller_timeout_s"]:
+                self.publish_status(
+                    "controller_timeout",
+                    LEVEL_ERROR,
+                    f"no command on {TOPIC_COMMAND} within controller_timeout_s = "
+                    f"{self.p['controller_timeout_s']} s of the start",
+                )
+            return  # the flight waits at its initial state for the first command
+        age = now - self.command_rx
+        if age > self.p["controller_timeout_s"]:
+            self.publish_status(
+                "controller_timeout",
+                LEVEL_ERROR,
+                f"no command for {age:.2f} s (controller_timeout_s = {self.p['controller_timeout_s']} s)",
+            )
+            return
+        if age > self.p["stale_command_timeout_s"] and not self.stale:
+            self.stale = True
+            self.stale_events += 1
+            self.publish_status(
+                "stale_command",
+                LEVEL_WARN,
+                f"last command {age * 1e3:.0f} ms old (stale_command_timeout_s = "
+                f"{self.p['stale_command_timeout_s']} s): holding it; controller lost?",
+            )
+        self.advance(*self.command)
+        self.loop.finish(time.monotonic())
 
 
-def main(args: list[str] | None = None) -> None:
-    """Console-script entry point: run the node until Ctrl-C or an external shutdown."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console-script entry point: run the node until the flight ends (exit_on_end), Ctrl-C or shutdown."""
+    return run(SimNode, NODE_NAME, args)
 
 
-if __name__ == '__main__':
-    main()
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""ROS helpers shared by the terrain-following nodes (QoS, message packing, parameters, entry points)."""

@@ -1,0 +1,157 @@
+"""Declared parameters: one :class:`ParamSpec` each, descriptors with ranges, refusal with reasons.
+
+A node lists its parameters as specs (name, default, unit, range or choices, read-only), and
+:func:`declare` declares them all with a ``ParameterDescriptor`` (description with the unit, a
+``FloatingPointRange``/``IntegerRange``, ``read_only``), after registering an on-set callback that
+checks what a descriptor cannot say (open interval ends, string choices, non-finite numbers). rclpy
+runs that callback for the declared values too, so a bad value from ``--params-file`` or ``-p`` at start
+and a bad ``set_parameters`` later are refused by the same check. At start the refusal becomes a
+:class:`ParameterError` naming the parameter and its allowed range; the node's ``main`` prints it and
+exits non-zero.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+
+class ParameterError(ValueError):
+    """A parameter value was refused at start (the message names the parameter and the allowed values)."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One parameter of a node.
+
+    Parameters
+    ----------
+    name : str
+    default : float, int, str or bool
+        Default value; its Python type fixes the parameter type (a float default makes a double).
+    description : str
+        What it is, with its unit.
+    lo, hi : float, optional
+        Allowed range of a number (closed unless ``lo_open``/``hi_open``).
+    choices : tuple of str
+        Allowed values of a string.
+    read_only : bool
+        True where changing the value mid-flight makes no sense.
+    """
+
+    name: str
+    default: float | int | str | bool
+    description: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    read_only: bool = False
+
+    def allowed(self) -> str:
+        """Human-readable allowed values, e.g. ``(0, 1000]`` or ``one of lockstep, realtime``."""
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.lo is None and self.hi is None:
+            return (
+                "any finite value" if isinstance(self.default, float) else f"a {type(self.default).__name__}"
+            )
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        return f"{'(' if self.lo_open else '['}{lo}, {hi}{')' if self.hi_open else ']'}"
+
+    def check(self, value) -> str | None:
+        """Reason the value is refused, or None if it is allowed."""
+        if self.choices:
+            return None if value in self.choices else self._reason(value)
+        if isinstance(self.default, bool) or isinstance(self.default, str):
+            return None
+        if isinstance(value, float) and not math.isfinite(value):
+            return self._reason(value)
+        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
+            return self._reason(value)
+        if self.hi is not None and (value > self.hi or (self.hi_open and value == self.hi)):
+            return self._reason(value)
+        return None
+
+    def _reason(self, value) -> str:
+        return f"parameter {self.name} = {value!r}: allowed {self.allowed()} ({self.description})"
+
+    def descriptor(self) -> ParameterDescriptor:
+        d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        if self.choices:
+            d.additional_constraints = "one of: " + ", ".join(self.choices)
+        elif isinstance(self.default, bool | str):
+            pass
+        elif isinstance(self.default, int):
+            d.integer_range = [IntegerRange(from_value=int(self.lo), to_value=int(self.hi), step=0)]
+        elif isinstance(self.default, float) and self.lo is not None and self.hi is not None:
+            d.floating_point_range = [FloatingPointRange(from_value=float(self.lo), to_value=float(self.hi))]
+            if self.lo_open or self.hi_open:
+                d.additional_constraints = f"allowed {self.allowed()}"
+        return d
+
+
+def declare(
+    node: Node,
+    specs: Iterable[ParamSpec],
+    on_change: Callable[[Mapping[str, object]], str | None] | None = None,
+) -> dict[str, object]:
+    """Declare every spec on ``node`` and return the effective values (overrides applied).
+
+    Parameters
+    ----------
+    node : Node
+    specs : iterable of ParamSpec
+    on_change : callable, optional
+        Called after the checks pass, for a change made once the node runs, with the new values; it
+        may refuse them by returning a reason (e.g. weights that the controller core rejects), or apply
+        them and return None.
+
+    Raises
+    ------
+    ParameterError
+        A declared value (default or override) is out of range or of the wrong type.
+    """
+    specs = list(specs)
+    by_name = {s.name: s for s in specs}
+    started = False
+
+    def on_set(params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            spec = by_name.get(p.name)
+            if spec is None:
+                continue
+            reason = spec.check(p.value)
+            if reason is not None:
+                return SetParametersResult(successful=False, reason=reason)
+        if started and on_change is not None:
+            reason = on_change({p.name: p.value for p in params if p.name in by_name})
+            if reason is not None:
+                return SetParametersResult(successful=False, reason=reason)
+        return SetParametersResult(successful=True)
+
+    node.add_on_set_parameters_callback(on_set)
+    values: dict[str, object] = {}
+    for spec in specs:
+        try:
+            values[spec.name] = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+        except InvalidParameterTypeException as exc:
+            raise ParameterError(
+                f"parameter {spec.name}: expected a {type(spec.default).__name__} "
+                f"(e.g. {spec.default!r}), allowed {spec.allowed()}: {exc}"
+            ) from None
+        except InvalidParameterValueException as exc:
+            # The exception text carries the refused value and rclpy's or our reason.
+            raise ParameterError(
+                f"parameter {spec.name}: allowed {spec.allowed()} ({spec.description}); {exc}"
+            ) from None
+    started = True
+    return values

@@ -1,0 +1,48 @@
+"""QoS profiles of the node suite's topics, chosen once so that every publisher and subscriber agrees.
+
+All topics are reliable. The streams (/tf/state, /tf/command, /tf/controller/diagnostics) are also
+transient_local, which solves two start-up races without any handshake:
+
+* a controller that starts (or restarts) after the sim has published a state still receives the
+  newest state when its subscription matches, so lock-step resumes instead of waiting for a state
+  that was sent into the void;
+* a command published before the controller's writer has matched the sim's reader is delivered on
+  matching instead of being lost.
+
+Writers keep :data:`STREAM_HISTORY` samples so that a slow reader (the tf-fly monitor, a recorder)
+can fall that far behind without losing a sample; readers that only want the newest value (the
+controller's state, the sim's command) keep :data:`LATEST_HISTORY`, so a late joiner does not replay
+a long history.
+"""
+
+from __future__ import annotations
+
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+STREAM_HISTORY = 1000
+"""Writer history of the streams: 10 s at 100 Hz of slack for slow readers."""
+LATEST_HISTORY = 10
+"""Reader history of the consumers that act on the newest sample (room for a few injected faults)."""
+RECORD_HISTORY = 10_000
+"""Reader history of monitors and recorders that must see every sample."""
+
+
+def _profile(depth: int, durability: DurabilityPolicy) -> QoSProfile:
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=durability,
+    )
+
+
+LATCHED = _profile(1, DurabilityPolicy.TRANSIENT_LOCAL)
+"""/tf/reference, /tf/reference_path, /tf/terrain_path, /tf/flight_status: the last value, kept."""
+STREAM_PUB = _profile(STREAM_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+"""Publishers of /tf/state, /tf/command and /tf/controller/diagnostics."""
+STREAM_LATEST_SUB = _profile(LATEST_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+"""Subscriptions that act on the newest sample (controller on /tf/state, sim on /tf/command)."""
+STREAM_RECORD_SUB = _profile(RECORD_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+"""Subscriptions that need every sample (tf-fly monitor, tests)."""
+CLOCK = _profile(10, DurabilityPolicy.VOLATILE)
+"""/clock (rclpy's time source subscribes best effort, depth 1, which is compatible)."""

@@ -1,0 +1,60 @@
+"""Entry-point runner shared by the node executables: init, spin until done, clean shutdown, exit status.
+
+Each node exposes ``done``, an rclpy ``Future`` whose result is the exit status the node asks for (a
+controller whose reference never came sets 1; a sim told to ``exit_on_end`` sets 0 or 1 at the end of
+the flight). Until then, or until Ctrl-C or an external shutdown, the node spins. A
+:class:`~tf_ros.params.ParameterError` from the constructor is printed and gives status 2, the
+status of a usage error.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+
+from .params import ParameterError
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_BAD_PARAMETER = 2
+
+
+def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
+    """Run one node in its own process; returns the exit status.
+
+    Parameters
+    ----------
+    make_node : callable
+        Builds the node (after ``rclpy.init``).
+    name : str
+        Executable name, for messages printed before the node exists.
+    args : list of str, optional
+        Command line (``--ros-args`` ...); default ``sys.argv``.
+    """
+    rclpy.init(args=args)
+    node = None
+    status = EXIT_OK
+    try:
+        node = make_node()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        # Bounded waits, so that a shutdown by a signal handler is noticed promptly as well.
+        while node.context.ok() and not node.done.done():
+            executor.spin_until_future_complete(node.done, timeout_sec=0.5)
+        if node.done.done():
+            status = int(node.done.result())
+    except ParameterError as exc:
+        print(f"{name}: {exc}", file=sys.stderr)
+        status = EXIT_BAD_PARAMETER
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        # Destroy the node before shutting the context down (the reverse order logs errors).
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
