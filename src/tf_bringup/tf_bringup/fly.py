@@ -1,44 +1,318 @@
 """Launcher CLI ``tf-fly``: fly a scenario with the three nodes as separate processes.
 
-The command line is fixed here (issue 4); the launcher itself is not part of this build yet, so
-``main`` parses the arguments, says so on stderr and exits with status 2 (``EXIT_NOT_IMPLEMENTED``).
+``tf-fly --scenario NAME [--mode lockstep|realtime] [--rate HZ] [--out DIR] [--json] [--timeout S]``
+
+1. starts an in-process monitor (:class:`~tf_bringup.monitor.FlightMonitor`), then the reference,
+   controller and sim nodes as child processes (``python -m <module> --ros-args --params-file
+   config/nodes.yaml -p ...``; :func:`node_commands` lists them, so another process such as a bag
+   recorder is one more entry);
+2. waits for the final ``/tf/flight_status`` (or ``--timeout`` s, or a child that dies);
+3. stops the children: SIGINT, then SIGTERM and SIGKILL after grace periods (also on Ctrl-C);
+4. scores the flight with :func:`tf_core.metrics.flight_metrics`, and in lock-step flies the core's
+   sampled mode in-process on the same reference and compares every sample
+   (``max_rel_diff_vs_core``, :func:`tf_core.metrics.compare_logs`);
+5. prints the summary (one JSON object with ``--json``) and with ``--out`` writes ``summary.json``,
+   ``flight.csv`` and ``flight.png``.
+
+Exit status: 0 for a flight that ended normally (x_final, time_limit, or ground_contact when stopping
+on it) with every node exiting cleanly; 1 otherwise; 2 for a bad command line; 130 on Ctrl-C.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import signal
+import subprocess
 import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
 
-EXIT_NOT_IMPLEMENTED = 2
-"""Exit status while the launcher is not implemented (the same status argparse uses for usage errors)."""
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+from tf_core.config import config_dir, load_aircraft, load_terrain
+from tf_core.errors import TfCoreError
+from tf_core.metrics import compare_logs, flight_metrics
+from tf_core.scenarios import load_scenario
+from tf_core.simulation import simulate_sampled
+from tf_ros.messages import LEVEL_ERROR
+
+from .monitor import FlightMonitor
+
+EXIT_OK = 0
+EXIT_FAILURE = 1
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130
+NORMAL_ENDS = ("x_final", "time_limit", "ground_contact")
+SIGINT_GRACE_S = 10.0
+SIGTERM_GRACE_S = 3.0
+LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
+
+
+@dataclass
+class Child:
+    """One node process of the flight."""
+
+    name: str
+    argv: list[str]
+    proc: subprocess.Popen | None = None
 
 
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser of ``tf-fly``."""
     parser = argparse.ArgumentParser(
-        prog='tf-fly',
-        description='Fly a terrain-following scenario with the reference, simulation and controller '
-        'nodes as separate processes, and print the tracking summary.',
+        prog="tf-fly",
+        description="Fly a terrain-following scenario with the reference, simulation and controller "
+        "nodes as separate processes, and print the tracking summary.",
     )
-    parser.add_argument('--scenario', default='case1', help='scenario name under config/scenarios/')
+    parser.add_argument("--scenario", default="case1", help="scenario name under config/scenarios/ or a path")
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="time mode")
+    parser.add_argument("--rate", type=float, default=100.0, help="control rate, Hz (default 100)")
+    parser.add_argument("--out", default=None, help="output directory: summary.json, flight.csv, flight.png")
+    parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    parser.add_argument("--timeout", type=float, default=600.0, help="wall-clock limit of the flight, s")
     parser.add_argument(
-        '--mode', choices=('lockstep', 'realtime'), default='lockstep', help='time mode of the run'
+        "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
-    parser.add_argument('--rate', type=float, default=100.0, help='controller rate, Hz')
-    parser.add_argument('--out', default=None, help='output directory (bag, report)')
-    parser.add_argument('--json', action='store_true', help='print the summary as one JSON object')
+    parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
     return parser
+
+
+def node_commands(args: argparse.Namespace) -> list[Child]:
+    """The child processes of a flight, in start order (the sim last: it starts the flight)."""
+    params_file = config_dir() / "nodes.yaml"
+    common = ["--ros-args", "--log-level", args.log_level]
+    if params_file.is_file():
+        common += ["--params-file", str(params_file)]
+    # -p after --params-file: the later value wins.
+    run = ["-p", f"scenario:={args.scenario}", "-p", f"mode:={args.mode}", "-p", f"rate_hz:={args.rate!r}"]
+    py = [sys.executable, "-m"]
+    lockstep = args.mode == "lockstep"
+    return [
+        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
+        Child(
+            "tf_controller_node",
+            [
+                *py,
+                "tf_controller_node.controller_node",
+                *common,
+                *run,
+                "-p",
+                f"use_sim_time:={lockstep}".lower(),
+            ],
+        ),
+        Child(
+            "tf_sim_node",
+            # Two subscribers on /tf/state before the start: the controller and this monitor.
+            [
+                *py,
+                "tf_sim_node.sim_node",
+                *common,
+                *run,
+                "-p",
+                "wait_for_subscribers:=2",
+                "-p",
+                f"max_flight_time_s:={args.max_flight_time!r}",
+            ],
+        ),
+    ]
+
+
+def stop(children: list[Child]) -> dict[str, int | None]:
+    """SIGINT every child, then SIGTERM and SIGKILL the ones still running; returns the exit codes."""
+    for sig, grace in (
+        (signal.SIGINT, SIGINT_GRACE_S),
+        (signal.SIGTERM, SIGTERM_GRACE_S),
+        (signal.SIGKILL, 5.0),
+    ):
+        running = [c for c in children if c.proc is not None and c.proc.poll() is None]
+        if not running:
+            break
+        for c in running:
+            c.proc.send_signal(sig)
+        deadline = time.monotonic() + grace
+        for c in running:
+            try:
+                c.proc.wait(timeout=max(deadline - time.monotonic(), 0.01))
+            except subprocess.TimeoutExpired:
+                pass
+    return {c.name: (c.proc.returncode if c.proc is not None else None) for c in children}
+
+
+def fly(args: argparse.Namespace) -> tuple[dict, int]:
+    """Run one flight; returns (summary, exit status)."""
+    scenario = load_scenario(args.scenario)
+    context = Context()
+    rclpy.init(context=context, args=[])
+    monitor = FlightMonitor(context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(monitor)
+    children = node_commands(args)
+    interrupted = False
+    died: str | None = None
+    wall0 = time.monotonic()
+    try:
+        for c in children:
+            c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
+        deadline = wall0 + args.timeout
+        while monitor.final is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+            dead = [c for c in children if c.proc.poll() is not None]
+            if dead:
+                died = f"{dead[0].name} exited with status {dead[0].proc.returncode} during the flight"
+                break
+        # Let the last samples in flight reach the monitor.
+        end = time.monotonic() + 0.3
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        interrupted = True
+    finally:
+        codes = stop(children)
+        monitor.destroy_node()
+        rclpy.try_shutdown(context=context)
+    final = monitor.final or {}
+    ended = final.get("event", "timeout" if died is None else "node_failure")
+    summary: dict = {"scenario": scenario.name, "mode": args.mode, "rate_hz": args.rate, "ended": ended}
+    if interrupted:
+        summary["error"] = "interrupted"
+        return summary, EXIT_INTERRUPTED
+    if monitor.reference is None or not monitor.states:
+        summary["error"] = died or "no reference or no state received"
+        summary["node_exit_codes"] = codes
+        return summary, EXIT_FAILURE
+    lockstep = args.mode == "lockstep"
+    arrays = monitor.arrays(lockstep)
+    reference = monitor.reference
+    terrain = load_terrain()
+    summary.update(flight_metrics(arrays, reference, terrain, ended, None))
+    summary["ended"] = ended
+    diag = monitor.last_diagnostics()
+    wall = (monitor.final_wall or time.monotonic()) - (monitor.first_state_wall or wall0)
+    summary["real_time_factor"] = _num(final.get("real_time_factor")) or (
+        float(arrays["t_s"][-1] - arrays["t_s"][0]) / wall if wall > 0 else None
+    )
+    summary["deadline_misses"] = int(diag.get("deadline_misses", 0))
+    summary["rejected_messages"] = int(diag.get("rejected_messages", 0))
+    summary["solve_time_max_us"] = _num(diag.get("solve_time_max_us"))
+    for key in ("latency_p99_us", "latency_max_us", "jitter_p99_us", "jitter_max_us"):
+        summary[f"controller_{key}"] = _num(diag.get(key))
+    for key in ("loop_deadline_misses", "loop_latency_p99_us", "loop_jitter_p99_us"):
+        summary[f"sim_{key}"] = _num(final.get(key))
+    summary["stale_events"] = int(final.get("stale_events", 0))
+    summary["flight_wall_time_s"] = wall
+    summary["max_rel_diff_vs_core"] = None
+    if lockstep:
+        summary.update(_compare_with_core(scenario, args, reference, terrain, arrays))
+    summary["node_exit_codes"] = codes
+    if died:
+        summary["error"] = died
+    summary["status_events"] = [s.get("event") for s in monitor.statuses]
+    ok = ended in NORMAL_ENDS and final.get("level") != str(LEVEL_ERROR) and not died
+    ok = ok and all(code == 0 for code in codes.values()) and not monitor.errors
+    if monitor.errors:
+        summary["monitor_errors"] = monitor.errors[:10]
+    if args.out:
+        _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
+    return summary, EXIT_OK if ok else EXIT_FAILURE
+
+
+def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
+    """Fly the core's sampled mode on the same reference and compare every sample."""
+    aircraft = load_aircraft()
+    core = simulate_sampled(
+        scenario.plant(aircraft),
+        scenario.controller(aircraft, reference),
+        terrain,
+        scenario.initial_state(reference),
+        args.rate,
+        scenario.simulation.substeps,
+        scenario.stop_on_ground_contact,
+        max_time_s=args.max_flight_time,
+    )
+    core_arrays = core.arrays()
+    out = {"core_samples": len(core_arrays["X"]), "core_ended": core.ended}
+    try:
+        per_key = compare_logs(arrays, core_arrays)
+    except ValueError as exc:
+        out["core_comparison_error"] = str(exc)
+        return out
+    out["max_rel_diff_vs_core"] = max(per_key.values())
+    out["rel_diff_vs_core"] = per_key
+    return out
+
+
+def _num(value: str | None) -> float | None:
+    if value is None or value == "None":
+        return None
+    v = float(value)
+    return v if math.isfinite(v) else None
+
+
+def _write_outputs(out: Path, summary: dict, arrays, reference, terrain, name: str) -> None:
+    from .figures import plot_flight
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    table = np.column_stack([np.asarray(arrays[k], dtype=float) for k in LOG_COLUMNS])
+    np.savetxt(
+        out / "flight.csv", table, delimiter=",", header=",".join(LOG_COLUMNS), comments="", fmt="%.17g"
+    )
+    plot_flight(arrays, reference, terrain, out / "flight.png", f"tf-fly {name} ({summary['mode']})")
+
+
+def _print_summary(summary: dict) -> None:
+    keys = (
+        "scenario",
+        "mode",
+        "ended",
+        "dy_f_ft",
+        "dv_f_fps",
+        "dgamma_f_deg",
+        "min_dh_ft",
+        "min_ground_clearance_ft",
+        "crashed",
+        "fp_one_iteration_share",
+        "fp_max_iterations",
+        "samples",
+        "real_time_factor",
+        "deadline_misses",
+        "max_rel_diff_vs_core",
+        "error",
+    )
+    for k in keys:
+        if k in summary:
+            v = summary[k]
+            print(f"{k:26s} {v:.6g}" if isinstance(v, float) else f"{k:26s} {v}")
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status."""
     args = build_parser().parse_args(argv)
-    print(
-        f'tf-fly: the launcher is not implemented in this build (scenario {args.scenario!r} not flown)',
-        file=sys.stderr,
-    )
-    return EXIT_NOT_IMPLEMENTED
+    if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
+        print(f"tf-fly: --rate {args.rate!r}: allowed range (0, 10000] Hz", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        summary, status = fly(args)
+    except TfCoreError as exc:
+        print(f"tf-fly: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        _print_summary(summary)
+    if status != EXIT_OK:
+        print(
+            f"tf-fly: flight failed: ended {summary.get('ended')!r} {summary.get('error', '')}".rstrip(),
+            file=sys.stderr,
+        )
+    return status
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())
