@@ -310,10 +310,14 @@ class SimNode(Node):
         self.status_pub.publish(
             status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
         )
+        # One call site per severity: rclpy's logger refuses a call site whose severity changes.
         log = self.get_logger()
-        (log.error if level == LEVEL_ERROR else log.warning if level == LEVEL_WARN else log.info)(
-            f"{event}: {message}"
-        )
+        if level == LEVEL_ERROR:
+            log.error(f"{event}: {message}")
+        elif level == LEVEL_WARN:
+            log.warning(f"{event}: {message}")
+        else:
+            log.info(f"{event}: {message}")
         if final:
             self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
 

@@ -1,0 +1,72 @@
+"""Helpers of the node tests (imported by the test modules; fixtures live in conftest.py)."""
+
+from __future__ import annotations
+
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+from rclpy.parameter import Parameter
+
+from tf_core.config import load_aircraft, load_terrain
+from tf_core.reference import ReferenceTable
+from tf_core.scenarios import load_scenario
+from tf_core.simulation import simulate_sampled
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+
+def core_flight(reference: ReferenceTable, scenario: str, max_time_s: float = 600.0) -> dict:
+    """The core's sampled-mode flight of a scenario on ``reference`` (FlightLog arrays + ended)."""
+    sc = load_scenario(scenario)
+    ac = load_aircraft()
+    log = simulate_sampled(
+        sc.plant(ac),
+        sc.controller(ac, reference),
+        load_terrain(),
+        sc.initial_state(reference),
+        sc.simulation.rate_hz,
+        sc.simulation.substeps,
+        sc.stop_on_ground_contact,
+        max_time_s=max_time_s,
+    )
+    return {**log.arrays(), "ended": log.ended}
+
+
+def params(**values) -> list[Parameter]:
+    """Parameter overrides for a node constructor."""
+    return [Parameter(k, value=v) for k, v in values.items()]
+
+
+def spin_until(executor, predicate, timeout_s: float, step_s: float = 0.05) -> bool:
+    """Spin ``executor`` until ``predicate()`` is true or ``timeout_s`` passes; returns the predicate."""
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            return False
+        executor.spin_once(timeout_sec=step_s)
+    return True
+
+
+def start_node(module: str, *ros_args: str) -> subprocess.Popen:
+    """Start a node module as a process (``python -m module --ros-args ...``), output captured."""
+    return subprocess.Popen(
+        [sys.executable, "-m", module, "--ros-args", "--log-level", "info", *ros_args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+
+
+def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> tuple[int, str]:
+    """SIGINT (then SIGKILL) a node process; returns (exit status, stderr)."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        _, err = proc.communicate()
+    return proc.returncode, err
