@@ -1,0 +1,155 @@
+"""Faults: bad state messages injected mid-flight, a reference that never comes, a controller killed
+and restarted in real time.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import time
+
+import pytest
+from nav_msgs.msg import Odometry
+from node_test_support import core_flight, params, spin_until, start_node, stop_process
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+
+from tf_bringup.monitor import FlightMonitor
+from tf_controller_node.controller_node import ControllerNode
+from tf_core.interface import TOPIC_STATE
+from tf_core.metrics import compare_logs
+from tf_core.simulation import PlantState
+from tf_reference_node.reference_node import ReferenceNode
+from tf_ros import qos
+from tf_ros.messages import state_msg, time_msg
+from tf_sim_node.sim_node import SimNode
+
+pytestmark = pytest.mark.ros
+
+
+class Injector(Node):
+    """Publishes bad states on /tf/state when the sim's state number ``at`` goes by."""
+
+    def __init__(self, context, at: int) -> None:
+        super().__init__("tf_test_injector", context=context)
+        self.at = at
+        self.seen = 0
+        self.sent = 0
+        self.pub = self.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
+        self.create_subscription(Odometry, TOPIC_STATE, self.on_state, qos.STREAM_RECORD_SUB)
+
+    def on_state(self, msg: Odometry) -> None:
+        if msg.header.frame_id != "terrain" or self.sent:
+            return
+        self.seen += 1
+        if self.seen != self.at:
+            return
+        good = PlantState(0.05, 0.01, 0.8, 0.01, 1.0)
+        nan = state_msg(good)
+        nan.pose.pose.position.z = math.nan
+        nan.header.stamp = time_msg(10**12)  # would be the newest stamp, if it were used
+        slow = state_msg(good._replace(V=-0.1))
+        slow.header.stamp = time_msg(10**12)
+        old = state_msg(good._replace(t_s=0.105))  # finite and possible, but older than the flight
+        for m in (nan, slow, old):
+            self.pub.publish(m)
+        self.sent = 3
+
+
+def test_bad_states_are_rejected_counted_and_never_used(context, reference_csv, received_reference):
+    monitor = FlightMonitor(context=context)
+    injector = Injector(context, at=50)
+    ref = ReferenceNode(context=context, parameter_overrides=params(reference_file=str(reference_csv)))
+    sim = SimNode(context=context, parameter_overrides=params(max_flight_time_s=2.0, wait_for_subscribers=3))
+    ctl = ControllerNode(context=context, parameter_overrides=params(use_sim_time=True))
+    ex = SingleThreadedExecutor(context=context)
+    nodes = (monitor, injector, ref, sim, ctl)
+    for n in nodes:
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: monitor.final is not None, 60.0), monitor.statuses
+        spin_until(ex, lambda: len(monitor.diagnostics) >= len(monitor.states), 2.0)
+    finally:
+        for n in nodes:
+            n.destroy_node()
+        ex.shutdown()
+    assert injector.sent == 3
+    last = monitor.last_diagnostics()
+    assert (last["rejected_non_finite"], last["rejected_impossible"], last["rejected_out_of_order"]) == (
+        "1",
+        "1",
+        "1",
+    )
+    assert last["rejected_messages"] == "3"
+    assert ctl.rejected == {"non_finite": 1, "impossible": 1, "malformed": 0, "out_of_order": 1}
+    # The monitor drops the NaN and v < 0 states as well; the old one (t = 0.105 s, off the sim's 10 ms
+    # grid) it files under its stamp. Without it, the commands are one per sim state and the core's.
+    sim_states = {ns: s for ns, s in monitor.states.items() if ns != 105_000_000}
+    monitor.states = sim_states
+    assert sorted(monitor.commands) == sorted(sim_states)
+    core = core_flight(received_reference, "case1", max_time_s=2.0)
+    arrays = monitor.arrays(lockstep=True)
+    assert len(arrays["X"]) == len(core["X"])
+    diff = compare_logs(arrays, core)
+    assert max(diff.values()) < 1e-9, diff
+
+
+def test_reference_that_never_arrives_is_a_clear_error_and_nonzero_exit(domain_id):
+    t0 = time.monotonic()
+    proc = start_node("tf_controller_node.controller_node", "-p", "reference_timeout_s:=1.0")
+    try:
+        proc.wait(timeout=30.0)
+    finally:
+        code, err = stop_process(proc)
+    assert code == 1, err
+    assert time.monotonic() - t0 < 20.0
+    assert "no reference on /tf/reference within reference_timeout_s = 1.0 s" in err
+    assert "Traceback" not in err
+
+
+def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(context, reference_csv):
+    """SIGKILL the controller mid-flight: stale_command is reported, a new controller takes over."""
+    monitor = FlightMonitor(context=context)
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(monitor)
+    rt = ("-p", "mode:=realtime")
+    ref = start_node("tf_reference_node.reference_node", "-p", f"reference_file:={reference_csv}")
+    ctl = start_node("tf_controller_node.controller_node", *rt)
+    sim = start_node(
+        "tf_sim_node.sim_node",
+        *rt,
+        "-p", "max_flight_time_s:=7.0",
+        "-p", "stale_command_timeout_s:=0.2",
+        "-p", "controller_timeout_s:=20.0",
+        "-p", "wait_for_subscribers:=2",
+    )  # fmt: skip
+    procs = [ref, ctl, sim]
+    try:
+        assert spin_until(ex, lambda: len(monitor.commands) > 100, 30.0), monitor.statuses
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10.0)
+        killed_at = max(monitor.commands)
+        assert spin_until(ex, lambda: any(s["event"] == "stale_command" for s in monitor.statuses), 5.0)
+        ctl2 = start_node("tf_controller_node.controller_node", *rt)
+        procs.append(ctl2)
+        assert spin_until(ex, lambda: monitor.final is not None, 60.0), monitor.statuses
+        spin_until(ex, lambda: False, 0.3)
+    finally:
+        results = {p.args[2]: stop_process(p) for p in procs if p is not ctl}
+        monitor.destroy_node()
+        ex.shutdown()
+    events = [s["event"] for s in monitor.statuses]
+    stale = events.index("stale_command")
+    assert "flying" in events[stale:], events  # resumed: the restarted controller took over
+    assert monitor.final["event"] == "time_limit" and monitor.final["level"] == "0"
+    assert monitor.final["stale_events"] == "1"
+    assert "controller_timeout" not in events
+    resumed = [ns for ns in monitor.commands if ns > killed_at]
+    assert len(resumed) > 100, "the restarted controller published no commands"
+    # Real-time figures are counted and reported by the sim and the controller.
+    assert int(monitor.final["loop_ticks"]) > 500
+    assert monitor.final["loop_deadline_misses"].isdigit()
+    assert float(monitor.final["loop_jitter_p99_us"]) > 0.0
+    assert float(monitor.last_diagnostics()["latency_p99_us"]) > 0.0
+    for name, (code, err) in results.items():
+        assert code == 0, f"{name}: {err}"
