@@ -233,7 +233,7 @@ class SimNode(Node):
             specs = parameter_specs(scenario_name)
         except TfCoreError as exc:
             raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
-        p = declare(self, specs)
+        p = declare(self, specs, on_change=self.on_change)
         self.mode = p["mode"]
         self.rate_hz = p["rate_hz"]
         self.scenario = PlantSettings(*(p[f] for f in PlantSettings.__dataclass_fields__)).apply(
@@ -277,6 +277,11 @@ class SimNode(Node):
         self.group = group
         self.step_timer = None
         self.publish_status("waiting", LEVEL_OK, f"waiting for {TOPIC_REFERENCE}")
+
+    def on_change(self, changes: dict) -> None:
+        """Settable parameters (timeouts) take effect at the next check; read-only ones never get here."""
+        self.p.update(changes)
+        self.get_logger().info(f"parameters changed: {changes}")
 
     # --- status ---------------------------------------------------------------------------------------
 
