@@ -1,0 +1,108 @@
+"""tf-fly with the three nodes as separate processes: case 1 and case 2 lock-step, outputs, Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+FLY_TIMEOUT_S = 240
+
+
+def _fly(*args: str) -> tuple[subprocess.CompletedProcess, dict]:
+    exe = shutil.which("tf-fly")
+    assert exe is not None, "tf-fly is not on PATH (is the venv set up?)"
+    proc = subprocess.run(
+        [exe, "--json", *args], capture_output=True, text=True, timeout=FLY_TIMEOUT_S, check=False
+    )
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert len(lines) == 1, (proc.stdout, proc.stderr[-3000:])
+    return proc, json.loads(lines[0])
+
+
+def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_path):
+    out = tmp_path / "flight"
+    proc, s = _fly("--scenario", "case1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert s["ended"] == "x_final" and s["core_ended"] == "x_final"
+    assert s["samples"] == s["core_samples"]
+    assert s["max_rel_diff_vs_core"] < 1e-9
+    assert s["node_exit_codes"] == {"tf_reference_node": 0, "tf_controller_node": 0, "tf_sim_node": 0}
+    assert s["crashed"] is False and s["rejected_messages"] == 0
+    assert abs(s["dy_f_ft"]) < 5.0 and s["fp_not_converged"] == 0
+    assert s["real_time_factor"] > 1.0
+    for key in ("dv_f_fps", "dgamma_f_deg", "min_dh_ft", "min_ground_clearance_ft", "deadline_misses"):
+        assert key in s
+    assert json.loads((out / "summary.json").read_text()) == s
+    assert (out / "flight.png").stat().st_size > 10_000
+    header = (out / "flight.csv").read_text().splitlines()[0]
+    assert header.startswith("t_s,X,h,V,gamma,eta,alpha")
+    assert len((out / "flight.csv").read_text().splitlines()) == s["samples"] + 1
+
+
+def test_case2_flies_on_through_ground_contact_to_x_final(domain_id):
+    proc, s = _fly("--scenario", "case2")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    # case2.yaml: ground_contact continue, so the contact is reported and the flight goes on to x_f.
+    assert s["crashed"] is True and s["ground_contact"]["depth_ft"] > 0.0
+    assert "ground_contact" in s["status_events"]
+    assert s["ended"] == "x_final" and s["dy_f_ft"] is not None
+    assert s["max_rel_diff_vs_core"] < 1e-9
+
+
+def test_ctrl_c_stops_every_node_and_exits_130(domain_id):
+    exe = shutil.which("tf-fly")
+    proc = subprocess.Popen(
+        [exe, "--scenario", "case1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        time.sleep(6.0)  # nodes up and flying
+        children = _children(proc.pid)
+        assert len(children) == 3, children
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 130, err[-3000:]
+    assert not [pid for pid in children if Path(f"/proc/{pid}").exists() and _state(pid) != "Z"]
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return "gone"
+
+
+def test_unknown_scenario_is_a_usage_error():
+    proc = subprocess.run(
+        [shutil.which("tf-fly"), "--scenario", "nope"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert proc.returncode == 2
+    assert "no such scenario" in proc.stderr and "case1" in proc.stderr
