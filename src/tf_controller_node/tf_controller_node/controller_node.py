@@ -116,6 +116,7 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
             f"longest wait for {TOPIC_REFERENCE} at start before exiting with status 1, s",
             lo=0.1,
             hi=3600.0,
+            read_only=True,  # the wait is armed once, at start
         ),
         ParamSpec(
             "aircraft_file",
