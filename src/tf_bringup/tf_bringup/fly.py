@@ -32,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.context import Context
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
@@ -50,6 +51,7 @@ EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
 NORMAL_ENDS = ("x_final", "time_limit", "ground_contact")
 SIGINT_GRACE_S = 10.0
+WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
 
@@ -160,12 +162,22 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
         deadline = wall0 + args.timeout
-        while monitor.final is None and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
+        state = {"stop": False, "died": None}
+
+        def watch() -> None:
+            # A slow steady timer polls the children and the deadline, so that the loop below can
+            # wait without a timeout (a timeout costs a new rcl timer per callback).
             dead = [c for c in children if c.proc.poll() is not None]
             if dead:
-                died = f"{dead[0].name} exited with status {dead[0].proc.returncode} during the flight"
-                break
+                state["died"] = (
+                    f"{dead[0].name} exited with status {dead[0].proc.returncode} during the flight"
+                )
+            state["stop"] = bool(dead) or time.monotonic() > deadline
+
+        monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        while monitor.final is None and not state["stop"]:
+            executor.spin_once()
+        died = state["died"]
         # Let the last samples in flight reach the monitor.
         end = time.monotonic() + 0.3
         while time.monotonic() < end:

@@ -42,9 +42,10 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         node = make_node()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        # Bounded waits, so that a shutdown by a signal handler is noticed promptly as well.
+        # spin_once without a timeout: a timeout costs a new rcl timer per callback, and
+        # spin_until_future_complete adds a done-callback per call; a Ctrl-C still wakes the wait.
         while node.context.ok() and not node.done.done():
-            executor.spin_until_future_complete(node.done, timeout_sec=0.5)
+            executor.spin_once()
         if node.done.done():
             status = int(node.done.result())
     except ParameterError as exc:
