@@ -13,6 +13,7 @@
   <exec_depend>tf_sim_node</exec_depend>
   <exec_depend>tf_controller_node</exec_depend>
   <exec_depend>tf_reference_node</exec_depend>
+  <exec_depend>tf_bag</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -67,14 +67,14 @@ def test_bad_states_are_rejected_counted_and_never_used(context, reference_csv, 
     for n in nodes:
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: monitor.final is not None, 60.0), monitor.statuses
-        spin_until(ex, lambda: len(monitor.diagnostics) >= len(monitor.states), 2.0)
+        assert spin_until(ex, lambda: monitor.record.final is not None, 60.0), monitor.record.statuses
+        spin_until(ex, lambda: len(monitor.record.diagnostics) >= len(monitor.record.states), 2.0)
     finally:
         for n in nodes:
             n.destroy_node()
         ex.shutdown()
     assert injector.sent == 3
-    last = monitor.last_diagnostics()
+    last = monitor.record.last_diagnostics()
     assert (last["rejected_non_finite"], last["rejected_impossible"], last["rejected_out_of_order"]) == (
         "1",
         "1",
@@ -84,11 +84,11 @@ def test_bad_states_are_rejected_counted_and_never_used(context, reference_csv, 
     assert ctl.rejected == {"non_finite": 1, "impossible": 1, "malformed": 0, "out_of_order": 1}
     # The monitor drops the NaN and v < 0 states as well; the old one (t = 0.105 s, off the sim's 10 ms
     # grid) it files under its stamp. Without it, the commands are one per sim state and the core's.
-    sim_states = {ns: s for ns, s in monitor.states.items() if ns != 105_000_000}
-    monitor.states = sim_states
-    assert sorted(monitor.commands) == sorted(sim_states)
+    sim_states = {ns: s for ns, s in monitor.record.states.items() if ns != 105_000_000}
+    monitor.record.states = sim_states
+    assert sorted(monitor.record.commands) == sorted(sim_states)
     core = core_flight(received_reference, "case1", max_time_s=2.0)
-    arrays = monitor.arrays(lockstep=True)
+    arrays = monitor.record.arrays(lockstep=True)
     assert len(arrays["X"]) == len(core["X"])
     diff = compare_logs(arrays, core)
     assert max(diff.values()) < 1e-9, diff
@@ -125,31 +125,33 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     )  # fmt: skip
     procs = [ref, ctl, sim]
     try:
-        assert spin_until(ex, lambda: len(monitor.commands) > 100, 30.0), monitor.statuses
+        assert spin_until(ex, lambda: len(monitor.record.commands) > 100, 30.0), monitor.record.statuses
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(timeout=10.0)
-        killed_at = max(monitor.commands)
-        assert spin_until(ex, lambda: any(s["event"] == "stale_command" for s in monitor.statuses), 5.0)
+        killed_at = max(monitor.record.commands)
+        assert spin_until(
+            ex, lambda: any(s["event"] == "stale_command" for s in monitor.record.statuses), 5.0
+        )
         ctl2 = start_node("tf_controller_node.controller_node", *rt)
         procs.append(ctl2)
-        assert spin_until(ex, lambda: monitor.final is not None, 60.0), monitor.statuses
+        assert spin_until(ex, lambda: monitor.record.final is not None, 60.0), monitor.record.statuses
         spin_until(ex, lambda: False, 0.3)
     finally:
         results = {p.args[2]: stop_process(p) for p in procs if p is not ctl}
         monitor.destroy_node()
         ex.shutdown()
-    events = [s["event"] for s in monitor.statuses]
+    events = [s["event"] for s in monitor.record.statuses]
     stale = events.index("stale_command")
     assert "flying" in events[stale:], events  # resumed: the restarted controller took over
-    assert monitor.final["event"] == "time_limit" and monitor.final["level"] == "0"
-    assert monitor.final["stale_events"] == "1"
+    assert monitor.record.final["event"] == "time_limit" and monitor.record.final["level"] == "0"
+    assert monitor.record.final["stale_events"] == "1"
     assert "controller_timeout" not in events
-    resumed = [ns for ns in monitor.commands if ns > killed_at]
+    resumed = [ns for ns in monitor.record.commands if ns > killed_at]
     assert len(resumed) > 100, "the restarted controller published no commands"
     # Real-time figures are counted and reported by the sim and the controller.
-    assert int(monitor.final["loop_ticks"]) > 500
-    assert monitor.final["loop_deadline_misses"].isdigit()
-    assert float(monitor.final["loop_jitter_p99_us"]) > 0.0
-    assert float(monitor.last_diagnostics()["latency_p99_us"]) > 0.0
+    assert int(monitor.record.final["loop_ticks"]) > 500
+    assert monitor.record.final["loop_deadline_misses"].isdigit()
+    assert float(monitor.record.final["loop_jitter_p99_us"]) > 0.0
+    assert float(monitor.record.last_diagnostics()["latency_p99_us"]) > 0.0
     for name, (code, err) in results.items():
         assert code == 0, f"{name}: {err}"

@@ -34,17 +34,55 @@ def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_pat
     assert s["ended"] == "x_final" and s["core_ended"] == "x_final"
     assert s["samples"] == s["core_samples"]
     assert s["max_rel_diff_vs_core"] < 1e-9
-    assert s["node_exit_codes"] == {"tf_reference_node": 0, "tf_controller_node": 0, "tf_sim_node": 0}
+    assert s["node_exit_codes"] == {
+        "tf_reference_node": 0,
+        "tf_controller_node": 0,
+        "tf_sim_node": 0,
+        "tf_bag_recorder": 0,
+    }
     assert s["crashed"] is False and s["rejected_messages"] == 0
     assert abs(s["dy_f_ft"]) < 5.0 and s["fp_not_converged"] == 0
     assert s["real_time_factor"] > 1.0
     for key in ("dv_f_fps", "dgamma_f_deg", "min_dh_ft", "min_ground_clearance_ft", "deadline_misses"):
         assert key in s
     assert json.loads((out / "summary.json").read_text()) == s
-    assert (out / "flight.png").stat().st_size > 10_000
+    for png in ("altitude.png", "alpha.png", "throttle.png"):
+        assert (out / png).stat().st_size > 10_000
     header = (out / "flight.csv").read_text().splitlines()[0]
     assert header.startswith("t_s,X,h,V,gamma,eta,alpha")
     assert len((out / "flight.csv").read_text().splitlines()) == s["samples"] + 1
+    _check_bag(out / "bag", s)
+
+
+def _check_bag(bag: Path, s: dict) -> None:
+    """The flight's bag: every sample is in it (counted by rosbags, an independent reader), and
+    ``tf-bag report`` scores it exactly as tf-fly scored the live flight."""
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/tf/state"] == s["samples"]
+    assert counts["/tf/command"] == s["samples"]
+    assert counts["/tf/controller/diagnostics"] == s["samples"]
+    assert counts["/tf/reference"] == 1
+    proc = subprocess.run(
+        [shutil.which("tf-bag"), "report", str(bag), "--json"], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    report = json.loads(proc.stdout)
+    for key in (
+        "dy_f_ft",
+        "dv_f_fps",
+        "dgamma_f_deg",
+        "min_dh_ft",
+        "min_ground_clearance_ft",
+        "fp_one_iteration_share",
+        "fp_max_iterations",
+        "samples",
+        "crashed",
+        "deadline_misses",
+    ):
+        assert report[key] == s[key], key
 
 
 def test_case2_flies_on_through_ground_contact_to_x_final(domain_id):

@@ -77,16 +77,23 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
     for n in (monitor, ref, sim, ctl):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: monitor.final is not None, FLIGHT_TIMEOUT_S), monitor.statuses
+        assert spin_until(ex, lambda: monitor.record.final is not None, FLIGHT_TIMEOUT_S), (
+            monitor.record.statuses
+        )
         spin_until(
-            ex, lambda: min(len(monitor.commands), len(monitor.diagnostics)) >= len(monitor.states), 2.0
+            ex,
+            lambda: (
+                min(len(monitor.record.commands), len(monitor.record.diagnostics))
+                >= len(monitor.record.states)
+            ),
+            2.0,
         )
     finally:
         _destroy(ex, monitor, ref, sim, ctl)
-    assert monitor.final["event"] == ("x_final" if max_time_s is None else "time_limit")
+    assert monitor.record.final["event"] == ("x_final" if max_time_s is None else "time_limit")
     assert core["ended"] == ("x_final" if max_time_s is None else "timeout")
-    nodes = monitor.arrays(lockstep=True)
-    assert len(nodes["X"]) == len(core["X"]) == len(monitor.states)
+    nodes = monitor.record.arrays(lockstep=True)
+    assert len(nodes["X"]) == len(core["X"]) == len(monitor.record.states)
     diff = compare_logs(nodes, core)
     assert max(diff.values()) < 1e-9, diff
     # The stamps are the core's sample times, and a full flight ends exactly at x_f.
@@ -97,8 +104,10 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
     np.testing.assert_array_equal(nodes["solve_iterations"], core["solve_iterations"])
     np.testing.assert_array_equal(nodes["eta_saturated"], core["eta_saturated"])
     np.testing.assert_array_equal(nodes["alpha_saturated"], core["alpha_saturated"])
-    assert float(monitor.final["x_m"]) == pytest.approx(core["X"][-1] * LENGTH_SCALE_FT * FT_TO_M, rel=1e-12)
-    assert int(monitor.final["steps"]) == len(core["X"]) - 1
+    assert float(monitor.record.final["x_m"]) == pytest.approx(
+        core["X"][-1] * LENGTH_SCALE_FT * FT_TO_M, rel=1e-12
+    )
+    assert int(monitor.record.final["steps"]) == len(core["X"]) - 1
 
 
 def test_late_controller_is_waited_for(context, reference_csv, received_reference):
@@ -114,20 +123,27 @@ def test_late_controller_is_waited_for(context, reference_csv, received_referenc
         ex.add_node(n)
     ctl = None
     try:
-        assert spin_until(ex, lambda: len(monitor.states) == 1, 20.0)
+        assert spin_until(ex, lambda: len(monitor.record.states) == 1, 20.0)
         spin_until(ex, lambda: False, 1.5)  # the controller is 1.5 s late
-        assert len(monitor.states) == 1 and not monitor.commands and monitor.final is None
+        assert (
+            len(monitor.record.states) == 1 and not monitor.record.commands and monitor.record.final is None
+        )
         ctl = ControllerNode(context=context, parameter_overrides=params(use_sim_time=True))
         ex.add_node(ctl)
-        assert spin_until(ex, lambda: monitor.final is not None, 30.0), monitor.statuses
+        assert spin_until(ex, lambda: monitor.record.final is not None, 30.0), monitor.record.statuses
         spin_until(
-            ex, lambda: min(len(monitor.commands), len(monitor.diagnostics)) >= len(monitor.states), 2.0
+            ex,
+            lambda: (
+                min(len(monitor.record.commands), len(monitor.record.diagnostics))
+                >= len(monitor.record.states)
+            ),
+            2.0,
         )
     finally:
         _destroy(ex, *[n for n in (monitor, ref, sim, ctl) if n is not None])
-    assert monitor.final["event"] == "time_limit"
-    assert "controller_timeout" not in [s["event"] for s in monitor.statuses]
-    nodes = monitor.arrays(lockstep=True)
+    assert monitor.record.final["event"] == "time_limit"
+    assert "controller_timeout" not in [s["event"] for s in monitor.record.statuses]
+    nodes = monitor.record.arrays(lockstep=True)
     core = core_flight(received_reference, "case1", max_time_s=2.0)
     assert core["ended"] == "timeout"
     assert len(nodes["X"]) == len(core["X"])
@@ -143,11 +159,11 @@ def test_missing_controller_times_out_with_a_clear_status(context, reference_csv
     for n in (monitor, ref, sim):
         ex.add_node(n)
     try:
-        assert spin_until(ex, lambda: monitor.final is not None, 20.0), monitor.statuses
+        assert spin_until(ex, lambda: monitor.record.final is not None, 20.0), monitor.record.statuses
     finally:
         _destroy(ex, monitor, ref, sim)
-    final = monitor.final
+    final = monitor.record.final
     assert final["event"] == "controller_timeout"
     assert final["level"] == "2"
     assert "controller_timeout_s = 1.0" in final["message"]
-    assert len(monitor.states) == 1  # the initial state, then nothing after the timeout
+    assert len(monitor.record.states) == 1  # the initial state, then nothing after the timeout

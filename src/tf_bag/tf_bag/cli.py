@@ -157,6 +157,19 @@ register('record', 'record topics into a new bag', _record_args, _record)
 register('play', 'publish a bag with its recorded QoS and timing', _play_args, _play)
 
 
+def _report_args(p: argparse.ArgumentParser) -> None:
+    from tf_bag.report import add_arguments
+    add_arguments(p)
+
+
+def _report(args: argparse.Namespace) -> int:
+    from tf_bag.report import run
+    return run(args)
+
+
+register('report', 'tracking metrics, timing and figures of a recorded flight', _report_args, _report)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``tf-bag`` argument parser with every registered subcommand."""
     parser = argparse.ArgumentParser(prog='tf-bag', description=__doc__.splitlines()[0])
@@ -173,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except BagError as exc:
+    except ValueError as exc:  # BagError, and the core's ConfigError/InputError (report)
         print(f'tf-bag {args.command}: error: {exc}', file=sys.stderr)
         return 2
 

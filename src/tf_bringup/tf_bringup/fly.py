@@ -12,7 +12,10 @@
    sampled mode in-process on the same reference and compares every sample
    (``max_rel_diff_vs_core``, :func:`tf_core.metrics.compare_logs`);
 5. prints the summary (one JSON object with ``--json``) and with ``--out`` writes ``summary.json``,
-   ``flight.csv`` and ``flight.png``.
+   ``flight.csv``, the figures ``altitude.png``, ``alpha.png``, ``throttle.png``, and records the flight
+   as a rosbag2-compatible bag ``DIR/bag`` (a ``tf-bag record`` child process started before the
+   nodes, stopped after them; ``--no-record`` leaves it out). ``tf-bag report DIR/bag`` scores the
+   bag with the same code as this summary.
 
 Exit status: 0 for a flight that ended normally (x_final, time_limit, or ground_contact when stopping
 on it) with every node exiting cleanly; 1 otherwise; 2 for a bad command line; 130 on Ctrl-C.
@@ -38,6 +41,16 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from tf_core.config import config_dir, load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.interface import (
+    TOPIC_CLOCK,
+    TOPIC_COMMAND,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_REFERENCE_PATH,
+    TOPIC_STATE,
+    TOPIC_TERRAIN_PATH,
+)
 from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import simulate_sampled
@@ -53,6 +66,18 @@ NORMAL_ENDS = ("x_final", "time_limit", "ground_contact")
 SIGINT_GRACE_S = 10.0
 WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
+RECORDER = "tf_bag_recorder"
+RECORDER_DRAIN_S = 1.0
+BAG_TOPICS = (
+    TOPIC_STATE,
+    TOPIC_COMMAND,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_REFERENCE_PATH,
+    TOPIC_TERRAIN_PATH,
+    TOPIC_CLOCK,
+)
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
 
 
@@ -75,7 +100,12 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenario", default="case1", help="scenario name under config/scenarios/ or a path")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="time mode")
     parser.add_argument("--rate", type=float, default=100.0, help="control rate, Hz (default 100)")
-    parser.add_argument("--out", default=None, help="output directory: summary.json, flight.csv, flight.png")
+    parser.add_argument(
+        "--out",
+        default=None,
+        help="output directory: summary.json, flight.csv, figures, and the bag in DIR/bag",
+    )
+    parser.add_argument("--no-record", action="store_true", help="with --out, do not record the bag")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     parser.add_argument("--timeout", type=float, default=600.0, help="wall-clock limit of the flight, s")
     parser.add_argument(
@@ -95,7 +125,16 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     run = ["-p", f"scenario:={args.scenario}", "-p", f"mode:={args.mode}", "-p", f"rate_hz:={args.rate!r}"]
     py = [sys.executable, "-m"]
     lockstep = args.mode == "lockstep"
+    recorder = []
+    if args.out and not args.no_record:
+        bag = Path(args.out) / "bag"
+        recorder = [
+            Child(RECORDER, [*py, "tf_bag.cli", "record", "--out", str(bag), "--topics", *BAG_TOPICS])
+        ]
+    # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the recorder.
+    subscribers = 2 + len(recorder)
     return [
+        *recorder,
         Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
         Child(
             "tf_controller_node",
@@ -110,14 +149,13 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         ),
         Child(
             "tf_sim_node",
-            # Two subscribers on /tf/state before the start: the controller and this monitor.
             [
                 *py,
                 "tf_sim_node.sim_node",
                 *common,
                 *run,
                 "-p",
-                "wait_for_subscribers:=2",
+                f"wait_for_subscribers:={subscribers}",
                 "-p",
                 f"max_flight_time_s:={args.max_flight_time!r}",
             ],
@@ -126,6 +164,17 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
 
 
 def stop(children: list[Child]) -> dict[str, int | None]:
+    """Stop the nodes, then the recorder (so it sees their last messages); returns the exit codes."""
+    nodes = [c for c in children if c.name != RECORDER]
+    codes = _stop(nodes)
+    recorder = [c for c in children if c.name == RECORDER]
+    if recorder:
+        time.sleep(RECORDER_DRAIN_S)
+        codes.update(_stop(recorder))
+    return codes
+
+
+def _stop(children: list[Child]) -> dict[str, int | None]:
     """SIGINT every child, then SIGTERM and SIGKILL the ones still running; returns the exit codes."""
     for sig, grace in (
         (signal.SIGINT, SIGINT_GRACE_S),
@@ -152,6 +201,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = FlightMonitor(context=context)
+    record = monitor.record
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(monitor)
     children = node_commands(args)
@@ -175,7 +225,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             state["stop"] = bool(dead) or time.monotonic() > deadline
 
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        while monitor.final is None and not state["stop"]:
+        while record.final is None and not state["stop"]:
             executor.spin_once()
         died = state["died"]
         # Let the last samples in flight reach the monitor.
@@ -188,23 +238,23 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         codes = stop(children)
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
-    final = monitor.final or {}
+    final = record.final or {}
     ended = final.get("event", "timeout" if died is None else "node_failure")
     summary: dict = {"scenario": scenario.name, "mode": args.mode, "rate_hz": args.rate, "ended": ended}
     if interrupted:
         summary["error"] = "interrupted"
         return summary, EXIT_INTERRUPTED
-    if monitor.reference is None or not monitor.states:
+    if record.reference is None or not record.states:
         summary["error"] = died or "no reference or no state received"
         summary["node_exit_codes"] = codes
         return summary, EXIT_FAILURE
     lockstep = args.mode == "lockstep"
-    arrays = monitor.arrays(lockstep)
-    reference = monitor.reference
+    arrays = record.arrays(lockstep)
+    reference = record.reference
     terrain = load_terrain()
     summary.update(flight_metrics(arrays, reference, terrain, ended, None))
     summary["ended"] = ended
-    diag = monitor.last_diagnostics()
+    diag = record.last_diagnostics()
     wall = (monitor.final_wall or time.monotonic()) - (monitor.first_state_wall or wall0)
     summary["real_time_factor"] = _num(final.get("real_time_factor")) or (
         float(arrays["t_s"][-1] - arrays["t_s"][0]) / wall if wall > 0 else None
@@ -224,11 +274,13 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary["node_exit_codes"] = codes
     if died:
         summary["error"] = died
-    summary["status_events"] = [s.get("event") for s in monitor.statuses]
+    summary["status_events"] = [s.get("event") for s in record.statuses]
     ok = ended in NORMAL_ENDS and final.get("level") != str(LEVEL_ERROR) and not died
-    ok = ok and all(code == 0 for code in codes.values()) and not monitor.errors
-    if monitor.errors:
-        summary["monitor_errors"] = monitor.errors[:10]
+    ok = ok and all(code == 0 for code in codes.values()) and not record.errors
+    if record.errors:
+        summary["monitor_errors"] = record.errors[:10]
+    if args.out and not args.no_record:
+        summary["bag"] = str(Path(args.out) / "bag")
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_OK if ok else EXIT_FAILURE
@@ -267,7 +319,7 @@ def _num(value: str | None) -> float | None:
 
 
 def _write_outputs(out: Path, summary: dict, arrays, reference, terrain, name: str) -> None:
-    from .figures import plot_flight
+    from tf_core.plots import plot_flight
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
@@ -275,7 +327,7 @@ def _write_outputs(out: Path, summary: dict, arrays, reference, terrain, name: s
     np.savetxt(
         out / "flight.csv", table, delimiter=",", header=",".join(LOG_COLUMNS), comments="", fmt="%.17g"
     )
-    plot_flight(arrays, reference, terrain, out / "flight.png", f"tf-fly {name} ({summary['mode']})")
+    plot_flight(arrays, reference, terrain, out, f"tf-fly {name} ({summary['mode']})")
 
 
 def _print_summary(summary: dict) -> None:

@@ -1,0 +1,112 @@
+"""``tf-bag report BAG [--json] [--out DIR]``: the tracking metrics of a recorded flight.
+
+The same metrics as ``tf-paper`` (:func:`tf_core.metrics.flight_metrics`), computed from the bag alone
+(states, commands, diagnostics and the latched reference), plus the controller's deadline misses and
+solve times, and the flight figures as PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from tf_bag.errors import BagError
+from tf_bag.flight import RecordedFlight, read_flight
+
+
+def flight_report(flight: RecordedFlight, terrain) -> dict:
+    """Metrics of a recorded flight (:func:`tf_core.metrics.flight_metrics`) plus controller timing."""
+    from tf_core.metrics import flight_metrics
+
+    rec = flight.record
+    if rec.reference is None:
+        raise BagError(f"{flight.path}: no /tf/reference message: the report needs the latched reference")
+    if not rec.states:
+        raise BagError(f"{flight.path}: no usable /tf/state message")
+    lockstep = rec.lockstep()
+    metrics = flight_metrics(rec.arrays(lockstep), rec.reference, terrain, rec.ended, rec.ground_contact)
+    solve_us = rec.solve_times_us()
+    solve_us = solve_us[np.isfinite(solve_us)]
+    last = rec.last_diagnostics()
+    metrics.update(
+        {
+            "bag": str(flight.path),
+            "mode": "lockstep" if lockstep else "realtime",
+            "deadline_misses": int(last["deadline_misses"]) if "deadline_misses" in last else None,
+            "rejected_messages": int(last["rejected_messages"]) if "rejected_messages" in last else None,
+            "solve_time_us_median": float(np.median(solve_us)) if solve_us.size else None,
+            "solve_time_us_p99": float(np.percentile(solve_us, 99)) if solve_us.size else None,
+            "solve_time_us_max": float(np.max(solve_us)) if solve_us.size else None,
+            "unusable_messages": len(rec.errors),
+            "damage": [d.message() for d in flight.damage],
+        }
+    )
+    return metrics
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("bag", type=Path, help="bag directory or .mcap file of a flight")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    p.add_argument("--out", type=Path, help="directory for report.json and the PNG figures")
+    p.add_argument("--terrain", type=Path, help="terrain YAML the flight used (default config/terrain.yaml)")
+
+
+def run(args: argparse.Namespace) -> int:
+    from tf_core.config import load_terrain
+
+    t0 = time.perf_counter()
+    flight = read_flight(args.bag)
+    terrain = load_terrain(args.terrain)
+    report = flight_report(flight, terrain)
+    if args.out:
+        from tf_core.plots import plot_flight
+
+        args.out.mkdir(parents=True, exist_ok=True)
+        rec = flight.record
+        arrays = rec.arrays(rec.lockstep())
+        figures = plot_flight(arrays, rec.reference, terrain, args.out, args.bag.name)
+        report["figures"] = [str(p) for p in figures]
+        (args.out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
+    report["report_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(f"flight {args.bag}: {report['samples']} states, ended: {report['ended']}")
+    for key, unit in (
+        ("dy_f_ft", "ft"),
+        ("dv_f_fps", "ft/s"),
+        ("dgamma_f_deg", "deg"),
+        ("min_dh_ft", "ft"),
+        ("min_ground_clearance_ft", "ft"),
+        ("fp_one_iteration_share", ""),
+        ("fp_max_iterations", ""),
+        ("deadline_misses", ""),
+        ("solve_time_us_median", "us"),
+        ("solve_time_us_p99", "us"),
+    ):
+        value = report.get(key)
+        text = "n/a" if value is None else (f"{value:.6g}" if isinstance(value, float) else str(value))
+        print(f"  {key:26s} {text} {unit}")
+    if report["crashed"]:
+        print(f"  GROUND CONTACT: {report['ground_contact']}")
+    return 0
+
+
+def main_report(argv: list[str] | None = None) -> int:
+    """Run the report on its own (``python -m tf_bag.report BAG``)."""
+    parser = argparse.ArgumentParser(prog="tf-bag report", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    try:
+        return run(parser.parse_args(argv))
+    except (BagError, ValueError) as exc:
+        print(f"tf-bag report: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main_report())

@@ -1,0 +1,169 @@
+"""A flight as a stream of node-suite messages, turned into the core's log arrays.
+
+:class:`FlightRecord` takes the messages of ``/tf/state``, ``/tf/command``,
+``/tf/controller/diagnostics``, ``/tf/flight_status`` and ``/tf/reference`` one by one, whether they
+arrive live (the ``tf-fly`` monitor's callbacks) or are read back from a bag (``tf-bag report``), and
+pairs them by stamp into the columns of :meth:`tf_core.simulation.FlightLog.arrays`, so that every
+flight is scored by :func:`tf_core.metrics.flight_metrics` with the same code.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tf_core.errors import TfCoreError
+from tf_core.interface import (
+    TOPIC_COMMAND,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_STATE,
+)
+from tf_core.reference import ReferenceTable
+from tf_core.units import FT_TO_M
+from tf_ros.messages import (
+    command_from_msg,
+    level_of,
+    reference_from_msg,
+    state_from_msg,
+    time_ns,
+    values_dict,
+)
+
+TOPICS = (TOPIC_STATE, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_FLIGHT_STATUS, TOPIC_REFERENCE)
+"""The topics a flight consists of."""
+
+ENDING_EVENTS = ("x_final", "ground_contact", "time_limit", "diverged", "controller_timeout")
+
+
+class FlightRecord:
+    """Collects one flight's messages (see the module docstring); callers only :meth:`add` messages."""
+
+    def __init__(self) -> None:
+        self.states: dict[int, tuple[float, float, float, float]] = {}
+        self.commands: dict[int, tuple[float, float]] = {}
+        self.diagnostics: dict[int, dict[str, str]] = {}
+        self.statuses: list[dict[str, str]] = []
+        self.reference: ReferenceTable | None = None
+        self.final: dict[str, str] | None = None
+        self.errors: list[str] = []
+
+    def add(self, topic: str, msg) -> None:
+        """Take one message of one of :data:`TOPICS`; a message that cannot be used is kept in ``errors``."""
+        handler = {
+            TOPIC_STATE: self.add_state,
+            TOPIC_COMMAND: self.add_command,
+            TOPIC_DIAGNOSTICS: self.add_diagnostics,
+            TOPIC_FLIGHT_STATUS: self.add_status,
+            TOPIC_REFERENCE: self.add_reference,
+        }.get(topic)
+        if handler is not None:
+            handler(msg)
+
+    def add_state(self, msg) -> None:
+        try:
+            ns, s = state_from_msg(msg)
+        except TfCoreError as exc:  # a bad state is counted here, never used
+            self.errors.append(f"{TOPIC_STATE}: {exc}")
+            return
+        self.states[ns] = (s.X, s.h, s.V, s.gamma)
+
+    def add_command(self, msg) -> None:
+        try:
+            ns, c = command_from_msg(msg)
+        except TfCoreError as exc:
+            self.errors.append(f"{TOPIC_COMMAND}: {exc}")
+            return
+        self.commands[ns] = (c.eta, c.alpha_rad)
+
+    def add_diagnostics(self, msg) -> None:
+        if msg.status:
+            self.diagnostics[time_ns(msg.header.stamp)] = values_dict(msg.status[0])
+
+    def add_status(self, msg) -> None:
+        values = {"message": msg.message, "level": str(level_of(msg)), **values_dict(msg)}
+        self.statuses.append(values)
+        if values.get("final") == "true" and self.final is None:
+            self.final = values
+
+    def add_reference(self, msg) -> None:
+        try:
+            self.reference = reference_from_msg(msg)
+        except TfCoreError as exc:
+            self.errors.append(f"{TOPIC_REFERENCE}: {exc}")
+
+    # --- after the flight ------------------------------------------------------------------------------
+    @property
+    def ended(self) -> str:
+        """Why the flight ended: the final status event, or "incomplete" if none was received."""
+        if self.final is None:
+            return "incomplete"
+        return self.final.get("event", "unknown")
+
+    @property
+    def ground_contact(self) -> dict | None:
+        """First ground contact reported by the sim node ({"x_ft", "t_s", "depth_ft"}), if any."""
+        for s in self.statuses:
+            if "contact_x_m" in s:
+                return {
+                    "x_ft": float(s["contact_x_m"]) / FT_TO_M,
+                    "t_s": float(s["contact_t_s"]),
+                    "depth_ft": max(
+                        float(v["contact_depth_m"]) / FT_TO_M for v in self.statuses if "contact_depth_m" in v
+                    ),
+                }
+        return None
+
+    def arrays(self, lockstep: bool) -> dict[str, np.ndarray]:
+        """The flight as ``FlightLog.arrays()`` columns, one row per state.
+
+        Lock-step: each state with the command stamped with it (a state left unanswered, e.g. at a
+        controller timeout, is dropped, as the core records a sample only with its solve). Real time:
+        each state with the newest command stamped at or before it (the one being held then).
+        """
+        if lockstep:
+            stamps = sorted(ns for ns in self.states if ns in self.commands)
+            cmds = [self.commands[ns] for ns in stamps]
+        else:
+            stamps = sorted(self.states)
+            cstamps = np.asarray(sorted(self.commands), dtype=np.int64)
+            k = np.searchsorted(cstamps, np.asarray(stamps, dtype=np.int64), side="right") - 1
+            cmds = [self.commands[int(cstamps[i])] if i >= 0 else (np.nan, np.nan) for i in k]
+        st = np.asarray([self.states[ns] for ns in stamps], dtype=float).reshape(-1, 4)
+        cm = np.asarray(cmds, dtype=float).reshape(-1, 2)
+        solved = [ns for ns in sorted(self.diagnostics) if ns in self.states]
+        diag = [self.diagnostics[ns] for ns in solved]
+        sat = dict(zip(solved, diag, strict=True))
+
+        def flag(key):
+            return np.asarray([sat.get(ns, {}).get(key) == "true" for ns in stamps], dtype=bool)
+
+        return {
+            "X": st[:, 0],
+            "t_s": np.asarray(stamps, dtype=float) * 1e-9,
+            "h": st[:, 1],
+            "V": st[:, 2],
+            "gamma": st[:, 3],
+            "eta": cm[:, 0],
+            "alpha": cm[:, 1],
+            "eta_saturated": flag("eta_saturated"),
+            "alpha_saturated": flag("alpha_saturated"),
+            "solve_X": np.asarray([self.states[ns][0] for ns in solved], dtype=float),
+            "solve_iterations": np.asarray([int(d["iterations"]) for d in diag], dtype=int),
+            "solve_converged": np.asarray([d["converged"] == "true" for d in diag], dtype=bool),
+        }
+
+    def solve_times_us(self) -> np.ndarray:
+        """Per-solve wall time of the controller, us (from its diagnostics)."""
+        return np.asarray([float(d.get("solve_time_us", "nan")) for _, d in sorted(self.diagnostics.items())])
+
+    def last_diagnostics(self) -> dict[str, str]:
+        """Values of the newest controller diagnostics (cumulative counters), or {}."""
+        return self.diagnostics[max(self.diagnostics)] if self.diagnostics else {}
+
+    def lockstep(self) -> bool:
+        """Whether the flight was flown in lock-step (from the sim node's status; default True)."""
+        for s in self.statuses:
+            if "mode" in s:
+                return s["mode"] == "lockstep"
+        return True
