@@ -15,6 +15,7 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf_core</exec_depend>
   <exec_depend>tf_ros</exec_depend>
+  <exec_depend>tf_controller_node</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-zstandard</exec_depend>
 

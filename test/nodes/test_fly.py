@@ -52,6 +52,7 @@ def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_pat
     assert header.startswith("t_s,X,h,V,gamma,eta,alpha")
     assert len((out / "flight.csv").read_text().splitlines()) == s["samples"] + 1
     _check_bag(out / "bag", s)
+    _check_regression(out / "bag", s)
 
 
 def _check_bag(bag: Path, s: dict) -> None:
@@ -144,3 +145,24 @@ def test_unknown_scenario_is_a_usage_error():
     )
     assert proc.returncode == 2
     assert "no such scenario" in proc.stderr and "case1" in proc.stderr
+
+
+def _check_regression(bag: Path, s: dict) -> None:
+    """Issue 5's regression replay: the recorded states into a fresh controller node give the recorded
+    commands bit for bit; a changed weight gives a clear difference (and exit status 1)."""
+    exe = shutil.which("tf-bag")
+    same = subprocess.run([exe, "regress", str(bag), "--json"], capture_output=True, text=True, timeout=180)
+    assert same.returncode == 0, same.stderr[-3000:]
+    r = json.loads(same.stdout)
+    assert r["identical"] and r["compared"] == r["states"] == s["samples"]
+    assert r["max_abs_diff_eta"] == 0.0 and r["max_abs_diff_alpha_rad"] == 0.0
+    changed = subprocess.run(
+        [exe, "regress", str(bag), "--json", "--max-states", "400", "-p", "q_h:=31000.0"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert changed.returncode == 1, changed.stderr[-3000:]
+    r = json.loads(changed.stdout)
+    assert not r["identical"] and r["mismatches"] > 0 and r["max_abs_diff_alpha_rad"] > 1e-6
+    assert r["first_mismatch"]["stamp_ns"] > 0

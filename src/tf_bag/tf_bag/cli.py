@@ -170,6 +170,20 @@ def _report(args: argparse.Namespace) -> int:
 register('report', 'tracking metrics, timing and figures of a recorded flight', _report_args, _report)
 
 
+def _regress_args(p: argparse.ArgumentParser) -> None:
+    from tf_bag.regress import add_arguments
+    add_arguments(p)
+
+
+def _regress(args: argparse.Namespace) -> int:
+    from tf_bag.regress import run
+    return run(args)
+
+
+register('regress', "replay a flight's states into a fresh controller and compare its commands",
+         _regress_args, _regress)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``tf-bag`` argument parser with every registered subcommand."""
     parser = argparse.ArgumentParser(prog='tf-bag', description=__doc__.splitlines()[0])
