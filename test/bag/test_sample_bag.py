@@ -152,9 +152,4 @@ def test_cli_info_and_report(tmp_path):
         timeout=120,
     )
     assert rep.returncode == 0, rep.stderr
-    assert {p.name for p in (tmp_path / "r").iterdir()} >= {
-        "report.json",
-        "altitude.png",
-        "alpha.png",
-        "throttle.png",
-    }
+    assert {p.name for p in (tmp_path / "r").iterdir()} >= {"report.json", "flight.png"}

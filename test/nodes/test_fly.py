@@ -46,8 +46,7 @@ def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_pat
     for key in ("dv_f_fps", "dgamma_f_deg", "min_dh_ft", "min_ground_clearance_ft", "deadline_misses"):
         assert key in s
     assert json.loads((out / "summary.json").read_text()) == s
-    for png in ("altitude.png", "alpha.png", "throttle.png"):
-        assert (out / png).stat().st_size > 10_000
+    assert (out / "flight.png").stat().st_size > 10_000
     header = (out / "flight.csv").read_text().splitlines()[0]
     assert header.startswith("t_s,X,h,V,gamma,eta,alpha")
     assert len((out / "flight.csv").read_text().splitlines()) == s["samples"] + 1

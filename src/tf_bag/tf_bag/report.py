@@ -69,7 +69,7 @@ def run(args: argparse.Namespace) -> int:
         args.out.mkdir(parents=True, exist_ok=True)
         rec = flight.record
         arrays = rec.arrays(rec.lockstep())
-        figures = plot_flight(arrays, rec.reference, terrain, args.out, args.bag.name)
+        figures = plot_flight(arrays, rec.reference, terrain, args.out, f"recorded flight {args.bag}")
         report["figures"] = [str(p) for p in figures]
         (args.out / "report.json").write_text(json.dumps(report, indent=2) + "\n", encoding="utf-8")
     report["report_time_s"] = time.perf_counter() - t0

@@ -12,7 +12,7 @@
    sampled mode in-process on the same reference and compares every sample
    (``max_rel_diff_vs_core``, :func:`tf_core.metrics.compare_logs`);
 5. prints the summary (one JSON object with ``--json``) and with ``--out`` writes ``summary.json``,
-   ``flight.csv``, the figures ``altitude.png``, ``alpha.png``, ``throttle.png``, and records the flight
+   ``flight.csv``, the figure ``flight.png``, and records the flight
    as a rosbag2-compatible bag ``DIR/bag`` (a ``tf-bag record`` child process started before the
    nodes, stopped after them; ``--no-record`` leaves it out). ``tf-bag report DIR/bag`` scores the
    bag with the same code as this summary.

@@ -182,36 +182,41 @@ def flight_series(arrays: dict) -> dict[str, np.ndarray]:
 
 
 def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = "flight") -> list[Path]:
-    """The three figures of one flight (altitude, angle of attack with pitch, throttle) into ``out``.
+    """One flight in one figure, ``out/flight.png``: altitude over the ground and the reference, angle of
+    attack with pitch theta = alpha + gamma, and throttle, against downrange (reference values dashed).
 
-    Returns the PNG paths: ``altitude.png``, ``alpha.png``, ``throttle.png``.
+    Returns ``[out / "flight.png"]``.
     """
     out = Path(out)
+    s = flight_series(arrays)
     x_ref = reference.X * LENGTH_SCALE_FT
-    ref_series = {"x_ft": x_ref, "y_ft": reference.h * LENGTH_SCALE_FT}
-    ref_controls = {"x_ft": x_ref, "alpha_deg": np.degrees(reference.alpha), "eta": reference.eta}
-    ground = {"x_ft": x_ref, "ground_ft": terrain.ground_ft(x_ref)}
-    hist = [(title, flight_series(arrays))]
-    return [
-        plot_altitude_histories(hist, ref_series, ground, out / "altitude.png", f"{title}: altitude"),
-        plot_control_histories(
-            hist,
-            "alpha_deg",
-            "alpha and pitch theta, deg",
-            out / "alpha.png",
-            f"{title}: angle of attack",
-            reference=ref_controls,
-            bounds=(-10.0, 20.0),
-            extra="theta_deg",
-            extra_label="pitch theta = alpha + gamma",
-        ),
-        plot_control_histories(
-            hist,
-            "eta",
-            "throttle eta",
-            out / "throttle.png",
-            f"{title}: throttle",
-            reference=ref_controls,
-            bounds=(0.0, 1.0),
-        ),
-    ]
+    ground = terrain.ground_ft(x_ref)
+    fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
+    ax = axes[0]
+    ax.fill_between(x_ref, np.minimum(ground.min(), 0.0) - 300.0, ground, color="0.82", label="ground")
+    ax.plot(x_ref, reference.h * LENGTH_SCALE_FT, "k--", lw=1.0, label="reference y* (terrain + clearance)")
+    ax.plot(s["x_ft"], s["y_ft"], "C0", lw=1.3, label="flown")
+    ax.set_ylabel("altitude y, ft")
+    ax.set_title(title)
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[1]
+    ax.plot(x_ref, np.degrees(reference.alpha), "k--", lw=1.0, label="reference alpha*")
+    ax.plot(s["x_ft"], s["alpha_deg"], "C1", lw=1.2, label="alpha")
+    ax.plot(s["x_ft"], s["theta_deg"], "C2", lw=1.0, ls="-.", label="pitch theta = alpha + gamma")
+    for b in (-10.0, 20.0):
+        ax.axhline(b, color="0.4", lw=0.8, ls=":")
+    ax.set_ylabel("deg")
+    ax.legend(loc="upper right", fontsize=8)
+    ax = axes[2]
+    ax.plot(x_ref, reference.eta, "k--", lw=1.0, label="reference eta*")
+    ax.plot(s["x_ft"], s["eta"], "C3", lw=1.2, label="throttle eta")
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_ylabel("throttle")
+    ax.set_xlabel("downrange x, ft")
+    ax.legend(loc="upper right", fontsize=8)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    path = out / "flight.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return [path]
