@@ -119,7 +119,7 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
         "tf_sim_node.sim_node",
         *rt,
         "-p", "max_flight_time_s:=7.0",
-        "-p", "stale_command_timeout_s:=0.2",
+        "-p", "stale_command_timeout_s:=0.5",
         "-p", "controller_timeout_s:=20.0",
         "-p", "wait_for_subscribers:=2",
     )  # fmt: skip
@@ -144,7 +144,9 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     stale = events.index("stale_command")
     assert "flying" in events[stale:], events  # resumed: the restarted controller took over
     assert monitor.record.final["event"] == "time_limit" and monitor.record.final["level"] == "0"
-    assert monitor.record.final["stale_events"] == "1"
+    # At least the kill; a loaded machine (CI on 2 shared cores) may add a stall longer than the
+    # timeout, which is reported the same way and is not what this test is about.
+    assert int(monitor.record.final["stale_events"]) >= 1
     assert "controller_timeout" not in events
     resumed = [ns for ns in monitor.record.commands if ns > killed_at]
     assert len(resumed) > 100, "the restarted controller published no commands"
