@@ -165,3 +165,15 @@ def _check_regression(bag: Path, s: dict) -> None:
     r = json.loads(changed.stdout)
     assert not r["identical"] and r["mismatches"] > 0 and r["max_abs_diff_alpha_rad"] > 1e-6
     assert r["first_mismatch"]["stamp_ns"] > 0
+
+
+def test_existing_bag_is_never_overwritten(tmp_path):
+    # Refused before any node starts (exit status 2), and the old bag is left as it was.
+    (tmp_path / "bag").mkdir()
+    (tmp_path / "bag" / "keep.txt").write_text("old flight")
+    proc = subprocess.run(
+        [shutil.which("tf-fly"), "--out", str(tmp_path)], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 2
+    assert f"{tmp_path / 'bag'} exists" in proc.stderr
+    assert (tmp_path / "bag" / "keep.txt").read_text() == "old flight"

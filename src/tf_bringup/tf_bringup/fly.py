@@ -198,6 +198,11 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
 def fly(args: argparse.Namespace) -> tuple[dict, int]:
     """Run one flight; returns (summary, exit status)."""
     scenario = load_scenario(args.scenario)
+    if args.out and not args.no_record and (Path(args.out) / "bag").exists():
+        # A bag is never overwritten; say so before any process starts rather than after the flight.
+        raise TfCoreError(
+            f"--out {args.out}: {Path(args.out) / 'bag'} exists; choose another --out or remove it"
+        )
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = FlightMonitor(context=context)
