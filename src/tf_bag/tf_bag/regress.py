@@ -62,7 +62,7 @@ def regress(
     from tf_controller_node.controller_node import ControllerNode
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
     from tf_ros import qos
-    from tf_ros.messages import command_from_msg, state_from_msg
+    from tf_ros.messages import StateError, command_from_msg, state_from_msg
 
     states, recorded, reference = [], {}, None
     with Reader(bag) as reader:
@@ -74,6 +74,21 @@ def regress(
                 recorded[ns] = (c.eta, c.alpha_rad)
             else:
                 reference = m.message
+    # The states a controller node rejects (non-finite, impossible, not newer: see ControllerNode.on_state)
+    # get no command in flight either; skip them here the same way instead of waiting for an answer.
+    usable, skipped, last_ns = [], 0, -1
+    for msg in states:
+        try:
+            ns, _ = state_from_msg(msg)
+        except StateError:
+            skipped += 1
+            continue
+        if ns <= last_ns:
+            skipped += 1
+            continue
+        last_ns = ns
+        usable.append(msg)
+    states = usable
     if max_states is not None:
         states = states[:max_states]
     if reference is None or not states:
@@ -146,6 +161,7 @@ def regress(
         "scenario": scenario,
         "overrides": overrides or {},
         "states": len(states),
+        "skipped_states": skipped,
         "compared": len(compared),
         "identical": not bad and len(compared) == len(states),
         "mismatches": len(bad),

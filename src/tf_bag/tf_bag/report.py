@@ -29,7 +29,11 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
     if not rec.states:
         raise BagError(f"{flight.path}: no usable /tf/state message")
     lockstep = rec.lockstep()
-    metrics = flight_metrics(rec.arrays(lockstep), rec.reference, terrain, rec.ended, rec.ground_contact)
+    from tf_core.config import load_aircraft
+
+    metrics = flight_metrics(
+        rec.arrays(lockstep), rec.reference, terrain, rec.ended, rec.ground_contact, load_aircraft()
+    )
     solve_us = rec.solve_times_us()
     solve_us = solve_us[np.isfinite(solve_us)]
     last = rec.last_diagnostics()

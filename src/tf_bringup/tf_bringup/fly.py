@@ -257,7 +257,8 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     arrays = record.arrays(lockstep)
     reference = record.reference
     terrain = load_terrain()
-    summary.update(flight_metrics(arrays, reference, terrain, ended, None))
+    plant = scenario.plant_aircraft(load_aircraft())
+    summary.update(flight_metrics(arrays, reference, terrain, ended, record.ground_contact, plant))
     summary["ended"] = ended
     diag = record.last_diagnostics()
     wall = (monitor.final_wall or time.monotonic()) - (monitor.first_state_wall or wall0)

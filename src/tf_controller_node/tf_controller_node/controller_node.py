@@ -197,9 +197,9 @@ class ControllerNode(Node):
             params = LawParameters(**{**self.law_params.as_dict(), **changed})
         except TfCoreError as exc:
             return str(exc)
+        # Only stored here: the parameter service may run beside the node's callback group, so solve()
+        # (inside the group) swaps the law in, and a reference arriving meanwhile cannot lose the change.
         self.law_params = params
-        if self.core is not None:
-            self.core.law = TerrainFollowingLaw(self.aircraft, params)
         self.get_logger().info(f"controller weights changed: {changed}")
         return None
 
@@ -268,6 +268,8 @@ class ControllerNode(Node):
         self.loop.finish(time.monotonic())
 
     def solve(self) -> None:
+        if self.core.law.params is not self.law_params:
+            self.core.law = TerrainFollowingLaw(self.aircraft, self.law_params)
         ns, s = self.latest
         t0 = time.perf_counter()
         res = self.core.solve(s.X, s.h, s.V, s.gamma)

@@ -2,7 +2,8 @@
 
 This module is ROS-free: it converts between the core's paper units and the plain SI numbers that the
 nodes copy into standard messages (REP 103: metres, seconds, radians; x forward along the downrange,
-z up). Every unit conversion of the node suite and of the bag tools happens here, in one place.
+z up). The state, command and reference conversions of the node suite and of the bag tools happen
+here; the nodes' scalar parameters (dispersion, contact depth) convert with the constants below.
 
 Topics
 ------
@@ -18,7 +19,9 @@ topic                       type                             content
                                                               position = (eta [1], alpha [rad])
 ``/tf/controller/diagnostics`` diagnostic_msgs/DiagnosticArray per-solve iterations, convergence, saturation,
                                                               solve time, deadline misses
-``/tf/flight_status``       diagnostic_msgs/DiagnosticStatus  flying, x_final, ground_contact, fault; latched
+``/tf/flight_status``       diagnostic_msgs/DiagnosticStatus  key ``event``: waiting, flying, stale_command,
+                                                              ground_contact, x_final, time_limit, diverged,
+                                                              controller_timeout; latched
 ``/clock``                  rosgraph_msgs/Clock               simulated time (lock-step mode)
 ==========================  ===============================  ===============================================
 
@@ -58,6 +61,10 @@ TOPIC_CLOCK = "/clock"
 FRAME_TERRAIN = "terrain"
 FRAME_FLIGHT_PATH = "flight_path"
 COMMAND_NAMES = ("throttle", "angle_of_attack")
+
+ALTITUDE_MIN_M = -10_000.0
+ALTITUDE_MAX_M = 100_000.0
+"""Altitudes a state may carry, m (REP 103 z up): wide, but where the model's numbers stay finite."""
 
 LENGTH_M = LENGTH_SCALE_FT * FT_TO_M
 """Metres per dimensionless length unit (v_s^2 / g in m)."""
@@ -106,6 +113,9 @@ def state_from_si(s: StateSI) -> PlantState:
         raise InputError(f"state.v_mps = {s.v_mps!r}: allowed range (0, inf) m/s")
     if not abs(s.gamma_rad) < 0.5 * math.pi:
         raise InputError(f"state.gamma_rad = {s.gamma_rad!r}: allowed range (-pi/2, pi/2)")
+    if not ALTITUDE_MIN_M <= s.y_m <= ALTITUDE_MAX_M:
+        # Far outside the atmosphere model and the thrust table; exp(-y/H) would overflow in the core.
+        raise InputError(f"state.y_m = {s.y_m!r}: allowed range [{ALTITUDE_MIN_M:g}, {ALTITUDE_MAX_M:g}] m")
     return PlantState(s.x_m / LENGTH_M, s.y_m / LENGTH_M, s.v_mps / SPEED_MPS, s.gamma_rad, s.t_s)
 
 

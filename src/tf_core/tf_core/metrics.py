@@ -31,12 +31,22 @@ def intervals(x_ft: np.ndarray, flags: np.ndarray) -> list[list[float]]:
     return out
 
 
+def _clamped_samples(arrays, aircraft, h, V) -> int | None:
+    if "thrust_clamped" in arrays:
+        return int(np.sum(arrays["thrust_clamped"]))
+    if aircraft is None:
+        return None
+    # Clamping depends on (M, y) only, so the model-error factors of the plant do not matter here.
+    return int(np.sum(aircraft.thrust(V, h * LENGTH_SCALE_FT).clamped))
+
+
 def flight_metrics(
     arrays: dict[str, np.ndarray],
     reference: ReferenceTable,
     terrain: Terrain,
     ended: str = "x_final",
     ground_contact: dict | None = None,
+    aircraft=None,
 ) -> dict[str, Any]:
     """Score one flight.
 
@@ -52,6 +62,10 @@ def flight_metrics(
     ground_contact : dict, optional
         First contact as found during the run ({"x_ft", "t_s", "depth_ft"}); recomputed from the
         samples if not given.
+    aircraft : Aircraft, optional
+        The plant's aircraft: with it, thrust-table clamping is evaluated from (V, h) when ``arrays``
+        has no ``thrust_clamped`` column (a flight collected from topics); without either the count
+        is None (unknown), never a silent 0.
 
     Returns
     -------
@@ -109,7 +123,7 @@ def flight_metrics(
             "eta": intervals(x_ft, arrays.get("eta_saturated", np.zeros(len(X), bool))),
             "alpha": intervals(x_ft, arrays.get("alpha_saturated", np.zeros(len(X), bool))),
         },
-        "thrust_table_clamped_samples": int(np.sum(arrays.get("thrust_clamped", np.zeros(len(X), bool)))),
+        "thrust_table_clamped_samples": _clamped_samples(arrays, aircraft, h, V),
         "flight_time_s": float(t_s[-1] - t_s[0]),
         "final_x_ft": float(x_ft[-1]),
         "samples": int(len(X)),

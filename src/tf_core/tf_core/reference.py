@@ -17,6 +17,7 @@ is kept. :func:`direct_piecewise_optimum` is the independent check against a dir
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from collections.abc import Sequence
@@ -232,8 +233,6 @@ class ReferenceTable:
         return self._at_scalar(float(X))
 
     def _at_scalar(self, X: float) -> ReferencePoint:
-        import bisect
-
         xs = self._x_list
         n = len(xs)
         if X <= xs[0]:

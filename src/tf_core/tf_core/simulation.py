@@ -210,7 +210,7 @@ class FlightLog:
     ground_contact: dict | None = None
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
     ended: str = "x_final"
-    """Why the run stopped: "x_final" or "ground_contact"."""
+    """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "timeout"."""
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -447,7 +447,11 @@ def simulate_sampled(
         if s.t_s > max_time_s:
             log.ended = "timeout"
             break
-        s = plant.advance(s, dt, res.eta, res.alpha, substeps, x_stop=x_final)
+        try:
+            s = plant.advance(s, dt, res.eta, res.alpha, substeps, x_stop=x_final)
+        except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
+            log.ended = "diverged"
+            break
         if not (math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi):
             log.ended = "diverged"
             break

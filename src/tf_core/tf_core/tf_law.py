@@ -204,7 +204,7 @@ class TerrainFollowingLaw:
         sat_e = sat_a = False
         for k in range(1, p.max_iterations + 1):
             e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha, MATH_OPS)
-            if not (e_raw == e_raw and a_raw == a_raw):  # NaN: keep the last iterate, report failure
+            if not (math.isfinite(e_raw) and math.isfinite(a_raw)):  # keep the last iterate, report failure
                 return LawResult(eta, alpha, k, False, sat_e, sat_a)
             sat_e = e_raw < lo_e or e_raw > hi_e
             sat_a = a_raw < lo_a or a_raw > hi_a

@@ -19,7 +19,7 @@ SPEED_OF_SOUND_FTPS: float = 1114.9
 """Speed of sound v_s used by the paper (M = 1.0 <-> 1114.9 ft/s), ft/s."""
 
 LENGTH_SCALE_FT: float = SPEED_OF_SOUND_FTPS**2 / G_FTPS2
-"""v_s**2 / g = 38,633.74 ft (NOTES.md rounds it to 38,634.6): one dimensionless unit of X or h, ft."""
+"""v_s**2 / g = 38,633.74 ft (NOTES.md's 38,634.6 is 0.9 ft high): one dimensionless unit of X or h, ft."""
 
 TIME_SCALE_S: float = SPEED_OF_SOUND_FTPS / G_FTPS2
 """v_s / g = 34.652 s: one dimensionless unit of time tau, s."""

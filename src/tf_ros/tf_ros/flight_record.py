@@ -33,8 +33,6 @@ from tf_ros.messages import (
 TOPICS = (TOPIC_STATE, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_FLIGHT_STATUS, TOPIC_REFERENCE)
 """The topics a flight consists of."""
 
-ENDING_EVENTS = ("x_final", "ground_contact", "time_limit", "diverged", "controller_timeout")
-
 
 class FlightRecord:
     """Collects one flight's messages (see the module docstring); callers only :meth:`add` messages."""
@@ -74,7 +72,9 @@ class FlightRecord:
         except TfCoreError as exc:
             self.errors.append(f"{TOPIC_COMMAND}: {exc}")
             return
-        self.commands[ns] = (c.eta, c.alpha_rad)
+        # The sim applies the first command that answers a state and ignores later ones (a restarted
+        # or duplicate controller), so the record keeps the first too.
+        self.commands.setdefault(ns, (c.eta, c.alpha_rad))
 
     def add_diagnostics(self, msg) -> None:
         if msg.status:
@@ -119,7 +119,8 @@ class FlightRecord:
 
         Lock-step: each state with the command stamped with it (a state left unanswered, e.g. at a
         controller timeout, is dropped, as the core records a sample only with its solve). Real time:
-        each state with the newest command stamped at or before it (the one being held then).
+        each state with the newest command stamped at or before it, i.e. the controller's answer to
+        that state or to an earlier one (the plant may have held an older one if the controller lagged).
         """
         if lockstep:
             stamps = sorted(ns for ns in self.states if ns in self.commands)

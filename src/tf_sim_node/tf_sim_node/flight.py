@@ -22,7 +22,6 @@ from tf_core.terrain import Terrain
 from tf_core.units import FT_TO_M
 from tf_core.wind import SinusoidalVerticalWind
 
-EVENTS = ("flying", "ground_contact", "x_final", "time_limit", "diverged")
 """What :meth:`Flight.step` can report (the node adds waiting, stale_command, controller_timeout)."""
 
 
@@ -157,7 +156,11 @@ class Flight:
             self.ended = "time_limit"
         if self.ended is not None:
             return [*events, self.ended]
-        s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
+        try:
+            s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
+        except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
+            self.ended = "diverged"
+            return [*events, "diverged"]
         self.steps += 1
         self.state = s
         if not (math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi):
