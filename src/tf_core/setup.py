@@ -1,6 +1,25 @@
+from pathlib import Path
+
 from setuptools import find_packages, setup
 
 package_name = "tf_core"
+# The repository's config/ (aircraft, terrain, reference, scenarios, node parameters) is installed as
+# share/tf_core/config, where tf_core.config.config_dir() finds it in a colcon install.
+config = Path("../../config")
+
+
+def _config_files():
+    if not config.is_dir():
+        return []
+    dirs = [config, *sorted(p for p in config.rglob("*") if p.is_dir())]
+    return [
+        (
+            f"share/{package_name}/config" + ("" if d == config else f"/{d.relative_to(config)}"),
+            [str(f) for f in sorted(d.iterdir()) if f.is_file()],
+        )
+        for d in dirs
+    ]
+
 
 setup(
     name=package_name,
@@ -9,6 +28,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        *_config_files(),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
     zip_safe=True,
