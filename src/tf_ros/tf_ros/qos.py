@@ -19,8 +19,8 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-STREAM_HISTORY = 1000
-"""Writer history of the streams: 10 s at 100 Hz of slack for slow readers."""
+STREAM_HISTORY = 10_000
+"""Writer history of the streams: 100 s at 100 Hz (a whole flight) of slack for slow readers."""
 LATEST_HISTORY = 10
 """Reader history of the consumers that act on the newest sample (room for a few injected faults)."""
 RECORD_HISTORY = 10_000
