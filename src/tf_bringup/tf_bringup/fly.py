@@ -239,6 +239,12 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
+    except RuntimeError:
+        # Ctrl-C shuts the context down from rclpy's signal handler; a take under way then fails
+        # inside rclpy with a RuntimeError: the same interruption.
+        if context.ok():
+            raise
+        interrupted = True
     finally:
         codes = stop(children)
         monitor.destroy_node()

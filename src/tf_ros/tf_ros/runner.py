@@ -53,6 +53,11 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         status = EXIT_BAD_PARAMETER
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # Ctrl-C shuts the context down from rclpy's signal handler; a take that was under way then
+        # fails inside rclpy with a RuntimeError. That is the same interruption, not a node failure.
+        if node is None or node.context.ok():
+            raise
     finally:
         # Destroy the node before shutting the context down (the reverse order logs errors).
         if node is not None:
