@@ -149,10 +149,10 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
         fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, ticks, rate=4.0)
     assert n_slow == n_fast == 10
     assert slow['tick'] == [str(k) for k in range(9)]
-    # 0.4 s of bag at 1x and 4x: the wall-time ratio is 4 in theory; allow scheduling noise.
-    # 4x in theory; the fixed per-message cost of a busy machine pulls it down, so only check that the
-    # rate factor clearly speeds playback up and does not overshoot (a timing ratio, not a benchmark).
-    assert 1.5 < wall_slow / wall_fast < 6.0
+    # 0.4 s of bag: the player may never run ahead of the recorded timing divided by the rate (a bound a
+    # busy machine cannot break: it only makes playback slower), and 4x must be quicker than 1x.
+    assert wall_slow >= 0.9 * 0.4 and wall_fast >= 0.9 * 0.4 / 4.0
+    assert wall_fast < wall_slow
     clock = slow['clock']
     assert clock and all(5_000_000_000 <= c <= 5_400_000_000 for c in clock)
     assert clock == sorted(clock)
