@@ -55,6 +55,7 @@ from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import simulate_sampled
 from tf_ros.messages import LEVEL_ERROR
+from tf_ros.runner import is_interrupted_take
 
 from .monitor import FlightMonitor
 
@@ -239,10 +240,9 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
-    except RuntimeError:
-        # Ctrl-C shuts the context down from rclpy's signal handler; a take under way then fails
-        # inside rclpy with a RuntimeError: the same interruption.
-        if context.ok():
+    except RuntimeError as exc:
+        # A Ctrl-C inside a message take surfaces as this RuntimeError (see tf_ros.runner).
+        if not is_interrupted_take(exc):
             raise
         interrupted = True
     finally:

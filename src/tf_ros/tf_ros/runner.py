@@ -23,6 +23,11 @@ EXIT_FAILURE = 1
 EXIT_BAD_PARAMETER = 2
 
 
+def is_interrupted_take(exc: BaseException) -> bool:
+    """Whether ``exc`` is rclpy's RuntimeError for a Ctrl-C that arrived inside a message take."""
+    return isinstance(exc, RuntimeError) and "Unable to convert call argument" in str(exc)
+
+
 def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
     """Run one node in its own process; returns the exit status.
 
@@ -53,10 +58,10 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         status = EXIT_BAD_PARAMETER
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # Ctrl-C shuts the context down from rclpy's signal handler; a take that was under way then
-        # fails inside rclpy with a RuntimeError. That is the same interruption, not a node failure.
-        if node is None or node.context.ok():
+    except RuntimeError as exc:
+        # A SIGINT that lands while pybind11 converts the arguments of a take surfaces as this
+        # RuntimeError instead of KeyboardInterrupt: the same interruption, not a node failure.
+        if not is_interrupted_take(exc):
             raise
     finally:
         # Destroy the node before shutting the context down (the reverse order logs errors).
