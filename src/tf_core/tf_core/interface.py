@@ -47,7 +47,7 @@ import numpy as np
 from .errors import InputError
 from .reference import TABLE_COLUMNS, ReferenceTable
 from .simulation import PlantState
-from .units import FT_TO_M, LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+from .units import LENGTH_SCALE_M, SPEED_SCALE_MPS
 
 TOPIC_REFERENCE = "/tf/reference"
 TOPIC_REFERENCE_PATH = "/tf/reference_path"
@@ -66,10 +66,10 @@ ALTITUDE_MIN_M = -10_000.0
 ALTITUDE_MAX_M = 100_000.0
 """Altitudes a state may carry, m (REP 103 z up): wide, but where the model's numbers stay finite."""
 
-LENGTH_M = LENGTH_SCALE_FT * FT_TO_M
-"""Metres per dimensionless length unit (v_s^2 / g in m)."""
-SPEED_MPS = SPEED_OF_SOUND_FTPS * FT_TO_M
-"""Metres per second per dimensionless speed unit (v_s in m/s)."""
+LENGTH_M = LENGTH_SCALE_M
+"""Metres per dimensionless length unit (v_s^2 / g in m), from :mod:`tf_core.units`."""
+SPEED_MPS = SPEED_SCALE_MPS
+"""Metres per second per dimensionless speed unit (v_s in m/s), from :mod:`tf_core.units`."""
 
 REFERENCE_COLUMNS = (
     "x_m",

@@ -5,7 +5,6 @@ The Agg back end is selected on import so that plots work on machines with no di
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import matplotlib
@@ -56,11 +55,6 @@ def plot_reference(table, terrain, path: str | Path, title: str = "Terrain-follo
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
-
-
-def degrees(x):
-    """Radians to degrees for floats or arrays."""
-    return np.degrees(x) if isinstance(x, np.ndarray) else math.degrees(x)
 
 
 # -- Sec. IV figures (Figs. 1-9) ----------------------------------------------------------------------

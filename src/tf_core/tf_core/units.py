@@ -64,21 +64,28 @@ def dimensionless_to_seconds(tau):
     return tau * TIME_SCALE_S
 
 
+LENGTH_SCALE_M: float = LENGTH_SCALE_FT * FT_TO_M
+"""Metres per dimensionless length unit (v_s^2 / g in m): the one SI length scale of the project."""
+
+SPEED_SCALE_MPS: float = SPEED_OF_SOUND_FTPS * FT_TO_M
+"""Metres per second per dimensionless speed unit (v_s in m/s): the one SI speed scale."""
+
+
 def length_to_si(length):
     """Dimensionless length (X or h) to metres."""
-    return length * LENGTH_SCALE_FT * FT_TO_M
+    return length * LENGTH_SCALE_M
 
 
 def length_from_si(length_m):
     """Metres to dimensionless length (X or h)."""
-    return length_m / (LENGTH_SCALE_FT * FT_TO_M)
+    return length_m / LENGTH_SCALE_M
 
 
 def speed_to_si(speed):
     """Dimensionless speed V to m/s."""
-    return speed * SPEED_OF_SOUND_FTPS * FT_TO_M
+    return speed * SPEED_SCALE_MPS
 
 
 def speed_from_si(speed_mps):
     """m/s to dimensionless speed V."""
-    return speed_mps / (SPEED_OF_SOUND_FTPS * FT_TO_M)
+    return speed_mps / SPEED_SCALE_MPS
