@@ -247,6 +247,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         interrupted = True
     finally:
         codes = stop(children)
+        record = monitor.record  # takes and decodes what the last polls left
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
     final = record.final or {}
@@ -267,7 +268,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary.update(flight_metrics(arrays, reference, terrain, ended, record.ground_contact, plant))
     summary["ended"] = ended
     diag = record.last_diagnostics()
-    wall = (monitor.final_wall or time.monotonic()) - (monitor.first_state_wall or wall0)
+    # The sim's own wall time from the start of the flight to its final status; the monitor's view
+    # (first poll with a state to the final status) only if the sim gave none.
+    wall = _num(final.get("wall_time_s")) or (
+        (monitor.final_wall or time.monotonic()) - (monitor.first_state_wall or wall0)
+    )
     summary["real_time_factor"] = _num(final.get("real_time_factor")) or (
         float(arrays["t_s"][-1] - arrays["t_s"][0]) / wall if wall > 0 else None
     )
