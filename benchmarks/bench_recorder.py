@@ -27,6 +27,7 @@ def main() -> int:
     args = parser.parse_args()
 
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosbags.highlevel import AnyReader
@@ -56,10 +57,10 @@ def main() -> int:
                 while time.monotonic() - t0 < i / args.rate:
                     pass
         elapsed = time.monotonic() - t0
-        # Let reliable retransmissions and the recorder's queue drain before stopping it.
-        drain_end = time.monotonic() + 3.0
-        while time.monotonic() < drain_end:
-            executor.spin_once(timeout_sec=0.05)
+        # Stop the recorder only once its reader has acknowledged every message: at full speed some
+        # are only delivered by a retransmission after the next heartbeat (Fast DDS: every 3 s).
+        acked = pub.wait_for_all_acked(Duration(seconds=30))
+        executor.spin_once(timeout_sec=0.1)
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=30)
         with AnyReader([bag]) as reader:
@@ -68,7 +69,7 @@ def main() -> int:
     rclpy.try_shutdown()
     lost = args.count - len(values & set(range(args.count)))
     print(f'published {args.count} messages in {elapsed:.3f} s: {args.count / elapsed:,.0f} msgs/s; '
-          f'recorded {len(values)}; lost {lost}')
+          f'recorded {len(values)}; lost {lost}' + ('' if acked else ' (not all acknowledged within 30 s)'))
     return 0 if lost == 0 else 1
 
 

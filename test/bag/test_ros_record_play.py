@@ -19,6 +19,7 @@ def _spin_for(executor, seconds: float, until=lambda: False) -> None:
 
 
 def test_record_counted_stream_and_latched_topic(tmp_path: Path, ros_context):
+    from rclpy.duration import Duration
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -47,7 +48,8 @@ def test_record_counted_stream_and_latched_topic(tmp_path: Path, ros_context):
             while time.monotonic() - t0 < i / 2500:
                 pass
         rate = N / (time.monotonic() - t0)
-        _spin_for(executor, 1.5)
+        # Every message is in the recorder's reader once acknowledged; its final poll writes them.
+        assert counted.wait_for_all_acked(Duration(seconds=20))
     finally:
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 0
@@ -62,6 +64,17 @@ def test_record_counted_stream_and_latched_topic(tmp_path: Path, ros_context):
         assert conns['/latched'].ext.offered_qos_profiles[0].durability.name == 'TRANSIENT_LOCAL'
     assert sorted(values) == list(range(N)), f'lost {N - len(set(values))} of {N}'
     assert latched_msgs == ['published before the recorder started']
+    # The recorder polls in batches, yet each log time is the message's own reception time: in the
+    # file, across both topics, log times never go backwards, none precedes its send time, and they
+    # are spread over the ~2 s of publishing, not bunched at the 20 Hz polls.
+    from mcap.reader import make_reader
+    with open(next(bag.glob('*.mcap')), 'rb') as f:
+        messages = make_reader(f).iter_messages(log_time_order=False)
+        times = [(m.log_time, m.publish_time) for _, _, m in messages]
+    logs = [t for t, _ in times]
+    assert all(a <= b for a, b in zip(logs, logs[1:], strict=False))
+    assert all(log >= pub for log, pub in times)
+    assert len(set(logs)) > N // 2
 
 
 @pytest.fixture

@@ -95,6 +95,7 @@ def _record(args: argparse.Namespace) -> int:
         node = Recorder(writer, args.topics, all_topics=args.all)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         _spin_until(node, lambda: deadline is not None and time.monotonic() >= deadline, stop)
+        node.poll(final=True)
         print(f'{args.out}: recorded {node.received} messages on {len(node.recorded_topics)} topics')
     finally:
         if node is not None:

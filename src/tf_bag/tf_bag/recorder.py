@@ -4,10 +4,20 @@ For each wanted topic the node waits until a publisher exists, takes the type fr
 graph and the QoS from the publishers' offers (rosbag2's ``adapt_request_to_offers``:
 reliable only if every publisher is, transient local only if every publisher is, so that
 latched topics deliver their stored messages), and stores the offers in the bag.
+
+The subscriptions are polled (:mod:`tf_ros.polling`): every ``poll_period_s`` the node takes what
+waits in each reader's history and writes it in reception order, so recording a 100 Hz lock-step
+flight does not wake the recorder (and take a core from the flight) three times per control step.
+A message's log time is its DDS reception time (rmw's ``received_timestamp``, system clock), not the
+time of the poll that took it; messages received after a poll began wait for the next poll, so log
+times in the bag never go backwards. :meth:`Recorder.poll` with ``final=True`` writes everything,
+as a recorder must before its writer closes.
 """
 
 from __future__ import annotations
 
+import bisect
+import time
 from collections.abc import Sequence
 
 from rclpy.node import Node
@@ -17,6 +27,7 @@ from tf_bag.errors import BagError
 from tf_bag.qos import Durability, Reliability, qos_from_rclpy
 from tf_bag.reader import message_class
 from tf_bag.writer import Writer
+from tf_ros.polling import PolledGroup, take_all
 
 # Topics every node publishes; --all skips them as `ros2 bag record -a` does not (ours
 # would only add noise to flight bags).
@@ -40,13 +51,16 @@ class Recorder(Node):
         How often, in seconds, the graph is polled for new topics.
     flush_period_s
         How often, in seconds, the writer's open chunk is flushed to disk.
+    poll_period_s
+        How often, in seconds, the waiting messages are taken and written (``depth`` must hold what
+        arrives on a topic in that time).
     context
         The rclpy context (default: the global one).
     """
 
     def __init__(self, writer: Writer, topics: Sequence[str] = (), *, all_topics: bool = False,
                  depth: int = 10_000, discovery_period_s: float = 0.1, flush_period_s: float = 0.5,
-                 node_name: str = 'tf_bag_recorder', context=None) -> None:
+                 poll_period_s: float = 0.05, node_name: str = 'tf_bag_recorder', context=None) -> None:
         super().__init__(node_name, context=context)
         if not topics and not all_topics:
             raise BagError('recorder: give topics to record or all_topics=True')
@@ -58,8 +72,11 @@ class Recorder(Node):
         self.depth = depth
         self.received = 0
         self._subs: dict[str, object] = {}
+        self._polled = PolledGroup()
+        self._held: list[tuple[int, int, str, bytes]] = []  # taken, received after the last cut-off
         self._discover()
         self.create_timer(discovery_period_s, self._discover)
+        self.create_timer(poll_period_s, self.poll)
         self.create_timer(flush_period_s, self.writer.flush)
 
     def _discover(self) -> None:
@@ -89,22 +106,42 @@ class Recorder(Node):
             )
             self.writer.add_topic(name, msgtype, offers)
             self._subs[name] = self.create_subscription(
-                cls, name, self._callback(name), request, raw=True)
+                cls, name, _never_called, request, raw=True, callback_group=self._polled)
             self.get_logger().info(f'recording {name} [{msgtype}]')
 
-    def _callback(self, topic: str):
-        clock = self.get_clock()
+    def poll(self, final: bool = False) -> int:
+        """Write the messages received so far, in reception order; returns how many were written.
 
-        def on_message(data: bytes, info: dict) -> None:
-            log_ns = clock.now().nanoseconds
-            # The source timestamp is the publisher's send time (rmw gives 0 when unknown).
-            publish_ns = int(info.get('source_timestamp') or 0) or log_ns
+        Messages received after this call began are held for the next one (unless ``final``), so that
+        a message on one topic never lands in the bag before an earlier one on another topic.
+        """
+        cutoff_ns = time.time_ns()
+        taken = list(self._held)
+        for topic, sub in self._subs.items():
+            if sub is None:
+                continue
+            for data, info in take_all(sub):
+                # rmw gives 0 for a time it does not know; the poll time is the next best log time.
+                log_ns = int(info.get('received_timestamp') or 0) or cutoff_ns
+                # The source timestamp is the publisher's send time.
+                publish_ns = int(info.get('source_timestamp') or 0) or log_ns
+                taken.append((log_ns, publish_ns, topic, data))
+        taken.sort(key=lambda m: m[0])  # stable: a topic's messages keep their order on equal times
+        if final:
+            ready, self._held = taken, []
+        else:
+            n = bisect.bisect_right([m[0] for m in taken], cutoff_ns)
+            ready, self._held = taken[:n], taken[n:]
+        for log_ns, publish_ns, topic, data in ready:
             self.writer.write(topic, data, log_ns, publish_ns)
-            self.received += 1
-
-        return on_message
+        self.received += len(ready)
+        return len(ready)
 
     @property
     def recorded_topics(self) -> list[str]:
         """Topics subscribed so far."""
         return sorted(t for t, s in self._subs.items() if s is not None)
+
+
+def _never_called(_data) -> None:
+    """Callback of a polled subscription: its messages are taken by Recorder.poll."""
