@@ -38,14 +38,13 @@ from tf_ros.messages import (
     LEVEL_OK,
     LEVEL_WARN,
     StateError,
-    command_msg,
     diagnostics_msg,
     reference_from_msg,
-    state_from_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
+from tf_ros.wire import decode_state, encode_command
 
 NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
@@ -231,8 +230,9 @@ class ControllerNode(Node):
         # to solve it against (the sim's transient_local history delivers the newest one on matching).
         self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
         self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
+        # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         self.create_subscription(
-            Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group
+            Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group, raw=True
         )
         if self.mode == "realtime":
             self.loop = LoopStats(self.period_s, time.monotonic())
@@ -240,9 +240,9 @@ class ControllerNode(Node):
 
     # --- states and solves ----------------------------------------------------------------------------
 
-    def on_state(self, msg: Odometry) -> None:
+    def on_state(self, data: bytes) -> None:
         try:
-            ns, state = state_from_msg(msg)
+            ns, state = decode_state(data)
         except StateError as exc:
             self.rejected[exc.kind] += 1
             self.get_logger().warning(
@@ -274,7 +274,7 @@ class ControllerNode(Node):
         t0 = time.perf_counter()
         res = self.core.solve(s.X, s.h, s.V, s.gamma)
         solve_s = time.perf_counter() - t0
-        self.command_pub.publish(command_msg(ns, res.eta, res.alpha))
+        self.command_pub.publish(encode_command(ns, res.eta, res.alpha))
         self.solved_ns = ns
         self.solves += 1
         self.not_converged += not res.converged

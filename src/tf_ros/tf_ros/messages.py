@@ -96,28 +96,33 @@ def state_from_msg(msg: Odometry) -> tuple[int, PlantState]:
     """
     p = msg.pose.pose.position
     q = msg.pose.pose.orientation
-    v = msg.twist.twist.linear.x
+    return checked_state(
+        time_ns(msg.header.stamp), msg.header.frame_id, p.x, p.z, q.x, q.y, q.z, q.w, msg.twist.twist.linear.x
+    )
+
+
+def checked_state(
+    ns: int, frame_id: str, x_m: float, y_m: float, qx: float, qy: float, qz: float, qw: float, v_mps: float
+) -> tuple[int, PlantState]:
+    """The used fields of a ``/tf/state`` message, checked, to (ns, plant state); raises StateError."""
     fields = {
-        "position.x": p.x,
-        "position.z": p.z,
-        "orientation.y": q.y,
-        "orientation.w": q.w,
-        "twist.linear.x": v,
+        "position.x": x_m,
+        "position.z": y_m,
+        "orientation.y": qy,
+        "orientation.w": qw,
+        "twist.linear.x": v_mps,
     }
     for name, value in fields.items():
         if not math.isfinite(value):
             raise StateError("non_finite", f"state {name} = {value!r} is not finite")
-    if msg.header.frame_id != FRAME_TERRAIN:
-        raise StateError(
-            "malformed", f"state header.frame_id = {msg.header.frame_id!r}: expected {FRAME_TERRAIN!r}"
-        )
+    if frame_id != FRAME_TERRAIN:
+        raise StateError("malformed", f"state header.frame_id = {frame_id!r}: expected {FRAME_TERRAIN!r}")
     try:
-        gamma = gamma_from_quaternion(q.x, q.y, q.z, q.w)
+        gamma = gamma_from_quaternion(qx, qy, qz, qw)
     except InputError as exc:
         raise StateError("malformed", str(exc)) from None
-    ns = time_ns(msg.header.stamp)
     try:
-        state = state_from_si(StateSI(ns / NS_PER_S, p.x, p.z, v, gamma))
+        state = state_from_si(StateSI(ns / NS_PER_S, x_m, y_m, v_mps, gamma))
     except InputError as exc:
         raise StateError("impossible", str(exc)) from None
     return ns, state
@@ -142,15 +147,20 @@ def command_msg(ns: int, eta: float, alpha_rad: float) -> JointState:
 
 def command_from_msg(msg: JointState) -> tuple[int, CommandSI]:
     """``sensor_msgs/JointState`` to (stamp in ns, command); rejects a malformed or non-finite command."""
-    if tuple(msg.name) != COMMAND_NAMES or len(msg.position) != len(COMMAND_NAMES):
+    return checked_command(time_ns(msg.header.stamp), msg.name, msg.position)
+
+
+def checked_command(ns: int, names, positions) -> tuple[int, CommandSI]:
+    """Joint names and positions of a ``/tf/command`` message, checked, to (ns, command)."""
+    if tuple(names) != COMMAND_NAMES or len(positions) != len(COMMAND_NAMES):
         raise InputError(
-            f"command: names {list(msg.name)} with {len(msg.position)} positions, "
+            f"command: names {list(names)} with {len(positions)} positions, "
             f"expected names {list(COMMAND_NAMES)} with 2 positions"
         )
-    eta, alpha = float(msg.position[0]), float(msg.position[1])
+    eta, alpha = float(positions[0]), float(positions[1])
     if not (math.isfinite(eta) and math.isfinite(alpha)):
         raise InputError(f"command: position = ({eta!r}, {alpha!r}) is not finite")
-    return time_ns(msg.header.stamp), CommandSI(eta, alpha)
+    return ns, CommandSI(eta, alpha)
 
 
 # --- /tf/reference and the paths ---------------------------------------------------------------------

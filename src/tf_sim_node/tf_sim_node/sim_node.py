@@ -53,16 +53,14 @@ from tf_ros.messages import (
     LEVEL_ERROR,
     LEVEL_OK,
     LEVEL_WARN,
-    clock_msg,
-    command_from_msg,
     reference_from_msg,
     stamp_ns,
-    state_msg,
     status_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
+from tf_ros.wire import decode_command, encode_clock, encode_state
 
 from .flight import Flight, PlantSettings
 
@@ -268,8 +266,9 @@ class SimNode(Node):
         self.create_subscription(
             Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=group
         )
+        # State, clock and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         self.create_subscription(
-            JointState, TOPIC_COMMAND, self.on_command, qos.STREAM_LATEST_SUB, callback_group=group
+            JointState, TOPIC_COMMAND, self.on_command, qos.STREAM_LATEST_SUB, callback_group=group, raw=True
         )
         self.supervisor = self.create_timer(
             SUPERVISOR_PERIOD_S, self.supervise, callback_group=group, clock=self.steady
@@ -372,9 +371,9 @@ class SimNode(Node):
             f"subscriber(s) on {TOPIC_STATE}",
         )
 
-    def on_command(self, msg: JointState) -> None:
+    def on_command(self, data: bytes) -> None:
         try:
-            ns, cmd = command_from_msg(msg)
+            ns, cmd = decode_command(data)
         except TfCoreError as exc:
             self.rejected_commands += 1
             self.get_logger().warning(f"{TOPIC_COMMAND} rejected: {exc}")
@@ -450,10 +449,10 @@ class SimNode(Node):
         if self.mode == "lockstep":
             self.pending_ns = ns
             self.sent_at = time.monotonic()
-        self.state_pub.publish(state_msg(s))
+        self.state_pub.publish(encode_state(s))
         if self.mode == "lockstep":
             # After the state: the controller solves on the state, /clock only moves the nodes' clocks.
-            self.clock_pub.publish(clock_msg(ns))
+            self.clock_pub.publish(encode_clock(ns))
 
     def advance(self, eta: float, alpha: float) -> None:
         events = self.flight.step(eta, alpha)
