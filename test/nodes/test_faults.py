@@ -1,5 +1,5 @@
 """Faults: bad state messages injected mid-flight, a reference that never comes, a controller killed
-and restarted in real time.
+and restarted in real time and in lock-step.
 """
 
 from __future__ import annotations
@@ -8,11 +8,13 @@ import math
 import signal
 import time
 
+import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
 from node_test_support import core_flight, params, spin_until, start_node, stop_process
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter_client import AsyncParameterClient
 
 from tf_bringup.monitor import FlightMonitor
 from tf_controller_node.controller_node import ControllerNode
@@ -157,3 +159,75 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     assert float(monitor.record.last_diagnostics()["latency_p99_us"]) > 0.0
     for name, (code, err) in results.items():
         assert code == 0, f"{name}: {err}"
+
+
+def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
+    context, reference_csv, received_reference
+):
+    """Lock-step across processes (the nodes wait on their subscriptions directly): the controller
+    still answers parameter requests mid-flight; SIGKILLed, it leaves the sim waiting on its state
+    (no step is taken without a command), and a new controller takes the flight on to its end."""
+    monitor = FlightMonitor(context=context)
+    client_node = Node("tf_test_param_client", context=context)
+    client = AsyncParameterClient(client_node, "tf_controller_node")
+    ex = SingleThreadedExecutor(context=context)
+    ex.add_node(monitor)
+    ex.add_node(client_node)
+    ls = ("-p", "mode:=lockstep")
+    ctl_args = ("tf_controller_node.controller_node", *ls, "-p", "use_sim_time:=true")
+    ref = start_node("tf_reference_node.reference_node", "-p", f"reference_file:={reference_csv}")
+    ctl = start_node(*ctl_args)
+    sim = start_node(
+        "tf_sim_node.sim_node",
+        *ls,
+        "-p", "max_flight_time_s:=20.0",
+        "-p", "controller_timeout_s:=30.0",
+        "-p", "wait_for_subscribers:=2",
+    )  # fmt: skip
+    procs = [ref, ctl, sim]
+    try:
+        assert spin_until(ex, lambda: len(monitor.record.commands) > 200, 30.0), monitor.record.statuses
+        assert client.wait_for_services(timeout_sec=10.0)
+        asked = time.monotonic()
+        future = client.get_parameters(["q_h", "mode"])
+        assert spin_until(ex, future.done, 5.0), "no parameter response during the lock-step flight"
+        answered_s = time.monotonic() - asked
+        values = [v.double_value for v in future.result().values[:1]] + [
+            future.result().values[1].string_value
+        ]
+        assert values == [30000.0, "lockstep"]
+        assert monitor.record.final is None  # the flight was still on when the service answered
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(timeout=10.0)
+        spin_until(ex, lambda: False, 1.0)
+        frozen = len(monitor.record.states)
+        spin_until(ex, lambda: False, 1.0)
+        assert len(monitor.record.states) == frozen, "the sim stepped without a controller"
+        killed_at = max(monitor.record.commands)
+        ctl2 = start_node(*ctl_args)
+        procs.append(ctl2)
+        assert spin_until(ex, lambda: monitor.record.final is not None, 90.0), monitor.record.statuses
+        spin_until(ex, lambda: False, 0.3)
+    finally:
+        results = {p.args[2]: stop_process(p) for p in procs if p is not ctl}
+        monitor.destroy_node()
+        client_node.destroy_node()
+        ex.shutdown()
+    record = monitor.record
+    assert record.final["event"] == "time_limit" and record.final["level"] == "0", record.final
+    assert "controller_timeout" not in [s["event"] for s in record.statuses]
+    assert sorted(record.commands) == sorted(record.states)  # every state answered, none skipped
+    core = core_flight(received_reference, "case1", max_time_s=20.0)
+    arrays = record.arrays(lockstep=True)
+    assert len(arrays["X"]) == len(core["X"])
+    before = arrays["t_s"] <= killed_at * 1e-9
+    keys = ("X", "h", "V", "gamma", "eta", "alpha")
+    diff = compare_logs({k: arrays[k][before] for k in keys}, {k: np.asarray(core[k])[before] for k in keys})
+    assert max(diff.values()) < 1e-9, diff
+    # The new controller starts its fixed point cold (no warm start), so it may land elsewhere within
+    # the law's tolerance (1e-4): the flight after the restart agrees to that order.
+    diff = compare_logs(arrays, core)
+    assert max(diff.values()) < 1e-3, diff
+    for name, (code, err) in results.items():
+        assert code == 0, f"{name}: {err}"
+    print(f"parameter response mid-flight after {answered_s * 1e3:.0f} ms")

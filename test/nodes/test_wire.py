@@ -25,10 +25,16 @@ STATES = [
 
 
 @pytest.mark.parametrize("state", STATES)
-def test_state_bytes_are_rclpys(state):
+def test_state_bytes_are_the_standard_cdr(state):
     data = wire.encode_state(state)
-    assert data == serialize_message(state_msg(state))
-    assert wire.decode_state(data) == state_from_msg(state_msg(state))
+    rclpy_data = serialize_message(state_msg(state))
+    # rclpy leaves alignment padding uninitialised; rosbags' writer zeroes it, as encode_state does.
+    standard = TYPESTORE.serialize_cdr(
+        TYPESTORE.deserialize_cdr(rclpy_data, "nav_msgs/msg/Odometry"), "nav_msgs/msg/Odometry"
+    )
+    assert data == bytes(standard)
+    assert len(data) == len(rclpy_data)
+    assert wire.decode_state(data) == state_from_msg(state_msg(state)) == wire.decode_state(rclpy_data)
 
 
 @pytest.mark.parametrize("state", STATES)

@@ -6,8 +6,10 @@ Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
 * publishes ``/tf/command`` (stamped with the state it answers) and ``/tf/controller/diagnostics``.
 
 Modes: ``lockstep`` solves on every new state (the sim waits for the answer; run with
-``use_sim_time:=true``); ``realtime`` solves on the latest state from a steady wall-clock timer at
-``rate_hz`` and counts deadline misses, loop latency and jitter.
+``use_sim_time:=true``): with its executor to itself (its own process) the node then waits for the
+next state on the subscription directly (:class:`tf_ros.polling.DirectWait`) for up to
+:data:`DIRECT_BUDGET_S` before letting the executor run. ``realtime`` solves on the latest state from
+a steady wall-clock timer at ``rate_hz`` and counts deadline misses, loop latency and jitter.
 
 States that are not finite, impossible (v <= 0, |gamma| >= pi/2), in the wrong frame, or not newer than
 the last accepted one are rejected, counted by reason and never used. No reference within
@@ -42,6 +44,7 @@ from tf_ros.messages import (
     reference_from_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.polling import DirectWait, has_executor_to_itself
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_state, encode_command
@@ -51,6 +54,8 @@ NODE_NAME = "tf_controller_node"
 MODES = ("lockstep", "realtime")
 LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
 REJECT_REASONS = ("non_finite", "impossible", "malformed", "out_of_order")
+DIRECT_BUDGET_S = 0.02
+"""Lock-step: longest run of solves on direct waits before the executor runs again, s."""
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
@@ -174,6 +179,7 @@ class ControllerNode(Node):
         self.deadline_misses = 0
         self.solve_time_max_s = 0.0
         self.loop: LoopStats | None = None
+        self.direct: DirectWait | None = None
         self.group = MutuallyExclusiveCallbackGroup()  # state, reference and timer never overlap
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.command_pub = None
@@ -231,9 +237,11 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
         self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
         # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
-        self.create_subscription(
+        state_sub = self.create_subscription(
             Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group, raw=True
         )
+        if self.mode == "lockstep" and has_executor_to_itself(self):
+            self.direct = DirectWait(state_sub, self.context)
         if self.mode == "realtime":
             self.loop = LoopStats(self.period_s, time.monotonic())
             self.create_timer(self.period_s, self.tick, callback_group=self.group, clock=self.steady)
@@ -241,6 +249,26 @@ class ControllerNode(Node):
     # --- states and solves ----------------------------------------------------------------------------
 
     def on_state(self, data: bytes) -> None:
+        self.take_state(data)
+        if self.direct is not None:
+            self.run_direct()
+
+    def run_direct(self) -> None:
+        """Lock-step: take the next states directly and solve on them, for up to DIRECT_BUDGET_S."""
+        end = time.monotonic() + DIRECT_BUDGET_S
+        while self.direct is not None:
+            got = self.direct.take(end - time.monotonic())
+            if got is None:
+                return  # over budget or the sim is quiet: the executor runs, then delivers the next
+            self.take_state(got[0])
+
+    def destroy_node(self) -> None:
+        if self.direct is not None:
+            self.direct.destroy()
+            self.direct = None
+        super().destroy_node()
+
+    def take_state(self, data: bytes) -> None:
         try:
             ns, state = decode_state(data)
         except StateError as exc:

@@ -1,4 +1,4 @@
-"""Polled subscriptions: messages that wait in the reader's history until the node takes them in a batch.
+"""Subscriptions read without the executor: batch polling, and direct waits for the lock-step loop.
 
 An executor wakes a process for every message on every subscription it waits on. For a recorder or a
 monitor that must see every sample of a 100 Hz lock-step flight but acts on none of them, those
@@ -11,12 +11,20 @@ executors only wait on entities whose callback group ``can_execute`` them), so D
 messages in the reader history (size it for the longest gap between two polls), and :func:`take_all`
 takes them all in one go, typically from a slow timer. Nothing is dropped as long as the history
 holds what arrives between polls; messages keep their arrival order within a topic.
+
+:class:`DirectWait` is the other way round: a node that has published a state (or a command) and
+needs nothing but the answer waits on that one subscription with a wait set of its own, as rclpy's
+``wait_for_message`` does, instead of going back through the executor, whose wait-set rebuild,
+callback-group bookkeeping and task machinery cost about 0.2 ms per message here, twice per
+lock-step control step.
 """
 
 from __future__ import annotations
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
 
@@ -62,3 +70,52 @@ def take_all(sub: Subscription, limit: int | None = None) -> list[tuple[object, 
     except InvalidHandle:  # the subscription was destroyed: nothing more to take
         pass
     return out
+
+
+class DirectWait:
+    """Blocking take of the next message of one subscription, outside the executor.
+
+    The subscription stays an ordinary one (the executor still takes its messages when the owner is
+    not waiting here). Ctrl-C wakes the wait at once, like rclpy's ``wait_for_message``.
+
+    Parameters
+    ----------
+    sub : rclpy Subscription
+    context : rclpy Context
+        The context of the subscription's node.
+    """
+
+    def __init__(self, sub: Subscription, context) -> None:
+        self.sub = sub
+        # The wait set rclpy's wait_for_message builds: one subscription, one guard condition.
+        self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context.handle)
+        self._sigint = SignalHandlerGuardCondition(context=context)
+
+    def take(self, timeout_s: float) -> tuple[object, dict] | None:
+        """The next message and its info, waiting at most ``timeout_s`` seconds; None if none came."""
+        got = take_all(self.sub, limit=1)
+        if got:
+            return got[0]
+        if timeout_s <= 0.0:
+            return None
+        ws = self._wait_set
+        ws.clear_entities()
+        try:
+            with self.sub.handle, self._sigint.handle:
+                ws.add_subscription(self.sub.handle)
+                ws.add_guard_condition(self._sigint.handle)
+                ws.wait(int(timeout_s * 1e9))
+        except InvalidHandle:
+            return None
+        got = take_all(self.sub, limit=1)
+        return got[0] if got else None
+
+    def destroy(self) -> None:
+        """Release the Ctrl-C guard condition."""
+        self._sigint.destroy()
+
+
+def has_executor_to_itself(node) -> bool:
+    """Whether ``node`` is the only node of its executor (so blocking in its callbacks starves nobody)."""
+    executor = node.executor
+    return executor is not None and executor.get_nodes() == [node]

@@ -10,7 +10,10 @@ Modes (parameter ``mode``):
 * ``lockstep``: publish the state at t_k (and /clock), wait for the command stamped t_k, advance one
   period with it held, repeat. Nothing else paces the loop, so it runs as fast as the nodes answer and
   reproduces :func:`tf_core.simulation.simulate_sampled`. No command within ``controller_timeout_s``
-  ends the flight with ``controller_timeout``.
+  ends the flight with ``controller_timeout``. A node that has its executor to itself (its own
+  process) waits for the command on the subscription directly (:class:`tf_ros.polling.DirectWait`)
+  for up to :data:`DIRECT_BUDGET_S` at a time before letting the executor run its timers and
+  services; composed with other nodes on one executor, every command comes through the executor.
 * ``realtime``: a steady wall-clock timer at ``rate_hz`` advances the plant with the last command
   received. A command older than ``stale_command_timeout_s`` is reported (``stale_command``, the flight
   goes on with the held command); a fresh command reports ``flying`` again (a restarted controller
@@ -58,6 +61,7 @@ from tf_ros.messages import (
     status_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.polling import DirectWait, has_executor_to_itself
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_command, encode_clock, encode_state
@@ -72,6 +76,8 @@ SUPERVISOR_PERIOD_S = 0.05
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
 FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+DIRECT_BUDGET_S = 0.02
+"""Lock-step: longest run of steps on direct waits before the executor runs again, s."""
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
@@ -267,9 +273,10 @@ class SimNode(Node):
             Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=group
         )
         # State, clock and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
-        self.create_subscription(
+        self.command_sub = self.create_subscription(
             JointState, TOPIC_COMMAND, self.on_command, qos.STREAM_LATEST_SUB, callback_group=group, raw=True
         )
+        self.direct: DirectWait | None = None
         self.supervisor = self.create_timer(
             SUPERVISOR_PERIOD_S, self.supervise, callback_group=group, clock=self.steady
         )
@@ -326,6 +333,7 @@ class SimNode(Node):
             self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
 
     def end(self, status: int) -> None:
+        self.stop_direct()
         self.supervisor.cancel()
         if self.step_timer is not None:
             self.step_timer.cancel()
@@ -372,6 +380,29 @@ class SimNode(Node):
         )
 
     def on_command(self, data: bytes) -> None:
+        self.take_command(data)
+        if self.direct is not None:
+            self.run_direct()
+
+    def run_direct(self) -> None:
+        """Lock-step: take the commands of the next states directly, for up to DIRECT_BUDGET_S."""
+        end = time.monotonic() + DIRECT_BUDGET_S
+        while self.pending_ns is not None and self.direct is not None:
+            got = self.direct.take(end - time.monotonic())
+            if got is None:
+                return  # over budget or no answer yet: the executor runs, then delivers it
+            self.take_command(got[0])
+
+    def stop_direct(self) -> None:
+        if self.direct is not None:
+            self.direct.destroy()
+            self.direct = None
+
+    def destroy_node(self) -> None:
+        self.stop_direct()
+        super().destroy_node()
+
+    def take_command(self, data: bytes) -> None:
         try:
             ns, cmd = decode_command(data)
         except TfCoreError as exc:
@@ -434,6 +465,8 @@ class SimNode(Node):
         self.t_start_s = self.flight.state.t_s
         self.publish_status("flying", LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
         if self.mode == "lockstep":
+            if has_executor_to_itself(self):
+                self.direct = DirectWait(self.command_sub, self.context)
             self.send_state()
         else:
             period = 1.0 / self.rate_hz
