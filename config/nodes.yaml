@@ -13,6 +13,7 @@ tf_sim_node:
     scenario: case1
     mode: lockstep              # lockstep | realtime
     max_flight_time_s: 600.0    # s of simulated time, then the flight ends with time_limit
+    clock_period_s: 0.1         # s of simulated time between /clock messages (lock-step; 0: every step)
     controller_timeout_s: 10.0  # s without the awaited command before the flight ends
     stale_command_timeout_s: 0.1  # s (real time): an older command is reported stale
     reference_timeout_s: 30.0   # s to wait for /tf/reference at start

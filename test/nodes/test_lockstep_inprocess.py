@@ -14,12 +14,16 @@ import numpy as np
 import pytest
 from node_test_support import core_flight, params, spin_until
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
 
 from tf_bringup.monitor import FlightMonitor
 from tf_controller_node.controller_node import ControllerNode
+from tf_core.interface import TOPIC_CLOCK
 from tf_core.metrics import compare_logs
 from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
 from tf_reference_node.reference_node import ReferenceNode
+from tf_ros.messages import stamp_ns, time_ns
 from tf_sim_node.sim_node import SimNode
 
 pytestmark = pytest.mark.ros
@@ -73,23 +77,35 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
         context=context, parameter_overrides=params(scenario="case1", wait_for_subscribers=2, **extra)
     )
     ctl = ControllerNode(context=context, parameter_overrides=params(scenario="case1", use_sim_time=True))
+    clocks = []
+    listener = Node("tf_test_clock_listener", context=context)
+    listener.create_subscription(Clock, TOPIC_CLOCK, lambda m: clocks.append(time_ns(m.clock)), 100)
     ex = _executor(kind, context)
-    for n in (monitor, ref, sim, ctl):
+    for n in (monitor, ref, sim, ctl, listener):
         ex.add_node(n)
+    final_ns = None
     try:
         assert spin_until(ex, lambda: monitor.record.final is not None, FLIGHT_TIMEOUT_S), (
             monitor.record.statuses
         )
+        final_ns = stamp_ns(float(monitor.record.final["t_s"]))
         spin_until(
             ex,
             lambda: (
                 min(len(monitor.record.commands), len(monitor.record.diagnostics))
                 >= len(monitor.record.states)
+                and ctl.get_clock().now().nanoseconds == final_ns
             ),
             2.0,
         )
     finally:
-        _destroy(ex, monitor, ref, sim, ctl)
+        _destroy(ex, monitor, ref, sim, ctl, listener)
+    # /clock: every clock_period_s (0.1 s) of simulated time, and the controller's ROS time (use_sim_time)
+    # ends at the flight's last state.
+    assert clocks[0] == 0 and clocks[-1] == final_ns
+    gaps = np.diff(clocks)
+    assert np.all(gaps[:-1] == 100_000_000) and 0 < gaps[-1] <= 100_000_000, gaps
+    assert ctl.get_clock().now().nanoseconds == final_ns
     assert monitor.record.final["event"] == ("x_final" if max_time_s is None else "time_limit")
     assert core["ended"] == ("x_final" if max_time_s is None else "timeout")
     nodes = monitor.record.arrays(lockstep=True)

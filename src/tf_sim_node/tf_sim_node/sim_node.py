@@ -7,7 +7,8 @@ Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
 
 Modes (parameter ``mode``):
 
-* ``lockstep``: publish the state at t_k (and /clock), wait for the command stamped t_k, advance one
+* ``lockstep``: publish the state at t_k (and /clock, every ``clock_period_s`` of simulated time and
+  at the end of the flight), wait for the command stamped t_k, advance one
   period with it held, repeat. Nothing else paces the loop, so it runs as fast as the nodes answer and
   reproduces :func:`tf_core.simulation.simulate_sampled`. No command within ``controller_timeout_s``
   ends the flight with ``controller_timeout``. A node that has its executor to itself (its own
@@ -176,6 +177,15 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
             read_only=ro,
         ),
         ParamSpec(
+            "clock_period_s",
+            0.1,
+            "lock-step: simulated time between /clock messages, s (0: at every control step); "
+            "every message carries its own stamp, so only the nodes' ROS time is this coarse",
+            lo=0.0,
+            hi=3600.0,
+            read_only=ro,
+        ),
+        ParamSpec(
             "max_flight_time_s",
             600.0,
             "simulated time after which the flight ends (time_limit), s",
@@ -252,6 +262,8 @@ class SimNode(Node):
         self.flight: Flight | None = None
         self.waiting_since = time.monotonic()
         self.pending_ns: int | None = None  # lock-step: stamp of the state awaiting its command
+        self.clock_ns: int | None = None  # lock-step: time of the last /clock message
+        self.clock_period_ns = stamp_ns(p["clock_period_s"])
         self.command: tuple[float, float] | None = None  # real time: held (eta, alpha)
         self.command_rx = 0.0
         self.stale = False
@@ -334,6 +346,10 @@ class SimNode(Node):
 
     def end(self, status: int) -> None:
         self.stop_direct()
+        if self.mode == "lockstep" and self.flight is not None and self.clock_ns is not None:
+            ns = stamp_ns(self.flight.state.t_s)
+            if ns != self.clock_ns:
+                self.publish_clock(ns)  # the nodes' clocks end with the flight
         self.supervisor.cancel()
         if self.step_timer is not None:
             self.step_timer.cancel()
@@ -483,9 +499,14 @@ class SimNode(Node):
             self.pending_ns = ns
             self.sent_at = time.monotonic()
         self.state_pub.publish(encode_state(s))
-        if self.mode == "lockstep":
-            # After the state: the controller solves on the state, /clock only moves the nodes' clocks.
-            self.clock_pub.publish(encode_clock(ns))
+        if self.mode == "lockstep" and (self.clock_ns is None or ns - self.clock_ns >= self.clock_period_ns):
+            self.publish_clock(ns)
+
+    def publish_clock(self, ns: int) -> None:
+        # After the state: the controller solves on the state, /clock only moves the nodes' clocks. A
+        # message to every node's time source per step costs as much as the state itself, hence the period.
+        self.clock_pub.publish(encode_clock(ns))
+        self.clock_ns = ns
 
     def advance(self, eta: float, alpha: float) -> None:
         events = self.flight.step(eta, alpha)
