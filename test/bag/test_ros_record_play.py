@@ -108,7 +108,13 @@ def _play(reader, ros_context, subscribe, received=lambda got, count: True, **kw
     executor = MultiThreadedExecutor(context=ros_context)
     executor.add_node(node)
     executor.add_node(player)
-    spin = threading.Thread(target=executor.spin, daemon=True)
+    done = threading.Event()
+
+    def spin_until_done():
+        while not done.is_set():
+            executor.spin_once(timeout_sec=0.05)
+
+    spin = threading.Thread(target=spin_until_done, daemon=True)
     spin.start()
     time.sleep(0.5)  # discovery before the first volatile message
     t0 = time.monotonic()
@@ -120,8 +126,12 @@ def _play(reader, ros_context, subscribe, received=lambda got, count: True, **kw
     while time.monotonic() < deadline and not received(got, count):
         time.sleep(0.05)
     time.sleep(0.2)
+    # Stop spinning before shutting the executor down: a spin still waiting when shutdown destroys the
+    # executor's guard condition leaves a task failing with "cannot use Destroyable".
+    done.set()
+    spin.join(timeout=5)
     executor.shutdown()
-    spin.join(timeout=2)
+    node.destroy_node()
     return got, count, wall, player
 
 
@@ -136,8 +146,9 @@ def test_play_talker_fixture(fixtures_dir, ros_context):
 
     with Reader(fixtures_dir / 'talker') as reader:
         # Ten messages spread over 4.5 s: play at 8x with /topic remapped.
-        got, count, _, _ = _play(reader, ros_context, subscribe, lambda got, n: len(got) >= n, rate=8.0,
-                                 topics=['/topic'], remaps={'/topic': '/chatter'})
+        got, count, _, player = _play(reader, ros_context, subscribe, lambda got, n: len(got) >= n, rate=8.0,
+                                      topics=['/topic'], remaps={'/topic': '/chatter'})
+        player.destroy_node()
     assert count == 10
     assert got == [f'Hello, world! {i}' for i in range(10)]
 
@@ -158,7 +169,9 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
         def ticks(got, n):
             return len(got['tick']) >= 9
 
-        slow, n_slow, wall_slow, _ = _play(reader, ros_context, subscribe, ticks, rate=1.0, clock_hz=50.0)
+        slow, n_slow, wall_slow, slow_player = _play(
+            reader, ros_context, subscribe, ticks, rate=1.0, clock_hz=50.0)
+        slow_player.destroy_node()
         fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, ticks, rate=4.0)
     assert n_slow == n_fast == 10
     assert slow['tick'] == [str(k) for k in range(9)]
@@ -184,5 +197,7 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
     executor.add_node(player)
     _spin_for(executor, 5.0, until=lambda: bool(got))
     executor.shutdown()
+    late.destroy_node()
+    player.destroy_node()
     assert got == ['table']
     assert rclpy.ok(context=ros_context)
