@@ -95,6 +95,7 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
                 min(len(monitor.record.commands), len(monitor.record.diagnostics))
                 >= len(monitor.record.states)
                 and ctl.get_clock().now().nanoseconds == final_ns
+                and clocks[-1:] == [final_ns]
             ),
             2.0,
         )

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
 from rosgraph_msgs.msg import Clock
@@ -14,7 +15,15 @@ from sensor_msgs.msg import JointState
 from tf_core.errors import InputError
 from tf_core.simulation import PlantState
 from tf_ros import wire
-from tf_ros.messages import StateError, command_from_msg, command_msg, state_from_msg, state_msg, time_ns
+from tf_ros.messages import (
+    StateError,
+    command_from_msg,
+    command_msg,
+    diagnostics_msg,
+    state_from_msg,
+    state_msg,
+    time_ns,
+)
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
 STATES = [
@@ -134,6 +143,23 @@ def test_command_errors_match_the_typed_path():
         wire.decode_command(wire.encode_command(5, 0.5, 0.1)[:70])
     with pytest.raises(InputError, match="encapsulation"):
         wire.decode_command(b"\x07\x07\x00\x00" + bytes(88))
+
+
+@pytest.mark.parametrize(
+    ("level", "message", "values"),
+    [
+        (0, "converged", {"iterations": 1, "converged": True, "eta": 0.7, "solve_time_us": 50.1}),
+        (1, "not converged after 50 iterations", {"ticks": 12345, "latency_p99_us": None, "x": "äb"}),
+        (2, "", {}),
+    ],
+)
+def test_diagnostics_bytes_are_the_standard_cdr(level, message, values):
+    data = wire.encode_diagnostics(987_654_321, "tf_controller_node/solve", level, message, values)
+    ref = diagnostics_msg(987_654_321, "tf_controller_node/solve", level, message, values)
+    assert deserialize_message(data, DiagnosticArray) == ref
+    typename = "diagnostic_msgs/msg/DiagnosticArray"
+    standard = TYPESTORE.serialize_cdr(TYPESTORE.deserialize_cdr(serialize_message(ref), typename), typename)
+    assert data == bytes(standard)
 
 
 def test_clock_bytes():

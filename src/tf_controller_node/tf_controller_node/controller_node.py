@@ -40,14 +40,13 @@ from tf_ros.messages import (
     LEVEL_OK,
     LEVEL_WARN,
     StateError,
-    diagnostics_msg,
     reference_from_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DirectWait, has_executor_to_itself
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
-from tf_ros.wire import decode_state, encode_command
+from tf_ros.wire import decode_state, encode_command, encode_diagnostics
 
 NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
@@ -328,7 +327,7 @@ class ControllerNode(Node):
             values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
         converged = bool(res.converged)
         self.diag_pub.publish(
-            diagnostics_msg(
+            encode_diagnostics(
                 ns,
                 f"{self.get_name()}/solve",
                 LEVEL_OK if converged else LEVEL_WARN,

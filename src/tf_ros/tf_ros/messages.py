@@ -222,7 +222,8 @@ LEVEL_WARN = DiagnosticStatus.WARN[0]
 LEVEL_ERROR = DiagnosticStatus.ERROR[0]
 
 
-def _format(value) -> str:
+def format_value(value) -> str:
+    """A diagnostic value as text: floats with repr (they parse back exactly), bools as true/false."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, float):
@@ -232,7 +233,7 @@ def _format(value) -> str:
 
 def key_values(values: Mapping[str, object]) -> list[KeyValue]:
     """Mapping to ``KeyValue`` pairs (floats with repr, so they parse back exactly; bools as true/false)."""
-    return [KeyValue(key=k, value=_format(v)) for k, v in values.items()]
+    return [KeyValue(key=k, value=format_value(v)) for k, v in values.items()]
 
 
 def values_dict(status: DiagnosticStatus) -> dict[str, str]:
@@ -253,6 +254,10 @@ def status_msg(
     )
 
 
+CONTROLLER_HARDWARE_ID = "tf_controller"
+"""``hardware_id`` of the controller's diagnostics."""
+
+
 def diagnostics_msg(
     ns: int, name: str, level: int, message: str, values: Mapping[str, object]
 ) -> DiagnosticArray:
@@ -264,7 +269,7 @@ def diagnostics_msg(
             level=bytes([level]),
             name=name,
             message=message,
-            hardware_id="tf_controller",
+            hardware_id=CONTROLLER_HARDWARE_ID,
             values=key_values(values),
         )
     ]

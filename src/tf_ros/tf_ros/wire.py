@@ -9,6 +9,10 @@ created with ``raw=True`` hands them over, so this module packs and unpacks the 
 ``struct``; the messages on the wire are the same standard types, and any other node, recorder or
 ``ros2 topic echo`` reads them as usual.
 
+The controller's per-solve ``/tf/controller/diagnostics`` (about 25 key-value strings) is packed the
+same way: not on the loop's critical path, but half the CPU time of building and converting the
+message objects, on a machine with two cores for four processes.
+
 The format is the one rmw_fastrtps writes: a 4-byte encapsulation header (``00 01 00 00``, plain
 CDR little endian), then the fields in declaration order, each aligned to its size (8 for float64)
 counted from the end of the header; strings are a uint32 length including the terminating NUL, then
@@ -22,6 +26,7 @@ against rclpy's serializer and rosbags' independent CDR reader.
 from __future__ import annotations
 
 import struct
+from collections.abc import Mapping
 
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message
@@ -39,11 +44,13 @@ from tf_core.interface import (
 from tf_core.simulation import PlantState
 
 from .messages import (
+    CONTROLLER_HARDWARE_ID,
     NS_PER_S,
     StateError,
     checked_command,
     checked_state,
     command_from_msg,
+    format_value,
     stamp_ns,
     state_from_msg,
 )
@@ -215,6 +222,40 @@ def decode_command(data: bytes) -> tuple[int, CommandSI]:
     except (struct.error, UnicodeDecodeError) as exc:
         raise InputError(f"command message ({len(data)} bytes) is not a valid JointState: {exc}") from None
     return checked_command(sec * NS_PER_S + nanosec, names, positions)
+
+
+# --- /tf/controller/diagnostics: diagnostic_msgs/DiagnosticArray -------------------------------------
+
+
+def _cdr_string(text: str, at: int) -> tuple[bytes, int]:
+    """A CDR string after payload offset ``at``: padding to 4, length, bytes, NUL; and the new offset."""
+    data = text.encode()
+    pad = -at % 4
+    return b"\x00" * pad + _U32.pack(len(data) + 1) + data + b"\x00", at + pad + 4 + len(data) + 1
+
+
+def encode_diagnostics(ns: int, name: str, level: int, message: str, values: Mapping[str, object]) -> bytes:
+    """The CDR of :func:`tf_ros.messages.diagnostics_msg`'s ``DiagnosticArray`` (one status)."""
+    sec, nanosec = divmod(int(ns), NS_PER_S)
+    # header.frame_id is empty; one status follows, its level a single octet.
+    parts = [ENCAPSULATION_LE, _STAMP.pack(sec, nanosec), _EMPTY_FRAME_ONE_STATUS, bytes([level])]
+    at = 8 + len(_EMPTY_FRAME_ONE_STATUS) + 1
+    for text in (name, message, CONTROLLER_HARDWARE_ID):
+        chunk, at = _cdr_string(text, at)
+        parts.append(chunk)
+    pad = -at % 4
+    parts.append(b"\x00" * pad + _U32.pack(len(values)))
+    at += pad + 4
+    for key, value in values.items():
+        chunk, at = _cdr_string(key, at)
+        parts.append(chunk)
+        chunk, at = _cdr_string(format_value(value), at)
+        parts.append(chunk)
+    return b"".join(parts)
+
+
+_EMPTY_FRAME_ONE_STATUS = _U32.pack(1) + b"\x00\x00\x00\x00" + _U32.pack(1)
+"""header.frame_id "" (length 1, NUL, padding) and the status count 1."""
 
 
 # --- /clock: rosgraph_msgs/Clock ---------------------------------------------------------------------
