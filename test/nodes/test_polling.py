@@ -1,4 +1,4 @@
-"""Polled subscriptions (tf_ros.polling): never run by an executor, every message taken in order."""
+"""tf_ros.polling: polled subscriptions never run by an executor, and direct waits outside it."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import UInt32
 
-from tf_ros.polling import PolledGroup, take_all
+from tf_ros.polling import DirectWait, PolledGroup, has_executor_to_itself, take_all
 
 pytestmark = pytest.mark.ros
 N = 500
@@ -58,4 +58,64 @@ def test_polled_subscription_is_never_executed_and_loses_nothing(context, execut
         executor.shutdown()
         node.destroy_subscription(sub)
         assert take_all(sub) == []  # a destroyed subscription has nothing more to give
+        node.destroy_node()
+
+
+def test_direct_wait_takes_in_order_within_its_budget_and_stops_when_destroyed(context):
+    node = Node("direct_wait_test", context=context)
+    sub = node.create_subscription(UInt32, "/direct", lambda m: None, QOS)
+    pub = node.create_publisher(UInt32, "/direct", QOS)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    assert has_executor_to_itself(node)
+    other = Node("direct_wait_other", context=context)
+    executor.add_node(other)
+    assert not has_executor_to_itself(node)  # composed: blocking would starve the other node
+    wait = DirectWait(sub, context)
+    try:
+        t0 = time.monotonic()
+        assert wait.take(0.2) is None  # nothing published: the timeout, not a hang
+        assert 0.15 < time.monotonic() - t0 < 5.0
+        for i in range(50):
+            pub.publish(UInt32(data=i))
+        got = []
+        # Each message is handed over as it comes, oldest first, until more() says stop.
+        assert wait.serve(lambda m: got.append(m.data), 10.0, lambda: len(got) < 20) == 20
+        assert got == list(range(20))
+
+        def handle_then_destroy(m):
+            got.append(m.data)
+            if m.data == 24:
+                wait.destroy()
+
+        # A handler that ends the wait (the sim at the end of a flight) stops the loop at once.
+        assert wait.serve(handle_then_destroy, 10.0) == 5
+        assert got == list(range(25))
+        wait.destroy()  # a second destroy is harmless
+    finally:
+        wait.destroy()
+        executor.shutdown()
+        other.destroy_node()
+        node.destroy_node()
+
+
+def test_direct_wait_returns_at_its_budget_when_messages_keep_coming(context):
+    node = Node("direct_budget_test", context=context)
+    sub = node.create_subscription(UInt32, "/budget", lambda m: None, QOS)
+    pub = node.create_publisher(UInt32, "/budget", QOS)
+    wait = DirectWait(sub, context)
+    try:
+        for i in range(N):
+            pub.publish(UInt32(data=i))
+        assert pub.wait_for_all_acked()
+
+        def slow(_m):
+            time.sleep(0.01)
+
+        t0 = time.monotonic()
+        handled = wait.serve(slow, 0.1)
+        assert 0.09 < time.monotonic() - t0 < 2.0
+        assert 0 < handled < N  # the budget, not the supply of messages, ended the loop
+    finally:
+        wait.destroy()
         node.destroy_node()

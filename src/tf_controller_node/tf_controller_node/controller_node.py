@@ -250,16 +250,9 @@ class ControllerNode(Node):
     def on_state(self, data: bytes) -> None:
         self.take_state(data)
         if self.direct is not None:
-            self.run_direct()
-
-    def run_direct(self) -> None:
-        """Lock-step: take the next states directly and solve on them, for up to DIRECT_BUDGET_S."""
-        end = time.monotonic() + DIRECT_BUDGET_S
-        while self.direct is not None:
-            got = self.direct.take(end - time.monotonic())
-            if got is None:
-                return  # over budget or the sim is quiet: the executor runs, then delivers the next
-            self.take_state(got[0])
+            # Lock-step: the next states, straight from the subscription; past the budget, or with
+            # the sim quiet, the executor runs and delivers the next one.
+            self.direct.serve(self.take_state, DIRECT_BUDGET_S)
 
     def destroy_node(self) -> None:
         if self.direct is not None:

@@ -21,6 +21,8 @@ lock-step control step.
 
 from __future__ import annotations
 
+import time
+
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -90,6 +92,7 @@ class DirectWait:
         # The wait set rclpy's wait_for_message builds: one subscription, one guard condition.
         self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context.handle)
         self._sigint = SignalHandlerGuardCondition(context=context)
+        self._destroyed = False
 
     def take(self, timeout_s: float) -> tuple[object, dict] | None:
         """The next message and its info, waiting at most ``timeout_s`` seconds; None if none came."""
@@ -110,9 +113,31 @@ class DirectWait:
         got = take_all(self.sub, limit=1)
         return got[0] if got else None
 
+    def serve(self, handle, budget_s: float, more=lambda: True) -> int:
+        """Hand each message to ``handle`` as it comes, for up to ``budget_s`` seconds.
+
+        Stops early when no message comes within the budget, when ``more()`` turns false, or when
+        ``handle`` destroyed this wait; returns how many messages were handled. The caller's executor
+        runs again afterwards, so its timers and services wait at most ``budget_s``.
+        """
+        end = time.monotonic() + budget_s
+        handled = 0
+        while more() and not self._destroyed:
+            left = end - time.monotonic()
+            if left <= 0.0:
+                break
+            got = self.take(left)
+            if got is None:
+                break
+            handle(got[0])
+            handled += 1
+        return handled
+
     def destroy(self) -> None:
         """Release the Ctrl-C guard condition."""
-        self._sigint.destroy()
+        if not self._destroyed:
+            self._destroyed = True
+            self._sigint.destroy()
 
 
 def has_executor_to_itself(node) -> bool:

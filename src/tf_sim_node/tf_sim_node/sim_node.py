@@ -398,16 +398,9 @@ class SimNode(Node):
     def on_command(self, data: bytes) -> None:
         self.take_command(data)
         if self.direct is not None:
-            self.run_direct()
-
-    def run_direct(self) -> None:
-        """Lock-step: take the commands of the next states directly, for up to DIRECT_BUDGET_S."""
-        end = time.monotonic() + DIRECT_BUDGET_S
-        while self.pending_ns is not None and self.direct is not None:
-            got = self.direct.take(end - time.monotonic())
-            if got is None:
-                return  # over budget or no answer yet: the executor runs, then delivers it
-            self.take_command(got[0])
+            # Lock-step: the commands of the next states, straight from the subscription; past the
+            # budget, or with no answer yet, the executor runs and delivers the next one.
+            self.direct.serve(self.take_command, DIRECT_BUDGET_S, lambda: self.pending_ns is not None)
 
     def stop_direct(self) -> None:
         if self.direct is not None:
