@@ -92,6 +92,7 @@ class ThrustTable:
         tuple(1000.0 * t for t in row) for row in BDH_1969_THRUST_KLBF
     )
     _grid: np.ndarray = field(init=False, repr=False, compare=False)
+    _bounds: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, axis in (("mach", self.mach), ("altitude_ft", self.altitude_ft)):
@@ -118,6 +119,9 @@ class ThrustTable:
             for j, value in enumerate(row):
                 _check_finite(f"thrust table thrust_lbf[{i}][{j}]", value, lo=0.0)
         object.__setattr__(self, "_grid", np.asarray(self.thrust_lbf, dtype=float))
+        # Axis ends and last cell indices, looked up once for the scalar path.
+        ms, ys = self.mach, self.altitude_ft
+        object.__setattr__(self, "_bounds", (ms[0], ms[-1], ys[0], ys[-1], len(ms) - 2, len(ys) - 2))
 
     def __call__(self, mach, altitude_ft) -> ThrustSample:
         """T_max(M, y) in lbf, floats or broadcasting numpy arrays."""
@@ -131,16 +135,17 @@ class ThrustTable:
         ms, ys = self.mach, self.altitude_ft
         clamped = False
         m, y = mach, altitude_ft
-        if m < ms[0] or m > ms[-1]:
-            m, clamped = (ms[0] if m < ms[0] else ms[-1]), True
-        if y < ys[0] or y > ys[-1]:
-            y, clamped = (ys[0] if y < ys[0] else ys[-1]), True
+        m_lo, m_hi, y_lo, y_hi, i_max, j_max = self._bounds
+        if m < m_lo or m > m_hi:
+            m, clamped = (m_lo if m < m_lo else m_hi), True
+        if y < y_lo or y > y_hi:
+            y, clamped = (y_lo if y < y_lo else y_hi), True
         i = bisect.bisect_right(ms, m) - 1
-        if i > len(ms) - 2:
-            i = len(ms) - 2
+        if i > i_max:
+            i = i_max
         j = bisect.bisect_right(ys, y) - 1
-        if j > len(ys) - 2:
-            j = len(ys) - 2
+        if j > j_max:
+            j = j_max
         u = (m - ms[i]) / (ms[i + 1] - ms[i])
         v = (y - ys[j]) / (ys[j + 1] - ys[j])
         t0, t1 = self.thrust_lbf[i], self.thrust_lbf[i + 1]
@@ -303,17 +308,20 @@ class Aircraft:
             if last[0] == h and last[1] == V:
                 return last[2]
         altitude_ft = h * LENGTH_SCALE_FT
-        thrust = self.thrust(V, altitude_ft)
         if scalar:
+            # The plant's and the law's hot path (40 calls per 10 ms plant step): straight to the
+            # scalar look-up, and positional fields below, which build the tuples faster.
+            thrust = self.thrust._lookup_scalar(V, altitude_ft)
             density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
         else:
+            thrust = self.thrust(V, altitude_ft)
             density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
         terms = StateTerms(
-            a_tmax=thrust.thrust_lbf / self.weight_lbf,
-            qs_w=self._qs_w_coeff * density_ratio * V * V,
-            cl_alpha=polyval(self._cla, V),
-            cd0=polyval(self._cd0, V),
-            thrust_clamped=thrust.clamped,
+            thrust.thrust_lbf / self.weight_lbf,  # a_tmax
+            self._qs_w_coeff * density_ratio * V * V,  # qs_w
+            polyval(self._cla, V),  # cl_alpha
+            polyval(self._cd0, V),  # cd0
+            thrust.clamped,  # thrust_clamped
         )
         if scalar:
             object.__setattr__(self, "_last", (h, V, terms))
