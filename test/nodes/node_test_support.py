@@ -70,3 +70,17 @@ def stop_process(proc: subprocess.Popen, timeout_s: float = 10.0) -> tuple[int, 
         proc.kill()
         _, err = proc.communicate()
     return proc.returncode, err
+
+
+def wait_for_monitor_commands(executor, monitor, timeout_s: float = 20.0) -> bool:
+    """After a controller restart, spin until the monitor has the commands up to the last state.
+
+    The sim may match the new controller's writer before the monitor does; the monitor then gets the
+    commands from the writer's transient_local history once it matches. A real-time command may lag
+    its state by up to one 100 Hz period, hence the 0.1 s allowance.
+    """
+    return spin_until(
+        executor,
+        lambda: max(monitor.record.commands) >= max(monitor.record.states) - 100_000_000,
+        timeout_s,
+    )

@@ -11,7 +11,14 @@ import time
 import numpy as np
 import pytest
 from nav_msgs.msg import Odometry
-from node_test_support import core_flight, params, spin_until, start_node, stop_process
+from node_test_support import (
+    core_flight,
+    params,
+    spin_until,
+    start_node,
+    stop_process,
+    wait_for_monitor_commands,
+)
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter_client import AsyncParameterClient
@@ -120,7 +127,7 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     sim = start_node(
         "tf_sim_node.sim_node",
         *rt,
-        "-p", "max_flight_time_s:=15.0",
+        "-p", "max_flight_time_s:=7.0",
         "-p", "stale_command_timeout_s:=0.5",
         "-p", "controller_timeout_s:=20.0",
         "-p", "wait_for_subscribers:=2",
@@ -137,9 +144,7 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
         ctl2 = start_node("tf_controller_node.controller_node", *rt)
         procs.append(ctl2)
         assert spin_until(ex, lambda: monitor.record.final is not None, 60.0), monitor.record.statuses
-        # The sim may match the new controller's writer before the monitor does; the monitor then gets
-        # the commands from the writer's transient_local history once it matches.
-        spin_until(ex, lambda: max(monitor.record.commands) >= max(monitor.record.states) - 10**8, 20.0)
+        wait_for_monitor_commands(ex, monitor)
     finally:
         results = {p.args[2]: stop_process(p) for p in procs if p is not ctl}
         monitor.destroy_node()
@@ -209,9 +214,7 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
         ctl2 = start_node(*ctl_args)
         procs.append(ctl2)
         assert spin_until(ex, lambda: monitor.record.final is not None, 90.0), monitor.record.statuses
-        # The sim may match the new controller's writer before the monitor does; the monitor then gets
-        # the commands from the writer's transient_local history once it matches.
-        spin_until(ex, lambda: max(monitor.record.commands) >= max(monitor.record.states) - 10**8, 20.0)
+        wait_for_monitor_commands(ex, monitor)
     finally:
         results = {p.args[2]: stop_process(p) for p in procs if p is not ctl}
         monitor.destroy_node()

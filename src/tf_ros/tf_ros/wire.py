@@ -59,6 +59,14 @@ ENCAPSULATION_LE = b"\x00\x01\x00\x00"
 """CDR encapsulation header: plain CDR, little endian (what rmw_fastrtps writes)."""
 _HEADER = len(ENCAPSULATION_LE)
 _COVARIANCE = 36 * 8
+_U32 = struct.Struct("<I")
+
+
+def _cdr_string(text: str, at: int) -> tuple[bytes, int]:
+    """A CDR string after payload offset ``at``: padding to 4, length, bytes, NUL; and the new offset."""
+    data = text.encode()
+    pad = -at % 4
+    return b"\x00" * pad + _U32.pack(len(data) + 1) + data + b"\x00", at + pad + 4 + len(data) + 1
 
 
 class _Writer:
@@ -75,9 +83,7 @@ class _Writer:
         self.buf += struct.pack("<I", value)
 
     def string(self, text: str) -> None:
-        data = text.encode() + b"\x00"
-        self.u32(len(data))
-        self.buf += data
+        self.buf += _cdr_string(text, len(self.buf))[0]
 
 
 def _layout(write_fields) -> tuple[bytes, int]:
@@ -138,7 +144,6 @@ class _Reader:
             raise struct.error(f"{n} bytes to skip run past the end")
 
 
-_U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<iI")
 _POSE = struct.Struct("<7d")
 _LINEAR_X = struct.Struct("<d")
@@ -225,13 +230,6 @@ def decode_command(data: bytes) -> tuple[int, CommandSI]:
 
 
 # --- /tf/controller/diagnostics: diagnostic_msgs/DiagnosticArray -------------------------------------
-
-
-def _cdr_string(text: str, at: int) -> tuple[bytes, int]:
-    """A CDR string after payload offset ``at``: padding to 4, length, bytes, NUL; and the new offset."""
-    data = text.encode()
-    pad = -at % 4
-    return b"\x00" * pad + _U32.pack(len(data) + 1) + data + b"\x00", at + pad + 4 + len(data) + 1
 
 
 def encode_diagnostics(ns: int, name: str, level: int, message: str, values: Mapping[str, object]) -> bytes:
