@@ -95,17 +95,24 @@ def player_bag(tmp_path: Path) -> Path:
 
 
 def _play(reader, ros_context, subscribe, received=lambda got, count: True, **kwargs):
-    """Run a Player on a thread while the test's node spins; return (published, wall seconds)."""
+    """Run a Player on a thread while the test's node spins.
+
+    Returns (what ``subscribe`` collected, messages published, monotonic start of playback in s,
+    wall seconds of playback, the player).
+    """
     import threading
 
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
 
     from tf_bag.player import Player
     node = Node('play_listener', context=ros_context)
     got = subscribe(node)
     player = Player(reader, context=ros_context, **kwargs)
-    executor = MultiThreadedExecutor(context=ros_context)
+    # Single-threaded: its callbacks run inside spin_once, so none is still running on a pool thread
+    # when the spin thread has joined (rclpy 7.1's MultiThreadedExecutor.shutdown does not wait for
+    # them, and one taking from a destroyed subscription ends as "exception never retrieved").
+    executor = SingleThreadedExecutor(context=ros_context)
     executor.add_node(node)
     executor.add_node(player)
     done = threading.Event()
@@ -132,7 +139,7 @@ def _play(reader, ros_context, subscribe, received=lambda got, count: True, **kw
     spin.join(timeout=5)
     executor.shutdown()
     node.destroy_node()
-    return got, count, wall, player
+    return got, count, t0, wall, player
 
 
 def test_play_talker_fixture(fixtures_dir, ros_context):
@@ -146,11 +153,25 @@ def test_play_talker_fixture(fixtures_dir, ros_context):
 
     with Reader(fixtures_dir / 'talker') as reader:
         # Ten messages spread over 4.5 s: play at 8x with /topic remapped.
-        got, count, _, player = _play(reader, ros_context, subscribe, lambda got, n: len(got) >= n, rate=8.0,
-                                      topics=['/topic'], remaps={'/topic': '/chatter'})
+        got, count, _, _, player = _play(reader, ros_context, subscribe, lambda got, n: len(got) >= n,
+                                         rate=8.0, topics=['/topic'], remaps={'/topic': '/chatter'})
         player.destroy_node()
     assert count == 10
     assert got == [f'Hello, world! {i}' for i in range(10)]
+
+
+def test_wall_offsets_follow_the_bag_spacing_divided_by_the_rate():
+    from tf_bag import BagError
+    from tf_bag.player import wall_offset_ns
+    start = 5_000_000_000
+    logs = [start + k * 50_000_000 for k in range(9)]
+    assert [wall_offset_ns(t, start, 1.0) for t in logs] == [k * 50_000_000 for k in range(9)]
+    assert [wall_offset_ns(t, start, 4.0) for t in logs] == [k * 12_500_000 for k in range(9)]
+    assert wall_offset_ns(start + 1_000_000_000, start, 0.5) == 2_000_000_000
+    with pytest.raises(BagError, match='rate must be > 0'):
+        wall_offset_ns(start, start, 0.0)
+    with pytest.raises(BagError, match='precedes the start'):
+        wall_offset_ns(start - 1, start, 1.0)
 
 
 def test_play_rate_latched_and_clock(player_bag, ros_context):
@@ -159,8 +180,12 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
     def subscribe(node):
         from rosgraph_msgs.msg import Clock
         from std_msgs.msg import String
-        got = {'tick': [], 'clock': []}
-        node.create_subscription(String, '/tick', lambda m: got['tick'].append(m.data), 50)
+        got = {'tick': [], 'tick_wall': [], 'clock': []}
+
+        def on_tick(m):
+            got['tick'].append(m.data)
+            got['tick_wall'].append(time.monotonic())
+        node.create_subscription(String, '/tick', on_tick, 50)
         node.create_subscription(Clock, '/clock', lambda m: got['clock'].append(
             m.clock.sec * 1_000_000_000 + m.clock.nanosec), 50)
         return got
@@ -169,16 +194,19 @@ def test_play_rate_latched_and_clock(player_bag, ros_context):
         def ticks(got, n):
             return len(got['tick']) >= 9
 
-        slow, n_slow, wall_slow, slow_player = _play(
+        slow, n_slow, t0_slow, wall_slow, slow_player = _play(
             reader, ros_context, subscribe, ticks, rate=1.0, clock_hz=50.0)
         slow_player.destroy_node()
-        fast, n_fast, wall_fast, player = _play(reader, ros_context, subscribe, ticks, rate=4.0)
+        fast, n_fast, t0_fast, wall_fast, player = _play(reader, ros_context, subscribe, ticks, rate=4.0)
     assert n_slow == n_fast == 10
-    assert slow['tick'] == [str(k) for k in range(9)]
-    # 0.4 s of bag: the player may never run ahead of the recorded timing divided by the rate (a bound a
-    # busy machine cannot break: it only makes playback slower), and 4x must be quicker than 1x.
-    assert wall_slow >= 0.9 * 0.4 and wall_fast >= 0.9 * 0.4 / 4.0
-    assert wall_fast < wall_slow
+    assert slow['tick'] == fast['tick'] == [str(k) for k in range(9)]
+    # Tick k is logged k * 50 ms into the bag. The player may never send it before k * 50 ms / rate
+    # of playback (the schedule itself is checked exactly above); a busy machine can only make it
+    # later, so these lower bounds hold at any load, where "4x is quicker than 1x" would not.
+    for got, t0, rate in ((slow, t0_slow, 1.0), (fast, t0_fast, 4.0)):
+        for k, arrived in enumerate(got['tick_wall']):
+            assert arrived - t0 >= k * 0.05 / rate - 1e-3, f'tick {k} at rate {rate} came early'
+    assert wall_slow >= 0.4 - 1e-3 and wall_fast >= 0.4 / 4.0 - 1e-3
     clock = slow['clock']
     assert clock and all(5_000_000_000 <= c <= 5_400_000_000 for c in clock)
     assert clock == sorted(clock)

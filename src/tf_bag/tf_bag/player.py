@@ -32,6 +32,19 @@ def parse_remaps(items: Iterable[str]) -> dict[str, str]:
     return out
 
 
+def wall_offset_ns(log_time_ns: int, start_ns: int, rate: float) -> int:
+    """Wall time after the start of playback at which a message is due, integer nanoseconds.
+
+    ``(log_time_ns - start_ns) / rate``: the bag's own spacing, compressed by ``rate``. The player
+    never publishes a message before this; a busy machine can only make it later.
+    """
+    if not rate > 0:
+        raise BagError(f'play: rate must be > 0, got {rate}')
+    if log_time_ns < start_ns:
+        raise BagError(f'play: log time {log_time_ns} ns precedes the start {start_ns} ns')
+    return int((log_time_ns - start_ns) / rate)
+
+
 class Player(Node):
     """Replay an opened :class:`Reader`.
 
@@ -121,7 +134,7 @@ class Player(Node):
         while not self._stop.is_set():
             wall0 = time.monotonic_ns()
             for msg in self.reader.messages(self._pubs.keys(), start_ns=self.start_ns, recover=True):
-                due = wall0 + int((msg.log_time_ns - self.start_ns) / self.rate)
+                due = wall0 + wall_offset_ns(msg.log_time_ns, self.start_ns, self.rate)
                 while not self._stop.is_set():
                     left = due - time.monotonic_ns()
                     if left <= 0:
