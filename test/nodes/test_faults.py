@@ -116,18 +116,46 @@ def test_reference_that_never_arrives_is_a_clear_error_and_nonzero_exit(domain_i
     assert "Traceback" not in err
 
 
+@pytest.mark.parametrize("kill_at_s", [1.0, 2.5])
+def test_a_held_nominal_command_is_survivable(received_reference, kill_at_s):
+    """The premise of the real-time restart test: the command of a nominal flight held for 30 s (a
+    restart far slower than any seen) neither touches the ground nor diverges."""
+    from tf_core.config import load_aircraft, load_terrain
+    from tf_core.scenarios import load_scenario
+    from tf_core.simulation import GroundMonitor
+
+    sc = load_scenario("nominal")
+    aircraft = load_aircraft()
+    plant, controller = sc.plant(aircraft), sc.controller(aircraft, received_reference)
+    ground = GroundMonitor(load_terrain())
+    s = sc.initial_state(received_reference)
+    controller.reset()
+    while s.t_s < kill_at_s:
+        res = controller.solve(s.X, s.h, s.V, s.gamma)
+        s = plant.advance(s, 0.01, res.eta, res.alpha, 10)
+    held = s.t_s
+    while s.t_s < held + 30.0:
+        assert not ground.check(s), f"ground contact {s.t_s - held:.2f} s into the hold"
+        s = plant.advance(s, 0.01, res.eta, res.alpha, 10)
+        assert math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi, s
+
+
 def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(context, reference_csv):
     """SIGKILL the controller mid-flight: stale_command is reported, a new controller takes over."""
     monitor = FlightMonitor(context=context)
     ex = SingleThreadedExecutor(context=context)
     ex.add_node(monitor)
-    rt = ("-p", "mode:=realtime")
+    # The nominal flight, not case 1: case 1 starts in a saturated dive (alpha = -10 deg), and that
+    # command held through a restart that a loaded host makes slow hits the ground within ~2 s. On
+    # the reference, the held command flies on for more than 30 s (checked on the core by
+    # test_a_held_nominal_command_is_survivable), so the outcome does not depend on the restart time.
+    rt = ("-p", "mode:=realtime", "-p", "scenario:=nominal")
     ref = start_node("tf_reference_node.reference_node", "-p", f"reference_file:={reference_csv}")
     ctl = start_node("tf_controller_node.controller_node", *rt)
     sim = start_node(
         "tf_sim_node.sim_node",
         *rt,
-        "-p", "max_flight_time_s:=7.0",
+        "-p", "max_flight_time_s:=15.0",
         "-p", "stale_command_timeout_s:=0.5",
         "-p", "controller_timeout_s:=20.0",
         "-p", "wait_for_subscribers:=2",

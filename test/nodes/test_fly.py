@@ -100,10 +100,18 @@ def test_case2_flies_on_through_ground_contact_to_x_final(domain_id):
 def test_ctrl_c_stops_every_node_and_exits_130(domain_id):
     exe = shutil.which("tf-fly")
     proc = subprocess.Popen(
-        [exe, "--scenario", "case1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        # Real time: the 70 s flight cannot end before the signal, however fast or slow the host (a
+        # lock-step case 1 takes 4-8 s, so a fixed sleep could race its end).
+        [exe, "--scenario", "case1", "--mode", "realtime"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     try:
-        time.sleep(6.0)  # nodes up and flying
+        deadline = time.monotonic() + 30.0
+        while len(_children(proc.pid)) < 3 and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.2)
+        time.sleep(2.0)  # past start-up: the nodes are flying
         children = _children(proc.pid)
         assert len(children) == 3, children
         proc.send_signal(signal.SIGINT)
