@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import signal
 import subprocess
@@ -11,10 +12,14 @@ import time
 from pathlib import Path
 
 import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.node import Node
 
 pytestmark = pytest.mark.ros
 
 FLY_TIMEOUT_S = 240
+NODE_NAMES = {"tf_reference_node", "tf_controller_node", "tf_sim_node"}
 
 
 def _fly(*args: str) -> tuple[subprocess.CompletedProcess, dict]:
@@ -97,7 +102,18 @@ def test_case2_flies_on_through_ground_contact_to_x_final(domain_id):
     assert s["max_rel_diff_vs_core"] < 1e-9
 
 
-def test_ctrl_c_stops_every_node_and_exits_130(domain_id):
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@pytest.mark.parametrize(
+    ("sig", "status", "parent_ignores_sigint"),
+    [(signal.SIGINT, 130, False), (signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)],
+    ids=["ctrl-c", "ctrl-c-sigint-ignored-by-parent", "sigterm"],
+)
+def test_signal_stops_every_node_and_exits_128_plus_signal(domain_id, sig, status, parent_ignores_sigint):
+    """Ctrl-C, or SIGTERM from a supervisor, stops the nodes before tf-fly exits; also when tf-fly was
+    started as a shell's background job, which inherits SIGINT ignored."""
     exe = shutil.which("tf-fly")
     proc = subprocess.Popen(
         # Real time: the 70 s flight cannot end before the signal, however fast or slow the host (a
@@ -106,21 +122,33 @@ def test_ctrl_c_stops_every_node_and_exits_130(domain_id):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=_ignore_sigint if parent_ignores_sigint else None,
     )
+    context = Context()
+    rclpy.init(context=context)
+    watcher = Node("tf_ctrl_c_watcher", context=context)
     try:
-        deadline = time.monotonic() + 30.0
-        while len(_children(proc.pid)) < 3 and time.monotonic() < deadline and proc.poll() is None:
-            time.sleep(0.2)
-        time.sleep(2.0)  # past start-up: the nodes are flying
+        # Past start-up (a Ctrl-C during a node's imports is Python's traceback, not the nodes'
+        # shutdown): every node is in the graph.
+        deadline = time.monotonic() + 60.0
+        while not NODE_NAMES <= set(watcher.get_node_names()):
+            assert proc.poll() is None and time.monotonic() < deadline, watcher.get_node_names()
+            time.sleep(0.1)
+        time.sleep(1.0)
         children = _children(proc.pid)
         assert len(children) == 3, children
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=30)
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
+            for pid in _children(proc.pid):
+                os.kill(pid, signal.SIGKILL)  # no orphaned nodes, even when the test fails
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 130, err[-3000:]
+        watcher.destroy_node()
+        rclpy.try_shutdown(context=context)
+    assert proc.returncode == status, err[-3000:]
+    assert "Traceback" not in err, err[-3000:]
     assert not [pid for pid in children if Path(f"/proc/{pid}").exists() and _state(pid) != "Z"]
 
 

@@ -18,7 +18,8 @@
    bag with the same code as this summary.
 
 Exit status: 0 for a flight that ended normally (x_final, time_limit, or ground_contact when stopping
-on it) with every node exiting cleanly; 1 otherwise; 2 for a bad command line; 130 on Ctrl-C.
+on it) with every node exiting cleanly; 1 otherwise; 2 for a bad command line; 130 on Ctrl-C (SIGINT)
+and 143 on SIGTERM, after the nodes have been stopped either way.
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import math
 import signal
 import subprocess
 import sys
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -164,6 +166,40 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     ]
 
 
+class Interrupts:
+    """SIGINT and SIGTERM stop the flight the way Ctrl-C does, and never leave orphaned nodes.
+
+    Installed explicitly because a parent may hand them down ignored (a non-interactive shell starts
+    background jobs with SIGINT ignored) or fatal (SIGTERM's default kills tf-fly before it can stop
+    its children). The first signal while :attr:`armed` raises KeyboardInterrupt in the main loop;
+    any other is only recorded, so it cannot cut the children's shutdown short.
+    """
+
+    def __init__(self) -> None:
+        self.received: list[int] = []
+        self.armed = True
+        self._previous: dict[int, object] = {}
+
+    def __call__(self, signum: int, frame) -> None:
+        self.received.append(signum)
+        if self.armed:
+            self.armed = False
+            raise KeyboardInterrupt
+
+    def install(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore(self) -> None:
+        for sig, handler in self._previous.items():
+            signal.signal(sig, handler)
+        self._previous = {}
+
+    def exit_status(self) -> int:
+        """128 + the first signal's number (130 for a KeyboardInterrupt that came without one)."""
+        return 128 + self.received[0] if self.received else EXIT_INTERRUPTED
+
+
 def stop(children: list[Child]) -> dict[str, int | None]:
     """Stop the nodes, then the recorder (so it sees their last messages); returns the exit codes."""
     nodes = [c for c in children if c.name != RECORDER]
@@ -204,6 +240,9 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         raise TfCoreError(
             f"--out {args.out}: {Path(args.out) / 'bag'} exists; choose another --out or remove it"
         )
+    interrupts = Interrupts()
+    # Before rclpy.init: rclpy's own handlers chain to the ones they find.
+    interrupts.install()
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = FlightMonitor(context=context)
@@ -246,16 +285,20 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             raise
         interrupted = True
     finally:
+        interrupts.armed = False
         codes = stop(children)
         record = monitor.record  # takes and decodes what the last polls left
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
+        interrupts.restore()
+    interrupted = interrupted or bool(interrupts.received)
     final = record.final or {}
-    ended = final.get("event", "timeout" if died is None else "node_failure")
+    unfinished = "interrupted" if interrupted else "timeout" if died is None else "node_failure"
+    ended = final.get("event", unfinished)
     summary: dict = {"scenario": scenario.name, "mode": args.mode, "rate_hz": args.rate, "ended": ended}
     if interrupted:
         summary["error"] = "interrupted"
-        return summary, EXIT_INTERRUPTED
+        return summary, interrupts.exit_status()
     if record.reference is None or not record.states:
         summary["error"] = died or "no reference or no state received"
         summary["node_exit_codes"] = codes
@@ -383,6 +426,9 @@ def main(argv: list[str] | None = None) -> int:
     except TfCoreError as exc:
         print(f"tf-fly: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    except KeyboardInterrupt:  # while scoring, after the nodes were stopped
+        print("tf-fly: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if args.json:
         print(json.dumps(summary))
     else:

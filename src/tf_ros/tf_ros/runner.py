@@ -58,10 +58,12 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         status = EXIT_BAD_PARAMETER
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError as exc:
-        # A SIGINT that lands while pybind11 converts the arguments of a take surfaces as this
-        # RuntimeError instead of KeyboardInterrupt: the same interruption, not a node failure.
-        if not is_interrupted_take(exc):
+    except Exception as exc:
+        # A SIGINT that lands while pybind11 converts the arguments of a take surfaces as a
+        # RuntimeError instead of KeyboardInterrupt; one that lands while the constructor creates
+        # publishers shuts the context down under it (RCLError "context is invalid"). Both are the
+        # same interruption, not a node failure; anything else while the context is fine is.
+        if not (is_interrupted_take(exc) or not rclpy.ok()):
             raise
     finally:
         # Destroy the node before shutting the context down (the reverse order logs errors).

@@ -1,0 +1,86 @@
+"""tf_ros.runner.run, the shared entry point of the node executables: exit statuses and interruptions.
+
+Each case runs in its own interpreter, as a node executable does (run() owns rclpy's default context).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+pytestmark = pytest.mark.ros
+
+PRELUDE = textwrap.dedent(
+    """
+    import sys
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.task import Future
+    from std_msgs.msg import String
+    from tf_ros.params import ParameterError
+    from tf_ros.runner import run
+
+
+    class Done(Node):
+        def __init__(self, status):
+            super().__init__("tf_runner_test")
+            self.done = Future()
+            self.create_timer(0.05, lambda: self.done.done() or self.done.set_result(status))
+    """
+)
+
+
+def _run(body: str) -> subprocess.CompletedProcess:
+    code = PRELUDE + textwrap.dedent(body)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+
+
+@pytest.mark.parametrize("status", [0, 1])
+def test_the_status_the_node_asks_for_is_the_exit_status(domain_id, status):
+    proc = _run(f"sys.exit(run(lambda: Done({status}), 'tf_runner_test', []))")
+    assert proc.returncode == status, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_bad_parameter_is_status_2_with_the_message(domain_id):
+    proc = _run(
+        """
+        def bad():
+            raise ParameterError("rate_hz = -1.0: allowed range (0, 10000] Hz")
+        sys.exit(run(bad, 'tf_runner_test', []))
+        """
+    )
+    assert proc.returncode == 2
+    assert "tf_runner_test: rate_hz = -1.0: allowed range (0, 10000] Hz" in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_shutdown_during_construction_is_an_interruption_not_a_crash(domain_id):
+    """A SIGINT that lands while the constructor creates its publishers shuts the context down under
+    it (rclpy's handler), and create_publisher fails with "context is invalid": a clean exit."""
+    proc = _run(
+        """
+        def interrupted():
+            node = Node("tf_runner_test")
+            rclpy.shutdown()  # what rclpy's SIGINT handler does to the context
+            node.create_publisher(String, "/x", 1)
+        sys.exit(run(interrupted, 'tf_runner_test', []))
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def test_a_real_error_in_the_constructor_is_not_hidden(domain_id):
+    proc = _run(
+        """
+        def broken():
+            raise ValueError("terrain file has no points")
+        sys.exit(run(broken, 'tf_runner_test', []))
+        """
+    )
+    assert proc.returncode == 1
+    assert "ValueError: terrain file has no points" in proc.stderr
