@@ -215,14 +215,15 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
     sim = start_node(
         "tf_sim_node.sim_node",
         *ls,
-        "-p", "max_flight_time_s:=20.0",
+        "-p", "max_flight_time_s:=30.0",
         "-p", "controller_timeout_s:=30.0",
         "-p", "wait_for_subscribers:=2",
     )  # fmt: skip
     procs = [ref, ctl, sim]
     try:
+        # Discovery first: what follows must fit in the flight (~1-3 s of wall time at 10-20x).
+        assert client.wait_for_services(timeout_sec=30.0)
         assert spin_until(ex, lambda: len(monitor.record.commands) > 200, 30.0), monitor.record.statuses
-        assert client.wait_for_services(timeout_sec=10.0)
         asked = time.monotonic()
         future = client.get_parameters(["q_h", "mode"])
         assert spin_until(ex, future.done, 5.0), "no parameter response during the lock-step flight"
@@ -252,7 +253,7 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
     assert record.final["event"] == "time_limit" and record.final["level"] == "0", record.final
     assert "controller_timeout" not in [s["event"] for s in record.statuses]
     assert sorted(record.commands) == sorted(record.states)  # every state answered, none skipped
-    core = core_flight(received_reference, "case1", max_time_s=20.0)
+    core = core_flight(received_reference, "case1", max_time_s=30.0)
     arrays = record.arrays(lockstep=True)
     assert len(arrays["X"]) == len(core["X"])
     before = arrays["t_s"] <= killed_at * 1e-9
