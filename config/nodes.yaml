@@ -25,4 +25,4 @@ tf_controller_node:
     scenario: case1
     mode: lockstep              # lockstep | realtime (set use_sim_time: true for lockstep)
     use_sim_time: true
-    reference_timeout_s: 10.0   # s to wait for /tf/reference before exiting with status 1
+    reference_timeout_s: 30.0   # s to wait for /tf/reference before exiting with status 1

@@ -46,6 +46,11 @@ def test_sigkill_loses_only_a_small_tail(tmp_path: Path, capsys):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert written >= 1500, 'child did not start writing'
+    # The child went on writing while this process read and signalled (later for a busy host): its
+    # last report, still in the pipe, is the count at most 49 messages before the kill.
+    for line in proc.stdout.read().split():
+        written = int(line)
+    proc.stdout.close()
     assert not (bag / 'metadata.yaml').exists()
 
     assert main(['reindex', str(bag)]) == 0
@@ -56,7 +61,7 @@ def test_sigkill_loses_only_a_small_tail(tmp_path: Path, capsys):
     assert values == list(range(len(values)))
     # Flushes happen every 0.1 s; the child writes about 2,500 msg/s, so at most a few
     # hundred messages (one flush interval plus the unreported batch) may be lost.
-    assert written - 600 <= len(values) <= written + 50
+    assert written - 600 <= len(values) <= written + 49
     assert doc['message_count'] == len(values)
     assert doc['topics_with_message_count'][0]['message_count'] == len(values)
     assert doc['duration']['nanoseconds'] == (len(values) - 1) * 1_000

@@ -50,6 +50,28 @@ def spin_until(executor, predicate, timeout_s: float, step_s: float = 0.05) -> b
     return True
 
 
+def spin_while_progressing(
+    executor, done, progress, stall_s: float = 20.0, cap_s: float = 900.0, step_s: float = 0.05
+) -> bool:
+    """Spin until ``done()``; give up only when ``progress()`` (a count that grows while the work goes
+    on, such as states received) has not grown for ``stall_s``, or after ``cap_s`` in all.
+
+    A flight's length in wall time follows the host (2-3x over hours here), so a fixed timeout either
+    fails a slow host or waits long on a hang; a stall is what a hang looks like at any speed.
+    """
+    start = time.monotonic()
+    last, last_change = progress(), start
+    while not done():
+        now = time.monotonic()
+        if now - start > cap_s or now - last_change > stall_s:
+            return False
+        executor.spin_once(timeout_sec=step_s)
+        value = progress()
+        if value != last:
+            last, last_change = value, time.monotonic()
+    return True
+
+
 def start_node(module: str, *ros_args: str) -> subprocess.Popen:
     """Start a node module as a process (``python -m module --ros-args ...``), output captured."""
     return subprocess.Popen(

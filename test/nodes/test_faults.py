@@ -103,15 +103,24 @@ def test_bad_states_are_rejected_counted_and_never_used(context, reference_csv, 
     assert max(diff.values()) < 1e-9, diff
 
 
-def test_reference_that_never_arrives_is_a_clear_error_and_nonzero_exit(domain_id):
-    t0 = time.monotonic()
+def test_reference_that_never_arrives_is_a_clear_error_and_nonzero_exit(context):
+    watcher = Node("tf_test_graph_watcher", context=context)
     proc = start_node("tf_controller_node.controller_node", "-p", "reference_timeout_s:=1.0")
     try:
-        proc.wait(timeout=30.0)
+        # Timed from the node's appearance in the graph, not from the process start (imports take
+        # 1-8 s, following the host): 1 s and the default 30 s are then told apart at any speed.
+        deadline = time.monotonic() + 60.0
+        while "tf_controller_node" not in watcher.get_node_names() and proc.poll() is None:
+            assert time.monotonic() < deadline, "the controller never joined the graph"
+            time.sleep(0.05)
+        appeared = time.monotonic()
+        proc.wait(timeout=60.0)
+        waited_s = time.monotonic() - appeared
     finally:
         code, err = stop_process(proc)
+        watcher.destroy_node()
     assert code == 1, err
-    assert time.monotonic() - t0 < 20.0
+    assert waited_s < 15.0, waited_s
     assert "no reference on /tf/reference within reference_timeout_s = 1.0 s" in err
     assert "Traceback" not in err
 
@@ -155,7 +164,9 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     sim = start_node(
         "tf_sim_node.sim_node",
         *rt,
-        "-p", "max_flight_time_s:=15.0",
+        # Long enough for a restart that discovery and a loaded host make slow (5-15 s) to still
+        # leave the new controller well over 100 commands; a hold up to controller_timeout_s is safe.
+        "-p", "max_flight_time_s:=30.0",
         "-p", "stale_command_timeout_s:=0.5",
         "-p", "controller_timeout_s:=20.0",
         "-p", "wait_for_subscribers:=2",
@@ -235,9 +246,11 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
         assert monitor.record.final is None  # the flight was still on when the service answered
         ctl.send_signal(signal.SIGKILL)
         ctl.wait(timeout=10.0)
-        spin_until(ex, lambda: False, 1.0)
+        # 3 s first: a state the monitor lost before the kill may still come as a DDS repair (heartbeat
+        # period 3 s), and must not read as a step taken after it.
+        spin_until(ex, lambda: False, 3.0)
         frozen = len(monitor.record.states)
-        spin_until(ex, lambda: False, 1.0)
+        spin_until(ex, lambda: False, 1.5)
         assert len(monitor.record.states) == frozen, "the sim stepped without a controller"
         killed_at = max(monitor.record.commands)
         ctl2 = start_node(*ctl_args)

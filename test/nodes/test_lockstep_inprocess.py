@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 import pytest
-from node_test_support import core_flight, params, spin_until
+from node_test_support import core_flight, params, spin_until, spin_while_progressing
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -27,8 +27,6 @@ from tf_ros.messages import stamp_ns, time_ns
 from tf_sim_node.sim_node import SimNode
 
 pytestmark = pytest.mark.ros
-
-FLIGHT_TIMEOUT_S = 90.0
 
 
 def _executor(kind: str, context):
@@ -85,9 +83,9 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
         ex.add_node(n)
     final_ns = None
     try:
-        assert spin_until(ex, lambda: monitor.record.final is not None, FLIGHT_TIMEOUT_S), (
-            monitor.record.statuses
-        )
+        assert spin_while_progressing(
+            ex, lambda: monitor.record.final is not None, lambda: len(monitor.record.states)
+        ), monitor.record.statuses
         final_ns = stamp_ns(float(monitor.record.final["t_s"]))
         spin_until(
             ex,

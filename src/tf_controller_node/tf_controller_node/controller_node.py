@@ -115,7 +115,7 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
         ),
         ParamSpec(
             "reference_timeout_s",
-            10.0,
+            30.0,
             f"longest wait for {TOPIC_REFERENCE} at start before exiting with status 1, s",
             lo=0.1,
             hi=3600.0,
