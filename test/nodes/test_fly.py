@@ -107,13 +107,21 @@ def _ignore_sigint() -> None:
 
 
 @pytest.mark.parametrize(
-    ("sig", "status", "parent_ignores_sigint"),
-    [(signal.SIGINT, 130, False), (signal.SIGINT, 130, True), (signal.SIGTERM, 143, False)],
-    ids=["ctrl-c", "ctrl-c-sigint-ignored-by-parent", "sigterm"],
+    ("sig", "status", "parent_ignores_sigint", "repeats"),
+    [
+        (signal.SIGINT, 130, False, 1),
+        (signal.SIGINT, 130, True, 1),
+        (signal.SIGTERM, 143, False, 1),
+        (signal.SIGINT, 130, False, 3),
+    ],
+    ids=["ctrl-c", "ctrl-c-sigint-ignored-by-parent", "sigterm", "ctrl-c-three-times"],
 )
-def test_signal_stops_every_node_and_exits_128_plus_signal(domain_id, sig, status, parent_ignores_sigint):
+def test_signal_stops_every_node_and_exits_128_plus_signal(
+    domain_id, sig, status, parent_ignores_sigint, repeats
+):
     """Ctrl-C, or SIGTERM from a supervisor, stops the nodes before tf-fly exits; also when tf-fly was
-    started as a shell's background job, which inherits SIGINT ignored."""
+    started as a shell's background job, which inherits SIGINT ignored, and when an impatient user
+    presses Ctrl-C again while the nodes are being stopped."""
     exe = shutil.which("tf-fly")
     proc = subprocess.Popen(
         # Real time: the 70 s flight cannot end before the signal, however fast or slow the host (a
@@ -137,7 +145,9 @@ def test_signal_stops_every_node_and_exits_128_plus_signal(domain_id, sig, statu
         time.sleep(1.0)
         children = _children(proc.pid)
         assert len(children) == 3, children
-        proc.send_signal(sig)
+        for _ in range(repeats):
+            proc.send_signal(sig)
+            time.sleep(0.2)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
