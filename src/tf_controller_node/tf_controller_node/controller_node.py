@@ -8,8 +8,9 @@ Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
 Modes: ``lockstep`` solves on every new state (the sim waits for the answer; run with
 ``use_sim_time:=true``): with its executor to itself (its own process) the node then waits for the
 next state on the subscription directly (:class:`tf_ros.polling.DirectWait`) for up to
-:data:`DIRECT_BUDGET_S` before letting the executor run. ``realtime`` solves on the latest state from
-a steady wall-clock timer at ``rate_hz`` and counts deadline misses, loop latency and jitter.
+:data:`tf_ros.polling.DIRECT_BUDGET_S` before letting the executor run. ``realtime`` solves on the
+latest state from a steady wall-clock timer at ``rate_hz`` and counts deadline misses, loop latency
+and jitter.
 
 States that are not finite, impossible (v <= 0, |gamma| >= pi/2), in the wrong frame, or not newer than
 the last accepted one are rejected, counted by reason and never used. No reference within
@@ -43,7 +44,7 @@ from tf_ros.messages import (
     reference_from_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
-from tf_ros.polling import DirectWait, has_executor_to_itself
+from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_state, encode_command, encode_diagnostics
@@ -53,8 +54,6 @@ NODE_NAME = "tf_controller_node"
 MODES = ("lockstep", "realtime")
 LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
 REJECT_REASONS = ("non_finite", "impossible", "malformed", "out_of_order")
-DIRECT_BUDGET_S = 0.02
-"""Lock-step: longest run of solves on direct waits before the executor runs again, s."""
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:

@@ -74,6 +74,11 @@ def take_all(sub: Subscription, limit: int | None = None) -> list[tuple[object, 
     return out
 
 
+DIRECT_BUDGET_S = 0.02
+"""Lock-step nodes: longest run of handling on direct waits before their executor runs again, s (the
+longest a timer or a parameter request waits behind the loop)."""
+
+
 class DirectWait:
     """Blocking take of the next message of one subscription, outside the executor.
 

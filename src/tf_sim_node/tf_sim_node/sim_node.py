@@ -13,7 +13,7 @@ Modes (parameter ``mode``):
   reproduces :func:`tf_core.simulation.simulate_sampled`. No command within ``controller_timeout_s``
   ends the flight with ``controller_timeout``. A node that has its executor to itself (its own
   process) waits for the command on the subscription directly (:class:`tf_ros.polling.DirectWait`)
-  for up to :data:`DIRECT_BUDGET_S` at a time before letting the executor run its timers and
+  for up to :data:`tf_ros.polling.DIRECT_BUDGET_S` at a time before letting the executor run its timers and
   services; composed with other nodes on one executor, every command comes through the executor.
 * ``realtime``: a steady wall-clock timer at ``rate_hz`` advances the plant with the last command
   received. A command older than ``stale_command_timeout_s`` is reported (``stale_command``, the flight
@@ -62,7 +62,7 @@ from tf_ros.messages import (
     status_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
-from tf_ros.polling import DirectWait, has_executor_to_itself
+from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_command, encode_clock, encode_state
@@ -77,8 +77,6 @@ SUPERVISOR_PERIOD_S = 0.05
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
 FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
-DIRECT_BUDGET_S = 0.02
-"""Lock-step: longest run of steps on direct waits before the executor runs again, s."""
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
