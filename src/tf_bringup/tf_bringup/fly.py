@@ -171,20 +171,17 @@ class Interrupts:
 
     Installed explicitly because a parent may hand them down ignored (a non-interactive shell starts
     background jobs with SIGINT ignored) or fatal (SIGTERM's default kills tf-fly before it can stop
-    its children). The first signal while :attr:`armed` raises KeyboardInterrupt in the main loop;
-    any other is only recorded, so it cannot cut the children's shutdown short.
+    its children). A signal is only recorded: the flight loop sees it at its next wake-up (rclpy's
+    own handler wakes the executor at once). Raising KeyboardInterrupt from here instead would land
+    anywhere, half-way through building an rclpy task, or in the middle of stopping the children.
     """
 
     def __init__(self) -> None:
         self.received: list[int] = []
-        self.armed = True
         self._previous: dict[int, object] = {}
 
     def __call__(self, signum: int, frame) -> None:
         self.received.append(signum)
-        if self.armed:
-            self.armed = False
-            raise KeyboardInterrupt
 
     def install(self) -> None:
         if threading.current_thread() is threading.main_thread():
@@ -270,11 +267,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             state["stop"] = bool(dead) or time.monotonic() > deadline
 
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))
-        while record.final is None and not state["stop"]:
+        while record.final is None and not state["stop"] and not interrupts.received:
             executor.spin_once()
         died = state["died"]
-        # Let the last samples in flight reach the monitor.
-        end = time.monotonic() + 0.3
+        # Let the last samples in flight reach the monitor (not when told to stop: that is at once).
+        end = time.monotonic() + (0.0 if interrupts.received else 0.3)
         while time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -285,7 +282,6 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
             raise
         interrupted = True
     finally:
-        interrupts.armed = False
         codes = stop(children)
         record = monitor.record  # takes and decodes what the last polls left
         monitor.destroy_node()
