@@ -1,6 +1,6 @@
 # Terrain profile F(x) = ground elevation + clearance (Lu & Pierson 1995, h* = F, Sec. III).
 # *substitute*: the paper's own terrain (its Ref. 1) is not available; this is the analytic default of
-# /work/shared/paper/NOTES.md ("Default terrain"). Loaded by tf_core.terrain.load_terrain.
+# ../shared/paper/NOTES.md (beside the repository) ("Default terrain"). Loaded by tf_core.terrain.load_terrain.
 kind: analytic            # analytic | sampled
 x_final_ft: 65000.0       # end of the profile, ft, in (0, 1e7]; held constant beyond
 clearance_ft: 200.0       # set clearance included in F, ft, in [0, 1e5]

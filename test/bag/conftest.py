@@ -11,13 +11,14 @@ os.environ.setdefault('AMENT_PREFIX_PATH', str(Path(__file__).resolve().parents[
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_DOMAIN_ID', '21')
 
-FIXTURES = Path('/work/shared/fixtures/rosbag2')
+# rosbag2's own bags, in shared/ beside the repository (CI always has them).
+FIXTURES = Path(__file__).resolve().parents[2].parent / 'shared' / 'fixtures' / 'rosbag2'
 
 
 @pytest.fixture(scope='session')
 def fixtures_dir() -> Path:
     if not FIXTURES.is_dir():
-        pytest.skip(f'{FIXTURES} not present')
+        pytest.fail(f'{FIXTURES} is missing: the rosbag2 fixtures live in shared/ beside the repository')
     return FIXTURES
 
 
