@@ -90,7 +90,13 @@ def test_bad_states_are_rejected_counted_and_never_used(context, reference_csv, 
         "1",
     )
     assert last["rejected_messages"] == "3"
-    assert ctl.rejected == {"non_finite": 1, "impossible": 1, "malformed": 0, "out_of_order": 1}
+    assert ctl.rejected == {
+        "non_finite": 1,
+        "impossible": 1,
+        "malformed": 0,
+        "out_of_order": 1,
+        "implausible": 0,
+    }
     # The monitor drops the NaN and v < 0 states as well; the old one (t = 0.105 s, off the sim's 10 ms
     # grid) it files under its stamp. Without it, the commands are one per sim state and the core's.
     sim_states = {ns: s for ns, s in monitor.record.states.items() if ns != 105_000_000}

@@ -249,17 +249,26 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     children = node_commands(args)
     interrupted = False
     died: str | None = None
+    lost: dict[str, str] = {}
     wall0 = time.monotonic()
     try:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
         deadline = wall0 + args.timeout
-        state = {"stop": False, "died": None}
+        state = {"stop": False, "died": None, "lost": {}}
 
         def watch() -> None:
             # A slow steady timer polls the children and the deadline, so that the loop below can
             # wait without a timeout (a timeout costs a new rcl timer per callback).
             dead = [c for c in children if c.proc.poll() is not None]
+            for c in [c for c in dead if c.name == RECORDER and RECORDER not in state["lost"]]:
+                # The flight itself is unharmed: it goes on, and the summary says the bag is incomplete.
+                state["lost"][RECORDER] = (
+                    f"{RECORDER} exited with status {c.proc.returncode} during the flight; the bag is "
+                    f"incomplete (tf-bag reindex {Path(args.out) / 'bag'})"
+                )
+                print(f"tf-fly: {state['lost'][RECORDER]}", file=sys.stderr)
+            dead = [c for c in dead if c.name != RECORDER]
             if dead:
                 state["died"] = (
                     f"{dead[0].name} exited with status {dead[0].proc.returncode} during the flight"
@@ -270,6 +279,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         while record.final is None and not state["stop"] and not interrupts.received:
             executor.spin_once()
         died = state["died"]
+        lost = state["lost"]
         # Let the last samples in flight reach the monitor (not when told to stop: that is at once).
         end = time.monotonic() + (0.0 if interrupts.received else 0.3)
         while time.monotonic() < end:
@@ -323,6 +333,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     for key in ("loop_deadline_misses", "loop_latency_p99_us", "loop_jitter_p99_us"):
         summary[f"sim_{key}"] = _num(final.get(key))
     summary["stale_events"] = int(final.get("stale_events", 0))
+    summary.update(_input_guards(record, diag, final, monitor.writer_alarms))
     summary["flight_wall_time_s"] = wall
     summary["max_rel_diff_vs_core"] = None
     if lockstep:
@@ -330,9 +341,16 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary["node_exit_codes"] = codes
     if died:
         summary["error"] = died
+    elif summary["compromised"]:
+        summary["error"] = "compromised: " + "; ".join(summary["writer_alarms"])
+    elif summary["rejected_total"]:
+        summary["error"] = f"input refused: {summary['rejected_by_kind']}"
     summary["status_events"] = [s.get("event") for s in record.statuses]
     ok = ended in NORMAL_ENDS and final.get("level") != str(LEVEL_ERROR) and not died
-    ok = ok and all(code == 0 for code in codes.values()) and not record.errors
+    ok = ok and all(code == 0 for name, code in codes.items() if name not in lost) and not record.errors
+    ok = ok and not summary["compromised"] and not summary["rejected_total"] and not lost
+    if lost:
+        summary["recorder_error"] = lost[RECORDER]
     if record.errors:
         summary["monitor_errors"] = record.errors[:10]
     if args.out and not args.no_record:
@@ -340,6 +358,34 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_OK if ok else EXIT_FAILURE
+
+
+def _input_guards(record, diag: dict, final: dict, writer_alarms: list[str]) -> dict:
+    """What the input guards refused, by node and kind, and whether a second writer appeared."""
+    rejected = {
+        f"controller_state_{k.removeprefix('rejected_')}": int(v)
+        for k, v in diag.items()
+        if k.startswith("rejected_") and k not in ("rejected_messages", "rejected_references")
+    }
+    rejected["controller_reference"] = int(diag.get("rejected_references", 0))
+    rejected.update(
+        {
+            f"sim_command_{k.removeprefix('rejected_commands_')}": int(v)
+            for k, v in final.items()
+            if k.startswith("rejected_commands_")
+        }
+    )
+    rejected["sim_reference"] = int(final.get("rejected_references", 0))
+    rejected.update({f"monitor_{k}": v for k, v in record.rejected.items()})
+    alarms = list(writer_alarms)
+    alarms += [a for a in final.get("writer_alarms", "").split(" | ") if a and a not in alarms]
+    return {
+        "rejected_by_kind": {k: v for k, v in rejected.items() if v},
+        "rejected_total": sum(rejected.values()),
+        "ignored_commands": int(final.get("ignored_commands", 0)),
+        "compromised": bool(alarms) or final.get("compromised") == "true",
+        "writer_alarms": alarms,
+    }
 
 
 def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
@@ -403,6 +449,10 @@ def _print_summary(summary: dict) -> None:
         "real_time_factor",
         "deadline_misses",
         "max_rel_diff_vs_core",
+        "rejected_total",
+        "ignored_commands",
+        "compromised",
+        "recorder_error",
         "error",
     )
     for k in keys:

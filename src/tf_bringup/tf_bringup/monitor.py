@@ -10,6 +10,11 @@ The three streams (state, command, diagnostics: three messages per control step)
 :data:`POLL_PERIOD_S`, and they are decoded into the record only when someone reads :attr:`record`.
 A monitor woken for every message would take a core from the lock-step loop on every step. The
 flight status and the reference are rare and arrive on ordinary callbacks.
+
+Nothing a stream carries can crash the monitor: bytes that do not deserialise are counted as
+``malformed`` in the record's rejections, as are commands outside the aircraft's envelope; every
+:data:`WRITER_CHECK_PERIOD_S` the graph is asked whether a flight topic has writers of more than one
+node (:class:`tf_ros.guards.WriterWatch`, alarms in :attr:`FlightMonitor.writer_alarms`).
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from rclpy.serialization import deserialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from tf_core.config import load_aircraft
 from tf_core.interface import (
     TOPIC_COMMAND,
     TOPIC_DIAGNOSTICS,
@@ -33,10 +39,13 @@ from tf_core.interface import (
 )
 from tf_ros import qos
 from tf_ros.flight_record import FlightRecord
+from tf_ros.guards import CommandEnvelope, WriterWatch
 from tf_ros.polling import PolledGroup, take_all
 
 POLL_PERIOD_S = 0.05
 """Period of the batch take of the streams, s (qos.RECORD_HISTORY holds 100 s of them at 100 Hz)."""
+WRITER_CHECK_PERIOD_S = 0.5
+"""Period of the graph check for second writers, s."""
 
 
 class FlightMonitor(Node):
@@ -50,7 +59,8 @@ class FlightMonitor(Node):
 
     def __init__(self, node_name: str = "tf_fly_monitor", *, context=None) -> None:
         super().__init__(node_name, context=context)
-        self._record = FlightRecord()
+        self._record = FlightRecord(CommandEnvelope.from_aircraft(load_aircraft()))
+        self.writers = WriterWatch(self)
         self.first_state_wall: float | None = None
         """time.monotonic() of the poll that took the first state (to POLL_PERIOD_S), s."""
         self.final_wall: float | None = None
@@ -71,6 +81,18 @@ class FlightMonitor(Node):
         self.create_subscription(DiagnosticStatus, TOPIC_FLIGHT_STATUS, self.on_status, qos.LATCHED)
         self.create_subscription(Float64MultiArray, TOPIC_REFERENCE, rec.add_reference, qos.LATCHED)
         self.create_timer(POLL_PERIOD_S, self.poll)
+        self.create_timer(WRITER_CHECK_PERIOD_S, self.check_writers)
+
+    def check_writers(self) -> list[str]:
+        """Ask the graph once for second writers; the new alarms (logged as errors)."""
+        new = self.writers.check()
+        for alarm in new:
+            self.get_logger().error(f"second writer: {alarm}")
+        return new
+
+    @property
+    def writer_alarms(self) -> list[str]:
+        return list(self.writers.alarms)
 
     @property
     def record(self) -> FlightRecord:
@@ -80,7 +102,12 @@ class FlightMonitor(Node):
             pending, self._pending = self._pending, []
             for (sub, add), batch in pending:
                 for data in batch:
-                    add(deserialize_message(data, sub.msg_type))
+                    try:
+                        msg = deserialize_message(data, sub.msg_type)
+                    except Exception as exc:  # noqa: BLE001 - rclpy raises RMWError and others on bad CDR
+                        self._record.reject(sub.topic_name, "malformed", f"{len(data)} bytes: {exc}")
+                        continue
+                    add(msg)
         return self._record
 
     def poll(self) -> int:

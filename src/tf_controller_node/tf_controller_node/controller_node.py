@@ -12,8 +12,10 @@ next state on the subscription directly (:class:`tf_ros.polling.DirectWait`) for
 latest state from a steady wall-clock timer at ``rate_hz`` and counts deadline misses, loop latency
 and jitter.
 
-States that are not finite, impossible (v <= 0, |gamma| >= pi/2), in the wrong frame, or not newer than
-the last accepted one are rejected, counted by reason and never used. No reference within
+States that are not finite, impossible (v <= 0, |gamma| >= pi/2), malformed (bad CDR, wrong frame),
+not newer than the last accepted one, or implausible (far ahead of it or of /clock:
+:class:`tf_ros.guards.StampGuard`) are rejected, counted by reason and never used. The first reference
+is the flight's: a later, different one is refused and counted (``rejected_references``). No reference within
 ``reference_timeout_s``: the node logs an error and exits with status 1.
 """
 
@@ -37,6 +39,7 @@ from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
 from tf_core.tf_law import LawParameters, TerrainFollowingLaw
 from tf_ros import qos
+from tf_ros.guards import STATE_REJECT_KINDS, StampGuard, same_reference
 from tf_ros.messages import (
     LEVEL_OK,
     LEVEL_WARN,
@@ -53,7 +56,7 @@ NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
 MODES = ("lockstep", "realtime")
 LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
-REJECT_REASONS = ("non_finite", "impossible", "malformed", "out_of_order")
+REJECT_REASONS = STATE_REJECT_KINDS
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
@@ -169,7 +172,8 @@ class ControllerNode(Node):
             raise ParameterError(str(exc)) from None
         self.core: ControllerCore | None = None
         self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
-        self.last_ns = -1  # newest accepted stamp
+        self.stamps = StampGuard()  # newest accepted stamp; refuses old and implausible ones
+        self.rejected_references = 0
         self.solved_ns = -1  # stamp of the last state solved on
         self.rejected = dict.fromkeys(REJECT_REASONS, 0)
         self.solves = 0
@@ -221,12 +225,17 @@ class ControllerNode(Node):
         except TfCoreError as exc:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
-        first = self.core is None
+        if self.core is not None:
+            if not same_reference(table, self.core.reference):
+                # The flight's reference is the first one; a second writer is not obeyed.
+                self.rejected_references += 1
+                self.get_logger().error(
+                    f"{TOPIC_REFERENCE} refused: a second, different reference "
+                    f"({len(table.X)} rows) after the first; still solving against the first"
+                )
+            return
         self.core = ControllerCore(TerrainFollowingLaw(self.aircraft, self.law_params), table)
         self.reference_timer.cancel()
-        if not first:
-            self.get_logger().warning("a new reference arrived: solving against it from now on")
-            return
         self.get_logger().info(
             f"reference received: {len(table.X)} rows, flight time {table.flight_time_s:.2f} s"
         )
@@ -262,23 +271,24 @@ class ControllerNode(Node):
     def take_state(self, data: bytes) -> None:
         try:
             ns, state = decode_state(data)
+            self.stamps.check(ns, self.clock_ns())
         except StateError as exc:
             self.rejected[exc.kind] += 1
             self.get_logger().warning(
                 f"{TOPIC_STATE} rejected ({exc.kind}): {exc}", throttle_duration_sec=1.0
             )
             return
-        if ns <= self.last_ns:
-            self.rejected["out_of_order"] += 1
-            self.get_logger().warning(
-                f"{TOPIC_STATE} rejected (out_of_order): stamp {ns} ns is not newer than {self.last_ns} ns",
-                throttle_duration_sec=1.0,
-            )
-            return
-        self.last_ns = ns
+        self.stamps.accept(ns)
         self.latest = (ns, state)
         if self.mode == "lockstep":
             self.solve()
+
+    def clock_ns(self) -> int | None:
+        """Simulated time from /clock (lock-step with use_sim_time), or None."""
+        clock = self.get_clock()
+        if not clock.ros_time_is_active:
+            return None
+        return clock.now().nanoseconds
 
     def tick(self) -> None:
         self.loop.start(time.monotonic())
@@ -314,6 +324,7 @@ class ControllerNode(Node):
             "deadline_misses": self.deadline_misses if self.loop is None else self.loop.deadline_misses,
             "rejected_messages": sum(self.rejected.values()),
             **{f"rejected_{k}": v for k, v in self.rejected.items()},
+            "rejected_references": self.rejected_references,
         }
         if self.loop is not None:
             values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})

@@ -5,6 +5,11 @@
 arrive live (the ``tf-fly`` monitor's callbacks) or are read back from a bag (``tf-bag report``), and
 pairs them by stamp into the columns of :meth:`tf_core.simulation.FlightLog.arrays`, so that every
 flight is scored by :func:`tf_core.metrics.flight_metrics` with the same code.
+
+A message that cannot be used is never used and is counted in :attr:`FlightRecord.errors` (by kind in
+:attr:`FlightRecord.rejected`): undecodable bytes, a bad state or command, a command outside the
+aircraft's envelope, a second different reference, and a state stamped after the sim's final status
+(which the sim cannot have published).
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from tf_core.interface import (
 )
 from tf_core.reference import ReferenceTable
 from tf_core.units import FT_TO_M
+from tf_ros.guards import CommandEnvelope, same_reference
 from tf_ros.messages import (
     command_from_msg,
     level_of,
@@ -37,7 +43,9 @@ TOPICS = (TOPIC_STATE, TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_FLIGHT_STATUS, TO
 class FlightRecord:
     """Collects one flight's messages (see the module docstring); callers only :meth:`add` messages."""
 
-    def __init__(self) -> None:
+    def __init__(self, envelope: CommandEnvelope | None = None) -> None:
+        self.envelope = envelope
+        self.rejected: dict[str, int] = {}
         self.states: dict[int, tuple[float, float, float, float]] = {}
         self.commands: dict[int, tuple[float, float]] = {}
         self.diagnostics: dict[int, dict[str, str]] = {}
@@ -45,6 +53,13 @@ class FlightRecord:
         self.reference: ReferenceTable | None = None
         self.final: dict[str, str] | None = None
         self.errors: list[str] = []
+        self._screened = False
+
+    def reject(self, topic: str, kind: str, why) -> None:
+        """Count a message that is not used (kind e.g. malformed, out_of_envelope, second_reference)."""
+        key = f"{topic.strip('/').replace('/', '_')}_{kind}"
+        self.rejected[key] = self.rejected.get(key, 0) + 1
+        self.errors.append(f"{topic}: {kind}: {why}")
 
     def add(self, topic: str, msg) -> None:
         """Take one message of one of :data:`TOPICS`; a message that cannot be used is kept in ``errors``."""
@@ -62,15 +77,20 @@ class FlightRecord:
         try:
             ns, s = state_from_msg(msg)
         except TfCoreError as exc:  # a bad state is counted here, never used
-            self.errors.append(f"{TOPIC_STATE}: {exc}")
+            self.reject(TOPIC_STATE, getattr(exc, "kind", "malformed"), exc)
             return
+        if ns in self.states:
+            return  # a repeated delivery
         self.states[ns] = (s.X, s.h, s.V, s.gamma)
+        self._screened = False
 
     def add_command(self, msg) -> None:
         try:
             ns, c = command_from_msg(msg)
+            if self.envelope is not None:
+                self.envelope.check(c.eta, c.alpha_rad)
         except TfCoreError as exc:
-            self.errors.append(f"{TOPIC_COMMAND}: {exc}")
+            self.reject(TOPIC_COMMAND, getattr(exc, "kind", "out_of_envelope"), exc)
             return
         # The sim applies the first command that answers a state and ignores later ones (a restarted
         # or duplicate controller), so the record keeps the first too.
@@ -88,9 +108,24 @@ class FlightRecord:
 
     def add_reference(self, msg) -> None:
         try:
-            self.reference = reference_from_msg(msg)
+            table = reference_from_msg(msg)
         except TfCoreError as exc:
-            self.errors.append(f"{TOPIC_REFERENCE}: {exc}")
+            self.reject(TOPIC_REFERENCE, "malformed", exc)
+            return
+        if self.reference is None:
+            self.reference = table
+        elif not same_reference(table, self.reference):
+            self.reject(TOPIC_REFERENCE, "second_reference", "a second, different reference after the first")
+
+    def screen(self) -> None:
+        """Drop the states stamped after the sim's final status (t_s): none of them is the sim's."""
+        if self._screened or self.final is None or "t_s" not in self.final:
+            return
+        end_ns = int(round(float(self.final["t_s"]) * 1e9))
+        for ns in [ns for ns in self.states if ns > end_ns]:
+            del self.states[ns]
+            self.reject(TOPIC_STATE, "implausible", f"stamp {ns * 1e-9:.6f} s after the flight's end")
+        self._screened = True
 
     # --- after the flight ------------------------------------------------------------------------------
     @property
@@ -122,6 +157,7 @@ class FlightRecord:
         each state with the newest command stamped at or before it, i.e. the controller's answer to
         that state or to an earlier one (the plant may have held an older one if the controller lagged).
         """
+        self.screen()
         if lockstep:
             stamps = sorted(ns for ns in self.states if ns in self.commands)
             cmds = [self.commands[ns] for ns in stamps]

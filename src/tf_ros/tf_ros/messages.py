@@ -84,6 +84,14 @@ class StateError(InputError):
         self.kind = kind
 
 
+class CommandError(InputError):
+    """A ``/tf/command`` message that must not be used; ``kind``: see ``guards.COMMAND_REJECT_KINDS``."""
+
+    def __init__(self, kind: str, message: str) -> None:
+        super().__init__(message)
+        self.kind = kind
+
+
 def state_from_msg(msg: Odometry) -> tuple[int, PlantState]:
     """``nav_msgs/Odometry`` to (stamp in ns, plant state in core units).
 
@@ -153,13 +161,17 @@ def command_from_msg(msg: JointState) -> tuple[int, CommandSI]:
 def checked_command(ns: int, names, positions) -> tuple[int, CommandSI]:
     """Joint names and positions of a ``/tf/command`` message, checked, to (ns, command)."""
     if tuple(names) != COMMAND_NAMES or len(positions) != len(COMMAND_NAMES):
-        raise InputError(
+        raise CommandError(
+            "malformed",
             f"command: names {list(names)} with {len(positions)} positions, "
-            f"expected names {list(COMMAND_NAMES)} with 2 positions"
+            f"expected names {list(COMMAND_NAMES)} with 2 positions",
         )
     eta, alpha = float(positions[0]), float(positions[1])
     if not (math.isfinite(eta) and math.isfinite(alpha)):
-        raise InputError(f"command: position = ({eta!r}, {alpha!r}) is not finite")
+        raise CommandError(
+            "non_finite", f"command: position = ({eta!r}, {alpha!r}) is not finite")
+    if ns < 0:
+        raise CommandError("implausible", f"command stamp {ns} ns is before the start of the flight")
     return ns, CommandSI(eta, alpha)
 
 

@@ -46,6 +46,7 @@ from tf_core.simulation import PlantState
 from .messages import (
     CONTROLLER_HARDWARE_ID,
     NS_PER_S,
+    CommandError,
     StateError,
     checked_command,
     checked_state,
@@ -168,7 +169,13 @@ def decode_state(data: bytes) -> tuple[int, PlantState]:
     except InputError as exc:
         raise StateError("malformed", f"state message: {exc}") from None
     if not little:
-        return state_from_msg(deserialize_message(bytes(data), Odometry))
+        try:
+            msg = deserialize_message(bytes(data), Odometry)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises RMWError and others on bad CDR
+            raise StateError(
+                "malformed", f"state message ({len(data)} bytes, big endian) is not a valid Odometry: {exc}"
+            ) from None
+        return state_from_msg(msg)
     try:
         r = _Reader(data)
         sec, nanosec = r.unpack(_STAMP, 4)
@@ -212,8 +219,19 @@ _F64 = struct.Struct("<d")
 
 def decode_command(data: bytes) -> tuple[int, CommandSI]:
     """CDR of a ``sensor_msgs/JointState`` to (stamp in ns, command); errors as ``command_from_msg``."""
-    if not _little_endian(data):
-        return command_from_msg(deserialize_message(bytes(data), JointState))
+    try:
+        little = _little_endian(data)
+    except InputError as exc:
+        raise CommandError("malformed", f"command message: {exc}") from None
+    if not little:
+        try:
+            msg = deserialize_message(bytes(data), JointState)
+        except Exception as exc:  # noqa: BLE001 - rclpy raises RMWError and others on bad CDR
+            raise CommandError(
+                "malformed",
+                f"command message ({len(data)} bytes, big endian) is not a valid JointState: {exc}",
+            ) from None
+        return command_from_msg(msg)
     try:
         r = _Reader(data)
         sec, nanosec = r.unpack(_STAMP, 4)
@@ -225,7 +243,9 @@ def decode_command(data: bytes) -> tuple[int, CommandSI]:
             raise struct.error(f"{n} positions cannot fit in the data")
         positions = [r.unpack(_F64, 8)[0] for _ in range(n)]
     except (struct.error, UnicodeDecodeError) as exc:
-        raise InputError(f"command message ({len(data)} bytes) is not a valid JointState: {exc}") from None
+        raise CommandError(
+            "malformed", f"command message ({len(data)} bytes) is not a valid JointState: {exc}"
+        ) from None
     return checked_command(sec * NS_PER_S + nanosec, names, positions)
 
 

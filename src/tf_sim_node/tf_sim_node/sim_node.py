@@ -24,6 +24,13 @@ Modes (parameter ``mode``):
 ``ground_contact`` (with x and depth; final if ``ground_contact`` is ``stop``), ``stale_command``, and the
 final ``x_final``, ``time_limit``, ``diverged``, ``controller_timeout``. A final status has
 ``final: true``; after it the node publishes nothing more, and exits if ``exit_on_end`` is set.
+
+Input guards (:mod:`tf_ros.guards`): a command that is malformed, not finite, outside the aircraft's
+envelope, or stamped ahead of the state it can answer (or, in real time, older than the last one
+applied) is refused and counted by kind (``rejected_commands_<kind>``); a second, different reference
+is refused (``rejected_references``). A flight topic that gains a writer of another node raises the
+event ``compromised`` naming the writers, and the final status then has level ERROR and
+``compromised: true``.
 """
 
 from __future__ import annotations
@@ -53,10 +60,12 @@ from tf_core.interface import (
 from tf_core.scenarios import GROUND_CONTACT_MODES, load_scenario
 from tf_core.units import FT_TO_M
 from tf_ros import qos
+from tf_ros.guards import COMMAND_REJECT_KINDS, CommandEnvelope, WriterWatch, same_reference
 from tf_ros.messages import (
     LEVEL_ERROR,
     LEVEL_OK,
     LEVEL_WARN,
+    CommandError,
     reference_from_msg,
     stamp_ns,
     status_msg,
@@ -77,6 +86,8 @@ SUPERVISOR_PERIOD_S = 0.05
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
 FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+WRITER_CHECK_EVERY = 10
+"""The graph is asked for the flight topics' writers every this many supervisor periods (0.5 s)."""
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
@@ -258,6 +269,7 @@ class SimNode(Node):
             raise ParameterError(f"aircraft_file/terrain_file: {exc}") from None
         self.p = p
         self.flight: Flight | None = None
+        self.reference = None
         self.waiting_since = time.monotonic()
         self.pending_ns: int | None = None  # lock-step: stamp of the state awaiting its command
         self.clock_ns: int | None = None  # lock-step: time of the last /clock message
@@ -268,6 +280,12 @@ class SimNode(Node):
         self.stale_events = 0
         self.ignored_commands = 0
         self.rejected_commands = 0
+        self.rejected_by_kind = dict.fromkeys(COMMAND_REJECT_KINDS, 0)
+        self.rejected_references = 0
+        self.envelope = CommandEnvelope.from_aircraft(self.aircraft)
+        self.last_command_ns = -1
+        self.writers = WriterWatch(self)
+        self.supervised = 0
         self.loop: LoopStats | None = None
         self.wall_start = 0.0
         self.t_start_s = 0.0
@@ -316,11 +334,19 @@ class SimNode(Node):
                     contact_depth_m=contact["depth_ft"] * FT_TO_M,
                 )
         if final:
+            self.check_writers()
+            if self.writers.compromised:
+                level = LEVEL_ERROR
+                message += f"; COMPROMISED: {'; '.join(self.writers.alarms)}"
             wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
             base.update(
                 stale_events=self.stale_events,
                 ignored_commands=self.ignored_commands,
                 rejected_commands=self.rejected_commands,
+                **{f"rejected_commands_{k}": v for k, v in self.rejected_by_kind.items()},
+                rejected_references=self.rejected_references,
+                compromised=self.writers.compromised,
+                writer_alarms=" | ".join(self.writers.alarms),
                 wall_time_s=wall,
             )
             if self.flight is not None and wall > 0.0:
@@ -366,12 +392,19 @@ class SimNode(Node):
 
     def on_reference(self, msg: Float64MultiArray) -> None:
         if self.flight is not None:
-            self.get_logger().warning(
-                "a new reference arrived mid-flight: ignored (the flight keeps its own)"
-            )
+            try:
+                same = same_reference(reference_from_msg(msg), self.reference)
+            except TfCoreError:
+                same = False
+            if not same:
+                self.rejected_references += 1
+                self.get_logger().error(
+                    f"{TOPIC_REFERENCE} refused: a second, different reference; the flight keeps its own"
+                )
             return
         try:
             table = reference_from_msg(msg)
+            self.reference = table
             self.flight = Flight(
                 self.scenario,
                 self.aircraft,
@@ -412,18 +445,42 @@ class SimNode(Node):
     def take_command(self, data: bytes) -> None:
         try:
             ns, cmd = decode_command(data)
+            self.envelope.check(cmd.eta, cmd.alpha_rad)
+        except CommandError as exc:
+            self.reject_command(exc.kind, exc)
+            return
         except TfCoreError as exc:
-            self.rejected_commands += 1
-            self.get_logger().warning(f"{TOPIC_COMMAND} rejected: {exc}")
+            self.reject_command("out_of_envelope", exc)
+            return
+        if self.flight is None or self.flight.ended is not None:
+            self.ignored_commands += self.mode == "lockstep"
             return
         if self.mode == "realtime":
-            if self.flight is None or self.flight.ended is not None:
+            newest = stamp_ns(self.flight.state.t_s)
+            if ns > newest:
+                self.reject_command(
+                    "implausible",
+                    f"stamp {ns * 1e-9:.6f} s is ahead of the newest state ({newest * 1e-9:.6f} s)",
+                )
                 return
+            if ns < self.last_command_ns:
+                self.reject_command(
+                    "out_of_order",
+                    f"stamp {ns} ns is older than the last command's {self.last_command_ns} ns",
+                )
+                return
+            self.last_command_ns = ns
             self.command = (cmd.eta, cmd.alpha_rad)
             self.command_rx = time.monotonic()
             if self.stale:
                 self.stale = False
                 self.publish_status("flying", LEVEL_OK, "commands resumed: the controller took over again")
+            return
+        if self.pending_ns is not None and ns > self.pending_ns:
+            self.reject_command(
+                "implausible",
+                f"stamp {ns * 1e-9:.6f} s is ahead of the awaited state ({self.pending_ns * 1e-9:.6f} s)",
+            )
             return
         if ns != self.pending_ns:
             # A restarted controller answering an old state, or a duplicate: not the awaited command.
@@ -432,11 +489,24 @@ class SimNode(Node):
         self.pending_ns = None
         self.advance(cmd.eta, cmd.alpha_rad)
 
+    def reject_command(self, kind: str, why) -> None:
+        self.rejected_commands += 1
+        self.rejected_by_kind[kind] += 1
+        self.get_logger().warning(f"{TOPIC_COMMAND} rejected ({kind}): {why}", throttle_duration_sec=1.0)
+
+    def check_writers(self) -> None:
+        """Ask the graph for the flight topics' writers; a second node's writer is reported at once."""
+        for alarm in self.writers.check():
+            self.publish_status("compromised", LEVEL_ERROR, f"second writer: {alarm}")
+
     # --- the loop -------------------------------------------------------------------------------------
 
     def supervise(self) -> None:
         """Wall-clock checks: the reference, the subscribers to start, the lock-step command timeout."""
         now = time.monotonic()
+        self.supervised += 1
+        if self.supervised % WRITER_CHECK_EVERY == 0:
+            self.check_writers()
         if self.flight is None:
             if now - self.waiting_since > self.p["reference_timeout_s"]:
                 self.get_logger().error(

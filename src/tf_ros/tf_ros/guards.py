@@ -1,0 +1,221 @@
+"""Input guards of the node suite: what every node checks before it uses a message.
+
+The Fast DDS wheels of this ROS installation are built without the DDS security plugins, so any
+process on the machine that joins the domain can publish on the flight's topics, and rclpy does not
+say which writer sent a given message. What stands in for authentication (README, "Security model"):
+
+* every message is decoded defensively: any byte string is either a valid message or refused with a
+  :class:`~tf_ros.messages.StateError` / :class:`~tf_core.errors.InputError`, never an exception of
+  rclpy or ``struct`` (:mod:`tf_ros.wire`);
+* a stamp must be plausible (:class:`StampGuard`): not older than the newest accepted one, and not far
+  ahead of it (or of ``/clock``), so that one forged stamp cannot lock the real stream out;
+* a command must lie in the aircraft's envelope (:class:`CommandEnvelope`); it is refused, never
+  clipped: a command the controller cannot have sent is not the controller's;
+* a stream has one writer (:class:`WriterWatch`): the ROS graph lists every endpoint with its GID,
+  and a second node writing a flight topic raises an alarm that names both writers; the flight is
+  then reported as compromised;
+* the first reference is the flight's reference; any later, different one is refused
+  (:func:`same_reference`).
+
+These checks catch careless and most hostile input, but not a writer that impersonates the right node
+name before the real one starts, nor one that sends plausible values with the awaited stamp between
+two alarms: that needs DDS security (authenticated participants, signed or encrypted topics).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tf_core.errors import InputError
+from tf_core.interface import (
+    TOPIC_CLOCK,
+    TOPIC_COMMAND,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_STATE,
+)
+
+from .messages import NS_PER_S, StateError
+
+STAMP_LEAD_S = 2.0
+"""How far a stamp may run ahead of the newest accepted one (plus the wall time since), or of /clock, s.
+
+Consecutive states are one control period apart (at most 1 s above 1 Hz); the sim's ``/clock`` lags
+the newest state by at most ``clock_period_s`` (0.1 s by default)."""
+
+STATE_REJECT_KINDS = ("non_finite", "impossible", "malformed", "out_of_order", "implausible")
+"""Why a ``/tf/state`` message is refused (counted per kind by the controller)."""
+
+COMMAND_REJECT_KINDS = ("malformed", "non_finite", "out_of_envelope", "out_of_order", "implausible")
+"""Why a ``/tf/command`` message is refused (counted per kind by the sim)."""
+
+SINGLE_WRITER_TOPICS = (
+    TOPIC_STATE,
+    TOPIC_COMMAND,
+    TOPIC_REFERENCE,
+    TOPIC_CLOCK,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_DIAGNOSTICS,
+)
+"""Topics of a flight that exactly one node writes."""
+
+
+class StampGuard:
+    """Out-of-order and implausible stamps of one stream (integer ns of simulated time).
+
+    Parameters
+    ----------
+    lead_s : float
+        :data:`STAMP_LEAD_S` by default.
+    now : callable
+        Monotonic wall clock in s (a test may pass its own).
+    """
+
+    def __init__(self, lead_s: float = STAMP_LEAD_S, now: Callable[[], float] = time.monotonic) -> None:
+        self.lead_ns = int(lead_s * NS_PER_S)
+        self.now = now
+        self.last_ns = -1
+        self.last_wall = 0.0
+
+    def check(self, ns: int, clock_ns: int | None = None) -> None:
+        """Raise :class:`StateError` (``out_of_order`` or ``implausible``) unless ``ns`` may be used.
+
+        ``clock_ns`` is the node's simulated time from ``/clock`` if it has one (lock-step), else None.
+        Only an accepted stamp moves the guard (:meth:`accept`), so a forged one cannot move it.
+        """
+        if ns < 0:
+            raise StateError("implausible", f"stamp {ns} ns is before the start of the flight")
+        if ns <= self.last_ns:
+            raise StateError("out_of_order", f"stamp {ns} ns is not newer than {self.last_ns} ns")
+        if self.last_ns >= 0:
+            # Real time: simulated time advances with the wall clock; lock-step: one period per state.
+            wall_ns = int(max(self.now() - self.last_wall, 0.0) * NS_PER_S)
+            limit = self.last_ns + self.lead_ns + wall_ns
+            if ns > limit:
+                raise StateError(
+                    "implausible",
+                    f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s (plus the "
+                    f"{wall_ns * 1e-9:.3f} s of wall time since) ahead of the last accepted "
+                    f"{self.last_ns * 1e-9:.6f} s",
+                )
+        elif clock_ns is not None and clock_ns > 0 and ns > clock_ns + self.lead_ns:
+            raise StateError(
+                "implausible",
+                f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s ahead of /clock "
+                f"({clock_ns * 1e-9:.6f} s)",
+            )
+
+    def accept(self, ns: int) -> None:
+        self.last_ns = ns
+        self.last_wall = self.now()
+
+
+@dataclass(frozen=True)
+class CommandEnvelope:
+    """The aircraft's control limits: a command outside them is refused, never clipped or applied."""
+
+    eta_min: float
+    eta_max: float
+    alpha_min_rad: float
+    alpha_max_rad: float
+    slack: float = 1e-9
+    """Allowance for rounding in the law's saturation (dimensionless and rad)."""
+
+    @classmethod
+    def from_aircraft(cls, aircraft) -> CommandEnvelope:
+        return cls(aircraft.eta_min, aircraft.eta_max, aircraft.alpha_min_rad, aircraft.alpha_max_rad)
+
+    def check(self, eta: float, alpha_rad: float) -> None:
+        """Raise :class:`InputError` naming the field and the allowed range unless inside."""
+        if not (math.isfinite(eta) and math.isfinite(alpha_rad)):
+            raise InputError(f"command position = ({eta!r}, {alpha_rad!r}) is not finite")
+        s = self.slack
+        if not self.eta_min - s <= eta <= self.eta_max + s:
+            raise InputError(
+                f"command throttle eta = {eta!r}: allowed range [{self.eta_min}, {self.eta_max}]"
+            )
+        if not self.alpha_min_rad - s <= alpha_rad <= self.alpha_max_rad + s:
+            raise InputError(
+                f"command angle_of_attack = {alpha_rad!r} rad: allowed range "
+                f"[{self.alpha_min_rad:.6g}, {self.alpha_max_rad:.6g}] rad"
+            )
+
+
+def same_reference(a, b) -> bool:
+    """Whether two reference tables hold the same numbers (a re-delivered latched sample)."""
+    try:
+        return all(
+            np.array_equal(np.asarray(getattr(a, k)), np.asarray(getattr(b, k)), equal_nan=True)
+            for k in ("X", "t_s", "h", "V", "gamma", "eta", "alpha")
+        )
+    except (AttributeError, ValueError, TypeError):
+        return False
+
+
+@dataclass(frozen=True)
+class Writer:
+    """One publisher endpoint of the graph."""
+
+    node: str
+    gid: str
+
+    def __str__(self) -> str:
+        return f"{self.node} (gid {self.gid})"
+
+
+def writers(node, topic: str) -> list[Writer]:
+    """Every publisher on ``topic`` in the graph (node name and endpoint GID)."""
+    out = []
+    for info in node.get_publishers_info_by_topic(topic):
+        ns = info.node_namespace.rstrip("/")
+        gid = "".join(f"{b:02x}" for b in bytes(info.endpoint_gid))
+        out.append(Writer(f"{ns}/{info.node_name}", gid.rstrip("0") or "0"))
+    return sorted(out, key=lambda w: (w.node, w.gid))
+
+
+class WriterWatch:
+    """Raises an alarm when a single-writer topic gains a writer of a second node.
+
+    A restarted node reappears under the same name (and a killed one may linger in the graph until
+    its DDS lease ends), so writers are told apart by node name; the alarm names every writer with its
+    endpoint GID.
+
+    Parameters
+    ----------
+    node : rclpy Node
+        Whose graph view is asked.
+    topics : iterable of str
+        :data:`SINGLE_WRITER_TOPICS` by default.
+    """
+
+    def __init__(self, node, topics: Iterable[str] = SINGLE_WRITER_TOPICS) -> None:
+        self.node = node
+        self.topics = tuple(topics)
+        self.alarms: list[str] = []
+        self._seen: dict[str, frozenset[str]] = {}
+
+    def check(self) -> list[str]:
+        """Ask the graph once; returns the new alarms (also appended to :attr:`alarms`)."""
+        new = []
+        for topic in self.topics:
+            try:
+                found = writers(self.node, topic)
+            except Exception:  # noqa: BLE001 - a graph query during shutdown: nothing to judge
+                return new
+            names = frozenset(w.node for w in found)
+            if len(names) > 1 and not names <= self._seen.get(topic, frozenset()):
+                self._seen[topic] = names | self._seen.get(topic, frozenset())
+                text = f"{topic} has writers of {len(names)} nodes: " + ", ".join(str(w) for w in found)
+                new.append(text)
+        self.alarms += new
+        return new
+
+    @property
+    def compromised(self) -> bool:
+        return bool(self.alarms)
