@@ -11,10 +11,11 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from tf_bag.errors import BagError
+from tf_bag.errors import BagDamageWarning, BagError
 
 AddArgs = Callable[[argparse.ArgumentParser], None]
 Run = Callable[[argparse.Namespace], int]
@@ -44,11 +45,12 @@ def _reindex_args(p: argparse.ArgumentParser) -> None:
 
 def _reindex(args: argparse.Namespace) -> int:
     from tf_bag.reindex import reindex
-    meta, damage = reindex(args.bag)
-    print(f'{args.bag / "metadata.yaml"}: {meta.message_count} messages on {len(meta.topics)} topics')
-    for d in damage:
-        print(f'warning: {d.message()}', file=sys.stderr)
-    return 0
+    meta, damage = reindex(args.bag)  # each damage is also a BagDamageWarning, printed by main()
+    skipped = [d for d in damage if 'chunk skipped' in d.reason]
+    print(f'{args.bag / "metadata.yaml"}: {meta.message_count} messages on {len(meta.topics)} topics'
+          + (f' ({len(skipped)} damaged chunk(s) skipped)' if skipped else ''))
+    # A cut tail (a killed recorder) is what reindex is for; a damaged chunk inside the file is not.
+    return 1 if skipped else 0
 
 
 # -- record / play share the ROS set-up ---------------------------------------------------------
@@ -199,10 +201,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-bag``; a :class:`BagError` prints one line and exits with status 2."""
     args = build_parser().parse_args(argv)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        # Damage the reader recovered from is news for the user, not a Python warning with a source line.
+        print(f'tf-bag {args.command}: warning: {message}', file=sys.stderr)
+
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter('always', BagDamageWarning)
+            warnings.showwarning = show
+            return args.run(args)
     except ValueError as exc:  # BagError, and the core's ConfigError/InputError (report)
         print(f'tf-bag {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. --out naming a file or a read-only directory
+        where = f' {exc.filename}' if exc.filename else ''
+        print(f'tf-bag {args.command}: error:{where}: {exc.strerror or exc}', file=sys.stderr)
         return 2
 
 

@@ -28,6 +28,7 @@ class RecordedFlight:
     path: Path
     record: FlightRecord
     damage: list = field(default_factory=list)
+    disagreements: list = field(default_factory=list)
 
 
 def read_flight(path: str | Path, recover: bool = True) -> RecordedFlight:
@@ -48,9 +49,12 @@ def read_flight(path: str | Path, recover: bool = True) -> RecordedFlight:
     """
     from rosbags.typesys import Stores, get_typestore
 
+    from tf_core.config import load_aircraft
+    from tf_ros.guards import CommandEnvelope
+
     store = get_typestore(Stores.ROS2_JAZZY)
     path = Path(path)
-    record = FlightRecord()
+    record = FlightRecord(CommandEnvelope.from_aircraft(load_aircraft()))
     with Reader(path) as reader:
         present = [t for t in TOPICS if t in reader.topics]
         if TOPICS[0] not in present:
@@ -59,10 +63,15 @@ def read_flight(path: str | Path, recover: bool = True) -> RecordedFlight:
             msgtype = m.type if "/msg/" in m.type else m.type.replace("/", "/msg/", 1)
             try:
                 msg = store.deserialize_cdr(m.data, msgtype)
-            except Exception as exc:  # rosbags raises its own types; say which message
-                raise BagError(
-                    f"{path}: {m.topic} at {m.log_time_ns} ns: cannot decode {msgtype}: {exc}"
-                ) from exc
+            except Exception as exc:  # noqa: BLE001 - rosbags raises its own types; say which message
+                if not recover:
+                    raise BagError(
+                        f"{path}: {m.topic} at {m.log_time_ns} ns: cannot decode {msgtype}: {exc}"
+                    ) from exc
+                # Counted and never used, as the live monitor does; the rest of the bag is read on.
+                record.reject(m.topic, "malformed", f"at log time {m.log_time_ns} ns: {exc}")
+                continue
             record.add(m.topic, msg)
         damage = list(reader.damage)
-    return RecordedFlight(path, record, damage)
+        disagreements = list(reader.disagreements)
+    return RecordedFlight(path, record, damage, disagreements)

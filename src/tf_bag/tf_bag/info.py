@@ -56,4 +56,6 @@ def format_info(path: Path | str) -> str:
                          f'Serialization Format: {t.serialization_format} | QoS: {qos}')
         for d in reader.damage:
             lines.append(f'DAMAGE: {d.message()}')
+        for text in reader.disagreements:
+            lines.append(f'DISAGREEMENT: {text}')
     return '\n'.join(lines)

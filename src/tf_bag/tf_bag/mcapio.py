@@ -67,6 +67,8 @@ class McapContents:
     end_time_ns: int | None = None
     metadata: list[Metadata] = field(default_factory=list)
     damage: Damage | None = None
+    skipped: list[Damage] = field(default_factory=list)
+    """Damaged chunks that were skipped (only when scanning with ``skip_bad_chunks``)."""
     from_summary: bool = False
 
     @property
@@ -170,8 +172,16 @@ class McapScanner:
         summary = self._from_summary()
         if summary is not None:
             return summary
+        return self.scan()
+
+    def scan(self, skip_bad_chunks: bool = False) -> McapContents:
+        """Schemas, channels, counts and times from reading every record (every chunk's CRC checked).
+
+        With ``skip_bad_chunks`` a chunk that fails its CRC or does not decompress or parse is skipped
+        (listed in ``skipped``) and the scan goes on; its messages are not counted.
+        """
         contents = McapContents(path=str(self.path))
-        for _ in self._scan(contents, channel_ids=None, start_ns=None, stop_ns=None, count=True):
+        for _ in self._scan(contents, None, None, None, count=True, skip_bad_chunks=skip_bad_chunks):
             pass
         return contents
 
@@ -198,16 +208,19 @@ class McapScanner:
         )
 
     def messages(self, contents: McapContents, channel_ids: set[int] | None = None,
-                 start_ns: int | None = None, stop_ns: int | None = None) -> Iterator[RawRecord]:
+                 start_ns: int | None = None, stop_ns: int | None = None,
+                 skip_bad_chunks: bool = False) -> Iterator[RawRecord]:
         """Yield messages in log-time order with ``start_ns <= log_time < stop_ns``.
 
         Damage found on the way is stored in ``contents.damage`` after every readable
-        message has been yielded; the caller decides whether it is an error.
+        message has been yielded; the caller decides whether it is an error. With
+        ``skip_bad_chunks`` a damaged chunk is skipped (``contents.skipped``) and reading goes on.
         """
-        yield from self._scan(contents, channel_ids, start_ns, stop_ns, count=False)
+        yield from self._scan(contents, channel_ids, start_ns, stop_ns, count=False,
+                              skip_bad_chunks=skip_bad_chunks)
 
     def _scan(self, contents: McapContents, channel_ids: set[int] | None, start_ns: int | None,
-              stop_ns: int | None, count: bool) -> Iterator[RawRecord]:
+              stop_ns: int | None, count: bool, skip_bad_chunks: bool = False) -> Iterator[RawRecord]:
         buf = self._data()
         heap: list[tuple[int, int, RawRecord]] = []
         serial = 0
@@ -240,16 +253,25 @@ class McapScanner:
                     # only checks that the file is complete.
                     continue
                 if opcode == Opcode.CHUNK:
-                    chunk = _parse(opcode, content, offset)
-                    skip = (not count and contents.from_summary
-                            and ((start_ns is not None and chunk.message_end_time < start_ns)
-                                 or (stop_ns is not None and chunk.message_start_time >= stop_ns)))
-                    if skip:
+                    try:
+                        chunk = _parse(opcode, content, offset)
+                        skip = (not count and contents.from_summary
+                                and ((start_ns is not None and chunk.message_end_time < start_ns)
+                                     or (stop_ns is not None and chunk.message_start_time >= stop_ns)))
+                        if skip:
+                            continue
+                        inner = _decompress(chunk, offset)
+                        records = [_parse(iop, icontent, offset)
+                                   for _, iop, icontent in _walk(inner, offset, end_ok=False)]
+                    except _Damaged as exc:
+                        if not skip_bad_chunks:
+                            raise
+                        # The record's own length frames it, so the next record is still found.
+                        contents.skipped.append(Damage(str(self.path), exc.offset,
+                                                       f'{exc.reason}; chunk skipped, reading went on'))
                         continue
-                    inner = _decompress(chunk, offset)
                     batch = []
-                    for _, iop, icontent in _walk(inner, offset, end_ok=False):
-                        record = _parse(iop, icontent, offset)
+                    for record in records:
                         if isinstance(record, Message):
                             note(record)
                             if wanted(record):

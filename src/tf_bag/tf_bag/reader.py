@@ -3,8 +3,14 @@
 Topic facts (type, QoS, counts) come from ``metadata.yaml`` when present and from the MCAP
 files otherwise (summary section, or a record-by-record scan of a damaged file). Messages
 are read from the MCAP files; a damaged file yields every message before the damage, then
-raises :class:`BagError` naming the file and byte offset (or, with ``recover=True``, warns
-and records the damage in :attr:`Reader.damage`).
+raises :class:`BagError` naming the file and byte offset (or, with ``recover=True``, skips a
+chunk that fails its CRC or does not decompress and reads on, stops at a cut, warns with
+:class:`~tf_bag.errors.BagDamageWarning` and records the damage in :attr:`Reader.damage`).
+
+``metadata.yaml`` is not believed blindly: its topics' types and counts are cross-checked against
+the MCAP's own schemas, channels and statistics; a disagreement is listed in
+:attr:`Reader.disagreements`, and the MCAP's type (the one its bytes were written with) is used.
+A file that is not MCAP at all (wrong magic, empty) is refused with :class:`BagError`.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NamedTuple
 
-from tf_bag.errors import BagError
+from tf_bag.errors import BagDamageWarning, BagError
 from tf_bag.mcapio import Damage, McapContents, McapScanner
 from tf_bag.metadata import METADATA_FILE, BagMetadata, TopicInfo, parse_metadata, read_metadata
 from tf_bag.msgdef import split_type
@@ -83,6 +89,10 @@ class Reader:
         self._sources: list[_Source] | None = None
         self._topics: dict[str, TopicInfo] = {}
         self.damage: list[Damage] = []
+        self.disagreements: list[str] = []
+        """Where ``metadata.yaml`` and the MCAP files disagree (the MCAP's facts are used)."""
+        self.unusable: list[str] = []
+        """Messages skipped by :meth:`decoded` with ``recover=True`` because their bytes do not decode."""
 
     # -- lifecycle ------------------------------------------------------------------------------
     def open(self) -> None:
@@ -106,8 +116,12 @@ class Reader:
             files = [self.path]
         self._sources = [_Source(f, McapScanner(f).contents()) for f in files]
         for src in self._sources:
-            if src.contents.damage is not None:
-                self.damage.append(src.contents.damage)
+            d = src.contents.damage
+            if d is not None and d.offset == 0:
+                size = src.path.stat().st_size
+                raise BagError(f'{src.path}: not an MCAP file ({size} bytes, {d.reason})')
+            if d is not None:
+                self.damage.append(d)
         self._topics = self._collect_topics()
 
     def close(self) -> None:
@@ -144,8 +158,32 @@ class Reader:
                         type_description_hash=ch.metadata.get('topic_type_hash', ''), message_count=0)
         topics: dict[str, TopicInfo] = {}
         if self._metadata is not None:
+            complete = all(s.contents.from_summary for s in self._sources or [])
             for t in self._metadata.topics:
+                mc = from_mcap.get(t.name)
+                if mc is None:
+                    if complete:
+                        self.disagreements.append(
+                            f'metadata.yaml lists topic {t.name}, the MCAP has no channel')
+                    topics[t.name] = t
+                    continue
+                if mc.type and _normal_type(t.type) != mc.type:
+                    self.disagreements.append(f'topic {t.name}: metadata.yaml says type {t.type}, the MCAP '
+                                              f'schema says {mc.type} (used)')
+                    t = TopicInfo(t.name, mc.type, t.serialization_format, t.offered_qos_profiles,
+                                  t.type_description_hash, t.message_count)
+                if complete and t.message_count != counts.get(t.name, 0):
+                    self.disagreements.append(
+                        f'topic {t.name}: metadata.yaml says {t.message_count} messages, '
+                        f'the MCAP statistics say {counts.get(t.name, 0)} (used)')
+                    t = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
+                                  t.type_description_hash, counts.get(t.name, 0))
                 topics[t.name] = t
+            listed = sum(t.message_count for t in self._metadata.topics)
+            if listed != self._metadata.message_count:
+                self.disagreements.append(
+                    f'metadata.yaml: message_count {self._metadata.message_count} is not '
+                    f'the sum of its topics\' counts ({listed})')
         for name, t in from_mcap.items():
             if name not in topics:
                 topics[name] = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
@@ -173,7 +211,7 @@ class Reader:
     def message_count(self) -> int:
         """Total number of messages."""
         self._require_open()
-        if self._metadata is not None:
+        if self._metadata is not None and not all(s.contents.from_summary for s in self._sources):
             return self._metadata.message_count
         return sum(s.contents.message_count for s in self._sources)
 
@@ -245,7 +283,8 @@ class Reader:
             ids = None if wanted is None else {cid for cid, ch in c.channels.items() if ch.topic in wanted}
             fresh = McapContents(path=c.path, schemas=dict(c.schemas), channels=dict(c.channels),
                                  from_summary=c.from_summary)
-            for raw in McapScanner(src.path).messages(fresh, ids, start_ns, stop_ns):
+            scanner = McapScanner(src.path)
+            for raw in scanner.messages(fresh, ids, start_ns, stop_ns, skip_bad_chunks=recover):
                 ch = fresh.channels.get(raw.channel_id)
                 if ch is None:
                     raise BagError(f'{src.path}: message at log time {raw.log_time_ns} ns refers to '
@@ -254,12 +293,17 @@ class Reader:
                     continue
                 yield BagMessage(ch.topic, self._topics[ch.topic].type if ch.topic in self._topics else '',
                                  raw.log_time_ns, raw.publish_time_ns, raw.data)
+            for d in fresh.skipped:
+                if d not in self.damage:
+                    self.damage.append(d)
+                warnings.warn(d.message(), BagDamageWarning, stacklevel=2)
             if fresh.damage is not None:
                 if fresh.damage not in self.damage:
                     self.damage.append(fresh.damage)
                 if not recover:
                     raise BagError(fresh.damage.message())
-                warnings.warn(f'{fresh.damage.message()}; stopped reading this file there', stacklevel=2)
+                warnings.warn(f'{fresh.damage.message()}; stopped reading this file there', BagDamageWarning,
+                              stacklevel=2)
 
     def decoded(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
                 stop_ns: int | None = None, *, unknown: str = 'skip',
@@ -291,8 +335,13 @@ class Reader:
             try:
                 obj = deserialize_message(msg.data, cls)
             except Exception as exc:  # noqa: BLE001 - rclpy raises bare exceptions on bad CDR
-                raise BagError(f'{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: '
-                               f'CDR does not deserialise as {msg.type}: {exc}') from None
+                text = (f'{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: '
+                        f'CDR does not deserialise as {msg.type}: {exc}')
+                if not recover:
+                    raise BagError(text) from None
+                self.unusable.append(text)
+                warnings.warn(f'{text}; message skipped', BagDamageWarning, stacklevel=2)
+                continue
             yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, obj)
 
 

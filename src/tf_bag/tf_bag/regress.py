@@ -59,34 +59,47 @@ def regress(
     from rclpy.parameter import Parameter
     from sensor_msgs.msg import JointState
 
-    from tf_controller_node.controller_node import ControllerNode
+    from tf_controller_node.controller_node import ControllerNode, parameter_specs
+    from tf_core.errors import TfCoreError
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
     from tf_ros import qos
+    from tf_ros.guards import StampGuard
     from tf_ros.messages import StateError, command_from_msg, state_from_msg
 
+    try:
+        known = {spec.name for spec in parameter_specs(scenario)} | {"scenario", "use_sim_time"}
+    except TfCoreError as exc:
+        raise BagError(f"--scenario {scenario!r}: {exc}") from None
+    unknown = sorted(set(overrides or {}) - known)
+    if unknown:
+        raise BagError(
+            f"-p {', '.join(unknown)}: no such controller parameter (known: {', '.join(sorted(known))})"
+        )
     states, recorded, reference = [], {}, None
     with Reader(bag) as reader:
-        for m in reader.decoded([TOPIC_STATE, TOPIC_COMMAND, TOPIC_REFERENCE]):
+        # The same recovery as tf-bag report: damaged chunks and undecodable messages are skipped.
+        for m in reader.decoded([TOPIC_STATE, TOPIC_COMMAND, TOPIC_REFERENCE], recover=True):
             if m.topic == TOPIC_STATE:
                 states.append(m.message)
             elif m.topic == TOPIC_COMMAND:
-                ns, c = command_from_msg(m.message)
-                recorded[ns] = (c.eta, c.alpha_rad)
-            else:
+                try:
+                    ns, c = command_from_msg(m.message)
+                except TfCoreError:
+                    continue
+                recorded.setdefault(ns, (c.eta, c.alpha_rad))
+            elif reference is None:
                 reference = m.message
     # The states a controller node rejects (non-finite, impossible, not newer: see ControllerNode.on_state)
     # get no command in flight either; skip them here the same way instead of waiting for an answer.
-    usable, skipped, last_ns = [], 0, -1
+    usable, skipped, stamps = [], 0, StampGuard(now=lambda: 0.0)
     for msg in states:
         try:
             ns, _ = state_from_msg(msg)
+            stamps.check(ns)
         except StateError:
             skipped += 1
             continue
-        if ns <= last_ns:
-            skipped += 1
-            continue
-        last_ns = ns
+        stamps.accept(ns)
         usable.append(msg)
     states = usable
     if max_states is not None:

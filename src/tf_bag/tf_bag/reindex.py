@@ -2,6 +2,11 @@
 
 Needed after a writer was killed before :meth:`tf_bag.Writer.close`: the MCAP file then has
 no summary and the directory no ``metadata.yaml``, but every flushed chunk is readable.
+
+Every chunk is read and its CRC checked (the summary of an intact-looking file is not trusted); a
+damaged chunk is skipped and reported, and the messages after it are counted. A file that is not
+MCAP at all is refused before anything is written, and an existing ``metadata.yaml`` that the new
+one would change is kept as ``metadata.yaml.bak`` (``.bak1``, ... if that exists).
 """
 
 from __future__ import annotations
@@ -9,7 +14,7 @@ from __future__ import annotations
 import warnings
 from pathlib import Path
 
-from tf_bag.errors import BagError
+from tf_bag.errors import BagDamageWarning, BagError
 from tf_bag.mcapio import Damage, McapScanner
 from tf_bag.metadata import METADATA_FILE, ROS_DISTRO, BagMetadata, FileInfo, TopicInfo, write_metadata
 from tf_bag.qos import parse_qos_profiles
@@ -45,12 +50,21 @@ def reindex(bag: Path | str) -> tuple[BagMetadata, list[Damage]]:
     counts: dict[str, int] = {}
     file_infos = []
     damage = []
+    scans = []
     for path in files:
-        c = McapScanner(path).contents()
+        c = McapScanner(path).scan(skip_bad_chunks=True)
+        if c.damage is not None and c.damage.offset == 0:
+            raise BagError(f'{path}: not an MCAP file ({path.stat().st_size} bytes, {c.damage.reason}); '
+                           f'nothing written')
+        scans.append((path, c))
+    for path, c in scans:
+        for d in c.skipped:
+            damage.append(d)
+            warnings.warn(d.message(), BagDamageWarning, stacklevel=2)
         if c.damage is not None:
             damage.append(c.damage)
             warnings.warn(f'{c.damage.message()}; indexing the {c.message_count} messages before it',
-                          stacklevel=2)
+                          BagDamageWarning, stacklevel=2)
         for cid, ch in c.channels.items():
             schema = c.schemas.get(ch.schema_id)
             counts[ch.topic] = counts.get(ch.topic, 0) + c.channel_counts.get(cid, 0)
@@ -74,7 +88,19 @@ def reindex(bag: Path | str) -> tuple[BagMetadata, list[Damage]]:
                                t.type_description_hash, counts[t.name]) for t in topics.values()),
         files=tuple(file_infos), ros_distro=ROS_DISTRO,
     )
-    write_metadata(bag, meta)
+    old = bag / METADATA_FILE
+    if old.is_file():
+        before = old.read_bytes()
+        write_metadata(bag, meta)
+        if old.read_bytes() != before:
+            backup = bag / f'{METADATA_FILE}.bak'
+            n = 0
+            while backup.exists():
+                n += 1
+                backup = bag / f'{METADATA_FILE}.bak{n}'
+            backup.write_bytes(before)
+    else:
+        write_metadata(bag, meta)
     return meta, damage
 
 

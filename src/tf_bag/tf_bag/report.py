@@ -47,7 +47,16 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
             "solve_time_us_p99": float(np.percentile(solve_us, 99)) if solve_us.size else None,
             "solve_time_us_max": float(np.max(solve_us)) if solve_us.size else None,
             "unusable_messages": len(rec.errors),
+            "rejected_by_kind": dict(rec.rejected),
             "damage": [d.message() for d in flight.damage],
+            "metadata_disagreements": list(flight.disagreements),
+            "compromised": (rec.final or {}).get("compromised") == "true",
+            "writer_alarms": [a for a in (rec.final or {}).get("writer_alarms", "").split(" | ") if a],
+            "rejected_commands_by_sim": {
+                k.removeprefix("rejected_commands_"): int(v)
+                for k, v in (rec.final or {}).items()
+                if k.startswith("rejected_commands_") and v != "0"
+            },
         }
     )
     return metrics
@@ -98,6 +107,12 @@ def run(args: argparse.Namespace) -> int:
         print(f"  {key:26s} {text} {unit}")
     if report["crashed"]:
         print(f"  GROUND CONTACT: {report['ground_contact']}")
+    if report["compromised"]:
+        print(f"  COMPROMISED: {'; '.join(report['writer_alarms'])}")
+    if report["rejected_by_kind"] or report["rejected_commands_by_sim"]:
+        print(f"  refused messages: {report['rejected_by_kind']} sim: {report['rejected_commands_by_sim']}")
+    for text in report["damage"] + report["metadata_disagreements"]:
+        print(f"  DAMAGE: {text}")
     return 0
 
 
