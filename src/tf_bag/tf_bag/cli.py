@@ -7,6 +7,7 @@ Subcommands live in :data:`SUBCOMMANDS` (name -> (add_arguments, run)); a new on
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
@@ -17,6 +18,8 @@ from pathlib import Path
 
 from tf_bag.errors import BagDamageWarning, BagError
 
+MAX_SECONDS = 10 * 365 * 86_400.0
+"""Longest --duration and --start-offset, s (ten years: beyond any bag, and within int64 ns)."""
 AddArgs = Callable[[argparse.ArgumentParser], None]
 Run = Callable[[argparse.Namespace], int]
 SUBCOMMANDS: dict[str, tuple[str, AddArgs, Run]] = {}
@@ -81,8 +84,11 @@ def _record_args(p: argparse.ArgumentParser) -> None:
 def _record(args: argparse.Namespace) -> int:
     if not args.topics and not args.all:
         raise BagError('record: give --topics or --all')
-    if args.duration is not None and args.duration <= 0:
-        raise BagError(f'record: --duration must be > 0 s, got {args.duration}')
+    if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_SECONDS):
+        raise BagError(f'record: --duration {args.duration!r}: allowed range (0, {MAX_SECONDS:g}] s')
+    from tf_bag.player import check_topic_name
+    for name in args.topics:
+        check_topic_name(name, 'record: --topics')
     import rclpy
 
     from tf_bag.recorder import Recorder
@@ -119,8 +125,16 @@ def _play_args(p: argparse.ArgumentParser) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
-    if args.start_offset < 0:
-        raise BagError(f'play: --start-offset must be >= 0 s, got {args.start_offset}')
+    if not (math.isfinite(args.start_offset) and 0 <= args.start_offset <= MAX_SECONDS):
+        raise BagError(f'play: --start-offset {args.start_offset!r}: allowed range [0, {MAX_SECONDS:g}] s')
+    if not (math.isfinite(args.rate) and 1e-3 <= args.rate <= 1e3):
+        raise BagError(f'play: --rate {args.rate!r}: allowed range [0.001, 1000]')
+    if args.clock is not None and not (math.isfinite(args.clock) and 0.01 <= args.clock <= 10_000):
+        raise BagError(f'play: --clock {args.clock!r}: allowed range [0.01, 10000] Hz')
+    if args.topics:
+        from tf_bag.player import check_topic_name
+        for name in args.topics:
+            check_topic_name(name, 'play: --topics')
     import rclpy
 
     from tf_bag.player import Player, parse_remaps

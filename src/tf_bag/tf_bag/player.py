@@ -21,6 +21,20 @@ from tf_bag.qos import replay_qos
 from tf_bag.reader import Reader, message_class
 
 
+def check_topic_name(name: str, what: str) -> None:
+    """Raise BagError unless ``name`` is a valid absolute or relative ROS topic name."""
+    from rclpy.exceptions import InvalidTopicNameException
+    from rclpy.expand_topic_name import expand_topic_name
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    try:
+        # validate_topic_name alone lets "a//b" through; the expanded full name is checked fully.
+        validate_full_topic_name(expand_topic_name(name, "tf_bag", "/"))
+    except (InvalidTopicNameException, ValueError) as exc:
+        why = str(exc).splitlines()[0]
+        raise BagError(f'{what} {name!r} is not a valid ROS topic name ({why})') from None
+
+
 def parse_remaps(items: Iterable[str]) -> dict[str, str]:
     """``['/a:=/b', ...]`` -> ``{'/a': '/b'}``; a malformed item raises BagError naming it."""
     out = {}
@@ -28,6 +42,7 @@ def parse_remaps(items: Iterable[str]) -> dict[str, str]:
         src, sep, dst = item.partition(':=')
         if not sep or not src or not dst:
             raise BagError(f'remap {item!r} is not of the form from:=to')
+        check_topic_name(dst, f'remap {item!r}: target')
         out[src] = dst
     return out
 

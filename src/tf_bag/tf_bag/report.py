@@ -73,6 +73,10 @@ def run(args: argparse.Namespace) -> int:
     from tf_core.config import load_terrain
 
     t0 = time.perf_counter()
+    if args.out:
+        from tf_core.outdir import prepare_out_dir
+
+        prepare_out_dir(args.out)
     flight = read_flight(args.bag)
     terrain = load_terrain(args.terrain)
     report = flight_report(flight, terrain)

@@ -114,8 +114,40 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
-    parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    parser.add_argument(
+        "--log-level",
+        default="warn",
+        type=str.lower,
+        choices=LOG_LEVELS,
+        help="log level of the nodes (default warn)",
+    )
     return parser
+
+
+LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
+TIMEOUT_RANGE_S = (1.0, 86_400.0)
+"""--timeout: at least the nodes' start-up (imports alone take 1-8 s), at most a day, s."""
+MAX_FLIGHT_TIME_RANGE_S = (0.0, 3600.0)
+"""--max-flight-time: the sim's max_flight_time_s range, (0, 3600] s."""
+OUT_FILES = ("summary.json", "flight.csv", "flight.png", "bag")
+"""What a flight writes into --out: an --out that holds any of them is another flight's."""
+
+
+def check_arguments(args: argparse.Namespace) -> None:
+    """Refuse a bad command line before anything starts (InputError naming the option and range)."""
+    from tf_core.errors import InputError
+    from tf_core.outdir import prepare_out_dir
+
+    if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
+        raise InputError(f"--rate {args.rate!r}: allowed range (0, 10000] Hz")
+    lo, hi = TIMEOUT_RANGE_S
+    if not (math.isfinite(args.timeout) and lo <= args.timeout <= hi):
+        raise InputError(f"--timeout {args.timeout!r}: allowed range [{lo:g}, {hi:g}] s")
+    lo, hi = MAX_FLIGHT_TIME_RANGE_S
+    if not (math.isfinite(args.max_flight_time) and lo < args.max_flight_time <= hi):
+        raise InputError(f"--max-flight-time {args.max_flight_time!r}: allowed range ({lo:g}, {hi:g}] s")
+    if args.out:
+        prepare_out_dir(args.out, keep=OUT_FILES)
 
 
 def node_commands(args: argparse.Namespace) -> list[Child]:
@@ -464,10 +496,8 @@ def _print_summary(summary: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status."""
     args = build_parser().parse_args(argv)
-    if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
-        print(f"tf-fly: --rate {args.rate!r}: allowed range (0, 10000] Hz", file=sys.stderr)
-        return EXIT_USAGE
     try:
+        check_arguments(args)
         summary, status = fly(args)
     except TfCoreError as exc:
         print(f"tf-fly: {exc}", file=sys.stderr)

@@ -55,12 +55,53 @@ def read_yaml(path: str | Path) -> tuple[Any, str]:
         text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ConfigError(source, "<file>", f"cannot read: {exc.strerror}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(source, "<file>", f"not a YAML text file (byte {exc.start} is not UTF-8)") from None
+    return parse_yaml(text, source), source
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a mapping with a key twice (PyYAML keeps the last silently)."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=True)
+            line = key_node.start_mark.line + 1
+            try:
+                first = seen.get(key)
+                seen[key] = line
+            except TypeError:  # an unhashable key: the base class says so
+                break
+            if first is not None:
+                raise ConfigError(
+                    self.name if self.name != "<unicode string>" else "<yaml>",
+                    f"line {key_node.start_mark.line + 1}",
+                    f"key {key!r} given twice (first on line {first})",
+                )
+        return super().construct_mapping(node, deep)
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse YAML text (safe types only, no duplicate keys); errors become ConfigError naming ``source``."""
     try:
-        return yaml.safe_load(text), source
+        loader = _UniqueKeyLoader(text)
+        loader.name = source
+        try:
+            return loader.get_single_data()
+        finally:
+            loader.dispose()
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "<file>"
-        raise ConfigError(source, where, f"not valid YAML: {getattr(exc, 'problem', exc)}") from exc
+        why = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise ConfigError(source, where, f"not valid YAML: {why}") from exc
+    except RecursionError:
+        raise ConfigError(source, "<file>", "YAML nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer beyond Python's 4300-digit conversion limit
+        if isinstance(exc, ConfigError):
+            raise
+        raise ConfigError(source, "<file>", f"not valid YAML: {exc}") from None
 
 
 def aircraft_from_section(sec: Section) -> Aircraft:

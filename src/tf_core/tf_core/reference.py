@@ -20,6 +20,7 @@ from __future__ import annotations
 import bisect
 import json
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -323,6 +324,8 @@ class ReferenceTable:
             text = path.read_text(encoding="utf-8")
         except OSError as exc:
             raise InputError(f"{path}: cannot read reference table ({exc.strerror})") from exc
+        except UnicodeDecodeError as exc:
+            raise InputError(f"{path}: not a text file (byte {exc.start} is not UTF-8)") from None
         lines = text.splitlines()
         if not lines or not lines[0].startswith("# "):
             raise InputError(f"{path}: line 1: expected '# ' and a JSON header of format {TABLE_FORMAT}")
@@ -419,6 +422,29 @@ class Candidate:
     """Eq. 27 (= phi * tau_f with h = F)."""
 
 
+GENERATION_BYTES_PER_STEP = 1800
+"""Peak memory of :meth:`ReferenceGenerator.generate` per RK4 step, bytes (measured: 2.9 GB resident
+for the 1.68 million steps of step = 1e-6 on the default terrain; 15 MB traced for 16,825 steps)."""
+GENERATION_MEMORY_LIMIT_BYTES = 1 << 30
+"""Largest estimated peak memory a generation may need, bytes (also at most half the machine's)."""
+
+
+def _check_memory(n_steps: int, step: float, x_final: float) -> None:
+    """Refuse a step so fine that the generation would need more memory than allowed (before starting)."""
+    limit = GENERATION_MEMORY_LIMIT_BYTES
+    try:
+        limit = min(limit, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 2)
+    except (ValueError, OSError, AttributeError):
+        pass
+    need = (n_steps + 1) * GENERATION_BYTES_PER_STEP
+    if need > limit:
+        finest = x_final * GENERATION_BYTES_PER_STEP / limit
+        raise InputError(
+            f"reference step = {step:g}: {n_steps:,} RK4 steps would need about {need / 1e9:.1f} GB of "
+            f"memory (limit {limit / 1e9:.1f} GB); allowed range [{finest:.2g}, 0.01] (dimensionless X)"
+        )
+
+
 class ReferenceGenerator:
     """Inverse-dynamics reference generation (a problem object: set up once, then :meth:`generate`).
 
@@ -437,6 +463,7 @@ class ReferenceGenerator:
         p = self.problem
         self.x_final = ft_to_dimensionless(terrain.x_final_ft)
         self.n_steps = max(1, math.ceil(self.x_final / p.step - 1e-9))
+        _check_memory(self.n_steps, p.step, self.x_final)
         self.nodes = np.linspace(0.0, self.x_final, self.n_steps + 1)
         self._check_boundaries()
         self.V0 = p.initial_speed_fps / SPEED_OF_SOUND_FTPS

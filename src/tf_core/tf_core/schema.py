@@ -166,7 +166,13 @@ def check_number(
     """Validate one finite number against ``[lo, hi]`` and return it as a float."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ConfigError(source, field, f"expected a number, got {value!r}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise ConfigError(
+            source, field, f"integer of {value.bit_length()} bits is too large (allowed range "
+            f"{_range_text(lo, hi, lo_open, hi_open)})"
+        ) from None
     allowed = _range_text(lo, hi, lo_open, hi_open)
     if not math.isfinite(value):
         raise ConfigError(source, field, f"{value} is not finite (allowed range {allowed})")

@@ -40,7 +40,12 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
     args : list of str, optional
         Command line (``--ros-args`` ...); default ``sys.argv``.
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # noqa: BLE001 - rcl's errors for a bad --params-file, remap, log level
+        text = " ".join(str(exc).split())
+        print(f"{name}: bad ROS arguments (--ros-args ...): {text}", file=sys.stderr)
+        return EXIT_BAD_PARAMETER
     node = None
     status = EXIT_OK
     try:

@@ -55,6 +55,9 @@ def run(args: argparse.Namespace) -> int:
     for n in names:
         if n not in known:
             raise TfCoreError(f"--scenario {n!r}: unknown; choose from {', '.join(known)}")
+    from ..outdir import prepare_out_dir
+
+    prepare_out_dir(args.out)
     aircraft = load_aircraft(args.aircraft)
     terrain = load_terrain(args.terrain)
     problem = load_reference_problem(args.reference)

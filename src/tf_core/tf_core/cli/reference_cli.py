@@ -45,6 +45,9 @@ def summarize(table, terrain, aircraft, elapsed_s: float) -> dict:
 
 
 def generate(args: argparse.Namespace) -> int:
+    from ..outdir import prepare_out_dir
+
+    prepare_out_dir(args.out)
     aircraft = load_aircraft(args.aircraft)
     terrain = load_terrain(args.terrain)
     problem = load_reference_problem(args.reference)
