@@ -69,6 +69,18 @@ SINGLE_WRITER_TOPICS = (
 class StampGuard:
     """Out-of-order and implausible stamps of one stream (integer ns of simulated time).
 
+    With a simulated clock (lock-step, ``use_sim_time``), ``/clock`` is the sim's own time: a stamp
+    more than ``lead_s`` ahead of it is implausible, and a stamp accepted before the first ``/clock``
+    came that turns out to be that far ahead is forgotten, so it cannot lock the real stream out.
+    Until the first ``/clock`` nothing is judged but the order (a restarted controller gets the sim's
+    history and then its newest state, which the waiting sim publishes no ``/clock`` after).
+
+    Without one (real time), simulated time runs with the wall clock: a stamp more than ``lead_s``
+    plus the wall time since the last accepted one ahead of it is implausible. The stream wins over
+    one odd stamp: two consecutive refused stamps that agree with each other (the second newer than
+    the first, by no more than the lead plus the wall time between them) show that the stream itself
+    moved (a restart seeing old history first), and the second is accepted.
+
     Parameters
     ----------
     lead_s : float
@@ -82,38 +94,53 @@ class StampGuard:
         self.now = now
         self.last_ns = -1
         self.last_wall = 0.0
+        self._refused: tuple[int, float] | None = None
 
     def check(self, ns: int, clock_ns: int | None = None) -> None:
         """Raise :class:`StateError` (``out_of_order`` or ``implausible``) unless ``ns`` may be used.
 
-        ``clock_ns`` is the node's simulated time from ``/clock`` if it has one (lock-step), else None.
-        Only an accepted stamp moves the guard (:meth:`accept`), so a forged one cannot move it.
+        ``clock_ns``: the node's simulated time if it runs on ``/clock`` (0 before the first message),
+        else None. Only :meth:`accept` moves the guard, so a refused stamp never does.
         """
         if ns < 0:
             raise StateError("implausible", f"stamp {ns} ns is before the start of the flight")
+        if clock_ns is not None:
+            if clock_ns > 0:
+                if self.last_ns > clock_ns + self.lead_ns:
+                    self.last_ns = -1  # accepted before /clock came, and not the sim's
+                if ns > clock_ns + self.lead_ns:
+                    raise StateError(
+                        "implausible",
+                        f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s ahead of "
+                        f"/clock ({clock_ns * 1e-9:.6f} s)",
+                    )
+            if ns <= self.last_ns:
+                raise StateError("out_of_order", f"stamp {ns} ns is not newer than {self.last_ns} ns")
+            return
+        if self.last_ns < 0:
+            return
+        now = self.now()
+        wall_ns = int(max(now - self.last_wall, 0.0) * NS_PER_S)
+        if self.last_ns < ns <= self.last_ns + self.lead_ns + wall_ns:
+            return
+        refused, self._refused = self._refused, (ns, now)
+        if refused is not None:
+            r_ns, r_wall = refused
+            if r_ns < ns <= r_ns + self.lead_ns + int(max(now - r_wall, 0.0) * NS_PER_S):
+                return  # two agreeing stamps: the stream moved, the last accepted one was the odd one
         if ns <= self.last_ns:
             raise StateError("out_of_order", f"stamp {ns} ns is not newer than {self.last_ns} ns")
-        if self.last_ns >= 0:
-            # Real time: simulated time advances with the wall clock; lock-step: one period per state.
-            wall_ns = int(max(self.now() - self.last_wall, 0.0) * NS_PER_S)
-            limit = self.last_ns + self.lead_ns + wall_ns
-            if ns > limit:
-                raise StateError(
-                    "implausible",
-                    f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s (plus the "
-                    f"{wall_ns * 1e-9:.3f} s of wall time since) ahead of the last accepted "
-                    f"{self.last_ns * 1e-9:.6f} s",
-                )
-        elif clock_ns is not None and clock_ns > 0 and ns > clock_ns + self.lead_ns:
-            raise StateError(
-                "implausible",
-                f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s ahead of /clock "
-                f"({clock_ns * 1e-9:.6f} s)",
-            )
+        raise StateError(
+            "implausible",
+            f"stamp {ns * 1e-9:.6f} s is more than {self.lead_ns * 1e-9:g} s (plus the "
+            f"{wall_ns * 1e-9:.3f} s of wall time since) ahead of the last accepted "
+            f"{self.last_ns * 1e-9:.6f} s",
+        )
 
     def accept(self, ns: int) -> None:
         self.last_ns = ns
         self.last_wall = self.now()
+        self._refused = None
 
 
 @dataclass(frozen=True)
@@ -174,8 +201,8 @@ def writers(node, topic: str) -> list[Writer]:
     out = []
     for info in node.get_publishers_info_by_topic(topic):
         ns = info.node_namespace.rstrip("/")
-        gid = "".join(f"{b:02x}" for b in bytes(info.endpoint_gid))
-        out.append(Writer(f"{ns}/{info.node_name}", gid.rstrip("0") or "0"))
+        raw = bytes(info.endpoint_gid).rstrip(b"\x00")  # rmw pads the GID with zeros
+        out.append(Writer(f"{ns}/{info.node_name}", raw.hex() or "00"))
     return sorted(out, key=lambda w: (w.node, w.gid))
 
 
