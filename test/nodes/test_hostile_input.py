@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+from pathlib import Path
 
 import pytest
 from nav_msgs.msg import Odometry
@@ -186,3 +187,57 @@ def test_tf_fly_reports_a_second_command_writer_as_compromised(tmp_path, context
     assert any(ROGUE in a and TOPIC_COMMAND in a for a in summary["writer_alarms"]), summary
     assert summary["rejected_by_kind"].get("sim_command_out_of_envelope", 0) >= 1, summary
     assert "Traceback" not in err
+
+
+def _children(pid: int) -> list[tuple[int, str]]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            if int(fields[1]) == pid:
+                cmd = (stat.parent / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+                out.append((int(stat.parent.name), cmd))
+        except (OSError, IndexError, ValueError):
+            continue
+    return out
+
+
+def test_a_recorder_killed_mid_flight_is_reported_and_the_flight_goes_on(tmp_path):
+    """SIGKILL of tf-fly's recorder: the flight flies on to x_f, its results are written, the summary
+    says the bag is incomplete, and tf-fly exits 1 (a recording was asked for and is not whole)."""
+    import json
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "flight"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tf_bringup.fly", "--out", str(out), "--json"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    killed = None
+    try:
+        deadline = time.monotonic() + 300
+        while killed is None and proc.poll() is None and time.monotonic() < deadline:
+            files = list((out / "bag").glob("*.mcap")) if (out / "bag").is_dir() else []
+            if files and files[0].stat().st_size > 200_000:  # the flight is well under way
+                for pid, cmd in _children(proc.pid):
+                    if "tf_bag.cli record" in cmd:
+                        os.kill(pid, signal.SIGKILL)
+                        killed = pid
+            time.sleep(0.05)
+        stdout, stderr = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert killed is not None, "the recorder was not found"
+    assert proc.returncode == 1, stderr
+    summary = json.loads(stdout.strip().splitlines()[-1])
+    assert summary["ended"] == "x_final", summary
+    assert "tf_bag_recorder exited with status -9" in summary["recorder_error"]
+    assert summary["max_rel_diff_vs_core"] < 1e-9
+    assert (out / "summary.json").is_file() and (out / "flight.csv").is_file()
+    assert "node_failure" not in stdout
