@@ -84,3 +84,30 @@ def test_a_real_error_in_the_constructor_is_not_hidden(domain_id):
     )
     assert proc.returncode == 1
     assert "ValueError: terrain file has no points" in proc.stderr
+
+
+def test_after_ctrl_c_the_node_is_destroyed_only_once_rclpy_has_shut_the_context_down(domain_id):
+    """The cause of a SIGSEGV at Ctrl-C under load: KeyboardInterrupt reaches the main thread before
+    rclpy's signal thread has shut the context down, and the node's teardown raced with it."""
+    proc = _run(
+        """
+        import os, signal
+
+        class Spy(Node):
+            def __init__(self):
+                super().__init__("tf_runner_test")
+                self.done = Future()  # never done: only the Ctrl-C ends it
+                self.create_publisher(String, "/tf_runner_test", 10)
+                self.create_subscription(String, "/tf_runner_test", lambda _m: None, 10)
+                self.create_timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+
+            def destroy_node(self):
+                print(f"context ok at destroy: {rclpy.ok()}", flush=True)
+                super().destroy_node()
+
+        sys.exit(run(Spy, 'tf_runner_test', []))
+        """
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "context ok at destroy: False" in proc.stdout, proc.stdout
+    assert "Traceback" not in proc.stderr

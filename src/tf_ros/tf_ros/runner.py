@@ -10,6 +10,7 @@ status of a usage error.
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable
 
 import rclpy
@@ -21,11 +22,34 @@ from .params import ParameterError
 EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_PARAMETER = 2
+SIGNAL_SHUTDOWN_WAIT_S = 3.0
+"""Longest wait for rclpy's signal thread to finish shutting the context down after a Ctrl-C, s."""
 
 
 def is_interrupted_take(exc: BaseException) -> bool:
     """Whether ``exc`` is rclpy's RuntimeError for a Ctrl-C that arrived inside a message take."""
     return isinstance(exc, RuntimeError) and "Unable to convert call argument" in str(exc)
+
+
+def await_signal_shutdown(timeout_s: float = SIGNAL_SHUTDOWN_WAIT_S) -> None:
+    """After a Ctrl-C: wait until rclpy's signal handler has shut the default context down.
+
+    rclpy's SIGINT handler raises KeyboardInterrupt in the main thread and shuts the contexts down
+    from its own deferred thread, which may run later: under CPU load the main thread was already
+    destroying the node's publishers and subscriptions while that thread tore the middleware down,
+    and the process died with SIGSEGV (seen once in the lock-step controller-restart test with two
+    busy loops). Teardown therefore waits for the shutdown first; destroying entities after it is clean.
+    """
+    from rclpy.signals import SignalHandlerOptions, get_current_signal_handlers_options
+
+    if get_current_signal_handlers_options() == SignalHandlerOptions.NO:
+        return  # nobody else will shut the context down
+    end = time.monotonic() + timeout_s
+    try:
+        while rclpy.ok() and time.monotonic() < end:
+            time.sleep(0.002)
+    except KeyboardInterrupt:  # a second Ctrl-C: go on with the teardown at once
+        pass
 
 
 def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None) -> int:
@@ -48,6 +72,7 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         return EXIT_BAD_PARAMETER
     node = None
     status = EXIT_OK
+    interrupted = False
     try:
         node = make_node()
         executor = SingleThreadedExecutor()
@@ -62,7 +87,7 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         print(f"{name}: {exc}", file=sys.stderr)
         status = EXIT_BAD_PARAMETER
     except (KeyboardInterrupt, ExternalShutdownException):
-        pass
+        interrupted = True
     except Exception as exc:
         # A SIGINT that lands while pybind11 converts the arguments of a take surfaces as a
         # RuntimeError instead of KeyboardInterrupt; one that lands while the constructor creates
@@ -70,8 +95,11 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
         # same interruption, not a node failure; anything else while the context is fine is.
         if not (is_interrupted_take(exc) or not rclpy.ok()):
             raise
+        interrupted = True
     finally:
-        # Destroy the node before shutting the context down (the reverse order logs errors).
+        if interrupted:
+            await_signal_shutdown()
+        # Otherwise destroy the node before shutting the context down (the reverse order logs errors).
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
