@@ -26,11 +26,11 @@ final ``x_final``, ``time_limit``, ``diverged``, ``controller_timeout``. A final
 ``final: true``; after it the node publishes nothing more, and exits if ``exit_on_end`` is set.
 
 Input guards (:mod:`tf_ros.guards`): a command that is malformed, not finite, outside the aircraft's
-envelope, or stamped ahead of the state it can answer (or, in real time, older than the last one
-applied) is refused and counted by kind (``rejected_commands_<kind>``); a second, different reference
-is refused (``rejected_references``). A flight topic that gains a writer of another node raises the
-event ``compromised`` naming the writers, and the final status then has level ERROR and
-``compromised: true``.
+envelope, or stamped ahead of the state it can answer is refused and counted by kind
+(``rejected_commands_<kind>``; one older than the last applied is ignored, ``ignored_commands``); a
+second, different reference is refused (``rejected_references``). A flight topic that gains a writer
+of another node raises the event ``compromised`` naming the writers, and the final status then has
+level ERROR and ``compromised: true``.
 """
 
 from __future__ import annotations
@@ -464,10 +464,8 @@ class SimNode(Node):
                 )
                 return
             if ns < self.last_command_ns:
-                self.reject_command(
-                    "out_of_order",
-                    f"stamp {ns} ns is older than the last command's {self.last_command_ns} ns",
-                )
+                # A restarted controller answering old history, or a late duplicate: not used.
+                self.ignored_commands += 1
                 return
             self.last_command_ns = ns
             self.command = (cmd.eta, cmd.alpha_rad)
