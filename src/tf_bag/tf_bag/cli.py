@@ -7,15 +7,19 @@ Subcommands live in :data:`SUBCOMMANDS` (name -> (add_arguments, run)); a new on
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from tf_bag.errors import BagError
+from tf_bag.errors import BagDamageWarning, BagError
 
+MAX_SECONDS = 10 * 365 * 86_400.0
+"""Longest --duration and --start-offset, s (ten years: beyond any bag, and within int64 ns)."""
 AddArgs = Callable[[argparse.ArgumentParser], None]
 Run = Callable[[argparse.Namespace], int]
 SUBCOMMANDS: dict[str, tuple[str, AddArgs, Run]] = {}
@@ -44,11 +48,12 @@ def _reindex_args(p: argparse.ArgumentParser) -> None:
 
 def _reindex(args: argparse.Namespace) -> int:
     from tf_bag.reindex import reindex
-    meta, damage = reindex(args.bag)
-    print(f'{args.bag / "metadata.yaml"}: {meta.message_count} messages on {len(meta.topics)} topics')
-    for d in damage:
-        print(f'warning: {d.message()}', file=sys.stderr)
-    return 0
+    meta, damage = reindex(args.bag)  # each damage is also a BagDamageWarning, printed by main()
+    skipped = [d for d in damage if 'chunk skipped' in d.reason]
+    print(f'{args.bag / "metadata.yaml"}: {meta.message_count} messages on {len(meta.topics)} topics'
+          + (f' ({len(skipped)} damaged chunk(s) skipped)' if skipped else ''))
+    # A cut tail (a killed recorder) is what reindex is for; a damaged chunk inside the file is not.
+    return 1 if skipped else 0
 
 
 # -- record / play share the ROS set-up ---------------------------------------------------------
@@ -79,8 +84,11 @@ def _record_args(p: argparse.ArgumentParser) -> None:
 def _record(args: argparse.Namespace) -> int:
     if not args.topics and not args.all:
         raise BagError('record: give --topics or --all')
-    if args.duration is not None and args.duration <= 0:
-        raise BagError(f'record: --duration must be > 0 s, got {args.duration}')
+    if args.duration is not None and not (math.isfinite(args.duration) and 0 < args.duration <= MAX_SECONDS):
+        raise BagError(f'record: --duration {args.duration!r}: allowed range (0, {MAX_SECONDS:g}] s')
+    from tf_bag.player import check_topic_name
+    for name in args.topics:
+        check_topic_name(name, 'record: --topics')
     import rclpy
 
     from tf_bag.recorder import Recorder
@@ -117,8 +125,16 @@ def _play_args(p: argparse.ArgumentParser) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
-    if args.start_offset < 0:
-        raise BagError(f'play: --start-offset must be >= 0 s, got {args.start_offset}')
+    if not (math.isfinite(args.start_offset) and 0 <= args.start_offset <= MAX_SECONDS):
+        raise BagError(f'play: --start-offset {args.start_offset!r}: allowed range [0, {MAX_SECONDS:g}] s')
+    if not (math.isfinite(args.rate) and 1e-3 <= args.rate <= 1e3):
+        raise BagError(f'play: --rate {args.rate!r}: allowed range [0.001, 1000]')
+    if args.clock is not None and not (math.isfinite(args.clock) and 0.01 <= args.clock <= 10_000):
+        raise BagError(f'play: --clock {args.clock!r}: allowed range [0.01, 10000] Hz')
+    if args.topics:
+        from tf_bag.player import check_topic_name
+        for name in args.topics:
+            check_topic_name(name, 'play: --topics')
     import rclpy
 
     from tf_bag.player import Player, parse_remaps
@@ -199,10 +215,22 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-bag``; a :class:`BagError` prints one line and exits with status 2."""
     args = build_parser().parse_args(argv)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        # Damage the reader recovered from is news for the user, not a Python warning with a source line.
+        print(f'tf-bag {args.command}: warning: {message}', file=sys.stderr)
+
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.simplefilter('always', BagDamageWarning)
+            warnings.showwarning = show
+            return args.run(args)
     except ValueError as exc:  # BagError, and the core's ConfigError/InputError (report)
         print(f'tf-bag {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except OSError as exc:  # e.g. --out naming a file or a read-only directory
+        where = f' {exc.filename}' if exc.filename else ''
+        print(f'tf-bag {args.command}: error:{where}: {exc.strerror or exc}', file=sys.stderr)
         return 2
 
 
