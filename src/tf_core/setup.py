@@ -30,7 +30,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         *_config_files(),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
+    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj"],
     zip_safe=True,
     maintainer="Terrain-following project maintainers",
     maintainer_email="tf-maintainers@example.com",
@@ -40,6 +40,7 @@ setup(
         "console_scripts": [
             "tf-reference = tf_core.cli.reference_cli:main",
             "tf-paper = tf_core.cli.paper_cli:main",
+            "tf-terrain = tf_core.cli.terrain_cli:main",
         ],
     },
 )

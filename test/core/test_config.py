@@ -56,17 +56,17 @@ def test_default_aircraft_matches_notes(aircraft):
         assert row_file == pytest.approx([1000.0 * t for t in row_notes], abs=1e-9)
 
 
-def test_default_reference_problem_matches_notes(problem):
+def test_default_reference_problem_matches_notes(problem, terrain):
     # NOTES.md "Reference trajectory" / Eqs. 45-46 and Sec. IV: band 0.3-0.7, phi = 0.5, step 1e-4.
-    assert (problem.initial_altitude_ft, problem.initial_gamma_deg, problem.initial_speed_fps) == (
-        200.0,
-        0.0,
-        557.5,
+    # The boundary altitudes and angles are left to the terrain (h* = F): the default terrain's ends.
+    assert problem.initial_altitude_ft is None and problem.final_gamma_deg is None
+    problem = problem.resolved(terrain)
+    # (the angles to the 1e-47 deg residue of cos(pi/2) in the bumps, see tf_core.terrain)
+    assert (problem.initial_altitude_ft, problem.initial_gamma_deg, problem.initial_speed_fps) == pytest.approx(
+        (200.0, 0.0, 557.5), rel=0, abs=1e-30
     )
-    assert (problem.final_altitude_ft, problem.final_gamma_deg, problem.final_speed_fps) == (
-        640.0,
-        0.0,
-        1114.9,
+    assert (problem.final_altitude_ft, problem.final_gamma_deg, problem.final_speed_fps) == pytest.approx(
+        (640.0, 0.0, 1114.9), rel=0, abs=1e-30
     )
     assert (problem.eta_low, problem.eta_high, problem.phi, problem.step) == (0.3, 0.7, 0.5, 1e-4)
 

@@ -135,15 +135,26 @@ def load_aircraft(path: str | Path | None = None) -> Aircraft:
 
 def reference_problem_from_section(sec: Section) -> ReferenceProblem:
     """Build a :class:`ReferenceProblem` (schema: ``config/reference.yaml``)."""
-    initial = sec.section("initial")
-    final = sec.section("final")
+    # An empty `initial:` (every boundary value left to the terrain and the speed missing) is {}, so the
+    # error names the missing speed rather than the mapping.
+    initial = Section(sec.raw("initial", expected="a mapping") or {}, sec.source, sec.field("initial"))
+    final = Section(sec.raw("final", expected="a mapping") or {}, sec.source, sec.field("final"))
     throttle = sec.section("throttle_band")
+    def terrain_default(sec: Section, key: str, **limits) -> float | None:
+        # Left out (or `terrain`): the value is F or atan F' at that end (ReferenceProblem.resolved).
+        if not sec.has(key) or sec.data[key] == "terrain":
+            sec.raw(key, None)
+            return None
+        return sec.number(key, **limits)
+
     values = dict(
-        initial_altitude_ft=initial.number("altitude_ft", lo=-2000.0, hi=1e5),
-        initial_gamma_deg=initial.number("gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
+        initial_altitude_ft=terrain_default(initial, "altitude_ft", lo=-2000.0, hi=1e5),
+        initial_gamma_deg=terrain_default(
+            initial, "gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True
+        ),
         initial_speed_fps=initial.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
-        final_altitude_ft=final.number("altitude_ft", lo=-2000.0, hi=1e5),
-        final_gamma_deg=final.number("gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
+        final_altitude_ft=terrain_default(final, "altitude_ft", lo=-2000.0, hi=1e5),
+        final_gamma_deg=terrain_default(final, "gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
         final_speed_fps=final.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
         eta_low=throttle.number("eta_low", lo=0.0, hi=1.0),
         eta_high=throttle.number("eta_high", lo=0.0, hi=1.0),
@@ -158,7 +169,7 @@ def reference_problem_from_section(sec: Section) -> ReferenceProblem:
         s.finish()
     sec.raw("description", "")
     sec.finish()
-    return ReferenceProblem(**values)
+    return ReferenceProblem(**values, source=sec.source)
 
 
 def load_reference_problem(path: str | Path | None = None) -> ReferenceProblem:

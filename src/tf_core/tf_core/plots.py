@@ -32,9 +32,8 @@ def plot_reference(table, terrain, path: str | Path, title: str = "Terrain-follo
     ax = axes[0]
     ground = terrain.ground_ft(x_ft)
     ax.fill_between(x_ft, np.minimum(ground.min(), 0.0), ground, color="0.8", label="ground")
-    ax.plot(
-        x_ft, ground + terrain.clearance_ft, "k--", lw=1, label=f"F = ground + {terrain.clearance_ft:g} ft"
-    )
+    ax.plot(x_ft, ground + terrain.clearance_ft, "k:", lw=1, label=f"ground + {terrain.clearance_ft:g} ft")
+    ax.plot(x_ft, terrain.profile_ft(x_ft)[0], "k--", lw=1, label="profile F")
     ax.plot(x_ft, table.h * LENGTH_SCALE_FT, "C0", lw=1.5, label="reference y*")
     ax.set_ylabel("altitude, ft")
     ax.legend(loc="upper left", fontsize=8)
@@ -214,3 +213,42 @@ def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = 
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return [path]
+
+
+def plot_terrain_profile(terrain, path: str | Path, title: str = "lowest safe profile") -> Path:
+    """Raw ground, ground + clearance and the profile F over it, with the extra height F - (g + c)
+    and where the slope and curvature limits bind (for an :class:`EnvelopeTerrain`)."""
+    path = Path(path)
+    x = np.linspace(0.0, terrain.x_final_ft, 20001)
+    ground = terrain.ground_ft(x)
+    f, _, d2 = terrain.profile_ft(x)
+    c = terrain.clearance_ft
+    fig, axes = plt.subplots(
+        2, 1, figsize=(10, 6.5), sharex=True, constrained_layout=True, gridspec_kw={"height_ratios": [3, 1]}
+    )
+    ax = axes[0]
+    ax.fill_between(x, min(float(ground.min()), 0.0) - 200.0, ground, color="0.8", label="raw ground")
+    ax.plot(x, ground + c, "k:", lw=0.9, label=f"ground + {c:g} ft clearance")
+    ax.plot(x, f, "C0", lw=1.4, label="lowest safe profile F")
+    ax.set_ylabel("elevation, ft")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    ax = axes[1]
+    ax.plot(x, f - ground - c, "C1", lw=1.0, label="extra height F - (ground + clearance)")
+    cost = terrain.smoothing_cost() if hasattr(terrain, "smoothing_cost") else None
+    if cost:
+        for key, colour in (("slope", "C2"), ("pull_up", "C3"), ("push_over", "C4")):
+            for i, (a, b) in enumerate(cost["binding_ft"][key]):
+                label = f"{key.replace('_', '-')} limit binds" if i == 0 else None
+                ax.axvspan(a, max(b, a + 20.0), color=colour, alpha=0.25, lw=0, label=label)
+        ax.set_title(
+            f"mean extra {cost['mean_extra_ft']:.1f} ft, max {cost['max_extra_ft']:.1f} ft", fontsize=9
+        )
+    ax.set_ylabel("ft")
+    ax.set_xlabel("downrange x, ft")
+    ax.legend(loc="upper right", fontsize=7)
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

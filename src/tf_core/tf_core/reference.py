@@ -21,7 +21,7 @@ import bisect
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import NamedTuple
 
@@ -39,16 +39,31 @@ TABLE_COLUMNS = ("X", "t_s", "h", "V", "gamma", "eta", "alpha", "dV_dX", "dgamma
 TABLE_FORMAT = "tf-reference-table/1"
 
 
+BOUNDARY_FIELDS = {
+    "initial_altitude_ft": "initial.altitude_ft",
+    "initial_gamma_deg": "initial.gamma_deg",
+    "final_altitude_ft": "final.altitude_ft",
+    "final_gamma_deg": "final.gamma_deg",
+}
+"""Boundary conditions that default to the terrain, and their dotted fields in ``reference.yaml``."""
+
+GAMMA_TOLERANCE_RAD = 1e-9
+"""Allowed mismatch between an explicit boundary flight-path angle and atan(F') at that end, rad."""
+
+
 @dataclass(frozen=True)
 class ReferenceProblem:
     """Boundary conditions and throttle band of the reference (Eqs. 24-27, 45-46).
 
     Parameters
     ----------
-    initial_altitude_ft, final_altitude_ft : float
-        y(0) and y(x_f), ft (paper: 200 and 640). Must equal F at the ends (h* = F).
-    initial_gamma_deg, final_gamma_deg : float
-        gamma(0) and gamma(x_f), deg (paper: 0 and 0). Must equal atan(F') at the ends.
+    initial_altitude_ft, final_altitude_ft : float or None
+        y(0) and y(x_f), ft (paper: 200 and 640). The reference flies h* = F exactly, so these are
+        F at the ends: None (the default) takes them from the terrain (:meth:`resolved`); an explicit
+        value must equal F there to ``boundary_tolerance_ft``.
+    initial_gamma_deg, final_gamma_deg : float or None
+        gamma(0) and gamma(x_f), deg (paper: 0 and 0); None takes atan(F') at the ends; an explicit
+        value must match it to :data:`GAMMA_TOLERANCE_RAD`.
     initial_speed_fps, final_speed_fps : float
         v(0) and v(x_f), ft/s (paper: 557.5, M 0.5, and 1114.9, M 1.0).
     eta_low, eta_high : float
@@ -58,13 +73,15 @@ class ReferenceProblem:
     step : float
         Largest dimensionless RK4 step in X (paper's integration step: 1e-4, about 3.9 ft).
     boundary_tolerance_ft : float
-        Allowed mismatch between the boundary altitudes and F at the ends, ft.
+        Allowed mismatch between explicit boundary altitudes and F at the ends, ft.
+    source : str
+        The file the problem came from ("" if built in code), named in boundary errors.
     """
 
-    initial_altitude_ft: float = 200.0
-    final_altitude_ft: float = 640.0
-    initial_gamma_deg: float = 0.0
-    final_gamma_deg: float = 0.0
+    initial_altitude_ft: float | None = None
+    final_altitude_ft: float | None = None
+    initial_gamma_deg: float | None = None
+    final_gamma_deg: float | None = None
     initial_speed_fps: float = 557.5
     final_speed_fps: float = 1114.9
     eta_low: float = 0.3
@@ -72,9 +89,12 @@ class ReferenceProblem:
     phi: float = 0.5
     step: float = 1e-4
     boundary_tolerance_ft: float = 1e-6
+    source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
+            if name == "source" or (value is None and name in BOUNDARY_FIELDS):
+                continue
             if not math.isfinite(value):
                 raise InputError(f"reference problem {name} = {value!r} is not finite")
         if not 0.0 <= self.eta_low < self.eta_high <= 1.0:
@@ -90,12 +110,60 @@ class ReferenceProblem:
             if getattr(self, name) <= 0.0:
                 raise InputError(f"reference {name} = {getattr(self, name):g}: allowed range (0, inf) ft/s")
         for name in ("initial_gamma_deg", "final_gamma_deg"):
-            if abs(getattr(self, name)) >= 90.0:
-                raise InputError(f"reference {name} = {getattr(self, name):g}: allowed range (-90, 90) deg")
+            value = getattr(self, name)
+            if value is not None and abs(value) >= 90.0:
+                raise InputError(f"reference {name} = {value:g}: allowed range (-90, 90) deg")
         if self.boundary_tolerance_ft <= 0.0:
             raise InputError(
                 f"reference boundary_tolerance_ft = {self.boundary_tolerance_ft:g}: allowed range (0, inf)"
             )
+
+    def resolved(self, terrain: Terrain) -> ReferenceProblem:
+        """This problem with every boundary condition left out taken from the terrain, the others checked.
+
+        h*(0) = F(0), h*(x_f) = F(x_f), gamma*(0) = atan F'(0), gamma*(x_f) = atan F'(x_f).
+
+        Raises
+        ------
+        TrajectoryError
+            An explicit value that does not match the terrain; the message names the file and the
+            dotted field and prints both values with the digits the tolerance needs.
+        """
+        f0, d0, _ = terrain.profile_ft(0.0)
+        ff, df, _ = terrain.profile_ft(float(terrain.x_final_ft))
+        terrain_values = {
+            "initial_altitude_ft": f0,
+            "final_altitude_ft": ff,
+            "initial_gamma_deg": math.degrees(math.atan(d0)),
+            "final_gamma_deg": math.degrees(math.atan(df)),
+        }
+        where = f"{self.source}: " if self.source else "reference problem "
+        filled = {}
+        for name, dotted in BOUNDARY_FIELDS.items():
+            given = getattr(self, name)
+            wanted = terrain_values[name]
+            if given is None:
+                filled[name] = wanted
+                continue
+            end = "x = 0" if name.startswith("initial") else f"x_f = {terrain.x_final_ft:.17g} ft"
+            if name.endswith("altitude_ft"):
+                tol = self.boundary_tolerance_ft
+                if abs(given - wanted) > tol:
+                    raise TrajectoryError(
+                        f"{where}{dotted}: {given:.17g} ft but the terrain-plus-clearance at {end} is "
+                        f"F = {wanted:.17g} ft (difference {given - wanted:.3e} ft, tolerance {tol:g} ft): "
+                        "the reference flies h* = F exactly; leave the field out to take it from the terrain"
+                    )
+            else:
+                diff = math.radians(given) - math.radians(wanted)
+                if abs(diff) > GAMMA_TOLERANCE_RAD:
+                    raise TrajectoryError(
+                        f"{where}{dotted}: {given:.17g} deg but the terrain slope at {end} gives "
+                        f"atan(F') = {wanted:.17g} deg (difference {diff:.3e} rad, tolerance "
+                        f"{GAMMA_TOLERANCE_RAD:g} rad): gamma* = atan F'; leave the field out to take it "
+                        "from the terrain"
+                    )
+        return replace(self, **filled) if filled else self
 
 
 def trim_alpha(terms, V, gamma, gamma_rate, eta, alpha0=0.0, tol=1e-14, max_iter=30):
@@ -433,38 +501,13 @@ class ReferenceGenerator:
     def __init__(self, aircraft: Aircraft, terrain: Terrain, problem: ReferenceProblem | None = None) -> None:
         self.aircraft = aircraft
         self.terrain = terrain
-        self.problem = problem or ReferenceProblem()
+        self.problem = (problem or ReferenceProblem()).resolved(terrain)
         p = self.problem
         self.x_final = ft_to_dimensionless(terrain.x_final_ft)
         self.n_steps = max(1, math.ceil(self.x_final / p.step - 1e-9))
         self.nodes = np.linspace(0.0, self.x_final, self.n_steps + 1)
-        self._check_boundaries()
         self.V0 = p.initial_speed_fps / SPEED_OF_SOUND_FTPS
         self.Vf = p.final_speed_fps / SPEED_OF_SOUND_FTPS
-
-    def _check_boundaries(self) -> None:
-        p = self.problem
-        ends = np.array([0.0, self.x_final])
-        F, FX, _ = self.terrain.profile(ends)
-        for label, value_ft, F_ft in (
-            ("initial_altitude_ft", p.initial_altitude_ft, F[0] * LENGTH_SCALE_FT),
-            ("final_altitude_ft", p.final_altitude_ft, F[1] * LENGTH_SCALE_FT),
-        ):
-            if abs(value_ft - F_ft) > p.boundary_tolerance_ft:
-                raise TrajectoryError(
-                    f"reference problem {label} = {value_ft:g} ft but the terrain-plus-clearance there is "
-                    f"{F_ft:.6f} ft: the inverse-dynamics reference flies h* = F exactly (tolerance "
-                    f"{p.boundary_tolerance_ft:g} ft)"
-                )
-        for label, value_deg, slope in (
-            ("initial_gamma_deg", p.initial_gamma_deg, FX[0]),
-            ("final_gamma_deg", p.final_gamma_deg, FX[1]),
-        ):
-            if abs(math.radians(value_deg) - math.atan(slope)) > 1e-9:
-                raise TrajectoryError(
-                    f"reference problem {label} = {value_deg:g} deg but the terrain slope there gives "
-                    f"{math.degrees(math.atan(slope)):.6f} deg (gamma* = atan F')"
-                )
 
     # -- integration --------------------------------------------------------------------------------
     def _terrain_at(self, X: np.ndarray):
@@ -623,13 +666,9 @@ class ReferenceGenerator:
         p = self.problem
         n_coarse = max(4, math.ceil(self.n_steps / 10))
         coarse_nodes = np.linspace(0.0, self.x_final, n_coarse + 1)
-        cands, _ = self.candidates(coarse_nodes)
+        cands, passes = self.candidates(coarse_nodes)
         if not cands:
-            raise TrajectoryError(
-                "no one-switch bang-bang throttle in the band "
-                f"[{p.eta_low:g}, {p.eta_high:g}] reaches v(x_f) = {p.final_speed_fps:g} ft/s from "
-                f"v(0) = {p.initial_speed_fps:g} ft/s over this terrain"
-            )
+            raise TrajectoryError(self._no_switch_message(passes["forward"]))
         best = min(cands, key=lambda c: c.cost_J)
         fwd, bwd, xs = self._refine(best, self.x_final / n_coarse)
         table = self._assemble(fwd, bwd, best.levels[0], best.levels[1], xs)
@@ -669,6 +708,31 @@ class ReferenceGenerator:
             table.dgamma,
             metadata=metadata,
         )
+
+    def _no_switch_message(self, forward: dict) -> str:
+        """Why no one-switch throttle meets v(x_f), and which fields of reference.yaml would fix it."""
+        p = self.problem
+        where = f"{p.source}: " if p.source else ""
+        v_low = float(forward[p.eta_low].V[-1]) * SPEED_OF_SOUND_FTPS
+        v_high = float(forward[p.eta_high].V[-1]) * SPEED_OF_SOUND_FTPS
+        length = self.terrain.x_final_ft
+        head = (
+            f"{where}no one-switch bang-bang throttle in the band [{p.eta_low:g}, {p.eta_high:g}] reaches "
+            f"final.speed_fps = {p.final_speed_fps:g} ft/s from initial.speed_fps = {p.initial_speed_fps:g} "
+            f"ft/s over this {length:.0f} ft terrain: eta_low throughout ends at {v_low:.1f} ft/s, eta_high "
+            f"throughout at {v_high:.1f} ft/s. "
+        )
+        if v_low > p.final_speed_fps:
+            return head + (
+                f"Even the low throttle arrives too fast: lower throttle_band.eta_low, or raise "
+                f"final.speed_fps to at least {v_low:.1f} ft/s (or fly a shorter terrain x_final_ft)"
+            )
+        if v_high < p.final_speed_fps:
+            return head + (
+                f"Even the high throttle arrives too slow: raise throttle_band.eta_high, or lower "
+                f"final.speed_fps to at most {v_high:.1f} ft/s (or fly a longer terrain x_final_ft)"
+            )
+        return head + "Adjust throttle_band.eta_low/eta_high or final.speed_fps"
 
     # -- independent check ------------------------------------------------------------------------
     def piecewise_flight(self, levels: Sequence[float], n_steps: int = 2000) -> tuple[float, float]:

@@ -28,24 +28,26 @@ from __future__ import annotations
 
 import bisect
 import csv
+import hashlib
 import math
 import pathlib
 from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
-import yaml
 from scipy.interpolate import PPoly, make_smoothing_spline
 
-from . import units
-from .errors import ConfigError, InputError
-from .schema import Section
+from .. import units
+from ..errors import ConfigError, InputError
 
 FloatOrArray = float | npt.NDArray[np.float64]
 """A Python float (scalar fast path) or a numpy array of float64 (broadcast path)."""
 
 CSV_HEADER: tuple[str, str] = ("downrange_ft", "elevation_ft")
-"""Required header row of a sampled elevation profile."""
+"""Header row of a sampled elevation profile in feet."""
+
+CSV_HEADER_M: tuple[str, str] = ("downrange_m", "elevation_m")
+"""Header row of a sampled elevation profile in metres (read into feet)."""
 
 MIN_SAMPLES: int = 5
 """Fewest samples a profile may have (the cubic smoothing spline needs five)."""
@@ -115,6 +117,10 @@ class _TerrainBase:
     def ground_ft(self, x_ft: FloatOrArray) -> FloatOrArray:
         """Ground elevation ``F(x) - clearance_ft``, ft (float or array like ``x_ft``)."""
         return self.profile_ft(x_ft)[0] - self.clearance_ft
+
+    def content_hash(self) -> str:
+        """SHA-256 (hex) of what defines the terrain (its full ``repr``): equal terrains, equal hashes."""
+        return hashlib.sha256(repr(self).encode()).hexdigest()
 
 
 class _Backend(NamedTuple):
@@ -389,6 +395,9 @@ class SampledTerrain(_TerrainBase):
         self.elevation_ft = z
         x.flags.writeable = False
         z.flags.writeable = False
+        from .ground import RawGround
+
+        self.ground = RawGround(x, z)
 
         self.envelope_iterations = envelope_iterations
         target = z
@@ -426,6 +435,12 @@ class SampledTerrain(_TerrainBase):
             f"smoothing_lambda={self.smoothing_lambda:.3g})"
         )
 
+    def content_hash(self) -> str:
+        """SHA-256 (hex) of the ground samples and the smoothing parameters."""
+        digest = hashlib.sha256(self.ground.content_hash().encode())
+        digest.update(repr(self).encode())
+        return digest.hexdigest()
+
     @classmethod
     def from_csv(
         cls,
@@ -458,6 +473,10 @@ class SampledTerrain(_TerrainBase):
             )
         except _FieldError as exc:
             raise ConfigError(str(path), exc.field, exc.message) from exc
+
+    def ground_ft(self, x_ft: FloatOrArray) -> FloatOrArray:
+        """The raw ground (ft): linear between the samples and held outside them, not ``F - clearance``."""
+        return self.ground(x_ft)
 
     def profile_ft(self, x_ft: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         """F (ft), dF/dx and d2F/dx2 (1/ft) at ``x_ft`` (ft); float in, float out, array in, array out.
@@ -662,8 +681,9 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
     """Read a sampled elevation profile.
 
     Format: UTF-8 text; lines whose first non-blank character is ``#`` and blank lines are comments;
-    the first other line is the header ``downrange_ft,elevation_ft``; then one sample per line, two
-    finite numbers, downrange (ft) strictly increasing, at least :data:`MIN_SAMPLES` samples.
+    the first other line is the header ``downrange_ft,elevation_ft`` (or ``downrange_m,elevation_m``,
+    converted to feet); then one sample per line, two finite numbers, downrange strictly increasing,
+    at least :data:`MIN_SAMPLES` samples.
 
     Parameters
     ----------
@@ -685,6 +705,7 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
     except OSError as exc:
         raise ConfigError(source, "<file>", f"cannot read the profile: {exc.strerror}") from exc
     header_seen = False
+    header = CSV_HEADER
     xs: list[float] = []
     zs: list[float] = []
     last_line = 0
@@ -694,18 +715,20 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
         if not cells or all(c == "" for c in cells) or cells[0].startswith("#"):
             continue
         if not header_seen:
-            if tuple(cells) != CSV_HEADER:
+            if tuple(cells) not in (CSV_HEADER, CSV_HEADER_M):
                 raise ConfigError(
                     source,
                     f"line {lineno}",
-                    f"header is {','.join(cells)!r}; expected {','.join(CSV_HEADER)!r}",
+                    f"header is {','.join(cells)!r}; expected {','.join(CSV_HEADER)!r} "
+                    f"or {','.join(CSV_HEADER_M)!r}",
                 )
+            header = tuple(cells)
             header_seen = True
             continue
         if len(cells) != 2:
-            raise ConfigError(source, f"line {lineno}", f"expected 2 columns {CSV_HEADER}, got {len(cells)}")
+            raise ConfigError(source, f"line {lineno}", f"expected 2 columns {header}, got {len(cells)}")
         values = []
-        for column, cell in zip(CSV_HEADER, cells, strict=True):
+        for column, cell in zip(header, cells, strict=True):
             try:
                 value = float(cell)
             except ValueError:
@@ -718,7 +741,7 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
         if xs and not values[0] > xs[-1]:
             raise ConfigError(
                 source,
-                f"line {lineno}, downrange_ft",
+                f"line {lineno}, {header[0]}",
                 f"{values[0]:g} must be > {xs[-1]:g}, the previous downrange (strictly increasing)",
             )
         xs.append(values[0])
@@ -729,128 +752,6 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
         raise ConfigError(
             source, f"line {last_line}", f"{len(xs)} samples; at least {MIN_SAMPLES} are required"
         )
+    if header == CSV_HEADER_M:
+        return np.array(xs) / units.FT_TO_M, np.array(zs) / units.FT_TO_M
     return np.array(xs), np.array(zs)
-
-
-TERRAIN_KINDS: tuple[str, str] = ("analytic", "sampled")
-"""Values of the configuration key ``kind``."""
-
-_MAX_LENGTH_FT = 1.0e7
-_MAX_CLEARANCE_FT = 1.0e5
-_MAX_CURVATURE_PER_FT = 1.0e-2
-
-
-def terrain_from_section(section: Section, base_dir: pathlib.Path) -> Terrain:
-    """Build a terrain from a validated configuration mapping.
-
-    Keys (every one validated, unknown keys rejected by :meth:`Section.finish`, which this calls)::
-
-        kind: analytic | sampled
-        x_final_ft: (0, 1e7]                  # end of the profile, ft
-        clearance_ft: [0, 1e5]                # set clearance included in F, ft
-        analytic:                             # required when kind is analytic
-          rise_ft: [-1e5, 1e5]
-          bumps: list of {center_ft: [0, x_final_ft], half_width_ft: (0, min(c, x_final_ft - c)],
-                          height_ft: [-1e5, 1e5]}
-        sampled:                              # required when kind is sampled
-          csv: path, relative to base_dir unless absolute
-          max_slope_deg: (0, 45)
-          max_curvature_per_ft: (0, 1e-2]
-          envelope_iterations: [0, 100]       # optional, default 10
-
-    The section that ``kind`` does not select may be present; it is validated the same way (its CSV is
-    not read), so a misspelt key there is still an error.
-
-    Parameters
-    ----------
-    section : Section
-        The terrain mapping.
-    base_dir : pathlib.Path
-        Directory that a relative ``sampled.csv`` is resolved against (normally the YAML file's).
-
-    Returns
-    -------
-    Terrain
-        An :class:`AnalyticTerrain` or a :class:`SampledTerrain`.
-
-    Raises
-    ------
-    ConfigError
-        Naming the source, the dotted field and the allowed range.
-    """
-    kind = section.string("kind", choices=TERRAIN_KINDS)
-    x_final_ft = section.number("x_final_ft", lo=0.0, lo_open=True, hi=_MAX_LENGTH_FT)
-    clearance_ft = section.number("clearance_ft", lo=0.0, hi=_MAX_CLEARANCE_FT)
-    analytic = sampled = None
-    if kind == "analytic" or section.has("analytic"):
-        analytic = _analytic_params(section.section("analytic"), x_final_ft)
-    if kind == "sampled" or section.has("sampled"):
-        sampled = _sampled_params(section.section("sampled"), base_dir)
-    section.finish()
-    if kind == "analytic":
-        rise_ft, bumps = analytic
-        return AnalyticTerrain(x_final_ft=x_final_ft, clearance_ft=clearance_ft, rise_ft=rise_ft, bumps=bumps)
-    csv_path, max_slope_deg, max_curvature_per_ft, envelope_iterations = sampled
-    return SampledTerrain.from_csv(
-        csv_path,
-        x_final_ft=x_final_ft,
-        clearance_ft=clearance_ft,
-        max_slope_deg=max_slope_deg,
-        max_curvature_per_ft=max_curvature_per_ft,
-        envelope_iterations=envelope_iterations,
-    )
-
-
-def _analytic_params(sec: Section, x_final_ft: float) -> tuple[float, tuple[Bump, ...]]:
-    rise_ft = sec.number("rise_ft", lo=-_MAX_CLEARANCE_FT, hi=_MAX_CLEARANCE_FT)
-    raw = sec.raw("bumps")
-    if isinstance(raw, (str, bytes)) or not isinstance(raw, list):
-        raise sec.error("bumps", f"expected a list of mappings, got {raw!r}")
-    bumps = []
-    for i, item in enumerate(raw):
-        b = Section(item, sec.source, f"{sec.field('bumps')}[{i}]")
-        center = b.number("center_ft", lo=0.0, hi=x_final_ft)
-        widest = min(center, x_final_ft - center)
-        if widest <= 0.0:
-            raise b.error(
-                "center_ft", f"{center:g} leaves no room for a bump; allowed range (0, {x_final_ft:g})"
-            )
-        half_width = b.number("half_width_ft", lo=0.0, lo_open=True, hi=widest)
-        height = b.number("height_ft", lo=-_MAX_CLEARANCE_FT, hi=_MAX_CLEARANCE_FT)
-        b.finish()
-        bumps.append(Bump(center, half_width, height))
-    sec.finish()
-    return rise_ft, tuple(bumps)
-
-
-def _sampled_params(sec: Section, base_dir: pathlib.Path) -> tuple[pathlib.Path, float, float, int]:
-    csv_name = sec.string("csv")
-    if not csv_name.strip():
-        raise sec.error("csv", "expected a file name, got an empty string")
-    max_slope_deg = sec.number("max_slope_deg", lo=0.0, hi=45.0, lo_open=True, hi_open=True)
-    max_curvature = sec.number("max_curvature_per_ft", lo=0.0, lo_open=True, hi=_MAX_CURVATURE_PER_FT)
-    envelope_iterations = sec.integer("envelope_iterations", 10, lo=0, hi=MAX_ENVELOPE_ITERATIONS)
-    sec.finish()
-    path = pathlib.Path(csv_name)
-    if not path.is_absolute():
-        path = pathlib.Path(base_dir) / path
-    return path, max_slope_deg, max_curvature, envelope_iterations
-
-
-def load_terrain(path: str | pathlib.Path) -> Terrain:
-    """Load a terrain YAML file (see :func:`terrain_from_section`); a relative CSV is beside the file.
-
-    Raises
-    ------
-    ConfigError
-        Unreadable or malformed YAML, or any invalid field (names the file, field and range).
-    """
-    path = pathlib.Path(path)
-    source = str(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(source, "<file>", f"cannot read: {exc.strerror}") from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(source, "<root>", f"not valid YAML: {exc}") from exc
-    return terrain_from_section(Section(data, source), path.parent)

@@ -1,0 +1,398 @@
+r"""The lowest safe profile F(x) over a raw ground profile: a linear programme, then exact C^2.
+
+Terrain following exists to fly low, so F is the *lowest* curve that
+
+* keeps at least the set clearance ``c`` over the raw ground g everywhere: ``F >= g + c``;
+* respects the slope limit ``|F'| <= tan(max_slope)``;
+* respects separate pull-up and push-over curvature limits ``-k_push <= F'' <= k_pull``. From
+  load-factor limits at a flight speed v (:meth:`ProfileLimits.from_load_factors`), a climb or dive
+  of curvature k needs a normal load factor ``n = cos(gamma) + v^2 k / g``, so with ``cos(gamma) <= 1``
+  the bounds ``k_pull = (n_pull - 1) g / v^2`` and ``k_push = (1 - n_push) g / v^2`` keep the
+  manoeuvre inside the load factors; and since the path's true curvature is
+  ``F'' / (1 + F'^2)^{3/2} <= |F''|``, a bound on F'' bounds it too.
+
+**Construction** (:class:`EnvelopeTerrain`). F is a uniform cubic B-spline with knot spacing
+``knot_spacing_ft`` (C^2 everywhere, which the inverse-dynamics reference needs: it takes
+gamma*' from F''). Its properties are linear in the control points P_j, and exact for the whole curve,
+not only at grid points:
+
+* ``F'`` is the quadratic B-spline with coefficients ``(P_{j+1} - P_j) / h``, so by the convex-hull
+  property ``|F'| <= max |P_{j+1} - P_j| / h``;
+* ``F''`` is the linear B-spline with coefficients ``(P_{j-1} - 2 P_j + P_{j+1}) / h^2`` (its values
+  at the knots), so the curvature bounds on those coefficients hold everywhere;
+* ``F(x)`` at a sample or a knot is a fixed combination of four control points.
+
+The control points minimise the mean of F at the knots (the mean height; :func:`scipy.optimize.linprog`,
+HiGHS) subject to F >= g + c at every raw sample and every knot and the slope and curvature bounds.
+Between constraint points F could dip below the chords of the raw ground by up to ``k_push d^2 / 8``
+(d the spacing), so each constraint carries that margin (0.001 ft for 20 ft spacing); the largest
+deficit is then checked exactly (cubic minus chord on every interval) and, should rounding leave one,
+F lifted by it, so ``F >= g + c`` holds for the piecewise-linear ground everywhere.
+
+**Independent check** (:func:`lp_optimum`): the same limits posed on point values on a fine uniform
+grid with finite differences, the classical discretisation; its optimum bounds what any profile with
+those limits can reach. The tests and ``benchmarks/bench_terrain.py`` compare the two.
+
+A local feature affects the profile only locally: a spike of height H rises and falls again within
+about ``2 (H / tan(max_slope) + tan(max_slope) / k_push)`` of it, and the LP has no reason to move
+F anywhere else (lowering is always preferred and the constraints are local).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.interpolate import BSpline, PPoly
+from scipy.optimize import linprog
+
+from ..errors import InputError
+from .ground import RawGround
+from .profile import _ARRAY, _SCALAR, FloatOrArray, _backend, _FieldError, _TerrainBase
+
+G_FTPS2: float = 32.174
+"""Standard gravity, ft/s^2."""
+
+DEFAULT_KNOT_SPACING_FT: float = 50.0
+"""Knot spacing of the profile's B-spline, ft (the LP has one unknown per knot)."""
+
+BIND_TOLERANCE: float = 1e-6
+"""Relative tolerance for "the limit binds here" (slope or curvature at its bound)."""
+
+
+@dataclass(frozen=True)
+class ProfileLimits:
+    """Clearance, slope and curvature limits of a terrain-following profile (ft units).
+
+    Attributes
+    ----------
+    clearance_ft : float
+        Set clearance over the raw ground, ft, >= 0.
+    max_slope_deg : float
+        ``|atan F'|`` limit, deg, in (0, 45).
+    pull_up_curvature_per_ft : float
+        Largest ``F''`` (climbing out of a valley, pull-up), 1/ft, > 0.
+    push_over_curvature_per_ft : float
+        Largest ``-F''`` (over a crest, push-over), 1/ft, > 0.
+    """
+
+    clearance_ft: float
+    max_slope_deg: float
+    pull_up_curvature_per_ft: float
+    push_over_curvature_per_ft: float
+
+    def __post_init__(self) -> None:
+        for name in (
+            "clearance_ft",
+            "max_slope_deg",
+            "pull_up_curvature_per_ft",
+            "push_over_curvature_per_ft",
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise _FieldError(name, f"{value!r} is not a finite number")
+        if not self.clearance_ft >= 0.0:
+            raise _FieldError(
+                "clearance_ft", f"{self.clearance_ft:g} is outside the allowed range [0, inf) ft"
+            )
+        if not 0.0 < self.max_slope_deg < 45.0:
+            raise _FieldError(
+                "max_slope_deg", f"{self.max_slope_deg:g} is outside the allowed range (0, 45) deg"
+            )
+        for name in ("pull_up_curvature_per_ft", "push_over_curvature_per_ft"):
+            if not 0.0 < getattr(self, name) <= 1e-2:
+                raise _FieldError(
+                    name, f"{getattr(self, name):g} is outside the allowed range (0, 0.01] 1/ft"
+                )
+
+    @classmethod
+    def from_load_factors(
+        cls,
+        *,
+        clearance_ft: float,
+        max_slope_deg: float,
+        speed_fps: float,
+        pull_up_load_factor: float,
+        push_over_load_factor: float,
+    ) -> ProfileLimits:
+        """Curvature limits from normal load factors at ``speed_fps``: ``(n - 1) g / v^2`` (see module)."""
+        if not (math.isfinite(speed_fps) and speed_fps > 0.0):
+            raise _FieldError("speed_fps", f"{speed_fps!r} is outside the allowed range (0, inf) ft/s")
+        if not (math.isfinite(pull_up_load_factor) and 1.0 < pull_up_load_factor <= 15.0):
+            raise _FieldError(
+                "pull_up_load_factor", f"{pull_up_load_factor!r} is outside the allowed range (1, 15] g"
+            )
+        if not (math.isfinite(push_over_load_factor) and -10.0 <= push_over_load_factor < 1.0):
+            raise _FieldError(
+                "push_over_load_factor", f"{push_over_load_factor!r} is outside the allowed range [-10, 1) g"
+            )
+        scale = G_FTPS2 / (speed_fps * speed_fps)
+        return cls(
+            clearance_ft=clearance_ft,
+            max_slope_deg=max_slope_deg,
+            pull_up_curvature_per_ft=(pull_up_load_factor - 1.0) * scale,
+            push_over_curvature_per_ft=(1.0 - push_over_load_factor) * scale,
+        )
+
+
+def _second_difference(n: int) -> sparse.csr_matrix:
+    return sparse.diags([1.0, -2.0, 1.0], [0, 1, 2], shape=(n - 2, n), format="csr")
+
+
+def _first_difference(n: int) -> sparse.csr_matrix:
+    return sparse.diags([-1.0, 1.0], [0, 1], shape=(n - 1, n), format="csr")
+
+
+def _solve(c, a_ub, b_ub, what: str) -> npt.NDArray[np.float64]:
+    res = linprog(
+        c,
+        A_ub=a_ub,
+        b_ub=b_ub,
+        bounds=(None, None),
+        method="highs",
+        options={"primal_feasibility_tolerance": 1e-9, "dual_feasibility_tolerance": 1e-9},
+    )
+    if res.status != 0:
+        raise InputError(f"{what}: the linear programme failed ({res.message})")
+    return res.x
+
+
+def _limit_rows(n: int, h: float, limits: ProfileLimits):
+    """Slope and curvature rows ``A x <= b`` on n equally spaced unknowns (values or control points)."""
+    d1 = _first_difference(n)
+    d2 = _second_difference(n)
+    s = h * math.tan(math.radians(limits.max_slope_deg))
+    a = sparse.vstack([d1, -d1, d2, -d2], format="csr")
+    b = np.concatenate(
+        [
+            np.full(n - 1, s),
+            np.full(n - 1, s),
+            np.full(n - 2, limits.pull_up_curvature_per_ft * h * h),
+            np.full(n - 2, limits.push_over_curvature_per_ft * h * h),
+        ]
+    )
+    return a, b
+
+
+def lp_optimum(
+    ground: RawGround, limits: ProfileLimits, x_final_ft: float, grid_step_ft: float = 10.0
+) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """The optimum of the same limits as a linear programme on point values (the independent check).
+
+    Unknowns F_i on a uniform grid over ``[0, x_final_ft]`` with spacing at most ``grid_step_ft``;
+    minimise ``sum F_i`` subject to ``F_i >= g(x_i) + c``, ``|F_{i+1} - F_i| <= h tan(max_slope)`` and
+    ``-k_push h^2 <= F_{i-1} - 2 F_i + F_{i+1} <= k_pull h^2``. Returns (x_ft, F_ft).
+    """
+    n = max(3, math.ceil(x_final_ft / grid_step_ft) + 1)
+    x = np.linspace(0.0, x_final_ft, n)
+    h = x[1] - x[0]
+    a, b = _limit_rows(n, h, limits)
+    floor = ground(x) + limits.clearance_ft
+    a = sparse.vstack([a, -sparse.identity(n, format="csr")], format="csr")
+    b = np.concatenate([b, -floor])
+    return x, _solve(np.full(n, 1.0 / n), a, b, "lowest-profile reference LP")
+
+
+class EnvelopeTerrain(_TerrainBase):
+    """The lowest safe profile over a raw ground (see the module docstring), as a :class:`Terrain`.
+
+    Parameters
+    ----------
+    ground : RawGround
+        The raw ground samples; they must cover ``[0, x_final_ft]``.
+    limits : ProfileLimits
+    x_final_ft : float, optional
+        End of the profile, ft (default: the last sample).
+    knot_spacing_ft : float, optional
+        Largest knot spacing of the B-spline, ft, in [1, 1000] (default 50).
+
+    Attributes
+    ----------
+    ground : RawGround
+        What :meth:`ground_ft` returns: the raw ground, not F minus the clearance.
+    lift_ft : float
+        Constant lift applied after the LP so F clears the chords between constraint points, ft.
+    build_time_s : float
+        Wall time of the construction (LP and checks), s.
+    """
+
+    def __init__(
+        self,
+        ground: RawGround,
+        limits: ProfileLimits,
+        x_final_ft: float | None = None,
+        knot_spacing_ft: float = DEFAULT_KNOT_SPACING_FT,
+    ) -> None:
+        started = time.perf_counter()
+        xs = ground.downrange_ft
+        if x_final_ft is None:
+            x_final_ft = float(xs[-1])
+        if not (math.isfinite(x_final_ft) and x_final_ft > 0.0):
+            raise _FieldError("x_final_ft", f"{x_final_ft!r} is outside the allowed range (0, inf) ft")
+        if xs[0] > 0.0 or xs[-1] < x_final_ft:
+            raise _FieldError(
+                "downrange_ft",
+                f"samples span [{xs[0]:g}, {xs[-1]:g}] ft but must cover [0, {x_final_ft:g}] ft "
+                "(first downrange_ft <= 0, last >= x_final_ft)",
+            )
+        if not (math.isfinite(knot_spacing_ft) and 1.0 <= knot_spacing_ft <= 1000.0):
+            raise _FieldError(
+                "knot_spacing_ft", f"{knot_spacing_ft!r} is outside the allowed range [1, 1000] ft"
+            )
+        self.ground = ground
+        self.limits = limits
+        self.x_final_ft = float(x_final_ft)
+        self.clearance_ft = float(limits.clearance_ft)
+        spans = max(3, math.ceil(self.x_final_ft / knot_spacing_ft))
+        h = self.x_final_ft / spans
+        self.knot_spacing_ft = h
+        # Uniform knots extended by three on each side: spans + 3 control points, knot j at j h.
+        t = h * np.arange(-3, spans + 4, dtype=float)
+        n = spans + 3
+        knots_x = h * np.arange(spans + 1, dtype=float)
+        inside = (xs > 0.0) & (xs < self.x_final_ft)
+        points = np.union1d(knots_x, xs[inside])
+        basis = BSpline.design_matrix(points, t, 3).tocsr()
+        a_lim, b_lim = _limit_rows(n, h, limits)
+        # Between two constraint points F - chord has second derivative >= -k_push, so a margin of
+        # k_push d^2 / 8 (d the longer neighbouring interval) keeps F above the chords in between.
+        gaps = np.diff(points)
+        d = np.maximum(np.append(gaps, 0.0), np.insert(gaps, 0, 0.0))
+        floor = ground(points) + limits.clearance_ft + limits.push_over_curvature_per_ft * d * d / 8.0
+        a = sparse.vstack([a_lim, -basis], format="csr")
+        b = np.concatenate([b_lim, -floor])
+        knot_basis = BSpline.design_matrix(knots_x, t, 3)
+        objective = np.asarray(knot_basis.sum(axis=0)).ravel() / len(knots_x)
+        control = _solve(objective, a, b, "lowest safe profile")
+        spline = BSpline(t, control, 3, extrapolate=False)
+        pp = PPoly.from_spline(spline)
+        # Pieces on [0, x_final_ft] only (from_spline keeps the padding intervals too).
+        keep = slice(3, 3 + spans)
+        breaks = pp.x[:-1][keep]
+        coeffs = pp.c[:, keep]
+        # Local form a0 + a1 d + a2 d^2 + a3 d^3 (PPoly stores the highest power first).
+        a3, a2, a1, a0 = (np.array(c) for c in coeffs)
+        self._breaks = breaks.copy()
+        self._coeffs = (a0, a1, a2, a3)
+        self.lift_ft = max(0.0, self._deficit_below_chords())
+        a0 = a0 + self.lift_ft
+        self._coeffs = (a0, a1, a2, a3)
+        self._breaks_list = self._breaks.tolist()
+        self._coeffs_lists = tuple(c.tolist() for c in self._coeffs)
+        self._n_pieces = len(self._breaks_list)
+        self.build_time_s = time.perf_counter() - started
+
+    def __repr__(self) -> str:
+        return (
+            f"EnvelopeTerrain({self.ground!r}, {self.limits!r}, x_final_ft={self.x_final_ft!r}, "
+            f"knot_spacing_ft={self.knot_spacing_ft!r})"
+        )
+
+    # -- evaluation (the same piecewise-cubic scheme as SampledTerrain) -------------------------
+    def profile_ft(self, x_ft: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
+        """F (ft), dF/dx and d2F/dx2 (1/ft); held with zero slope and curvature outside [0, x_f]."""
+        be, x = _backend(x_ft)
+        xc = be.clip(x, 0.0, self.x_final_ft)
+        f, d1, d2 = self._evaluate(be, xc)
+        if be is _SCALAR:
+            if x != xc:
+                return f, 0.0, 0.0
+            return f, d1, d2
+        outside = x != xc
+        if outside.any():
+            d1 = np.where(outside, 0.0, d1)
+            d2 = np.where(outside, 0.0, d2)
+        return f, d1, d2
+
+    def _evaluate(self, be, x):
+        if be is _SCALAR:
+            import bisect
+
+            i = min(max(bisect.bisect_right(self._breaks_list, x) - 1, 0), self._n_pieces - 1)
+            a0, a1, a2, a3 = (c[i] for c in self._coeffs_lists)
+            d = x - self._breaks_list[i]
+        else:
+            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, len(self._breaks) - 1)
+            a0, a1, a2, a3 = (c[i] for c in self._coeffs)
+            d = x - self._breaks[i]
+        f = a0 + d * (a1 + d * (a2 + d * a3))
+        d1 = a1 + d * (2.0 * a2 + d * (3.0 * a3))
+        d2 = 2.0 * a2 + d * (6.0 * a3)
+        return f, d1, d2
+
+    def ground_ft(self, x_ft: FloatOrArray) -> FloatOrArray:
+        """The raw ground (ft) at ``x_ft``: linear between the samples, not ``F - clearance``."""
+        return self.ground(x_ft)
+
+    def _deficit_below_chords(self) -> float:
+        """Largest ``g + c - F`` over [0, x_f] for the piecewise-linear g, found exactly per interval."""
+        xs = self.ground.downrange_ft
+        inside = xs[(xs > 0.0) & (xs < self.x_final_ft)]
+        edges = np.union1d(np.append(self._breaks, self.x_final_ft), inside)
+        left = edges[:-1]
+        f, d1, d2 = self._evaluate(_ARRAY, left)
+        i = np.clip(np.searchsorted(self._breaks, left, side="right") - 1, 0, len(self._breaks) - 1)
+        d3 = 6.0 * self._coeffs[3][i]
+        g = self.ground(edges) + self.clearance_ft
+        chord = np.diff(g) / np.diff(edges)
+        diff = PPoly(np.vstack([d3 / 6.0, d2 / 2.0, d1 - chord, f - g[:-1]]), edges)
+        critical = diff.derivative().roots(extrapolate=False)
+        candidates = np.concatenate([edges, critical[np.isfinite(critical)]])
+        return float(-np.min(diff(candidates)))
+
+    # -- what smoothing costs ---------------------------------------------------------------------
+    def smoothing_cost(self, step_ft: float = 5.0) -> dict:
+        """Extra height over ground + clearance and where the limits bind, on a uniform grid.
+
+        Returns a JSON-ready mapping: ``mean_extra_ft`` and ``max_extra_ft`` (with its ``_x_ft``) of
+        ``F - (g + c)``; ``min_clearance_ft`` (lowest ``F - g``, >= c); ``max_slope_deg``,
+        ``max_pull_up_curvature_per_ft``, ``max_push_over_curvature_per_ft`` reached; and
+        ``binding_ft``: downrange intervals [[x0, x1], ...] where the slope, pull-up or push-over
+        limit is active, and the share of the track where F rides on ground + clearance (within 1 ft).
+        """
+        from ..metrics import intervals
+
+        n = max(2, math.ceil(self.x_final_ft / step_ft) + 1)
+        x = np.linspace(0.0, self.x_final_ft, n)
+        f, d1, d2 = self.profile_ft(x)
+        extra = f - self.ground(x) - self.clearance_ft
+        lim = self.limits
+        slope_lim = math.tan(math.radians(lim.max_slope_deg))
+        tol = 1e-3  # a limit counts as binding within 0.1 % of it
+        return {
+            "mean_extra_ft": float(extra.mean()),
+            "max_extra_ft": float(extra.max()),
+            "max_extra_x_ft": float(x[int(np.argmax(extra))]),
+            "min_clearance_ft": float((extra + self.clearance_ft).min()),
+            "max_slope_deg": math.degrees(math.atan(float(np.abs(d1).max()))),
+            "max_pull_up_curvature_per_ft": float(max(d2.max(), 0.0)),
+            "max_push_over_curvature_per_ft": float(max(-d2.min(), 0.0)),
+            "on_ground_share": float(np.mean(extra < 1.0)),
+            "binding_ft": {
+                "slope": intervals(x, np.abs(d1) >= slope_lim * (1 - tol)),
+                "pull_up": intervals(x, d2 >= lim.pull_up_curvature_per_ft * (1 - tol)),
+                "push_over": intervals(x, -d2 >= lim.push_over_curvature_per_ft * (1 - tol)),
+            },
+            "lift_ft": self.lift_ft,
+            "knot_spacing_ft": self.knot_spacing_ft,
+            "build_time_s": self.build_time_s,
+        }
+
+    def content_hash(self) -> str:
+        """Hash of what defines the profile: the ground samples, the limits, x_f and the knots."""
+        import hashlib
+
+        digest = hashlib.sha256(self.ground.content_hash().encode())
+        digest.update(repr((self.limits, self.x_final_ft, self.knot_spacing_ft)).encode())
+        return digest.hexdigest()
+
+
+def mean_extra_ft(
+    x: npt.NDArray[np.float64], f: npt.NDArray[np.float64], ground: RawGround, clearance_ft: float
+) -> float:
+    """Mean of ``F - (g + c)`` over the points ``x`` (ft): the height smoothing costs."""
+    return float(np.mean(f - ground(x) - clearance_ft))
