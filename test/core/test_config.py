@@ -62,12 +62,10 @@ def test_default_reference_problem_matches_notes(problem, terrain):
     assert problem.initial_altitude_ft is None and problem.final_gamma_deg is None
     problem = problem.resolved(terrain)
     # (the angles to the 1e-47 deg residue of cos(pi/2) in the bumps, see tf_core.terrain)
-    assert (problem.initial_altitude_ft, problem.initial_gamma_deg, problem.initial_speed_fps) == pytest.approx(
-        (200.0, 0.0, 557.5), rel=0, abs=1e-30
-    )
-    assert (problem.final_altitude_ft, problem.final_gamma_deg, problem.final_speed_fps) == pytest.approx(
-        (640.0, 0.0, 1114.9), rel=0, abs=1e-30
-    )
+    initial = (problem.initial_altitude_ft, problem.initial_gamma_deg, problem.initial_speed_fps)
+    final = (problem.final_altitude_ft, problem.final_gamma_deg, problem.final_speed_fps)
+    assert initial == pytest.approx((200.0, 0.0, 557.5), rel=0, abs=1e-30)
+    assert final == pytest.approx((640.0, 0.0, 1114.9), rel=0, abs=1e-30)
     assert (problem.eta_low, problem.eta_high, problem.phi, problem.step) == (0.3, 0.7, 0.5, 1e-4)
 
 

@@ -1,6 +1,7 @@
 """Launcher CLI ``tf-fly``: fly a scenario with the three nodes as separate processes.
 
 ``tf-fly --scenario NAME [--mode lockstep|realtime] [--rate HZ] [--out DIR] [--json] [--timeout S]``
+``[--aircraft FILE] [--terrain FILE] [--reference FILE] [--flight FILE] [-p [NODE:]NAME:=VALUE ...]``
 
 1. starts an in-process monitor (:class:`~tf_bringup.monitor.FlightMonitor`), then the reference,
    controller and sim nodes as child processes (``python -m <module> --ros-args --params-file
@@ -56,6 +57,7 @@ from tf_core.interface import (
 from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import simulate_sampled
+from tf_core.terrain import terrain_summary
 from tf_ros.messages import LEVEL_ERROR
 from tf_ros.runner import is_interrupted_take
 
@@ -115,7 +117,57 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    files = parser.add_argument_group("flight files (default: the scenario's flight: entry, then config/)")
+    files.add_argument("--aircraft", help="aircraft YAML for every node")
+    files.add_argument("--terrain", help="terrain YAML for every node (e.g. from tf-terrain profile)")
+    files.add_argument("--reference", help="reference problem YAML")
+    files.add_argument("--flight", help="flight file naming the aircraft, terrain and reference problem")
+    parser.add_argument(
+        "-p",
+        dest="params",
+        action="append",
+        default=[],
+        metavar="[NODE:]NAME:=VALUE",
+        help="node parameter passed through (every node, or only NODE, e.g. tf_controller_node:q_h:=1e4)",
+    )
     return parser
+
+
+NODE_NAMES = ("tf_reference_node", "tf_controller_node", "tf_sim_node")
+FILE_PARAMETERS = {
+    "aircraft_file": "aircraft",
+    "terrain_file": "terrain",
+    "reference_problem_file": "reference",
+}
+
+
+def parse_params(values: list[str]) -> dict[str | None, list[str]]:
+    """``-p [NODE:]NAME:=VALUE`` arguments by node (None: every node); raises TfCoreError on a bad one."""
+    out: dict[str | None, list[str]] = {}
+    for value in values:
+        head, sep, _ = value.partition(":=")
+        if not sep or not head:
+            raise TfCoreError(f"-p {value!r}: expected [NODE:]NAME:=VALUE")
+        node, _, name = head.rpartition(":")
+        if node and node not in NODE_NAMES:
+            raise TfCoreError(f"-p {value!r}: node {node!r} is not one of {', '.join(NODE_NAMES)}")
+        if not name:
+            raise TfCoreError(f"-p {value!r}: expected [NODE:]NAME:=VALUE")
+        out.setdefault(node or None, []).append(value[len(node) + 1 :] if node else value)
+    return out
+
+
+def flight_files(args: argparse.Namespace, scenario):
+    """The files of this flight: --aircraft/--terrain/--reference (or -p NAME_file:= for every node)
+    over --flight over the scenario's flight: entry over config/ (tf_core.flight_files)."""
+    from tf_core.flight_files import resolve
+
+    explicit = {k: getattr(args, k, None) for k in ("aircraft", "terrain", "reference")}
+    for entry in parse_params(getattr(args, "params", [])).get(None, []):
+        name, _, value = entry.partition(":=")
+        if name in FILE_PARAMETERS and value:
+            explicit[FILE_PARAMETERS[name]] = explicit[FILE_PARAMETERS[name]] or value
+    return resolve(scenario.files, getattr(args, "flight", None), **explicit)
 
 
 def node_commands(args: argparse.Namespace) -> list[Child]:
@@ -126,6 +178,13 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         common += ["--params-file", str(params_file)]
     # -p after --params-file: the later value wins.
     run = ["-p", f"scenario:={args.scenario}", "-p", f"mode:={args.mode}", "-p", f"rate_hz:={args.rate!r}"]
+    # One set of files for every node; then the pass-through -p (later values win).
+    files = getattr(args, "files", None)
+    for name, value in (files.as_node_parameters() if files else {}).items():
+        if value:
+            common += ["-p", f"{name}:={value}"]
+    passed = parse_params(getattr(args, "params", []))
+    extra = {n: [a for v in passed.get(None, []) + passed.get(n, []) for a in ("-p", v)] for n in NODE_NAMES}
     py = [sys.executable, "-m"]
     lockstep = args.mode == "lockstep"
     recorder = []
@@ -138,7 +197,10 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     subscribers = 2 + len(recorder)
     return [
         *recorder,
-        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
+        Child(
+            "tf_reference_node",
+            [*py, "tf_reference_node.reference_node", *common, *extra["tf_reference_node"]],
+        ),
         Child(
             "tf_controller_node",
             [
@@ -148,6 +210,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 *run,
                 "-p",
                 f"use_sim_time:={lockstep}".lower(),
+                *extra["tf_controller_node"],
             ],
         ),
         Child(
@@ -161,6 +224,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"wait_for_subscribers:={subscribers}",
                 "-p",
                 f"max_flight_time_s:={args.max_flight_time!r}",
+                *extra["tf_sim_node"],
             ],
         ),
     ]
@@ -232,6 +296,9 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
 def fly(args: argparse.Namespace) -> tuple[dict, int]:
     """Run one flight; returns (summary, exit status)."""
     scenario = load_scenario(args.scenario)
+    args.files = flight_files(args, scenario)
+    # Loaded before any node starts: a bad file is a usage error (exit 2), not a failed flight.
+    aircraft, terrain = load_aircraft(args.files.aircraft), load_terrain(args.files.terrain)
     if args.out and not args.no_record and (Path(args.out) / "bag").exists():
         # A bag is never overwritten; say so before any process starts rather than after the flight.
         raise TfCoreError(
@@ -302,9 +369,10 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     lockstep = args.mode == "lockstep"
     arrays = record.arrays(lockstep)
     reference = record.reference
-    terrain = load_terrain()
-    plant = scenario.plant_aircraft(load_aircraft())
+    plant = scenario.plant_aircraft(aircraft)
     summary.update(flight_metrics(arrays, reference, terrain, ended, record.ground_contact, plant))
+    summary["terrain"] = terrain_summary(terrain)
+    summary["flight_files"] = {k: str(v) if v else None for k, v in vars(args.files).items()}
     summary["ended"] = ended
     diag = record.last_diagnostics()
     # The sim's own wall time from the start of the flight to its final status; the monitor's view
@@ -326,7 +394,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary["flight_wall_time_s"] = wall
     summary["max_rel_diff_vs_core"] = None
     if lockstep:
-        summary.update(_compare_with_core(scenario, args, reference, terrain, arrays))
+        summary.update(_compare_with_core(scenario, args, reference, terrain, arrays, aircraft))
     summary["node_exit_codes"] = codes
     if died:
         summary["error"] = died
@@ -342,9 +410,9 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     return summary, EXIT_OK if ok else EXIT_FAILURE
 
 
-def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
+def _compare_with_core(scenario, args, reference, terrain, arrays, aircraft=None) -> dict:
     """Fly the core's sampled mode on the same reference and compare every sample."""
-    aircraft = load_aircraft()
+    aircraft = aircraft or load_aircraft()
     core = simulate_sampled(
         scenario.plant(aircraft),
         scenario.controller(aircraft, reference),

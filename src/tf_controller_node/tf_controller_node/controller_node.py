@@ -32,6 +32,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft
 from tf_core.errors import TfCoreError
+from tf_core.flight_files import content_hash, mismatch
 from tf_core.interface import TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE, TOPIC_STATE
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
@@ -42,6 +43,7 @@ from tf_ros.messages import (
     LEVEL_WARN,
     StateError,
     reference_from_msg,
+    reference_provenance,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
@@ -163,7 +165,12 @@ class ControllerNode(Node):
         self.mode = p["mode"]
         self.period_s = 1.0 / p["rate_hz"]
         try:
-            self.aircraft = load_aircraft(p["aircraft_file"] or None)
+            aircraft_file = p["aircraft_file"] or load_scenario(scenario_name).files.aircraft
+            self.aircraft = load_aircraft(aircraft_file)
+            self.provenance = {
+                "aircraft_file": str(aircraft_file or ""),
+                "aircraft_sha256": content_hash(self.aircraft),
+            }
             self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
@@ -216,6 +223,13 @@ class ControllerNode(Node):
             self.done.set_result(EXIT_FAILURE)
 
     def on_reference(self, msg: Float64MultiArray) -> None:
+        refused = mismatch(reference_provenance(msg), self.provenance, self.get_name(), ("aircraft",))
+        if refused:
+            self.get_logger().error(f"{TOPIC_REFERENCE} refused: {refused}")
+            self.reference_timer.cancel()
+            if not self.done.done():
+                self.done.set_result(EXIT_FAILURE)
+            return
         try:
             table = reference_from_msg(msg)
         except TfCoreError as exc:

@@ -140,6 +140,7 @@ def reference_problem_from_section(sec: Section) -> ReferenceProblem:
     initial = Section(sec.raw("initial", expected="a mapping") or {}, sec.source, sec.field("initial"))
     final = Section(sec.raw("final", expected="a mapping") or {}, sec.source, sec.field("final"))
     throttle = sec.section("throttle_band")
+
     def terrain_default(sec: Section, key: str, **limits) -> float | None:
         # Left out (or `terrain`): the value is F or atan F' at that end (ReferenceProblem.resolved).
         if not sec.has(key) or sec.data[key] == "terrain":

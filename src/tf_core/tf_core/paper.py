@@ -28,7 +28,7 @@ from .metrics import flight_metrics
 from .reference import ReferenceTable
 from .scenarios import Scenario, load_scenario
 from .simulation import FlightLog, simulate_paper
-from .terrain import Terrain
+from .terrain import Terrain, describe_terrain, is_default_terrain
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
 PAPER_SCENARIOS = ("nominal", "case1", "case2", "model_error", "wind0", "wind600")
@@ -349,6 +349,7 @@ def write_report(
     aircraft: Aircraft,
     out: Path,
     figures: Sequence[Path] = (),
+    terrain: Terrain | None = None,
 ) -> Path:
     """Write ``report.md``: tables, figures and an honest account of every difference from the paper."""
     out = Path(out)
@@ -373,7 +374,12 @@ def write_report(
         "## Tracking, ground clearance and fixed-point iterations",
         "",
         "dh is height above the reference (negative: below it, an overshoot); clearance is height above "
-        "the ground, i.e. above the terrain without its 200 ft set clearance.",
+        + (
+            "the ground, i.e. above the terrain without its 200 ft set clearance."
+            if terrain is None or is_default_terrain(terrain)
+            else "the raw ground (the elevation samples themselves, linear between them), not above the "
+            "smoothed profile F."
+        ),
         "",
         tracking_table(runs),
         "",
@@ -390,10 +396,10 @@ def write_report(
     lines += [
         "- **Aircraft data and terrain are substitutes.** The paper gives neither the wing reference "
         "area nor the maximum-thrust table of its aircraft, nor its terrain F(X) (which is in its Ref. 1). "
-        "We use S = 530 ft^2 and the Bryson-Desai-Hoffman 1969 T_max(M, y) table (bilinear), and the "
-        "analytic terrain of NOTES.md (three cos^4 bumps on a 440 ft rise, 200 ft clearance). Every "
-        "number below depends on these choices; none of the figures can match the paper's curves "
-        "point for point, only in character.",
+        "We use S = 530 ft^2 and the Bryson-Desai-Hoffman 1969 T_max(M, y) table (bilinear), and "
+        + describe_terrain(terrain)
+        + ". Every number below depends on these choices; none of the figures can match the paper's "
+        "curves point for point, only in character.",
         f"- **Length scale.** v_s^2 / g = 1114.9^2 / 32.174 = {LENGTH_SCALE_FT:,.2f} ft is used exactly; "
         "NOTES.md quotes the rounded 38,634.6 ft. delta = 0.005 is therefore "
         f"{0.005 * LENGTH_SCALE_FT:.1f} ft and x_f = 65,000 ft is X_f = {65000 / LENGTH_SCALE_FT:.5f}.",
@@ -510,7 +516,7 @@ def write_outputs(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     figures = write_figures(runs, reference, terrain, out)
-    report = write_report(runs, reference, aircraft, out, figures)
+    report = write_report(runs, reference, aircraft, out, figures, terrain)
     js = out / "summary.json"
     js.write_text(json.dumps(summary(runs), indent=2) + "\n", encoding="utf-8")
     return {"report": report, "summary": js, **{p.stem: p for p in figures}}

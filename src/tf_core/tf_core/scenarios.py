@@ -14,6 +14,7 @@ Schema (every key validated; unknown keys rejected)::
     controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, tolerance, max_iterations}
     simulation: {step, rate_hz, substeps, ground_contact: stop | continue}
     paper: {dy_f_ft, dv_f_fps, dgamma_f_deg, figures, notes}   # optional, for reports
+    flight: {aircraft, terrain, reference} | flight-file.yaml  # optional (tf_core.flight_files)
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from pathlib import Path
 from .aircraft import Aircraft
 from .config import config_dir, read_yaml
 from .errors import ConfigError, InputError
+from .flight_files import FlightFiles, flight_files_from_value
 from .reference import ReferenceTable
 from .schema import Section
 from .simulation import ControllerCore, Dispersion, Plant, PlantState
@@ -79,6 +81,8 @@ class Scenario:
     law: LawParameters = field(default_factory=LawParameters)
     simulation: SimulationSettings = field(default_factory=SimulationSettings)
     paper: PaperResult = field(default_factory=PaperResult)
+    files: FlightFiles = field(default_factory=FlightFiles)
+    """The aircraft, terrain and reference problem files the scenario flies (key ``flight``)."""
 
     @property
     def stop_on_ground_contact(self) -> bool:
@@ -161,8 +165,9 @@ def scenario_from_section(sec: Section) -> Scenario:
         opt("dy_f_ft"), opt("dv_f_fps"), opt("dgamma_f_deg"), tuple(figures), pp.string("notes", "")
     )
     pp.finish()
+    files = flight_files_from_value(sec.raw("flight", None), sec.source, "flight", Path(sec.source).parent)
     sec.finish()
-    return Scenario(name, description, dispersion, cla, cd0, wind, law, sim, paper)
+    return Scenario(name, description, dispersion, cla, cd0, wind, law, sim, paper, files)
 
 
 def scenario_path(name_or_path: str | Path) -> Path:

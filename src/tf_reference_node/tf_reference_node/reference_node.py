@@ -7,7 +7,11 @@ so late subscribers get it too:
 
 * ``/tf/reference``: ``std_msgs/Float64MultiArray``, the whole table in SI (:mod:`tf_core.interface`);
 * ``/tf/reference_path``, ``/tf/terrain_path``: ``nav_msgs/Path`` in frame ``terrain`` with
-  ``path_poses`` poses, for visualisation (the ground is the terrain without its clearance).
+  ``path_poses`` poses, for visualisation; the terrain path is the raw ground (for a sampled ground
+  every sample as well, so a bag holds the ground the flight was measured against).
+
+The reference carries what it was built from (terrain and aircraft files and content hashes,
+:func:`tf_core.flight_files.provenance`); the sim and the controller refuse to fly on another.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.flight_files import provenance
 from tf_core.interface import LENGTH_M, TOPIC_REFERENCE, TOPIC_REFERENCE_PATH, TOPIC_TERRAIN_PATH
 from tf_core.reference import ReferenceGenerator, ReferenceTable
 from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
@@ -68,14 +73,13 @@ class ReferenceNode(Node):
         p = declare(self, PARAMETERS)
         try:
             terrain = load_terrain(p["terrain_file"] or None)
+            aircraft = load_aircraft(p["aircraft_file"] or None)
             if p["reference_file"]:
                 self.table = ReferenceTable.load(p["reference_file"])
                 source = p["reference_file"]
             else:
                 gen = ReferenceGenerator(
-                    load_aircraft(p["aircraft_file"] or None),
-                    terrain,
-                    load_reference_problem(p["reference_problem_file"] or None),
+                    aircraft, terrain, load_reference_problem(p["reference_problem_file"] or None)
                 )
                 self.table = gen.generate()
                 source = "generated from the configuration files"
@@ -84,17 +88,30 @@ class ReferenceNode(Node):
         t = self.table
         x = np.linspace(t.X[0], t.x_final, p["path_poses"])
         ref = t.at(x)
-        ground_m = terrain.ground_ft(x * LENGTH_SCALE_FT) * FT_TO_M
+        # The raw ground: every sample of a sampled ground inside the flight (so a bag holds the
+        # ground itself, which tf-bag report measures clearance against), else path_poses points.
+        x_ground = ground_path_x(terrain, x * LENGTH_SCALE_FT)
+        ground_m = terrain.ground_ft(x_ground) * FT_TO_M
+        self.provenance = provenance(terrain, aircraft, p["terrain_file"], p["aircraft_file"])
         self.reference_pub = self.create_publisher(Float64MultiArray, TOPIC_REFERENCE, qos.LATCHED)
         self.reference_path_pub = self.create_publisher(Path, TOPIC_REFERENCE_PATH, qos.LATCHED)
         self.terrain_path_pub = self.create_publisher(Path, TOPIC_TERRAIN_PATH, qos.LATCHED)
-        self.reference_pub.publish(reference_msg(t))
+        self.reference_pub.publish(reference_msg(t, self.provenance))
         self.reference_path_pub.publish(path_msg(x * LENGTH_M, ref.h * LENGTH_M, ref.gamma))
-        self.terrain_path_pub.publish(path_msg(x * LENGTH_M, ground_m))
+        self.terrain_path_pub.publish(path_msg(x_ground * FT_TO_M, ground_m))
         self.get_logger().info(
             f"reference published ({source}): {len(t.X)} rows, x_f = {t.x_final * LENGTH_M:.1f} m, "
             f"flight time {t.flight_time_s:.2f} s"
         )
+
+
+def ground_path_x(terrain, x_ft: np.ndarray) -> np.ndarray:
+    """Downrange (ft) of the /tf/terrain_path poses: ``x_ft`` plus every raw ground sample within it."""
+    ground = getattr(terrain, "ground", None)
+    if ground is None:
+        return x_ft
+    xs = ground.downrange_ft
+    return np.union1d(x_ft, xs[(xs > x_ft[0]) & (xs < x_ft[-1])])
 
 
 def main(args: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from tf_core.errors import InputError
+from tf_core.flight_files import decode_label, encode_label
 from tf_core.interface import (
     COMMAND_NAMES,
     FRAME_FLIGHT_PATH,
@@ -166,13 +167,17 @@ def checked_command(ns: int, names, positions) -> tuple[int, CommandSI]:
 # --- /tf/reference and the paths ---------------------------------------------------------------------
 
 
-def reference_msg(table: ReferenceTable) -> Float64MultiArray:
-    """Whole reference table, SI, row-major; dim[1].label lists :data:`REFERENCE_COLUMNS`."""
+def reference_msg(table: ReferenceTable, provenance: dict | None = None) -> Float64MultiArray:
+    """Whole reference table, SI, row-major; dim[1].label lists :data:`REFERENCE_COLUMNS`.
+
+    ``provenance`` (:func:`tf_core.flight_files.provenance`: terrain and aircraft files and hashes)
+    rides in dim[0].label after ``"rows "`` as JSON, so every node can check it flies the same ones.
+    """
     data = np.ascontiguousarray(reference_to_si(table), dtype=np.float64)
     rows, cols = data.shape
     msg = Float64MultiArray()
     msg.layout.dim = [
-        MultiArrayDimension(label="rows", size=rows, stride=rows * cols),
+        MultiArrayDimension(label=encode_label(provenance), size=rows, stride=rows * cols),
         MultiArrayDimension(label=",".join(REFERENCE_COLUMNS), size=cols, stride=cols),
     ]
     msg.layout.data_offset = 0
@@ -194,6 +199,12 @@ def reference_from_msg(msg: Float64MultiArray) -> ReferenceTable:
     if data.size != rows * cols:
         raise InputError(f"reference data: {data.size} values, layout says {rows} x {cols}")
     return reference_from_si(data.reshape(rows, cols))
+
+
+def reference_provenance(msg: Float64MultiArray) -> dict | None:
+    """The provenance that :func:`reference_msg` put in the message (None if it carries none)."""
+    dims = msg.layout.dim
+    return decode_label(dims[0].label) if dims else None
 
 
 def path_msg(x_m: np.ndarray, y_m: np.ndarray, gamma_rad: np.ndarray | None = None) -> Path:

@@ -42,6 +42,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.flight_files import mismatch, provenance
 from tf_core.interface import (
     LENGTH_M,
     TOPIC_CLOCK,
@@ -58,6 +59,7 @@ from tf_ros.messages import (
     LEVEL_OK,
     LEVEL_WARN,
     reference_from_msg,
+    reference_provenance,
     stamp_ns,
     status_msg,
 )
@@ -252,10 +254,13 @@ class SimNode(Node):
             load_scenario(scenario_name)
         )
         try:
-            self.aircraft = load_aircraft(p["aircraft_file"] or None)
-            self.terrain = load_terrain(p["terrain_file"] or None)
+            # Files: the parameters, else the scenario's flight files, else config/ (tf_core.flight_files).
+            files = self.scenario.files.override(aircraft=p["aircraft_file"], terrain=p["terrain_file"])
+            self.aircraft = load_aircraft(files.aircraft)
+            self.terrain = load_terrain(files.terrain)
         except TfCoreError as exc:
             raise ParameterError(f"aircraft_file/terrain_file: {exc}") from None
+        self.provenance = provenance(self.terrain, self.aircraft, files.terrain, files.aircraft)
         self.p = p
         self.flight: Flight | None = None
         self.waiting_since = time.monotonic()
@@ -369,6 +374,14 @@ class SimNode(Node):
             self.get_logger().warning(
                 "a new reference arrived mid-flight: ignored (the flight keeps its own)"
             )
+            return
+        refused = mismatch(reference_provenance(msg), self.provenance, self.get_name())
+        if refused:
+            # Another terrain than the reference's would report false contacts: refuse to fly.
+            self.get_logger().error(f"{TOPIC_REFERENCE} refused: {refused}")
+            self.supervisor.cancel()
+            if not self.done.done():
+                self.done.set_result(EXIT_FAILURE)
             return
         try:
             table = reference_from_msg(msg)
