@@ -2,7 +2,8 @@
 
 The same metrics as ``tf-paper`` (:func:`tf_core.metrics.flight_metrics`), computed from the bag alone
 (states, commands, diagnostics and the latched reference), plus the controller's deadline misses and
-solve times, and the flight figures as PNG.
+solve times, and the flight figures as PNG. Clearance and contact are measured over the raw ground the
+reference node published (``/tf/terrain_path``), not over a terrain file in ``config/``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 
 from tf_bag.errors import BagError
 from tf_bag.flight import RecordedFlight, read_flight
+from tf_bag.reader import Reader
 
 
 def flight_report(flight: RecordedFlight, terrain) -> dict:
@@ -53,11 +55,75 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
     return metrics
 
 
+def terrain_from_bag(flight: RecordedFlight):
+    """The terrain the flight was flown over, as the bag records it.
+
+    The recorded reference names its terrain file and content hash: if that file is here with the same
+    content it is used (exact). Otherwise the bag alone: the raw ground of the reference node's
+    ``/tf/terrain_path`` (every sample of a sampled ground) and F = the published reference, with the
+    clearance it carries (inferred as min(F - ground) for recordings made before it was carried).
+
+    Raises
+    ------
+    BagError
+        If the bag holds no terrain path.
+    """
+    from rosbags.typesys import Stores, get_typestore
+
+    from tf_core.config import load_terrain
+    from tf_core.errors import TfCoreError
+    from tf_core.flight_files import decode_label
+    from tf_core.interface import TOPIC_REFERENCE, TOPIC_TERRAIN_PATH
+    from tf_core.terrain import PublishedTerrain, RawGround
+    from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    path_msg = ref_msg = None
+    with Reader(flight.path) as reader:
+        topics = [t for t in (TOPIC_TERRAIN_PATH, TOPIC_REFERENCE) if t in reader.topics]
+        for m in reader.messages(topics, recover=True):
+            msgtype = m.type if "/msg/" in m.type else m.type.replace("/", "/msg/", 1)
+            if m.topic == TOPIC_TERRAIN_PATH:
+                path_msg = store.deserialize_cdr(m.data, msgtype)
+            elif ref_msg is None:
+                ref_msg = store.deserialize_cdr(m.data, msgtype)
+    if path_msg is None or len(path_msg.poses) < 5:
+        raise BagError(f"{flight.path}: no {TOPIC_TERRAIN_PATH} with a ground profile; give --terrain")
+    prov = decode_label(ref_msg.layout.dim[0].label) if ref_msg is not None and ref_msg.layout.dim else None
+    if prov and prov.get("terrain_sha256"):
+        # The terrain file the reference names, if it is still here with the same content: exact.
+        try:
+            named = load_terrain(prov.get("terrain_file") or None)
+        except (TfCoreError, OSError):
+            named = None
+        if named is not None and named.content_hash() == prov["terrain_sha256"]:
+            return named
+    x_ft = np.array([p.pose.position.x for p in path_msg.poses]) / FT_TO_M
+    z_ft = np.array([p.pose.position.z for p in path_msg.poses]) / FT_TO_M
+    if prov and "clearance_ft" in prov:
+        clearance = float(prov["clearance_ft"])
+    else:
+        # Recorded before references carried their clearance, when the terrain path was F - clearance.
+        clearance = float(
+            np.min(flight.record.reference.at(x_ft / LENGTH_SCALE_FT).h * LENGTH_SCALE_FT - z_ft)
+        )
+    ground = RawGround(
+        x_ft,
+        z_ft,
+        source=f"{flight.path} {TOPIC_TERRAIN_PATH} ({(prov or {}).get('terrain_file') or 'config/'})",
+    )
+    return PublishedTerrain(ground, flight.record.reference, clearance)
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("bag", type=Path, help="bag directory or .mcap file of a flight")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.add_argument("--out", type=Path, help="directory for report.json and the PNG figures")
-    p.add_argument("--terrain", type=Path, help="terrain YAML the flight used (default config/terrain.yaml)")
+    p.add_argument(
+        "--terrain",
+        type=Path,
+        help="terrain YAML to score against (default: the raw ground and reference recorded in the bag)",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,8 +131,17 @@ def run(args: argparse.Namespace) -> int:
 
     t0 = time.perf_counter()
     flight = read_flight(args.bag)
-    terrain = load_terrain(args.terrain)
+    if args.terrain is not None:
+        terrain = load_terrain(args.terrain)
+    elif flight.record.reference is None:
+        terrain = None  # flight_report says what is missing
+    else:
+        terrain = terrain_from_bag(flight)
     report = flight_report(flight, terrain)
+    if terrain is not None:
+        from tf_core.terrain import describe_terrain
+
+        report["terrain"] = describe_terrain(terrain)
     if args.out:
         from tf_core.plots import plot_flight
 

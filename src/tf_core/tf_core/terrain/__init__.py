@@ -14,7 +14,7 @@ ground contact are measured against, and the smooth profile F that the reference
 """
 
 from .envelope import EnvelopeTerrain, ProfileLimits, lp_optimum
-from .ground import HIGHEST_ELEVATION_FT, LOWEST_ELEVATION_FT, RawGround
+from .ground import HIGHEST_ELEVATION_FT, LOWEST_ELEVATION_FT, PublishedTerrain, RawGround
 from .loader import TERRAIN_KINDS, load_terrain, terrain_from_section
 from .profile import (
     CSV_HEADER,
@@ -60,6 +60,8 @@ def describe_terrain(terrain) -> str:
             f"1/ft; mean extra height over ground + clearance {cost['mean_extra_ft']:.1f} ft, max "
             f"{cost['max_extra_ft']:.1f} ft); clearance and contact are measured over the raw ground"
         )
+    if isinstance(terrain, PublishedTerrain):
+        return text + "the reference it published (h* = F); clearance and contact over that raw ground"
     return text + (
         "a smoothing spline (mean extra height over ground + clearance "
         f"{terrain.mean_extra_clearance_ft:.1f} ft); clearance and contact are measured over the raw ground"
@@ -86,9 +88,12 @@ def terrain_summary(terrain, step_ft: float = 5.0) -> dict:
             "max_extra_x_ft": float(x[int(np.argmax(extra))]),
             "min_clearance_ft": float((extra + terrain.clearance_ft).min()),
         }
-    kind = {AnalyticTerrain: "analytic", SampledTerrain: "sampled", EnvelopeTerrain: "profile"}.get(
-        type(terrain), type(terrain).__name__
-    )
+    kind = {
+        AnalyticTerrain: "analytic",
+        SampledTerrain: "sampled",
+        EnvelopeTerrain: "profile",
+        PublishedTerrain: "published",
+    }.get(type(terrain), type(terrain).__name__)
     ground = getattr(terrain, "ground", None)
     return {
         "kind": kind,
@@ -118,6 +123,7 @@ __all__ = [
     "EnvelopeTerrain",
     "FloatOrArray",
     "ProfileLimits",
+    "PublishedTerrain",
     "RawGround",
     "SampledTerrain",
     "Terrain",

@@ -109,3 +109,47 @@ def check_ground_samples(x: npt.NDArray[np.float64], z: npt.NDArray[np.float64])
             f"[{LOWEST_ELEVATION_FT:g}, {HIGHEST_ELEVATION_FT:g}] ft (metres given as feet? an undeclared "
             f"nodata value?)",
         )
+
+
+class PublishedTerrain:
+    """The terrain of a recorded flight, rebuilt from what the reference node published.
+
+    The raw ground is the ``/tf/terrain_path`` (linear between its poses, which hold every sample of a
+    sampled ground); F is the reference itself (``h* = F``, with its slope and curvature from the
+    table's interpolation); the clearance is the one the reference carries in its provenance.
+
+    Parameters
+    ----------
+    ground : RawGround
+    reference : ReferenceTable
+    clearance_ft : float
+    """
+
+    def __init__(self, ground: RawGround, reference, clearance_ft: float) -> None:
+        from ..units import LENGTH_SCALE_FT
+
+        self.ground = ground
+        self.reference = reference
+        self.clearance_ft = float(clearance_ft)
+        self.x_final_ft = float(reference.x_final * LENGTH_SCALE_FT)
+        self._scale = LENGTH_SCALE_FT
+
+    def __repr__(self) -> str:
+        return f"PublishedTerrain({self.ground!r}, clearance_ft={self.clearance_ft!r})"
+
+    def profile_ft(self, x_ft):
+        """F (ft), dF/dx and d2F/dx2 (1/ft) from the reference table (held outside it)."""
+        x = x_ft / self._scale if isinstance(x_ft, float) else np.asarray(x_ft, dtype=float) / self._scale
+        p = self.reference.at(x)
+        return p.h * self._scale, p.dh, p.d2h / self._scale
+
+    def profile(self, X):
+        p = self.reference.at(X)
+        return p.h, p.dh, p.d2h
+
+    def ground_ft(self, x_ft):
+        """The published raw ground, ft."""
+        return self.ground(x_ft)
+
+    def content_hash(self) -> str:
+        return self.ground.content_hash()
