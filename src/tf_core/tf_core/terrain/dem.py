@@ -199,7 +199,7 @@ def cut_profile(
         if crs.is_geographic and src.bounds.left >= 180.0:
             xs = np.where(np.asarray(xs) < 0.0, np.asarray(xs) + 360.0, xs)  # a grid in 0-360 longitude
         # Fractional pixel coordinates; pixel centres at integer + 0.5 in rasterio's convention.
-        cols, rows = ~src.transform * (np.asarray(xs), np.asarray(ys))
+        cols, rows = ~src.transform @ (np.asarray(xs), np.asarray(ys))
         cols = np.asarray(cols) - 0.5
         rows = np.asarray(rows) - 0.5
         height, width = data.shape
