@@ -1,6 +1,7 @@
 """``tf-paper``: reproduce the numerical experiments of Sec. IV in paper mode.
 
     tf-paper --out DIR [--json] [--scenario NAME ...] [--aircraft FILE] [--terrain FILE] [--reference FILE]
+             [--flight FILE]
 
 runs the scenarios (default: all six of Sec. IV), and writes into DIR the PNG figures matching
 Figs. 1-9, ``report.md`` (tables beside the paper's values, and every difference explained) and
@@ -16,8 +17,8 @@ import sys
 import time
 from pathlib import Path
 
-from ..config import load_aircraft, load_reference_problem, load_terrain
 from ..errors import TfCoreError
+from ..flight_files import resolve
 from ..paper import PAPER_SCENARIOS, run_scenarios, summary, write_outputs
 from ..reference import ReferenceGenerator
 from ..scenarios import list_scenarios
@@ -55,9 +56,8 @@ def run(args: argparse.Namespace) -> int:
     for n in names:
         if n not in known:
             raise TfCoreError(f"--scenario {n!r}: unknown; choose from {', '.join(known)}")
-    aircraft = load_aircraft(args.aircraft)
-    terrain = load_terrain(args.terrain)
-    problem = load_reference_problem(args.reference)
+    files = resolve(None, args.flight, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference)
+    aircraft, terrain, problem = files.load()
     print("tf-paper: generating the reference trajectory ...", file=sys.stderr)
     reference = ReferenceGenerator(aircraft, terrain, problem).generate()
     runs = run_scenarios(names, aircraft, terrain, reference, _Progress(names))
@@ -100,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     parser.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
     parser.add_argument("--reference", help="reference problem YAML (default config/reference.yaml)")
+    parser.add_argument("--flight", help="flight file naming aircraft, terrain and reference (see tf-fly)")
     args = parser.parse_args(argv)
     try:
         return run(args)

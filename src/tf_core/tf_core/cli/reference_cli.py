@@ -1,6 +1,7 @@
 """``tf-reference``: generate the terrain-following reference trajectory (Sec. III, inverse dynamics).
 
-    tf-reference generate --out DIR [--aircraft FILE] [--terrain FILE] [--reference FILE] [--json]
+    tf-reference generate --out DIR [--aircraft FILE] [--terrain FILE] [--reference FILE] [--flight FILE]
+                          [--json]
 
 writes ``DIR/reference.csv`` (format ``tf-reference-table/1``, see ReferenceTable.save),
 ``DIR/reference.png`` and ``DIR/summary.json``, and prints a summary (one JSON object with --json).
@@ -17,9 +18,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import load_aircraft, load_reference_problem, load_terrain
 from ..errors import TfCoreError
+from ..flight_files import resolve
 from ..reference import ReferenceGenerator
+from ..terrain import terrain_summary
 from ..units import LENGTH_SCALE_FT
 
 
@@ -41,13 +43,13 @@ def summarize(table, terrain, aircraft, elapsed_s: float) -> dict:
         "candidates": table.metadata.get("candidates"),
         "rows": int(len(table.X)),
         "generation_time_s": elapsed_s,
+        "terrain": terrain_summary(terrain),
     }
 
 
 def generate(args: argparse.Namespace) -> int:
-    aircraft = load_aircraft(args.aircraft)
-    terrain = load_terrain(args.terrain)
-    problem = load_reference_problem(args.reference)
+    files = resolve(None, args.flight, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference)
+    aircraft, terrain, problem = files.load()
     t0 = time.perf_counter()
     table = ReferenceGenerator(aircraft, terrain, problem).generate()
     elapsed = time.perf_counter() - t0
@@ -72,6 +74,11 @@ def generate(args: argparse.Namespace) -> int:
         print("  alpha* range       {:.3f} .. {:.3f} deg".format(*summary["alpha_range_deg"]))
         print(f"  dynamics residual  {summary['max_dynamics_residual']:.2e} (Eqs. 17-19)")
         print(f"  |h* - F| max       {summary['max_altitude_error_ft']:.2e} ft")
+        cost = summary["terrain"]["smoothing_cost"]
+        print(
+            f"  profile F          {cost['mean_extra_ft']:.1f} ft mean, {cost['max_extra_ft']:.1f} ft max "
+            f"above ground + {terrain.clearance_ft:g} ft (the cost of smoothing)"
+        )
         print(f"  generated in       {elapsed:.2f} s")
     return 0
 
@@ -84,6 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     gen.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     gen.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
     gen.add_argument("--reference", help="reference problem YAML (default config/reference.yaml)")
+    gen.add_argument("--flight", help="flight file naming aircraft, terrain and reference (see tf-fly)")
     gen.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = parser.parse_args(argv)
     try:
