@@ -42,7 +42,7 @@ def test_limits_hold_everywhere_and_the_ground_is_cleared(envelope, ground):
     f, d1, d2 = envelope.profile_ft(x)
     # Clearance over the piecewise-linear raw ground, everywhere (not only at samples).
     assert np.min(f - ground(x)) >= LIMITS.clearance_ft - 1e-7
-    assert np.min(f - ground(x)) == pytest.approx(LIMITS.clearance_ft, abs=2e-3)  # it touches: lowest
+    assert np.min(f - ground(x)) == pytest.approx(LIMITS.clearance_ft, abs=5e-3)  # it touches: lowest
     assert np.abs(d1).max() <= math.tan(math.radians(LIMITS.max_slope_deg)) * (1 + 1e-7)
     assert d2.max() <= LIMITS.pull_up_curvature_per_ft * (1 + 1e-6)
     assert -d2.min() <= LIMITS.push_over_curvature_per_ft * (1 + 1e-6)

@@ -24,8 +24,8 @@ not only at grid points:
 
 The control points minimise the mean of F at the knots (the mean height; :func:`scipy.optimize.linprog`,
 HiGHS) subject to F >= g + c at every raw sample and every knot and the slope and curvature bounds.
-Between constraint points F could dip below the chords of the raw ground by up to ``k_push d^2 / 8``
-(d the spacing), so each constraint carries that margin (0.001 ft for 20 ft spacing); the largest
+Between constraint points F could sag below the chords of the raw ground by up to ``k_pull d^2 / 8``
+(d the spacing), so each constraint carries that margin (0.003 ft for 20 ft spacing); the largest
 deficit is then checked exactly (cubic minus chord on every interval) and, should rounding leave one,
 F lifted by it, so ``F >= g + c`` holds for the piecewise-linear ground everywhere.
 
@@ -258,11 +258,12 @@ class EnvelopeTerrain(_TerrainBase):
         points = np.union1d(knots_x, xs[inside])
         basis = BSpline.design_matrix(points, t, 3).tocsr()
         a_lim, b_lim = _limit_rows(n, h, limits)
-        # Between two constraint points F - chord has second derivative >= -k_push, so a margin of
-        # k_push d^2 / 8 (d the longer neighbouring interval) keeps F above the chords in between.
+        # Between two constraint points F - chord has second derivative <= k_pull, so it sags below
+        # the line through its end values by at most k_pull d^2 / 8 (d the longer neighbouring
+        # interval): that margin keeps F above the chords in between.
         gaps = np.diff(points)
         d = np.maximum(np.append(gaps, 0.0), np.insert(gaps, 0, 0.0))
-        floor = ground(points) + limits.clearance_ft + limits.push_over_curvature_per_ft * d * d / 8.0
+        floor = ground(points) + limits.clearance_ft + limits.pull_up_curvature_per_ft * d * d / 8.0
         a = sparse.vstack([a_lim, -basis], format="csr")
         b = np.concatenate([b_lim, -floor])
         knot_basis = BSpline.design_matrix(knots_x, t, 3)
