@@ -21,9 +21,10 @@ from pathlib import Path
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument('--count', type=int, default=10_000, help='messages to publish')
-    parser.add_argument('--rate', type=float, default=2500.0,
-                        help='target msgs/s (default 2500; 0 = as fast as possible)')
+    parser.add_argument("--count", type=int, default=10_000, help="messages to publish")
+    parser.add_argument(
+        "--rate", type=float, default=2500.0, help="target msgs/s (default 2500; 0 = as fast as possible)"
+    )
     args = parser.parse_args()
 
     import rclpy
@@ -34,21 +35,22 @@ def main() -> int:
     from std_msgs.msg import UInt32
 
     rclpy.init()
-    node = rclpy.create_node('bench_publisher')
+    node = rclpy.create_node("bench_publisher")
     qos = QoSProfile(depth=args.count, reliability=ReliabilityPolicy.RELIABLE)
-    pub = node.create_publisher(UInt32, '/bench', qos)
+    pub = node.create_publisher(UInt32, "/bench", qos)
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     with tempfile.TemporaryDirectory() as tmp:
-        bag = Path(tmp) / 'bench'
-        proc = subprocess.Popen([sys.executable, '-m', 'tf_bag.cli', 'record', '--out', str(bag),
-                                 '--topics', '/bench'])
+        bag = Path(tmp) / "bench"
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "tf_bag.cli", "record", "--out", str(bag), "--topics", "/bench"]
+        )
         end = time.monotonic() + 15
         while pub.get_subscription_count() == 0 and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
         if pub.get_subscription_count() == 0:
             proc.kill()
-            print('recorder never subscribed', file=sys.stderr)
+            print("recorder never subscribed", file=sys.stderr)
             return 1
         t0 = time.monotonic()
         for i in range(args.count):
@@ -68,10 +70,12 @@ def main() -> int:
     node.destroy_node()
     rclpy.try_shutdown()
     lost = args.count - len(values & set(range(args.count)))
-    print(f'published {args.count} messages in {elapsed:.3f} s: {args.count / elapsed:,.0f} msgs/s; '
-          f'recorded {len(values)}; lost {lost}' + ('' if acked else ' (not all acknowledged within 30 s)'))
+    print(
+        f"published {args.count} messages in {elapsed:.3f} s: {args.count / elapsed:,.0f} msgs/s; "
+        f"recorded {len(values)}; lost {lost}" + ("" if acked else " (not all acknowledged within 30 s)")
+    )
     return 0 if lost == 0 else 1
 
 
-if __name__ == '__main__':
+if __name__ == "__main__":
     sys.exit(main())

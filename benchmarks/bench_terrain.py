@@ -5,9 +5,10 @@
 Real relief (matplotlib's topobathy.npz: the Coast Mountains and the Strait of Georgia, written to a
 GeoTIFF) is cut along two tracks, 65,000 ft and 300,000 ft (30 m samples, sea surface over water), and
 for each the profile is built with the default limits of ``tf-terrain profile`` (200 ft clearance,
-8 deg, pull-up 3 g and push-over 0 g at 1114.9 ft/s). Printed per track: the DEM cut and the profile
-build times; the mean extra height over ground + clearance of the profile, of the point-value LP
-optimum on a ``--grid-step-ft`` grid (the same limits, scipy HiGHS) and their ratio (target <= 1.05);
+8 deg, pull-up 3 g and push-over 0 g at 1114.9 ft/s, load-factor rate 2 g/s). Printed per track: the
+DEM cut and the profile build times; the mean extra height over ground + clearance of the profile, of
+the point-value LP optimum on a ``--grid-step-ft`` grid (clearance, slope and curvature limits, scipy
+HiGHS; the rate limit left out, so the ratio includes what it costs) and their ratio (target <= 1.05);
 and for comparison the smoothing-spline profile (:class:`tf_core.terrain.SampledTerrain`, one
 curvature limit, the smaller of the two) over the same ground.
 """
@@ -18,6 +19,7 @@ import argparse
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +55,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(
         f"limits: clearance 200 ft, slope 8 deg, pull-up {limits.pull_up_curvature_per_ft:.3e} 1/ft, "
-        f"push-over {limits.push_over_curvature_per_ft:.3e} 1/ft"
+        f"push-over {limits.push_over_curvature_per_ft:.3e} 1/ft, "
+        f"curvature rate {limits.curvature_rate_per_ft2:.3e} 1/ft^2 (2 g/s)"
     )
     worst = 0.0
     with tempfile.TemporaryDirectory() as tmp:
@@ -75,7 +78,9 @@ def main(argv: list[str] | None = None) -> int:
             profile = EnvelopeTerrain(ground, limits)
             t_build = time.perf_counter() - t0
             t0 = time.perf_counter()
-            x, f_lp = lp_optimum(ground, limits, profile.x_final_ft, args.grid_step_ft)
+            x, f_lp = lp_optimum(
+                ground, replace(limits, curvature_rate_per_ft2=None), profile.x_final_ft, args.grid_step_ft
+            )
             t_lp = time.perf_counter() - t0
             g = ground(x)
             lp_extra = float(np.mean(f_lp - g - 200.0))

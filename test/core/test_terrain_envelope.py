@@ -85,6 +85,29 @@ def test_within_five_percent_of_the_lp_optimum(envelope, ground):
     assert cost["binding_ft"]["push_over"] and cost["binding_ft"]["pull_up"]
 
 
+def test_load_factor_rate_limit_smooths_the_curvature_at_little_cost(ground, envelope):
+    rated = ProfileLimits.from_load_factors(
+        clearance_ft=200.0,
+        max_slope_deg=8.0,
+        speed_fps=1114.9,
+        pull_up_load_factor=3.0,
+        push_over_load_factor=0.0,
+        load_factor_rate_g_per_s=2.0,
+    )
+    assert rated.curvature_rate_per_ft2 == pytest.approx(2.0 * 32.174 / 1114.9**3, rel=1e-12)
+    smooth = EnvelopeTerrain(ground, rated)
+    x = np.linspace(0.0, 20000.0, 200001)
+    f, _, d2 = smooth.profile_ft(x)
+    # F'' is piecewise linear, so its slope between grid points is the third derivative on that span.
+    assert np.abs(np.diff(d2) / np.diff(x)).max() <= rated.curvature_rate_per_ft2 * (1 + 1e-6)
+    assert np.min(f - ground(x)) >= 200.0 - 1e-7
+    # Against the optimum without the rate limit: it costs little height.
+    unrated = ProfileLimits(200.0, 8.0, rated.pull_up_curvature_per_ft, rated.push_over_curvature_per_ft)
+    xl, f_lp = lp_optimum(ground, unrated, 20000.0, grid_step_ft=5.0)
+    lp_extra = float(np.mean(f_lp - ground(xl) - 200.0))
+    assert float(np.mean(smooth.profile_ft(xl)[0] - ground(xl) - 200.0)) <= 1.05 * lp_extra
+
+
 def test_a_local_spike_changes_the_profile_only_locally():
     x = np.arange(0.0, 30000.0 + 1e-9, 20.0)
     z = 100.0 + 0.002 * x + 20.0 * np.sin(x / 700.0)

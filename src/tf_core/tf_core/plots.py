@@ -186,8 +186,9 @@ def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = 
     ground = terrain.ground_ft(x_ref)
     fig, axes = plt.subplots(3, 1, figsize=(9, 9), sharex=True, constrained_layout=True)
     ax = axes[0]
-    ax.fill_between(x_ref, np.minimum(ground.min(), 0.0) - 300.0, ground, color="0.82", label="ground")
-    ax.plot(x_ref, reference.h * LENGTH_SCALE_FT, "k--", lw=1.0, label="reference y* (terrain + clearance)")
+    ax.fill_between(x_ref, np.minimum(ground.min(), 0.0) - 300.0, ground, color="0.82", label="raw ground")
+    ax.plot(x_ref, ground + terrain.clearance_ft, "k:", lw=0.8, label=f"ground + {terrain.clearance_ft:g} ft")
+    ax.plot(x_ref, reference.h * LENGTH_SCALE_FT, "k--", lw=1.0, label="reference y* = profile F")
     ax.plot(s["x_ft"], s["y_ft"], "C0", lw=1.3, label="flown")
     ax.set_ylabel("altitude y, ft")
     ax.set_title(title)

@@ -4,6 +4,7 @@
                                        | --waypoint=LON,LAT --waypoint=LON,LAT ...) [--spacing-m 30]
                                       [--band 1] [--elevation-unit m|ft] [--fill-nodata] [--sea-surface]
     tf-terrain profile --csv FILE     (header downrange_ft,elevation_ft or downrange_m,elevation_m)
+    tf-terrain sample-dem OUT.tif     (matplotlib's topobathy.npz real relief as a GeoTIFF)
         common: --out DIR [--units ft|m] [--clearance-ft 200] [--max-slope-deg 8]
                 [--speed-fps 1114.9 --pull-up-g 3 --push-over-g 0
                  | --pull-up-curvature K --push-over-curvature K]
@@ -21,6 +22,7 @@ import argparse
 import json
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -42,6 +44,10 @@ def _lonlat(text: str) -> tuple[float, float]:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="tf-terrain", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
+    t = sub.add_parser(
+        "sample-dem", help="write matplotlib's topobathy.npz relief (126-122 W, 48-50 N) as a GeoTIFF"
+    )
+    t.add_argument("out", help="GeoTIFF to write")
     p = sub.add_parser("profile", help="cut a ground profile and build the lowest safe profile over it")
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--dem", help="GeoTIFF elevation model (any CRS)")
@@ -76,6 +82,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--pull-up-g", type=float, default=3.0, help="pull-up load factor limit, g (3)")
     p.add_argument("--push-over-g", type=float, default=0.0, help="push-over load factor limit, g (0)")
+    p.add_argument(
+        "--load-factor-rate",
+        type=float,
+        default=2.0,
+        help="load-factor rate limit, g/s (2; 0: none): keeps the curvature from chattering between limits",
+    )
     p.add_argument("--pull-up-curvature", type=float, help="pull-up curvature limit, 1/ft (instead of g)")
     p.add_argument("--push-over-curvature", type=float, help="push-over curvature limit, 1/ft (instead of g)")
     p.add_argument("--knot-spacing-ft", type=float, default=50.0, help="B-spline knot spacing, ft (50)")
@@ -97,20 +109,19 @@ def _limits(args) -> tuple[ProfileLimits, dict]:
                 "push_over_per_ft": args.push_over_curvature,
             }
         }
+    rate = args.load_factor_rate or None
     limits = ProfileLimits.from_load_factors(
         clearance_ft=args.clearance_ft,
         max_slope_deg=args.max_slope_deg,
         speed_fps=args.speed_fps,
         pull_up_load_factor=args.pull_up_g,
         push_over_load_factor=args.push_over_g,
+        load_factor_rate_g_per_s=rate,
     )
-    return limits, {
-        "load_factors": {
-            "speed_fps": args.speed_fps,
-            "pull_up_g": args.pull_up_g,
-            "push_over_g": args.push_over_g,
-        }
-    }
+    factors = {"speed_fps": args.speed_fps, "pull_up_g": args.pull_up_g, "push_over_g": args.push_over_g}
+    if rate:
+        factors["rate_g_per_s"] = rate
+    return limits, {"load_factors": factors}
 
 
 def profile(args: argparse.Namespace) -> int:
@@ -204,13 +215,17 @@ def profile(args: argparse.Namespace) -> int:
             "max_slope_deg": limits.max_slope_deg,
             "pull_up_curvature_per_ft": limits.pull_up_curvature_per_ft,
             "push_over_curvature_per_ft": limits.push_over_curvature_per_ft,
+            "curvature_rate_per_ft2": limits.curvature_rate_per_ft2,
         },
         "smoothing_cost": cost,
         "terrain_yaml": str(out / "terrain.yaml"),
     }
     if args.lp_check:
         t0 = time.perf_counter()
-        xg, fg = lp_optimum(terrain.ground, limits, terrain.x_final_ft, 10.0)
+        # The optimum of clearance, slope and curvature alone (no rate limit): what the profile costs.
+        xg, fg = lp_optimum(
+            terrain.ground, replace(limits, curvature_rate_per_ft2=None), terrain.x_final_ft, 10.0
+        )
         lp_extra = float(np.mean(fg - terrain.ground(xg) - limits.clearance_ft))
         ours = float(np.mean(terrain.profile_ft(xg)[0] - terrain.ground(xg) - limits.clearance_ft))
         summary["lp_check"] = {
@@ -260,6 +275,13 @@ def profile(args: argparse.Namespace) -> int:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if args.command == "sample-dem":
+            from ..terrain.dem import topobathy_geotiff
+
+            Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+            topobathy_geotiff(args.out)
+            print(f"wrote {args.out} (matplotlib sample data topobathy.npz, WGS 84, metres)")
+            return 0
         return profile(args)
     except (TfCoreError, ValueError) as exc:
         print(f"tf-terrain: error: {exc}", file=sys.stderr)

@@ -84,6 +84,10 @@ class ProfileLimits:
     max_slope_deg: float
     pull_up_curvature_per_ft: float
     push_over_curvature_per_ft: float
+    curvature_rate_per_ft2: float | None = None
+    """Optional limit on ``|F^(3)|``, 1/ft^2 (a load-factor rate at the flight speed, ``n' g / v^3``):
+    keeps the curvature from switching between its bounds every few samples, which the lowest profile
+    otherwise does over rough ground. None: no limit."""
 
     def __post_init__(self) -> None:
         for name in (
@@ -108,6 +112,13 @@ class ProfileLimits:
                 raise _FieldError(
                     name, f"{getattr(self, name):g} is outside the allowed range (0, 0.01] 1/ft"
                 )
+        rate = self.curvature_rate_per_ft2
+        if rate is not None and not (
+            isinstance(rate, (int, float)) and math.isfinite(rate) and 0.0 < rate <= 1e-3
+        ):
+            raise _FieldError(
+                "curvature_rate_per_ft2", f"{rate!r} is outside the allowed range (0, 0.001] 1/ft^2"
+            )
 
     @classmethod
     def from_load_factors(
@@ -118,8 +129,10 @@ class ProfileLimits:
         speed_fps: float,
         pull_up_load_factor: float,
         push_over_load_factor: float,
+        load_factor_rate_g_per_s: float | None = None,
     ) -> ProfileLimits:
-        """Curvature limits from normal load factors at ``speed_fps``: ``(n - 1) g / v^2`` (see module)."""
+        """Curvature limits from normal load factors at ``speed_fps``: ``(n - 1) g / v^2`` (see module);
+        with a load-factor rate ``n'`` (g/s) also ``|F^(3)| <= n' g / v^3`` (d/dt = v d/dx)."""
         if not (math.isfinite(speed_fps) and speed_fps > 0.0):
             raise _FieldError("speed_fps", f"{speed_fps!r} is outside the allowed range (0, inf) ft/s")
         if not (math.isfinite(pull_up_load_factor) and 1.0 < pull_up_load_factor <= 15.0):
@@ -130,12 +143,21 @@ class ProfileLimits:
             raise _FieldError(
                 "push_over_load_factor", f"{push_over_load_factor!r} is outside the allowed range [-10, 1) g"
             )
+        rate = None
+        if load_factor_rate_g_per_s is not None:
+            if not (math.isfinite(load_factor_rate_g_per_s) and 0.0 < load_factor_rate_g_per_s <= 100.0):
+                raise _FieldError(
+                    "load_factor_rate_g_per_s",
+                    f"{load_factor_rate_g_per_s!r} is outside the allowed range (0, 100] g/s",
+                )
+            rate = load_factor_rate_g_per_s * G_FTPS2 / speed_fps**3
         scale = G_FTPS2 / (speed_fps * speed_fps)
         return cls(
             clearance_ft=clearance_ft,
             max_slope_deg=max_slope_deg,
             pull_up_curvature_per_ft=(pull_up_load_factor - 1.0) * scale,
             push_over_curvature_per_ft=(1.0 - push_over_load_factor) * scale,
+            curvature_rate_per_ft2=rate,
         )
 
 
@@ -162,20 +184,24 @@ def _solve(c, a_ub, b_ub, what: str) -> npt.NDArray[np.float64]:
 
 
 def _limit_rows(n: int, h: float, limits: ProfileLimits):
-    """Slope and curvature rows ``A x <= b`` on n equally spaced unknowns (values or control points)."""
+    """Slope, curvature (and curvature-rate) rows ``A x <= b`` on n equally spaced unknowns (values or
+    B-spline control points: for a uniform cubic B-spline the k-th differences of the control points
+    over h^k are the coefficients of the k-th derivative, so the bounds hold everywhere)."""
     d1 = _first_difference(n)
     d2 = _second_difference(n)
     s = h * math.tan(math.radians(limits.max_slope_deg))
-    a = sparse.vstack([d1, -d1, d2, -d2], format="csr")
-    b = np.concatenate(
-        [
-            np.full(n - 1, s),
-            np.full(n - 1, s),
-            np.full(n - 2, limits.pull_up_curvature_per_ft * h * h),
-            np.full(n - 2, limits.push_over_curvature_per_ft * h * h),
-        ]
-    )
-    return a, b
+    rows = [d1, -d1, d2, -d2]
+    b = [
+        np.full(n - 1, s),
+        np.full(n - 1, s),
+        np.full(n - 2, limits.pull_up_curvature_per_ft * h * h),
+        np.full(n - 2, limits.push_over_curvature_per_ft * h * h),
+    ]
+    if limits.curvature_rate_per_ft2 is not None:
+        d3 = sparse.diags([-1.0, 3.0, -3.0, 1.0], [0, 1, 2, 3], shape=(n - 3, n), format="csr")
+        rows += [d3, -d3]
+        b += [np.full(n - 3, limits.curvature_rate_per_ft2 * h**3)] * 2
+    return sparse.vstack(rows, format="csr"), np.concatenate(b)
 
 
 def lp_optimum(

@@ -154,8 +154,8 @@ def _profile_params(
     if len(given) != 1:
         raise sec.error(
             "curvature",
-            "give exactly one of curvature {pull_up_per_ft, push_over_per_ft} or "
-            f"load_factors {{speed_fps, pull_up_g, push_over_g}} (got {given or 'neither'})",
+            "give exactly one of curvature {pull_up_per_ft, push_over_per_ft[, rate_per_ft2]} or "
+            f"load_factors {{speed_fps, pull_up_g, push_over_g[, rate_g_per_s]}} (got {given or 'neither'})",
         )
     try:
         if given[0] == "curvature":
@@ -169,6 +169,9 @@ def _profile_params(
                 push_over_curvature_per_ft=c.number(
                     "push_over_per_ft", lo=0.0, lo_open=True, hi=_MAX_CURVATURE_PER_FT
                 ),
+                curvature_rate_per_ft2=c.number("rate_per_ft2", None, lo=0.0, lo_open=True, hi=1e-3)
+                if c.has("rate_per_ft2")
+                else None,
             )
         else:
             c = sec.section("load_factors")
@@ -178,6 +181,9 @@ def _profile_params(
                 speed_fps=c.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
                 pull_up_load_factor=c.number("pull_up_g", lo=1.0, lo_open=True, hi=15.0),
                 push_over_load_factor=c.number("push_over_g", lo=-10.0, hi=1.0, hi_open=True),
+                load_factor_rate_g_per_s=c.number("rate_g_per_s", lo=0.0, lo_open=True, hi=100.0)
+                if c.has("rate_g_per_s")
+                else None,
             )
     except _FieldError as exc:
         raise c.error(exc.field, exc.message) from exc
