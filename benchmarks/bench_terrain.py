@@ -52,6 +52,7 @@ def main(argv: list[str] | None = None) -> int:
         speed_fps=1114.9,
         pull_up_load_factor=3.0,
         push_over_load_factor=0.0,
+        load_factor_rate_g_per_s=2.0,
     )
     print(
         f"limits: clearance 200 ft, slope 8 deg, pull-up {limits.pull_up_curvature_per_ft:.3e} 1/ft, "
