@@ -19,3 +19,13 @@ sampled:
   max_slope_deg: 8.0                 # |atan(dF/dx)| limit, deg, in (0, 45)
   max_curvature_per_ft: 3.0e-5       # |d2F/dx2| limit, 1/ft, in (0, 1e-2]; the analytic default peaks at 3.27e-5
   envelope_iterations: 10            # upper-envelope passes, [0, 100]
+
+# kind: profile -- the lowest safe profile over a raw ground profile (tf_core.terrain.envelope), e.g. as
+# written by `tf-terrain profile --out DIR` (DIR/terrain.yaml); clearance and contact are measured over
+# the raw ground samples themselves. x_final_ft may be left out (the end of the samples).
+#   profile:
+#     csv: ground.csv                  # downrange_ft,elevation_ft or downrange_m,elevation_m
+#     max_slope_deg: 8.0               # (0, 45)
+#     knot_spacing_ft: 50.0            # B-spline knots, [1, 1000] ft
+#     load_factors: {speed_fps: 1114.9, pull_up_g: 3.0, push_over_g: 0.0, rate_g_per_s: 2.0}
+#     # or curvature: {pull_up_per_ft: 5.2e-5, push_over_per_ft: 2.6e-5, rate_per_ft2: 4.6e-8}

@@ -74,7 +74,8 @@ def flight_metrics(
         x_f for a completed flight; None otherwise), ``min_dh_ft`` (lowest height above the reference:
         negative is an overshoot below it), ``max_abs_dh_ft``, ``max_abs_dh_after_ft`` (after the first
         10 % of x_f, the settled tracking error), ``min_ground_clearance_ft`` (lowest height above the
-        ground, i.e. the terrain without its clearance), ``crashed``, ``ground_contact``,
+        raw ground, ``terrain.ground_ft``: the samples themselves for a sampled terrain, F minus its
+        clearance for the analytic default), ``crashed``, ``ground_contact``,
         ``fp_one_iteration_share``, ``fp_max_iterations``, ``fp_max_iterations_x_ft``,
         ``fp_not_converged``, ``saturation_intervals_ft`` ({"eta": [...], "alpha": [...]}),
         ``thrust_table_clamped_samples`` (samples where the plant left the T_max table and its edge
