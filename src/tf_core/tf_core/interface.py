@@ -13,7 +13,7 @@ topic                       type                             content
 ``/tf/reference``           std_msgs/Float64MultiArray        whole reference table, :data:`REFERENCE_COLUMNS`
                                                               (rows x columns, row-major), latched
 ``/tf/reference_path``      nav_msgs/Path                     reference altitude, frame ``terrain``, latched
-``/tf/terrain_path``        nav_msgs/Path                     raw ground (every sample of a sampled one), latched
+``/tf/terrain_path``        nav_msgs/Path                     raw ground (with every sample), latched
 ``/tf/state``               nav_msgs/Odometry                 plant state, see :func:`state_to_si`
 ``/tf/command``             sensor_msgs/JointState            names ``throttle``, ``angle_of_attack``;
                                                               position = (eta [1], alpha [rad])
