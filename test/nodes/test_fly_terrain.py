@@ -88,3 +88,18 @@ def test_nodes_with_different_terrain_refuse_to_fly(domain_id, real_terrain):
     assert f"tf_sim_node loaded terrain {default}" in proc.stderr
     assert f"tf_reference_node built the reference on {real_terrain / 'terrain.yaml'}" in proc.stderr
     assert s is not None and "tf_sim_node exited with status 1" in s.get("error", "")
+
+
+def test_parameter_pass_through_syntax():
+    from tf_bringup.fly import parse_params
+    from tf_core.errors import TfCoreError
+
+    got = parse_params(["q_h:=1e4", "tf_controller_node:r_alpha:=0.5", "tf_sim_node:terrain_file:=/a:b.yaml"])
+    assert got == {
+        None: ["q_h:=1e4"],
+        "tf_controller_node": ["r_alpha:=0.5"],
+        "tf_sim_node": ["terrain_file:=/a:b.yaml"],
+    }
+    for bad, why in (("q_h=1", "expected"), ("tf_nowhere_node:q_h:=1", "is not one of"), (":=1", "expected")):
+        with pytest.raises(TfCoreError, match=why):
+            parse_params([bad])
