@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 import pathlib
-import timeit
 
 import numpy as np
 import pytest
@@ -138,13 +137,16 @@ def test_both_kinds_satisfy_protocol(default, ridges):
     assert isinstance(ridges, Terrain)
 
 
-def test_profile_is_fast(default, ridges):
-    X = np.linspace(0.0, 65000.0 / units.LENGTH_SCALE_FT, 17000)
+def test_profile_array_path_equals_scalar_path(default, ridges):
+    # The array path (the batch and the plots) and the scalar path (a node's step) are one equation
+    # evaluated on two kinds of argument; their speed is measured in benchmarks/bench_terrain.py.
+    X = np.linspace(0.0, 65000.0 / units.LENGTH_SCALE_FT, 1701)
     for terrain in (default, ridges):
-        best = min(timeit.repeat(lambda t=terrain: t.profile(X), number=5, repeat=5)) / 5
-        assert best < 5e-3
-        best_scalar = min(timeit.repeat(lambda t=terrain: t.profile(0.9), number=2000, repeat=5)) / 2000
-        assert best_scalar < 50e-6  # a few microseconds measured; the margin absorbs a busy machine
+        arrays = terrain.profile(X)
+        for i in range(0, len(X), 50):
+            scalars = terrain.profile(float(X[i]))
+            for a, s in zip(arrays, scalars, strict=True):
+                assert a[i] == pytest.approx(s, rel=1e-12, abs=1e-15)
 
 
 # ---------------------------------------------------------------- sampled terrain
