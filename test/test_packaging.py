@@ -92,3 +92,67 @@ def test_console_script_resolves_to_a_callable(pkg: str, script: str) -> None:
     if spec is None:
         pytest.skip(f"{script}: module {ep.module} is not written yet")
     assert callable(ep.load())
+
+
+# What an import needs in package.xml: a ROS package is its own key; a Python library is its rosdep key,
+# or, where rosdep has none, a pip requirement in setup.py (ROSDEP_NONE). An optional import (inside a
+# try that names what is missing) is left out.
+ROSDEP_KEYS = {
+    "numpy": "python3-numpy",
+    "yaml": "python3-yaml",
+    "scipy": "python3-scipy",
+    "matplotlib": "python3-matplotlib",
+    "pytest": "python3-pytest",
+    "websockets": "python3-websockets",
+    "rosbags": "python3-rosbags-pip",
+    # mcap has no key of its own; mcap-ros2-support's pip key installs it (and mcap_ros2).
+    "mcap": "mcap-ros2-support",
+    "mcap_ros2": "mcap-ros2-support",
+}
+ROSDEP_NONE = {"zstandard": "zstandard", "foxglove": "foxglove-sdk"}
+OPTIONAL_IMPORTS = {"lz4"}
+
+
+def _imports(files) -> set[str]:
+    import ast
+
+    names: set[str] = set()
+    for f in files:
+        for node in ast.walk(ast.parse(f.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Import):
+                names.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                names.add(node.module.split(".")[0])
+    return names - set(__import__("sys").stdlib_module_names) - {"__future__"} - OPTIONAL_IMPORTS
+
+
+def _declared(pkg: str, tags: tuple[str, ...]) -> set[str]:
+    return {(e.text or "").strip() for e in _manifest(pkg).iter() if e.tag in tags}
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_package_xml_declares_what_the_code_imports(pkg: str) -> None:
+    src = ROOT / "src" / pkg
+    run = _imports((src / pkg).rglob("*.py")) - {pkg}
+    test = _imports((src / "test").rglob("*.py")) - {pkg} - run
+    exec_deps = _declared(pkg, ("depend", "exec_depend"))
+    test_deps = exec_deps | _declared(pkg, ("test_depend",))
+    setup_py = (src / "setup.py").read_text(encoding="utf-8")
+    for names, deps, what in ((run, exec_deps, "exec_depend"), (test, test_deps, "test_depend")):
+        for name in sorted(names):
+            if name in ROSDEP_NONE:
+                assert ROSDEP_NONE[name] in setup_py, (
+                    f"{pkg} imports {name}: no rosdep key, so setup.py must require {ROSDEP_NONE[name]}"
+                )
+                continue
+            key = ROSDEP_KEYS.get(name, name)
+            assert key in deps, f"{pkg} imports {name} but package.xml has no <{what}>{key}</{what}>"
+
+
+@pytest.mark.parametrize("pkg", PACKAGES)
+def test_colcon_test_finds_the_packages_own_tests(pkg: str) -> None:
+    # colcon runs pytest for an ament_python package when setup.py declares it as a test requirement.
+    src = ROOT / "src" / pkg
+    assert sorted((src / "test").glob("test_*.py")), f"src/{pkg}/test has no tests for colcon test"
+    assert "extras_require" in (src / "setup.py").read_text(encoding="utf-8")
+    assert "python3-pytest" in _declared(pkg, ("test_depend",))

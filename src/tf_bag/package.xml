@@ -16,10 +16,18 @@
   <exec_depend>tf_core</exec_depend>
   <exec_depend>tf_ros</exec_depend>
   <exec_depend>tf_controller_node</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-zstandard</exec_depend>
+  <!-- mcap (the MCAP reader and writer) has no rosdep key of its own; the pip key of mcap-ros2-support
+       installs it as that package's dependency. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- rosbags decodes a bag's CDR for tf-bag report (tf_bag.flight) at run time. -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- pip only (no rosdep key): zstandard, for the zstd chunks of the bags (setup.py install_requires);
+       lz4 optional, for lz4 chunks of bags written elsewhere. -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -8,12 +8,17 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf_core</exec_depend>
   <exec_depend>tf_ros</exec_depend>
   <exec_depend>tf_sim_node</exec_depend>
   <exec_depend>tf_controller_node</exec_depend>
   <exec_depend>tf_reference_node</exec_depend>
   <exec_depend>tf_bag</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

@@ -1,16 +1,25 @@
+import sys
 from pathlib import Path
 
 from setuptools import find_packages, setup
 
 package_name = "tf_core"
-# The repository's config/ (aircraft, terrain, reference, scenarios, node parameters) is installed as
-# share/tf_core/config, where tf_core.config.config_dir() finds it in a colcon install.
+# The configuration (aircraft, terrain, reference problem, scenarios, node parameters) is installed as
+# share/tf_core/config, where tf_core.config.config_dir() finds it in a colcon install. Every node reads
+# its defaults there, so a build without it is refused here rather than installing packages that all
+# fail at start on a missing scenario file.
 config = Path("../../config")
+REQUIRED = ("aircraft.yaml", "terrain.yaml", "reference.yaml", "nodes.yaml", "scenarios/case1.yaml")
 
 
 def _config_files():
-    if not config.is_dir():
-        return []
+    missing = [name for name in REQUIRED if not (config / name).is_file()]
+    if missing:
+        sys.exit(
+            f"tf_core/setup.py: configuration directory {config.resolve()} is missing or incomplete "
+            f"(no {', '.join(missing)}); tf_core installs it as share/{package_name}/config and every "
+            "node reads its defaults there. Copy the whole package, config/ included."
+        )
     dirs = [config, *sorted(p for p in config.rglob("*") if p.is_dir())]
     return [
         (
@@ -31,6 +40,7 @@ setup(
         *_config_files(),
     ],
     install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
+    extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="Terrain-following project maintainers",
     maintainer_email="tf-maintainers@example.com",
