@@ -1,4 +1,3 @@
-import sys
 from pathlib import Path
 
 from setuptools import find_packages, setup
@@ -15,7 +14,9 @@ REQUIRED = ("aircraft.yaml", "terrain.yaml", "reference.yaml", "nodes.yaml", "sc
 def _config_files():
     missing = [name for name in REQUIRED if not (config / name).is_file()]
     if missing:
-        sys.exit(
+        # An exception, not sys.exit: colcon runs setup.py through distutils' run_setup, which swallows
+        # SystemExit's message.
+        raise RuntimeError(
             f"tf_core/setup.py: configuration directory {config.resolve()} is missing or incomplete "
             f"(no {', '.join(missing)}); tf_core installs it as share/{package_name}/config and every "
             "node reads its defaults there. Copy the whole package, config/ included."
