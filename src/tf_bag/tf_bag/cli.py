@@ -114,6 +114,14 @@ def _play_args(p: argparse.ArgumentParser) -> None:
     p.add_argument('--loop', action='store_true', help='play again at the end (stop with Ctrl-C)')
     p.add_argument('--clock', nargs='?', type=float, const=100.0, default=None, metavar='HZ',
                    help='publish /clock from the bag time (default 100 Hz)')
+    p.add_argument('--services', nargs='+', default=None, metavar='SERVICE',
+                   help="only these services' recorded events (default all, as ros2 bag play)")
+    p.add_argument('-d', '--delay', type=float, default=0.5, metavar='S',
+                   help='sleep before each pass, s (default 0.5, time for DDS discovery; ros2 bag play: 0)')
+    p.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                   help='before the first message, wait until every played topic has N subscribers')
+    p.add_argument('--wait-timeout', type=float, default=60.0, metavar='S',
+                   help='give up waiting for subscribers after S seconds (default 60)')
 
 
 def _play(args: argparse.Namespace) -> int:
@@ -131,15 +139,14 @@ def _play(args: argparse.Namespace) -> int:
     node = None
     try:
         node = Player(reader, rate=args.rate, start_offset_ns=int(round(args.start_offset * 1e9)),
-                      topics=args.topics, remaps=remaps, loop=args.loop, clock_hz=args.clock)
+                      topics=args.topics, remaps=remaps, loop=args.loop, clock_hz=args.clock,
+                      services=args.services, delay_s=args.delay,
+                      wait_for_subscribers=args.wait_for_subscribers, wait_timeout_s=args.wait_timeout)
         _install_stop(stop)
         stop_watch = threading.Thread(target=lambda: (stop.wait(), node.stop()), daemon=True)
         stop_watch.start()
         spinner = threading.Thread(target=_spin_until, args=(node, lambda: False, stop), daemon=True)
         spinner.start()
-        # Give subscribers a moment to match before the first message, as ros2 bag play does
-        # with its --delay; latched topics do not need it, volatile ones would lose messages.
-        time.sleep(0.5)
         count = node.play()
         stop.set()
         spinner.join(timeout=1.0)

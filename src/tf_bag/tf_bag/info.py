@@ -6,6 +6,7 @@ import datetime as dt
 from pathlib import Path
 
 from tf_bag.reader import Reader
+from tf_bag.services import is_service_event_topic, service_name, service_type
 
 
 def _human_size(n: int) -> str:
@@ -46,14 +47,24 @@ def format_info(path: Path | str) -> str:
             f'Duration:          {reader.duration_ns / 1e9:.9f}s',
             f'Start:             {_stamp(reader.start_time_ns)}',
             f'End:               {_stamp(reader.end_time_ns)}',
-            f'Messages:          {reader.message_count}',
         ]
-        topics = sorted(reader.topics.values(), key=lambda t: t.name)
+        # As ros2 bag info (Jazzy): service events are listed as services with their event count,
+        # and not counted as topic messages.
+        everything = sorted(reader.topics.values(), key=lambda t: t.name)
+        services = [t for t in everything if is_service_event_topic(t.name, t.type)]
+        topics = [t for t in everything if t not in services]
+        events = sum(t.message_count for t in services)
+        lines.append(f'Messages:          {reader.message_count - events}')
         lines.append(f'Topic information: {len(topics)} topics')
         for t in topics:
             qos = _qos_summary(t.offered_qos_profiles)
             lines.append(f'  Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | '
                          f'Serialization Format: {t.serialization_format} | QoS: {qos}')
+        lines.append(f'Service:           {len(services)}')
+        lines.append(f'Service information: {len(services)} services' if services else 'Service information:')
+        for t in services:
+            lines.append(f'  Service: {service_name(t.name)} | Type: {service_type(t.type)} | '
+                         f'Event Count: {t.message_count} | Serialization Format: {t.serialization_format}')
         for d in reader.damage:
             lines.append(f'DAMAGE: {d.message()}')
     return '\n'.join(lines)

@@ -23,19 +23,27 @@ PRIMITIVES = frozenset({
     'uint32', 'int64', 'uint64', 'string', 'wstring',
 })
 _NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/(?:(msg)/)?([A-Za-z][A-Za-z0-9_]*)$')
+# The message types rosidl generates for a service: its request, response and introspection event.
+_SRV_NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/srv/([A-Za-z][A-Za-z0-9_]*)_(Request|Response|Event)$')
 
 
 def split_type(msgtype: str) -> tuple[str, str, str]:
-    """Split ``pkg/msg/Type`` or ``pkg/Type`` into (package, ``msg``, Type).
+    """Split ``pkg/msg/Type`` or ``pkg/Type`` into (package, ``msg``, Type), and a service's message
+    types ``pkg/srv/X_Request``, ``pkg/srv/X_Response``, ``pkg/srv/X_Event`` into (package, ``srv``,
+    ``X_Event``).
 
     Raises
     ------
     BagError
         When the name is not a ROS message type name.
     """
+    srv = _SRV_NAME.match(msgtype)
+    if srv:
+        return srv.group(1), 'srv', f'{srv.group(2)}_{srv.group(3)}'
     match = _NAME.match(msgtype)
     if not match:
-        raise BagError(f'message type {msgtype!r} is not of the form pkg/msg/Type or pkg/Type')
+        raise BagError(f'message type {msgtype!r} is not of the form pkg/msg/Type, pkg/Type or '
+                       'pkg/srv/Service_Event')
     return match.group(1), 'msg', match.group(3)
 
 
@@ -44,9 +52,9 @@ def _share_dirs() -> list[Path]:
     return [Path(p) / 'share' for p in prefixes]
 
 
-def _find(package: str, name: str, suffix: str) -> Path | None:
+def _find(package: str, name: str, suffix: str, sub: str = 'msg') -> Path | None:
     for share in _share_dirs():
-        path = share / package / 'msg' / f'{name}{suffix}'
+        path = share / package / sub / f'{name}{suffix}'
         if path.is_file():
             return path
     return None
@@ -59,6 +67,8 @@ def _dependencies(text: str, package: str) -> set[str]:
         if not line:
             continue
         field_type = line.split()[0]
+        if field_type == '---':  # request / response separator of a .srv
+            continue
         # Constants ("uint8 DEBUG=10") are primitive; bounded strings ("string<=8") and
         # arrays ("Point[]", "float64[9]", "int32[<=3]") reduce to their base type.
         base = re.split(r'[\[<]', field_type, maxsplit=1)[0]
@@ -76,7 +86,17 @@ def _dependencies(text: str, package: str) -> set[str]:
 
 @cache
 def _load(type_name: str) -> tuple[str, tuple[str, ...]]:
-    package, _, name = split_type(type_name)
+    package, sub, name = split_type(type_name)
+    if sub == 'srv':
+        # rosbag2 (Jazzy) stores a service event's definition as the service's .srv text, then its
+        # dependencies: the request, '---', the response.
+        service = name.rsplit('_', 1)[0]
+        path = _find(package, service, '.srv', 'srv')
+        if path is None:
+            searched = ', '.join(str(s) for s in _share_dirs()) or '(AMENT_PREFIX_PATH is empty)'
+            raise BagError(f'no definition {package}/srv/{service}.srv under {searched}')
+        text = path.read_text(encoding='utf-8')
+        return text, tuple(sorted(_dependencies(text, package)))
     path = _find(package, name, '.msg')
     if path is None:
         searched = ', '.join(str(s) for s in _share_dirs()) or '(AMENT_PREFIX_PATH is empty)'
@@ -111,21 +131,21 @@ def full_definition(msgtype: str) -> str:
                 out += '\n' + DELIMITER + f'MSG: {dep}\n' + append(dep, depth - 1)
         return out
 
-    package, _, name = split_type(msgtype)
-    return append(f'{package}/{name}', 50)
+    package, sub, name = split_type(msgtype)
+    return append(f'{package}/srv/{name}' if sub == 'srv' else f'{package}/{name}', 50)
 
 
 def type_description_hash(msgtype: str) -> str:
     """The ``RIHS01_...`` type hash generated at build time, or ``''`` if not installed."""
-    package, _, name = split_type(msgtype)
-    path = _find(package, name, '.json')
+    package, sub, name = split_type(msgtype)
+    path = _find(package, name.rsplit('_', 1)[0] if sub == 'srv' else name, '.json', sub)
     if path is None:
         return ''
     try:
         hashes = json.loads(path.read_text(encoding='utf-8'))['type_hashes']
     except (ValueError, KeyError, TypeError):
         return ''
-    wanted = f'{package}/msg/{name}'
+    wanted = f'{package}/{sub}/{name}'
     for entry in hashes:
         if entry.get('type_name') == wanted:
             return str(entry.get('hash_string', ''))

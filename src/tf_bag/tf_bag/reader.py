@@ -93,7 +93,7 @@ class Reader:
             if meta_path.is_file():
                 self._metadata = read_metadata(meta_path)
                 if self._metadata.storage_identifier != 'mcap':
-                    raise BagError(f'{meta_path}: storage {self._metadata.storage_identifier!r} is not mcap')
+                    raise BagError(_not_mcap(self.path, self._metadata.storage_identifier))
                 files = [self.path / name for name in self._metadata.relative_file_paths]
                 missing = [str(f) for f in files if not f.is_file()]
                 if missing:
@@ -294,6 +294,14 @@ class Reader:
                 raise BagError(f'{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: '
                                f'CDR does not deserialise as {msg.type}: {exc}') from None
             yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, obj)
+
+
+def _not_mcap(bag: Path, storage: str) -> str:
+    """Why a bag of another storage is not read, and how to convert it (rosbags-convert, in the venv)."""
+    what = 'a sqlite3 bag (.db3)' if storage == 'sqlite3' else f'a bag in storage {storage!r}'
+    return (f'{bag}: {what}, not read: tf-bag reads MCAP bags only. Convert it to MCAP with '
+            f'rosbags-convert --src {bag} --dst {bag}-mcap --dst-storage mcap (or with rosbag2: '
+            'ros2 bag convert -i BAG -o OPTIONS.yaml, storage_id: mcap)')
 
 
 def _normal_type(name: str) -> str:

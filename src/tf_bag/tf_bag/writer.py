@@ -33,12 +33,13 @@ LIBRARY = 'tf_bag (rosbag2-compatible, mcap python)'
 
 
 def message_type_name(msg: Any) -> str:
-    """``pkg/msg/Type`` of an rclpy message object (from its generated module path)."""
+    """``pkg/msg/Type`` of an rclpy message object (from its generated module path), or
+    ``pkg/srv/X_Event`` (``_Request``, ``_Response``) for a service's message."""
     cls = type(msg)
     parts = cls.__module__.split('.')
-    if len(parts) < 2 or parts[1] != 'msg':
+    if len(parts) < 2 or parts[1] not in ('msg', 'srv'):
         raise BagError(f'{cls.__module__}.{cls.__name__} is not a generated ROS message class')
-    return f'{parts[0]}/msg/{cls.__name__}'
+    return f'{parts[0]}/{parts[1]}/{cls.__name__}'
 
 
 @dataclass
@@ -175,8 +176,8 @@ class Writer:
         mcap = self._require_open()
         if serialization_format != 'cdr':
             raise BagError(f'topic {name}: serialization format {serialization_format!r} is not cdr')
-        package, _, type_name = split_type(msgtype)
-        msgtype = f'{package}/msg/{type_name}'
+        package, sub, type_name = split_type(msgtype)
+        msgtype = f'{package}/{sub}/{type_name}'
         if name in self._topics:
             if self._topics[name].info.type != msgtype:
                 raise BagError(f'topic {name}: already added with type {self._topics[name].info.type}, '
