@@ -22,6 +22,10 @@ EXPECTED_SCRIPTS = {
     **{pkg: {pkg: target} for pkg, target in NODE_PACKAGES.items()},
     "tf_bringup": {"tf-fly": "tf_bringup.fly:main"},
     "tf_core": {"tf-reference": "tf_core.cli.reference_cli:main", "tf-paper": "tf_core.cli.paper_cli:main"},
+    "tf_live_view": {
+        "tf_live_view": "tf_live_view.live_view_node:main",
+        "tf-live-view-layout": "tf_live_view.layout:main",
+    },
 }
 
 

@@ -14,6 +14,7 @@ import os
 import re
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -59,6 +60,28 @@ def _env() -> dict[str, str]:
     return env
 
 
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _listening(port: int) -> set[str]:
+    """Local addresses (hex, as /proc/net/tcp shows them) listening on ``port``."""
+    found = set()
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            rows = Path(table).read_text(encoding="ascii").splitlines()[1:]
+        except OSError:
+            continue
+        for row in rows:
+            local, state = row.split()[1], row.split()[3]
+            addr, p = local.rsplit(":", 1)
+            if int(p, 16) == port and state == "0A":  # LISTEN
+                found.add(addr)
+    return found
+
+
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
     ws = tmp_path_factory.mktemp("ws")
@@ -94,6 +117,7 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
     params = str(install / "tf_core" / "share" / "tf_core" / "config" / "nodes.yaml")
     ros = ["--ros-args", "--log-level", "warn", "--params-file", params]
     bag = tmp_path / "bag"
+    port = _free_port()
     lib = {pkg: install / pkg / "lib" / pkg for pkg in PACKAGES}
     commands = {
         "recorder": [str(lib["tf_bag"] / "tf-bag"), "record", "--out", str(bag), "--topics", "/tf/state",
@@ -101,8 +125,10 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
         "reference": [str(lib["tf_reference_node"] / "tf_reference_node"), *ros],
         "controller": [str(lib["tf_controller_node"] / "tf_controller_node"), *ros,
                        "-p", "use_sim_time:=true"],
+        "live_view": [str(lib["tf_live_view"] / "tf_live_view"), *ros, "-p", f"port:={port}"],
+        # The flight starts once the controller, the recorder and the live view subscribe to /tf/state.
         "sim": [str(lib["tf_sim_node"] / "tf_sim_node"), *ros, "-p", "exit_on_end:=true",
-                "-p", "max_flight_time_s:=5.0", "-p", "wait_for_subscribers:=2"],
+                "-p", "max_flight_time_s:=5.0", "-p", "wait_for_subscribers:=3"],
     }
     for name, argv in commands.items():
         assert Path(argv[0]).is_file() and os.access(argv[0], os.X_OK), f"{name}: {argv[0]} not installed"
@@ -112,7 +138,12 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
         for name, argv in commands.items():
             procs[name] = subprocess.Popen(_sourced(workspace, argv), stdout=logs[name].open("w"),
                                            stderr=subprocess.STDOUT, env=_env())
-        sim_status = procs["sim"].wait(timeout=FLIGHT_TIMEOUT_S)
+        listened = False
+        deadline = time.monotonic() + FLIGHT_TIMEOUT_S
+        while procs["sim"].poll() is None and time.monotonic() < deadline:
+            listened = listened or _listening(port) == {"0100007F"}
+            time.sleep(0.05)
+        sim_status = procs["sim"].wait(timeout=5)
         time.sleep(1.0)  # the recorder's last poll
     finally:
         for proc in procs.values():
@@ -127,6 +158,7 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
                 codes[name] = proc.wait()
     out = {name: path.read_text(errors="replace")[-2000:] for name, path in logs.items()}
     assert sim_status == 0, f"the installed sim ended with status {sim_status}:\n{out}"
+    assert listened, f"the installed live view never listened on 127.0.0.1:{port} (and only there)"
     assert codes == dict.fromkeys(commands, 0), f"exit codes {codes}:\n{out}"
     with Reader(bag) as reader:
         topics = reader.topics

@@ -18,6 +18,7 @@
   <exec_depend>tf_controller_node</exec_depend>
   <exec_depend>tf_reference_node</exec_depend>
   <exec_depend>tf_bag</exec_depend>
+  <exec_depend>tf_live_view</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 
   <test_depend>python3-pytest</test_depend>

@@ -71,6 +71,8 @@ WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
 RECORDER = "tf_bag_recorder"
 RECORDER_DRAIN_S = 1.0
+LIVE_VIEW = "tf_live_view"
+LIVE_VIEW_PORT = 8765
 BAG_TOPICS = (
     TOPIC_STATE,
     TOPIC_COMMAND,
@@ -115,6 +117,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=LIVE_VIEW_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {LIVE_VIEW_PORT})",
+    )
     return parser
 
 
@@ -134,10 +145,16 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         recorder = [
             Child(RECORDER, [*py, "tf_bag.cli", "record", "--out", str(bag), "--topics", *BAG_TOPICS])
         ]
-    # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the recorder.
-    subscribers = 2 + len(recorder)
+    live_view = []
+    if getattr(args, "foxglove", None) is not None:
+        port = ["-p", f"port:={args.foxglove}"]
+        live_view = [Child(LIVE_VIEW, [*py, "tf_live_view.live_view_node", *common, *port])]
+    # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the
+    # recorder and the live view (so that neither misses the start).
+    subscribers = 2 + len(recorder) + len(live_view)
     return [
         *recorder,
+        *live_view,
         Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
         Child(
             "tf_controller_node",
@@ -253,6 +270,8 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     try:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
+        if getattr(args, "foxglove", None) is not None:
+            print(f"tf-fly: live view for Foxglove on ws://127.0.0.1:{args.foxglove}", file=sys.stderr)
         deadline = wall0 + args.timeout
         state = {"stop": False, "died": None}
 
@@ -416,6 +435,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
         print(f"tf-fly: --rate {args.rate!r}: allowed range (0, 10000] Hz", file=sys.stderr)
+        return EXIT_USAGE
+    if args.foxglove is not None and not 1 <= args.foxglove <= 65535:
+        print(f"tf-fly: --foxglove {args.foxglove}: allowed range [1, 65535]", file=sys.stderr)
         return EXIT_USAGE
     try:
         summary, status = fly(args)
