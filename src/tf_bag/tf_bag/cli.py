@@ -11,6 +11,7 @@ import signal
 import sys
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 
@@ -138,10 +139,14 @@ def _play(args: argparse.Namespace) -> int:
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
     try:
-        node = Player(reader, rate=args.rate, start_offset_ns=int(round(args.start_offset * 1e9)),
-                      topics=args.topics, remaps=remaps, loop=args.loop, clock_hz=args.clock,
-                      services=args.services, delay_s=args.delay,
-                      wait_for_subscribers=args.wait_for_subscribers, wait_timeout_s=args.wait_timeout)
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore')  # the skipped topics are printed below, one line each
+            node = Player(reader, rate=args.rate, start_offset_ns=int(round(args.start_offset * 1e9)),
+                          topics=args.topics, remaps=remaps, loop=args.loop, clock_hz=args.clock,
+                          services=args.services, delay_s=args.delay,
+                          wait_for_subscribers=args.wait_for_subscribers, wait_timeout_s=args.wait_timeout)
+        for topic, why in node.skipped.items():
+            print(f'tf-bag play: warning: {topic}: {why}; not playing it', file=sys.stderr)
         _install_stop(stop)
         stop_watch = threading.Thread(target=lambda: (stop.wait(), node.stop()), daemon=True)
         stop_watch.start()

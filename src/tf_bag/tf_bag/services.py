@@ -59,7 +59,6 @@ def event_class(event_type: str) -> type | None:
 
 
 def install_hint(msgtype: str) -> str:
-    """What to install for a ROS type: ``ros-jazzy-<pkg>`` (the PyPI wheel) or the Debian package."""
+    """What to install for a ROS type: its package, ``ros-jazzy-<pkg>`` in apt and on PyPI."""
     package = msgtype.split('/', 1)[0]
-    dashed = package.replace('_', '-')
-    return f'install {package} (pip: ros-jazzy-{dashed}; apt: ros-jazzy-{dashed})'
+    return f'install {package} (ros-jazzy-{package.replace("_", "-")})'
