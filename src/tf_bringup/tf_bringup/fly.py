@@ -73,6 +73,8 @@ WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
 RECORDER = "tf_bag_recorder"
 RECORDER_DRAIN_S = 1.0
+LIVE_VIEW = "tf_live_view"
+LIVE_VIEW_PORT = 8765
 BAG_TOPICS = (
     TOPIC_STATE,
     TOPIC_COMMAND,
@@ -136,6 +138,15 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="[NODE:]NAME:=VALUE",
         help="node parameter passed through (every node, or only NODE, e.g. tf_controller_node:q_h:=1e4)",
     )
+    parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        type=int,
+        const=LIVE_VIEW_PORT,
+        default=None,
+        metavar="PORT",
+        help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {LIVE_VIEW_PORT})",
+    )
     return parser
 
 
@@ -161,6 +172,8 @@ def check_arguments(args: argparse.Namespace) -> None:
     lo, hi = MAX_FLIGHT_TIME_RANGE_S
     if not (math.isfinite(args.max_flight_time) and lo < args.max_flight_time <= hi):
         raise InputError(f"--max-flight-time {args.max_flight_time!r}: allowed range ({lo:g}, {hi:g}] s")
+    if args.foxglove is not None and not 1 <= args.foxglove <= 65535:
+        raise InputError(f"--foxglove {args.foxglove}: allowed range [1, 65535]")
     if args.out:
         prepare_out_dir(args.out, keep=OUT_FILES)
 
@@ -225,10 +238,16 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         recorder = [
             Child(RECORDER, [*py, "tf_bag.cli", "record", "--out", str(bag), "--topics", *BAG_TOPICS])
         ]
-    # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the recorder.
-    subscribers = 2 + len(recorder)
+    live_view = []
+    if getattr(args, "foxglove", None) is not None:
+        port = ["-p", f"port:={args.foxglove}"]
+        live_view = [Child(LIVE_VIEW, [*py, "tf_live_view.live_view_node", *common, *port])]
+    # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the
+    # recorder and the live view (so that neither misses the start).
+    subscribers = 2 + len(recorder) + len(live_view)
     return [
         *recorder,
+        *live_view,
         Child(
             "tf_reference_node",
             [*py, "tf_reference_node.reference_node", *common, *extra["tf_reference_node"]],
@@ -353,6 +372,8 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     try:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
+        if getattr(args, "foxglove", None) is not None:
+            print(f"tf-fly: live view for Foxglove on ws://127.0.0.1:{args.foxglove}", file=sys.stderr)
         deadline = wall0 + args.timeout
         state = {"stop": False, "died": None, "lost": {}}
 
