@@ -106,7 +106,7 @@ def test_case1_lockstep_reproduces_core_sampled_mode(
     assert np.all(gaps[:-1] == 100_000_000) and 0 < gaps[-1] <= 100_000_000, gaps
     assert ctl.get_clock().now().nanoseconds == final_ns
     assert monitor.record.final["event"] == ("x_final" if max_time_s is None else "time_limit")
-    assert core["ended"] == ("x_final" if max_time_s is None else "timeout")
+    assert core["ended"] == ("x_final" if max_time_s is None else "time_limit")
     nodes = monitor.record.arrays(lockstep=True)
     assert len(nodes["X"]) == len(core["X"]) == len(monitor.record.states)
     diff = compare_logs(nodes, core)

@@ -165,9 +165,9 @@ class ThrustTable:
         u = (m - ms[i]) / (ms[i + 1] - ms[i])
         v = (y - ys[j]) / (ys[j + 1] - ys[j])
         g = self._grid
-        thrust = (1 - u) * ((1 - v) * g[i, j] + v * g[i, j + 1]) + u * (
-            (1 - v) * g[i + 1, j] + v * g[i + 1, j + 1]
-        )
+        # The scalar path's formula, so one flight and a batch of flights get the same bits.
+        a, b, c, d = g[i, j], g[i, j + 1], g[i + 1, j], g[i + 1, j + 1]
+        thrust = a + v * (b - a) + u * ((c - a) + v * (d - c - b + a))
         return ThrustSample(thrust, clamped)
 
 

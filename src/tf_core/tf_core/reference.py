@@ -209,6 +209,8 @@ class ReferenceTable:
                 )
             ],
         )
+        # The same columns as arrays, for the batch path (converting the lists per call cost ms).
+        object.__setattr__(self, "_cols_array", [np.asarray(c) for c in self._cols])
 
     @property
     def x_final(self) -> float:
@@ -257,7 +259,7 @@ class ReferenceTable:
         k = np.where(seg_len[k] == 0.0, k - 1, k)
         h0 = seg_len[k]
         s = (X - seg_start[k]) / h0
-        cols = [np.asarray(c) for c in self._cols]
+        cols = self._cols_array
         return _hermite_point(s, h0, k, *cols)
 
     def dynamics_residual(self, aircraft: Aircraft) -> float:

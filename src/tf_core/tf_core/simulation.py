@@ -172,6 +172,11 @@ class ControllerCore:
     def reset(self) -> None:
         self._offset = None
 
+    def take(self, keep) -> None:
+        """A batch controller keeps the warm starts of the flights ``keep`` (index or mask) only."""
+        if self._offset is not None:
+            self._offset = (self._offset[0][keep], self._offset[1][keep])
+
     def solve(
         self, X: float, h: float, V: float, gamma: float, ref: ReferencePoint | None = None
     ) -> LawResult:
@@ -210,7 +215,7 @@ class FlightLog:
     ground_contact: dict | None = None
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
     ended: str = "x_final"
-    """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "timeout"."""
+    """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "time_limit"."""
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {
@@ -250,6 +255,15 @@ class FlightLog:
         self.solve_converged.append(res.converged)
 
 
+def ground_clearance_ft(terrain: Terrain, X, h):
+    """Height above the ground, ft, at dimensionless (X, h): THE clearance every flight check uses.
+
+    Floats or arrays. The ground is the terrain without its clearance (``terrain.ground_ft``); ground
+    contact is a negative clearance.
+    """
+    return h * LENGTH_SCALE_FT - terrain.ground_ft(X * LENGTH_SCALE_FT)
+
+
 class GroundMonitor:
     """Detects altitude below the ground (terrain without its clearance) and keeps the deepest point."""
 
@@ -259,11 +273,10 @@ class GroundMonitor:
 
     def check(self, s: PlantState) -> bool:
         """True while the aircraft is below ground at state ``s``."""
-        x_ft = s.X * LENGTH_SCALE_FT
-        depth = self.terrain.ground_ft(x_ft) - s.h * LENGTH_SCALE_FT
+        depth = -ground_clearance_ft(self.terrain, s.X, s.h)
         if depth > 0.0:
             if self.contact is None:
-                self.contact = {"x_ft": x_ft, "t_s": s.t_s, "depth_ft": depth}
+                self.contact = {"x_ft": s.X * LENGTH_SCALE_FT, "t_s": s.t_s, "depth_ft": depth}
             else:
                 self.contact["depth_ft"] = max(self.contact["depth_ft"], depth)
             return True
@@ -417,46 +430,42 @@ def simulate_sampled(
     stop_on_ground_contact: bool = False,
     max_time_s: float = 600.0,
     progress: Callable[[float], None] | None = None,
+    sensors=None,
 ) -> FlightLog:
     """Sampled mode: controller at ``rate_hz`` with zero-order hold, plant RK4 in time (what the nodes run).
 
     Each control period: solve on the current state, then integrate ``1 / rate_hz`` s in ``substeps``
     RK4 steps with the command held. The run ends exactly at x_f (or at ground contact, if asked).
+    The plant side of the loop is :class:`tf_core.stepper.SampledFlight`, which the sim node steps
+    too; ``sensors`` (:class:`tf_core.stepper.SensorErrors`) make the controller see a measured state.
     """
-    check_state(initial, "initial")
-    if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
-        raise InputError(f"rate_hz = {rate_hz!r}: allowed range (0, 10000] Hz")
-    if not (isinstance(substeps, int) and 1 <= substeps <= 1000):
-        raise InputError(f"substeps = {substeps!r}: allowed range [1, 1000]")
-    log = FlightLog(f"sampled@{rate_hz:g}Hz")
-    ground = GroundMonitor(terrain)
+    from .stepper import SampledFlight  # the sampled loop's plant side, shared with the sim node
+
     x_final = controller.reference.x_final
-    dt = 1.0 / rate_hz
-    s = initial
+    r0 = controller.reference.at(initial.X)
+    flight = SampledFlight(
+        plant, terrain, initial, x_final, rate_hz, substeps, stop_on_ground_contact, max_time_s,
+        (r0.eta, r0.alpha),
+    )
+    log = FlightLog(f"sampled@{rate_hz:g}Hz")
     controller.reset()
+    sensors = sensors.fresh() if sensors is not None else None
     last_report = -1
+    k = 0
     while True:
-        res = controller.solve(s.X, s.h, s.V, s.gamma)
+        s = flight.state
+        seen = s if sensors is None else sensors.measure(None, s, k)
+        res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
         log.record_node(s, res, plant.aircraft.state_terms(s.h, s.V).thrust_clamped)
         log.record_solve(s.X, res)
-        if ground.check(s) and stop_on_ground_contact:
-            log.ended = "ground_contact"
+        flight.step(res.eta, res.alpha)
+        k += 1
+        if flight.ended is not None:
+            log.ended = flight.ended
             break
-        if s.X >= x_final:
-            break
-        if s.t_s > max_time_s:
-            log.ended = "timeout"
-            break
-        try:
-            s = plant.advance(s, dt, res.eta, res.alpha, substeps, x_stop=x_final)
-        except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
-            log.ended = "diverged"
-            break
-        if not (math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi):
-            log.ended = "diverged"
-            break
+        s = flight.state
         if progress is not None and int(100 * s.X / x_final) > last_report:
             last_report = int(100 * s.X / x_final)
             progress(s.X / x_final)
-    log.ground_contact = ground.contact
+    log.ground_contact = flight.ground.contact
     return log

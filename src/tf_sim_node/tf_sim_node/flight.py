@@ -1,8 +1,8 @@
-"""One flight of the plant, step by step (ROS-free): the loop of ``simulate_sampled`` cut at the command.
+"""One flight of the plant, step by step: the node's settings turned into the core's sampled flight.
 
-:func:`tf_core.simulation.simulate_sampled` runs solve -> record -> checks -> advance in one loop. The
-sim node cannot call the solve: the command comes over a topic. :class:`Flight` keeps the plant side of
-that loop, in the same order, so that a lock-step flight through the nodes is the core's sampled mode:
+The sampled loop lives in the core once (:mod:`tf_core.stepper`): :func:`tf_core.simulation.simulate_sampled`
+and this node both step a :class:`tf_core.stepper.SampledFlight`; the node only cuts the loop at the
+command, which comes over a topic:
 
 1. :attr:`Flight.state` is published; the controller solves on it;
 2. :meth:`Flight.step` takes the command, checks ground contact, x_f and the time limit on the state
@@ -17,12 +17,11 @@ from dataclasses import dataclass, replace
 from tf_core.aircraft import Aircraft
 from tf_core.reference import ReferenceTable
 from tf_core.scenarios import Scenario
-from tf_core.simulation import Dispersion, GroundMonitor, PlantState, check_state
+from tf_core.simulation import Dispersion, PlantState
+from tf_core.stepper import SampledFlight
 from tf_core.terrain import Terrain
 from tf_core.units import FT_TO_M
 from tf_core.wind import SinusoidalVerticalWind
-
-"""What :meth:`Flight.step` can report (the node adds waiting, stale_command, controller_timeout)."""
 
 
 @dataclass(frozen=True)
@@ -89,8 +88,9 @@ class PlantSettings:
         )
 
 
-class Flight:
-    """The plant side of one sampled flight.
+class Flight(SampledFlight):
+    """The plant side of one sampled flight of a scenario: :class:`tf_core.stepper.SampledFlight` (the
+    core's one sampled loop, which ``simulate_sampled`` steps too) built from the node's settings.
 
     Parameters
     ----------
@@ -109,6 +109,10 @@ class Flight:
     stop_on_ground_contact : bool
     max_flight_time_s : float
         A flight still going at this simulated time ends with ``time_limit``.
+    plant : optional
+        A plant to fly instead of the scenario's (a campaign's flight, :class:`tf_core.stepper.FlightPlant`).
+    initial : PlantState, optional
+        Its initial state.
     """
 
     def __init__(
@@ -121,49 +125,19 @@ class Flight:
         substeps: int,
         stop_on_ground_contact: bool,
         max_flight_time_s: float,
+        plant=None,
+        initial: PlantState | None = None,
     ) -> None:
-        self.plant = scenario.plant(aircraft)
-        self.ground = GroundMonitor(terrain)
-        self.x_final = reference.x_final
-        self.dt_s = 1.0 / rate_hz
-        self.substeps = substeps
-        self.stop_on_ground_contact = stop_on_ground_contact
+        r0 = reference.at(float(reference.X[0]))
+        super().__init__(
+            scenario.plant(aircraft) if plant is None else plant,
+            terrain,
+            scenario.initial_state(reference) if initial is None else initial,
+            reference.x_final,
+            rate_hz,
+            substeps,
+            stop_on_ground_contact,
+            max_flight_time_s,
+            (r0.eta, r0.alpha),
+        )
         self.max_flight_time_s = max_flight_time_s
-        self.state: PlantState = scenario.initial_state(reference)
-        check_state(self.state, "initial")
-        self.steps = 0
-        self.ended: str | None = None
-
-    def step(self, eta: float, alpha: float) -> list[str]:
-        """Apply the command that answers :attr:`state`; returns the events, in order.
-
-        After a final event (``x_final``, ``time_limit``, ``diverged``, or ``ground_contact`` when
-        stopping on it) :attr:`ended` is set and :attr:`state` is the last state of the flight.
-        """
-        if self.ended is not None:
-            raise RuntimeError(f"flight already ended ({self.ended})")
-        s = self.state
-        events = []
-        first_contact = self.ground.contact is None
-        if self.ground.check(s) and first_contact:
-            events.append("ground_contact")
-            if self.stop_on_ground_contact:
-                self.ended = "ground_contact"
-                return events
-        if s.X >= self.x_final:
-            self.ended = "x_final"
-        elif s.t_s > self.max_flight_time_s:
-            self.ended = "time_limit"
-        if self.ended is not None:
-            return [*events, self.ended]
-        try:
-            s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
-        except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
-            self.ended = "diverged"
-            return [*events, "diverged"]
-        self.steps += 1
-        self.state = s
-        if not (math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi):
-            self.ended = "diverged"
-            events.append("diverged")
-        return events

@@ -1,0 +1,258 @@
+"""Running a campaign: chunks of flights as batches, in this process or on a dask.distributed cluster.
+
+Flights are cut into chunks of ``batch_size`` (chunk c holds flights c*B .. c*B + B - 1); each chunk is
+one batch of :func:`tf_core.stepper.simulate_batch` and is written to ``DIR/chunks/`` as soon as it is
+done, so an interrupted run keeps every finished chunk and a new run on the same directory resumes
+with the chunks that are missing. Every flight's values come from its own seed (see
+:mod:`tf_core.campaign.spec`), and the batch arithmetic is elementwise, so a flight's row is the same
+whichever chunk, process or worker flies it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..aircraft import Aircraft
+from ..errors import InputError
+from ..reference import ReferenceTable
+from ..simulation import ControllerCore, simulate_sampled
+from ..stepper import simulate_batch
+from ..terrain import Terrain
+from .metrics import FlightStats
+from .spec import PARAMS, BatchSetup, CampaignSpec, load_campaign
+
+FORMAT = "tf-campaign/1"
+
+
+@dataclass(frozen=True)
+class World:
+    """What every flight shares: the nominal aircraft, the terrain and the reference."""
+
+    aircraft: Aircraft
+    terrain: Terrain
+    reference: ReferenceTable
+
+
+def chunks(spec: CampaignSpec) -> list[tuple[int, int]]:
+    """(first flight, count) of every chunk."""
+    b = spec.batch_size
+    return [(c, min(b, spec.flights - c)) for c in range(0, spec.flights, b)]
+
+
+def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress=None) -> dict:
+    """Fly flights first .. first + count - 1 as one batch; returns their table columns and profiles."""
+    flights = [spec.flight(k) for k in range(first, first + count)]
+    setup = BatchSetup(world.aircraft, world.reference, flights)
+    sc = spec.scenario
+    rate = sc.simulation.rate_hz
+    stats = FlightStats(count, world.reference, world.terrain, rate, world.aircraft)
+    out = simulate_batch(
+        setup.plant,
+        ControllerCore(sc.controller_law(world.aircraft), world.reference),
+        world.terrain,
+        setup.initial,
+        rate,
+        sc.simulation.substeps,
+        spec.stop_on_ground_contact,
+        spec.max_flight_time_s,
+        setup.sensors,
+        stats,
+        progress,
+    )
+    cols = {"flight": np.arange(first, first + count)}
+    for p in PARAMS:
+        cols[p.column] = np.array([f.values[p.key] for f in flights], float)
+    cols.update(stats.rows(out.ended, out.contact))
+    return {"columns": cols, "profile": stats.profile}
+
+
+def replay_flight(spec: CampaignSpec, world: World, k: int):
+    """Flight k alone on the scalar path (``simulate_sampled``); returns (FlightLog, its table row)."""
+    setup = BatchSetup(world.aircraft, world.reference, [spec.flight(k)], scalar=True)
+    sc = spec.scenario
+    rate = sc.simulation.rate_hz
+    log = simulate_sampled(
+        setup.plant,
+        ControllerCore(sc.controller_law(world.aircraft), world.reference),
+        world.terrain,
+        setup.initial,
+        rate,
+        sc.simulation.substeps,
+        spec.stop_on_ground_contact,
+        spec.max_flight_time_s,
+        sensors=setup.sensors,
+    )
+    stats = FlightStats(1, world.reference, world.terrain, rate, world.aircraft)
+    a = log.arrays()
+    idx = np.array([0])
+    from ..simulation import PlantState
+    from ..tf_law import LawResult
+
+    for j in range(len(a["X"])):
+        s = PlantState(*(np.array([a[c][j]]) for c in ("X", "h", "V", "gamma", "t_s")))
+        res = LawResult(
+            np.array([a["eta"][j]]),
+            np.array([a["alpha"][j]]),
+            np.array([a["solve_iterations"][j]]),
+            np.array([a["solve_converged"][j]]),
+            np.array([a["eta_saturated"][j]]),
+            np.array([a["alpha_saturated"][j]]),
+        )
+        stats(idx, s, res, j)
+    row = stats.rows([log.ended], [log.ground_contact])
+    return log, {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
+
+
+def spec_digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+class CampaignRun:
+    """A campaign directory: ``campaign.yaml`` (the file as run), ``reference.csv``, ``run.json``,
+    ``chunks/`` (one Parquet table and one profile array per finished chunk) and, once assembled,
+    ``flights.parquet``, ``profiles.npy``, ``summary.json``, ``summary.md`` and the figures."""
+
+    def __init__(self, out: Path) -> None:
+        self.out = Path(out)
+        self.chunk_dir = self.out / "chunks"
+
+    @classmethod
+    def prepare(cls, spec_path: Path, out: Path, world_factory) -> tuple[CampaignRun, CampaignSpec, World]:
+        """Create (or reopen, to resume) a run directory for the campaign file."""
+        run = cls(out)
+        spec = load_campaign(spec_path)
+        digest = spec_digest(Path(spec_path))
+        meta_path = run.out / "run.json"
+        if meta_path.is_file():
+            meta = json.loads(meta_path.read_text())
+            if meta.get("campaign_sha256") != digest:
+                raise InputError(
+                    f"{out}: holds a run of another campaign file "
+                    f"(sha256 {meta.get('campaign_sha256', '?')[:12]}); "
+                    "use a new --out directory"
+                )
+            world = run.world(spec, world_factory)
+            return run, spec, world
+        run.chunk_dir.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(spec_path, run.out / "campaign.yaml")
+        world = world_factory()
+        world.reference.save(run.out / "reference.csv")
+        meta = {"format": FORMAT, "campaign": spec.name, "campaign_sha256": digest, "spec": spec.to_dict()}
+        meta_path.write_text(json.dumps(meta, indent=2) + "\n")
+        return run, spec, world
+
+    def world(self, spec: CampaignSpec, world_factory) -> World:
+        base = world_factory(reference=False)
+        return World(base.aircraft, base.terrain, ReferenceTable.load(self.out / "reference.csv"))
+
+    def spec(self) -> CampaignSpec:
+        path = self.out / "campaign.yaml"
+        if not path.is_file():
+            raise InputError(f"{self.out}: not a campaign directory (no campaign.yaml)")
+        from ..config import read_yaml
+        from ..schema import Section
+        from .spec import campaign_from_section
+
+        doc, source = read_yaml(path)
+        return campaign_from_section(Section(doc, source))
+
+    def chunk_path(self, first: int) -> Path:
+        return self.chunk_dir / f"flights-{first:09d}.parquet"
+
+    def done(self, first: int) -> bool:
+        return self.chunk_path(first).is_file() and self.chunk_path(first).with_suffix(".npy").is_file()
+
+    def write_chunk(self, first: int, result: dict) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        path = self.chunk_path(first)
+        tmp = path.with_suffix(".tmp")
+        np.save(tmp, result["profile"])
+        tmp.with_suffix(".tmp.npy").replace(path.with_suffix(".npy"))
+        pq.write_table(pa.table(result["columns"]), tmp)
+        tmp.replace(path)  # the table last: a chunk counts as done once both are in place
+
+    def assemble(self):
+        """All finished chunks as one table (pyarrow.Table) and the profiles (n, stations), by flight."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        paths = sorted(self.chunk_dir.glob("flights-*.parquet"))
+        if not paths:
+            return None, None
+        tables = [pq.read_table(p) for p in paths]
+        profiles = np.concatenate([np.load(p.with_suffix(".npy")) for p in paths])
+        table = pa.concat_tables(tables)
+        order = np.argsort(table.column("flight").to_numpy(), kind="stable")
+        table = table.take(pa.array(order))
+        profiles = profiles[order]
+        pq.write_table(table, self.out / "flights.parquet")
+        np.save(self.out / "profiles.npy", profiles)
+        return table, profiles
+
+
+def execute(
+    run: CampaignRun,
+    spec: CampaignSpec,
+    world: World,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    progress: bool = True,
+) -> tuple[int, int]:
+    """Fly the missing chunks; returns (flights done now, flights done in all). Ctrl-C propagates after
+    the finished chunks are on disk."""
+    from tqdm import tqdm
+
+    todo = [(f, c) for f, c in chunks(spec) if not run.done(f)]
+    already = spec.flights - sum(c for _, c in todo)
+    bar = tqdm(total=spec.flights, initial=already, unit="flight", disable=not progress, desc=spec.name)
+    done_now = 0
+    try:
+        if workers is None and scheduler is None:
+            for first, count in todo:
+                seen = [0]
+
+                def tick(batch, seen=seen, count=count):
+                    finished = count - len(batch.active)
+                    if finished > seen[0]:
+                        bar.update(finished - seen[0])
+                        seen[0] = finished
+
+                result = fly_chunk(spec, world, first, count, tick)
+                bar.update(count - seen[0])
+                run.write_chunk(first, result)
+                done_now += count
+        else:
+            from dask.distributed import Client, LocalCluster, as_completed
+
+            cluster = None
+            if scheduler is None:
+                cluster = LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                )
+                client = Client(cluster)
+            else:
+                client = Client(scheduler)
+            try:
+                w = client.scatter(world, broadcast=True)
+                s = client.scatter(spec, broadcast=True)
+                futures = {client.submit(fly_chunk, s, w, f, c, pure=False): (f, c) for f, c in todo}
+                for fut in as_completed(futures):
+                    first, count = futures[fut]
+                    run.write_chunk(first, fut.result())
+                    bar.update(count)
+                    done_now += count
+            finally:
+                client.close()
+                if cluster is not None:
+                    cluster.close()
+    finally:
+        bar.close()
+    return done_now, already + done_now

@@ -1,0 +1,655 @@
+"""The sampled loop of a flight, written once: one flight (the sim node, ``simulate_sampled``) or a batch.
+
+A sampled flight alternates, every ``1 / rate_hz`` s of simulated time:
+
+1. the controller solves on the state it sees (the true state, or the true state with sensor errors);
+2. :meth:`SampledFlight.step` / :meth:`SampledBatch.step` take the command and, **in this order**,
+   check ground contact (and stop on it if asked), x_f and the time limit on the state the command
+   answers, then advance the plant ``1 / rate_hz`` s with the command held (RK4 sub-steps, the last one
+   shortened to land exactly on x_f) and check for divergence.
+
+The final events are :data:`END_EVENTS`; :data:`TIME_LIMIT` is the one name of the time-limit end.
+
+Batch API (stable; used by campaigns and by other modules that fly many flights at once)
+---------------------------------------------------------------------------------------
+- :class:`FlightPlant`: the plant of one flight (floats) or of a batch (arrays of shape (n,)): the
+  nominal aircraft with model-error, thrust and weight factors (:class:`PlantModel`), a vertical wind
+  (:class:`tf_core.campaign.wind.DispersedWind` or any ``X -> (W, W_X)``) and optional actuator
+  dynamics (:class:`Actuators`: alpha inner loop, engine lag, command rate limits). With no factors,
+  no wind and no actuators it integrates exactly the arithmetic of :class:`tf_core.simulation.Plant`.
+  ``plant.take(idx)`` is the plant of a subset, ``plant.item(i)`` the scalar plant of flight i.
+- :func:`simulate_batch` ``(plant, controller, terrain, initial, rate_hz, substeps,
+  stop_on_ground_contact, max_time_s, sensors=None, observer=None, progress=None) -> BatchOutcome``
+  flies n flights together: ``initial`` is a :class:`~tf_core.simulation.PlantState` of arrays, the
+  controller a :class:`~tf_core.simulation.ControllerCore` (its law's batch path solves all flights
+  at once). Flights that end (each on its own) are dropped from the arrays and stop costing time.
+  ``observer(idx, state, result, step)`` sees every sample of the still-flying flights ``idx``
+  (indices into the batch) before the end checks; :class:`tf_core.campaign.metrics.FlightStats` is
+  the campaigns' observer.
+- :class:`SampledBatch` is the stepper under :func:`simulate_batch`, for callers with their own
+  controller (``state``, ``active`` indices, ``step(eta, alpha) -> {index: [events]}``, ``ended``).
+
+Why a batch flight is not bit-identical to its scalar flight: numpy's vectorised ``sin``, ``cos``,
+``exp`` and ``arctan`` may differ from ``math``'s in the last bit. The arithmetic is otherwise the same
+(one copy of every equation, evaluated on floats or arrays), so the two agree to rounding
+until a fixed-point iteration of the law stops one iteration earlier or later on one side (its
+tolerance test is a hard threshold); after that they differ by the tolerance's effect, far below a
+foot (see ``test/core/test_stepper.py`` for the measured bounds).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import NamedTuple
+
+import numpy as np
+
+from .aircraft import Aircraft, StateTerms
+from .dynamics import time_rates
+from .errors import InputError
+from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
+from .terrain import Terrain
+from .units import LENGTH_SCALE_FT, TIME_SCALE_S
+
+TIME_LIMIT = "time_limit"
+"""The end of a flight still going at its maximum flight time (one name for the nodes and the core)."""
+END_EVENTS = ("x_final", "ground_contact", TIME_LIMIT, "diverged")
+"""Why a sampled flight ends (``ground_contact`` only when stopping on it)."""
+
+
+def _is_array(*values) -> bool:
+    return any(isinstance(v, np.ndarray) for v in values)
+
+
+class PlantModel:
+    """The plant's aircraft: the nominal one with C_Lalpha, C_D0 (Eq. 55), thrust and weight factors.
+
+    Factors are floats (one flight) or arrays of shape (n,) (a batch). C_Lalpha and C_D0 factors scale
+    the polynomial coefficients, as :meth:`Aircraft.with_model_error` does, so a float model with only
+    those factors is that aircraft, bit for bit; thrust and weight factors scale A_Tmax by
+    thrust / weight and qS/W by 1 / weight (the forces are over the weight, Eq. 21).
+    """
+
+    def __init__(
+        self, base: Aircraft, cl_alpha_factor=1.0, cd0_factor=1.0, thrust_factor=1.0, weight_factor=1.0
+    ) -> None:
+        self.base = base
+        self.factors = (cl_alpha_factor, cd0_factor, thrust_factor, weight_factor)
+        if _is_array(*self.factors):
+            n = max(np.size(f) for f in self.factors)
+            cla, cd0, kt, kw = (np.broadcast_to(np.asarray(f, float), (n,)).copy() for f in self.factors)
+            self.factors = (cla, cd0, kt, kw)
+            ac = replace(base, cl_alpha_factor=1.0, cd0_factor=1.0)
+            # Per-flight coefficients (c_k times the factor), so Horner's rule runs the float path's
+            # arithmetic on arrays (Aircraft.state_terms is the one copy of Eqs. 21-23, 41-42).
+            object.__setattr__(ac, "_cla", tuple(c * cla for c in base.cl_alpha_coeffs_per_rad))
+            object.__setattr__(ac, "_cd0", tuple(c * cd0 for c in base.cd0_coeffs))
+            self.aircraft = ac
+            self._scale = None if (np.all(kt == 1.0) and np.all(kw == 1.0)) else (kt / kw, 1.0 / kw)
+        else:
+            for name, value in zip(
+                ("cl_alpha_factor", "cd0_factor", "thrust_factor", "weight_factor"), self.factors, strict=True
+            ):
+                if not (math.isfinite(value) and value > 0.0 or (name == "cd0_factor" and value == 0.0)):
+                    raise InputError(f"plant {name} = {value!r}: allowed range (0, inf)")
+            same = cl_alpha_factor == base.cl_alpha_factor and cd0_factor == base.cd0_factor
+            self.aircraft = base if same else base.with_model_error(cl_alpha_factor, cd0_factor)
+            kt, kw = thrust_factor, weight_factor
+            self._scale = None if (kt == 1.0 and kw == 1.0) else (kt / kw, 1.0 / kw)
+
+    def state_terms(self, h, V) -> StateTerms:
+        t = self.aircraft.state_terms(h, V)
+        if self._scale is None:
+            return t
+        return t._replace(a_tmax=t.a_tmax * self._scale[0], qs_w=t.qs_w * self._scale[1])
+
+    # What the Aircraft protocol of the dynamics needs beyond state_terms.
+    @property
+    def thrust(self):
+        return self.aircraft.thrust
+
+    def take(self, idx) -> PlantModel:
+        return PlantModel(self.base, *(f[idx] if isinstance(f, np.ndarray) else f for f in self.factors))
+
+    def item(self, i: int) -> PlantModel:
+        return PlantModel(self.base, *(float(f[i]) if isinstance(f, np.ndarray) else f for f in self.factors))
+
+
+class Actuators(NamedTuple):
+    """Dynamics the point-mass model leaves out (the paper's open question of a stability augmentation
+    system): floats or arrays of shape (n,). Zero means "off" for each.
+
+    alpha_wn_rad_s : natural frequency of the second-order angle-of-attack inner loop, rad/s
+        (alpha'' = wn^2 (alpha_c - alpha) - 2 zeta wn alpha').
+    alpha_zeta : its damping ratio.
+    engine_tau_s : first-order thrust lag, s (eta' = (eta_c - eta) / tau).
+    alpha_rate_limit_rad_s, eta_rate_limit_per_s : command rate limits, applied to each sampled
+        command against the previous applied one (rate times the control period).
+    """
+
+    alpha_wn_rad_s: float | np.ndarray = 0.0
+    alpha_zeta: float | np.ndarray = 0.7
+    engine_tau_s: float | np.ndarray = 0.0
+    alpha_rate_limit_rad_s: float | np.ndarray = 0.0
+    eta_rate_limit_per_s: float | np.ndarray = 0.0
+
+    def any_on(self) -> bool:
+        return bool(
+            np.any(np.asarray(self.alpha_wn_rad_s) > 0)
+            or np.any(np.asarray(self.engine_tau_s) > 0)
+            or np.any(np.asarray(self.alpha_rate_limit_rad_s) > 0)
+            or np.any(np.asarray(self.eta_rate_limit_per_s) > 0)
+        )
+
+    def take(self, idx) -> Actuators:
+        return Actuators(*(np.asarray(v, float)[idx] if np.ndim(v) else v for v in self))
+
+    def item(self, i: int) -> Actuators:
+        return Actuators(*(float(v[i]) if np.ndim(v) else float(v) for v in self))
+
+
+class ActuatorState(NamedTuple):
+    """alpha (rad), its rate d alpha / d tau, throttle eta: what the plant flies with under actuators;
+    and the last applied (rate-limited) command."""
+
+    alpha: float | np.ndarray
+    alpha_rate: float | np.ndarray
+    eta: float | np.ndarray
+    cmd_eta: float | np.ndarray
+    cmd_alpha: float | np.ndarray
+
+    def take(self, idx) -> ActuatorState:
+        return ActuatorState(*(v[idx] for v in self))
+
+
+class FlightPlant:
+    """The plant of one flight (floats) or a batch (arrays): aircraft with errors, wind, actuators.
+
+    Without actuators :meth:`advance` is :meth:`tf_core.simulation.Plant.advance` on this aircraft and
+    wind (the same code). With actuators the state gains alpha, its rate and eta (:class:`ActuatorState`,
+    kept in the plant between calls of :meth:`advance` for one flight; explicit in the batch).
+    """
+
+    def __init__(self, model: PlantModel, wind=None, actuators: Actuators | None = None) -> None:
+        self.model = model
+        self.aircraft = model  # what Plant and the loggers read state terms from
+        self.wind = wind
+        self.actuators = actuators if (actuators is not None and actuators.any_on()) else None
+        self._plant = Plant(model.aircraft if model._scale is None else model, wind)
+        self.act: ActuatorState | None = None
+
+    def take(self, idx) -> FlightPlant:
+        wind = self.wind.take(idx) if self.wind is not None else None
+        out = FlightPlant(self.model.take(idx), wind, None)
+        out.actuators = self.actuators.take(idx) if self.actuators is not None else None
+        return out
+
+    def item(self, i: int) -> FlightPlant:
+        wind = self.wind.item(i) if self.wind is not None else None
+        act = self.actuators.item(i) if self.actuators is not None else None
+        return FlightPlant(self.model.item(i), wind, act)
+
+    def start_actuators(self, eta, alpha) -> None:
+        """Actuators at rest on the controls (eta, alpha) (the reference's at x = 0: trimmed)."""
+        if self.actuators is not None:
+            zero = alpha * 0.0
+            self.act = ActuatorState(alpha, zero, eta, eta, alpha)
+
+    def limit(self, act: ActuatorState, eta, alpha, dt_s: float):
+        """The applied command: the new one moved at most rate * dt from the last applied one."""
+        a = self.actuators
+        ops_clip = np.clip if _is_array(eta, alpha, act.cmd_eta) else (lambda x, lo, hi: min(max(x, lo), hi))
+        if np.any(np.asarray(a.eta_rate_limit_per_s) > 0):
+            r = a.eta_rate_limit_per_s * dt_s
+            lim = act.cmd_eta + ops_clip(eta - act.cmd_eta, -r, r)
+            eta = (
+                np.where(a.eta_rate_limit_per_s > 0, lim, eta) if _is_array(lim) else (lim if r > 0 else eta)
+            )
+        if np.any(np.asarray(a.alpha_rate_limit_rad_s) > 0):
+            r = a.alpha_rate_limit_rad_s * dt_s
+            lim = act.cmd_alpha + ops_clip(alpha - act.cmd_alpha, -r, r)
+            alpha = (
+                np.where(a.alpha_rate_limit_rad_s > 0, lim, alpha)
+                if _is_array(lim)
+                else (lim if r > 0 else alpha)
+            )
+        return eta, alpha
+
+    def _rates(self, X, h, V, g, al, q, e, eta_c, alpha_c):
+        a = self.actuators
+        inner = a.alpha_wn_rad_s > 0
+        lag = a.engine_tau_s > 0
+        if _is_array(inner, lag, X):
+            alpha = np.where(inner, al, alpha_c)
+            eta = np.where(lag, e, eta_c)
+        else:
+            alpha = al if inner else alpha_c
+            eta = e if lag else eta_c
+        r = time_rates(self._plant.aircraft, X, h, V, g, eta, alpha, self.wind)
+        wn = a.alpha_wn_rad_s * TIME_SCALE_S  # rad per unit of tau
+        tau_e = a.engine_tau_s / TIME_SCALE_S
+        dq = wn * wn * (alpha_c - al) - 2.0 * a.alpha_zeta * wn * q
+        # an engine without lag holds eta at its command (tau_e = 0 would divide by zero)
+        de = (eta_c - e) / (tau_e + (tau_e == 0)) * (tau_e > 0)
+        return (*r, q, dq, de)
+
+    def _rk4_act(self, s: PlantState, act: ActuatorState, dtau, eta_c, alpha_c):
+        y = (s.X, s.h, s.V, s.gamma, act.alpha, act.alpha_rate, act.eta)
+        half = 0.5 * dtau
+        k1 = self._rates(*y, eta_c, alpha_c)
+        k2 = self._rates(*(v + half * k for v, k in zip(y, k1, strict=True)), eta_c, alpha_c)
+        k3 = self._rates(*(v + half * k for v, k in zip(y, k2, strict=True)), eta_c, alpha_c)
+        k4 = self._rates(*(v + dtau * k for v, k in zip(y, k3, strict=True)), eta_c, alpha_c)
+        c = dtau / 6.0
+        out = [v + c * (a + 2.0 * (b + d) + e) for v, a, b, d, e in zip(y, k1, k2, k3, k4, strict=True)]
+        return (
+            PlantState(out[0], out[1], out[2], out[3], s.t_s + dtau * TIME_SCALE_S),
+            ActuatorState(out[4], out[5], out[6], eta_c, alpha_c),
+        )
+
+    def rk4(self, s: PlantState, act: ActuatorState | None, dtau, eta, alpha):
+        """One RK4 step of length dtau (floats, or arrays with per-flight dtau)."""
+        if self.actuators is None:
+            return self._plant._rk4(s, dtau, eta, alpha), None
+        return self._rk4_act(s, act, dtau, eta, alpha)
+
+    def advance(self, state: PlantState, dt_s: float, eta: float, alpha: float, substeps: int, x_stop=None):
+        """One flight: as :meth:`Plant.advance` (the actuator state is kept in the plant)."""
+        if self.actuators is None:
+            return self._plant.advance(state, dt_s, eta, alpha, substeps, x_stop)
+        if not (dt_s > 0.0 and substeps >= 1):
+            raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
+        eta, alpha = self.limit(self.act, eta, alpha, dt_s)
+        dtau = dt_s / TIME_SCALE_S / substeps
+        s, act = state, self.act
+        for _ in range(substeps):
+            nxt, nact = self._rk4_act(s, act, dtau, eta, alpha)
+            if x_stop is not None and nxt.X >= x_stop:
+                s, act = self.land_on(s, act, x_stop, dtau, eta, alpha)
+                break
+            s, act = nxt, nact
+        self.act = act
+        return s
+
+    def land_on(self, s, act, x_stop, dtau_max, eta, alpha):
+        """The secant landing of :meth:`Plant._land_on` (one flight), with the actuator state."""
+        lo, hi = 0.0, dtau_max
+        x_lo, x_hi = s.X, self.rk4(s, act, dtau_max, eta, alpha)[0].X
+        out, oact = s, act
+        for _ in range(60):
+            if x_hi == x_lo:
+                break
+            dt = lo + (x_stop - x_lo) * (hi - lo) / (x_hi - x_lo)
+            dt = min(max(dt, 0.0), dtau_max)
+            out, oact = self.rk4(s, act, dt, eta, alpha)
+            if abs(out.X - x_stop) <= 1e-15:
+                break
+            if out.X < x_stop:
+                lo, x_lo = dt, out.X
+            else:
+                hi, x_hi = dt, out.X
+        return (out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out), oact
+
+
+def _finite_state(s: PlantState):
+    if isinstance(s.h, np.ndarray):
+        return np.isfinite(s.h) & np.isfinite(s.X) & (s.V > 0.0) & (np.abs(s.gamma) < 0.5 * math.pi)
+    return math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi
+
+
+class SampledFlight:
+    """The plant side of one sampled flight (what the sim node and :func:`simulate_sampled` step).
+
+    Parameters
+    ----------
+    plant : Plant or FlightPlant
+    terrain : Terrain
+        For ground-contact detection.
+    initial : PlantState
+    x_final : float
+        End of the flight, dimensionless X (the reference's x_f).
+    rate_hz : float
+        Control rate; the plant advances ``1 / rate_hz`` s per command.
+    substeps : int
+        RK4 sub-steps per control period.
+    stop_on_ground_contact : bool
+    max_time_s : float
+        A flight still going at this simulated time ends with :data:`TIME_LIMIT`.
+    """
+
+    def __init__(
+        self,
+        plant,
+        terrain: Terrain,
+        initial: PlantState,
+        x_final: float,
+        rate_hz: float,
+        substeps: int,
+        stop_on_ground_contact: bool,
+        max_time_s: float,
+        start_controls: tuple[float, float] | None = None,
+    ) -> None:
+        """``start_controls``: (eta, alpha) the actuators of a :class:`FlightPlant` start at rest on."""
+        check_state(initial, "initial")
+        if start_controls is not None and isinstance(plant, FlightPlant):
+            plant.start_actuators(*start_controls)
+        check_rate(rate_hz, substeps)
+        self.plant = plant
+        self.ground = GroundMonitor(terrain)
+        self.x_final = x_final
+        self.dt_s = 1.0 / rate_hz
+        self.substeps = substeps
+        self.stop_on_ground_contact = stop_on_ground_contact
+        self.max_time_s = max_time_s
+        self.state: PlantState = initial
+        self.steps = 0
+        self.ended: str | None = None
+
+    def step(self, eta: float, alpha: float) -> list[str]:
+        """Apply the command that answers :attr:`state`; returns the events, in order.
+
+        After a final event (:data:`END_EVENTS`) :attr:`ended` is set and :attr:`state` is the last
+        state of the flight.
+        """
+        if self.ended is not None:
+            raise RuntimeError(f"flight already ended ({self.ended})")
+        s = self.state
+        events = []
+        first_contact = self.ground.contact is None
+        if self.ground.check(s) and first_contact:
+            events.append("ground_contact")
+        if self.ground.contact is not None and self.stop_on_ground_contact:
+            self.ended = "ground_contact"
+            return events
+        if s.X >= self.x_final:
+            self.ended = "x_final"
+        elif s.t_s > self.max_time_s:
+            self.ended = TIME_LIMIT
+        if self.ended is not None:
+            return [*events, self.ended]
+        try:
+            s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
+        except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
+            self.ended = "diverged"
+            return [*events, "diverged"]
+        self.steps += 1
+        self.state = s
+        if not _finite_state(s):
+            self.ended = "diverged"
+            events.append("diverged")
+        return events
+
+
+def check_rate(rate_hz: float, substeps: int) -> None:
+    if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
+        raise InputError(f"rate_hz = {rate_hz!r}: allowed range (0, 10000] Hz")
+    if not (isinstance(substeps, int) and 1 <= substeps <= 1000):
+        raise InputError(f"substeps = {substeps!r}: allowed range [1, 1000]")
+
+
+def _take_state(s: PlantState, keep) -> PlantState:
+    return PlantState(*(v[keep] for v in s))
+
+
+class SampledBatch:
+    """The plant side of n sampled flights together (arrays); each ends on its own (same rules, same
+    order as :class:`SampledFlight`).
+
+    Attributes
+    ----------
+    active : ndarray of int
+        Batch indices of the flights still flying; :attr:`state` and :attr:`plant` hold those only.
+    ended : list of str or None
+        Per batch index, the final event once there is one.
+    contact : list of dict or None
+        Per batch index, the first ground contact {"x_ft", "t_s", "depth_ft"} (depth: deepest).
+    final_state : list of PlantState or None
+        Per batch index, the last state of an ended flight.
+    """
+
+    def __init__(
+        self,
+        plant: FlightPlant,
+        terrain: Terrain,
+        initial: PlantState,
+        x_final: float,
+        rate_hz: float,
+        substeps: int,
+        stop_on_ground_contact: bool,
+        max_time_s: float,
+    ) -> None:
+        check_rate(rate_hz, substeps)
+        n = len(initial.X)
+        initial = PlantState(*(np.asarray(v, float).copy() for v in initial))
+        for i in range(n):
+            check_state(PlantState(*(float(v[i]) for v in initial)), f"initial[{i}]")
+        self.plant = plant
+        self.terrain = terrain
+        self.x_final = x_final
+        self.dt_s = 1.0 / rate_hz
+        self.substeps = substeps
+        self.stop_on_ground_contact = stop_on_ground_contact
+        self.max_time_s = max_time_s
+        self.state = initial
+        self.active = np.arange(n)
+        self.act: ActuatorState | None = None
+        self.ended: list[str | None] = [None] * n
+        self.contact: list[dict | None] = [None] * n
+        self.final_state: list[PlantState | None] = [None] * n
+        self.steps = 0
+
+    def start_actuators(self, eta, alpha) -> None:
+        if self.plant.actuators is not None:
+            zero = alpha * 0.0
+            self.act = ActuatorState(alpha, zero, eta, eta, alpha)
+
+    def _finish(self, local: np.ndarray, event: str, state: PlantState) -> None:
+        for j in np.nonzero(local)[0]:
+            i = int(self.active[j])
+            self.ended[i] = event
+            self.final_state[i] = PlantState(*(float(v[j]) for v in state))
+
+    def _keep(self, keep: np.ndarray) -> None:
+        if keep.all():
+            return
+        self.active = self.active[keep]
+        self.state = _take_state(self.state, keep)
+        self.plant = self.plant.take(keep)
+        if self.act is not None:
+            self.act = self.act.take(keep)
+
+    def step(self, eta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+        """Apply the commands answering :attr:`state` (one per active flight).
+
+        Returns the keep mask over the flights that were active: False where the flight ended (the
+        controller drops the same ones).
+        """
+        s = self.state
+        depth = -ground_clearance_ft(self.terrain, s.X, s.h)
+        below = depth > 0.0
+        for j in np.nonzero(below)[0]:
+            i = int(self.active[j])
+            c = self.contact[i]
+            if c is None:
+                self.contact[i] = {
+                    "x_ft": float(s.X[j] * LENGTH_SCALE_FT),
+                    "t_s": float(s.t_s[j]),
+                    "depth_ft": float(depth[j]),
+                }
+            else:
+                c["depth_ft"] = max(c["depth_ft"], float(depth[j]))
+        done = np.zeros(len(s.X), bool)
+        if self.stop_on_ground_contact:
+            contact = np.array([self.contact[int(i)] is not None for i in self.active], bool)
+            self._finish(contact, "ground_contact", s)
+            done |= contact
+        at_xf = ~done & (s.X >= self.x_final)
+        self._finish(at_xf, "x_final", s)
+        done |= at_xf
+        late = ~done & (s.t_s > self.max_time_s)
+        self._finish(late, TIME_LIMIT, s)
+        done |= late
+        keep = ~done
+        self._keep(keep)
+        eta, alpha = eta[keep], alpha[keep]
+        if len(self.active) == 0:
+            return keep
+        nxt, act = self._advance(self.state, self.act, eta, alpha)
+        bad = ~_finite_state(nxt)
+        self.state, self.act = nxt, act
+        self.steps += 1
+        if bad.any():
+            self._finish(bad, "diverged", nxt)
+            self._keep(~bad)
+            keep = keep.copy()
+            keep[np.nonzero(keep)[0][bad]] = False
+        return keep
+
+    def _advance(self, s: PlantState, act, eta, alpha):
+        plant = self.plant
+        if act is not None:
+            eta, alpha = plant.limit(act, eta, alpha, self.dt_s)
+        dtau = self.dt_s / TIME_SCALE_S / self.substeps
+        landed = np.zeros(len(s.X), bool)
+        with np.errstate(all="ignore"):
+            for _ in range(self.substeps):
+                nxt, nact = plant.rk4(s, act, dtau, eta, alpha)
+                over = ~landed & (nxt.X >= self.x_final)
+                go = ~landed & ~over
+                s = PlantState(*(np.where(go, a, b) for a, b in zip(nxt, s, strict=True)))
+                if act is not None:
+                    act = ActuatorState(*(np.where(go, a, b) for a, b in zip(nact, act, strict=True)))
+                for j in np.nonzero(over)[0]:
+                    # Landing on x_f: the scalar secant of the flight alone, once per flight.
+                    one = plant.item(int(j))
+                    sj = PlantState(*(float(v[j]) for v in s))
+                    aj = ActuatorState(*(float(v[j]) for v in act)) if act is not None else None
+                    try:
+                        out, oact = one.land_on(sj, aj, self.x_final, dtau, float(eta[j]), float(alpha[j]))
+                    except ArithmeticError:
+                        out, oact = PlantState(math.nan, math.nan, math.nan, math.nan, sj.t_s), aj
+                    if act is not None and oact is None:  # this flight's actuators are all off
+                        oact = aj
+                    for v, x in zip(s, out, strict=True):
+                        v[j] = x
+                    if act is not None:
+                        for v, x in zip(act, oact, strict=True):
+                            v[j] = x
+                landed |= over
+                if landed.all():
+                    break
+        return s, act
+
+
+class BatchOutcome(NamedTuple):
+    """What :func:`simulate_batch` returns, per batch index."""
+
+    ended: list
+    contact: list
+    final_state: list
+    steps: int
+
+
+def simulate_batch(
+    plant: FlightPlant,
+    controller: ControllerCore,
+    terrain: Terrain,
+    initial: PlantState,
+    rate_hz: float = 100.0,
+    substeps: int = 10,
+    stop_on_ground_contact: bool = False,
+    max_time_s: float = 600.0,
+    sensors=None,
+    observer=None,
+    progress=None,
+) -> BatchOutcome:
+    """n sampled flights together (see the module docstring); the loop of :func:`simulate_sampled`."""
+    batch = SampledBatch(
+        plant,
+        terrain,
+        initial,
+        controller.reference.x_final,
+        rate_hz,
+        substeps,
+        stop_on_ground_contact,
+        max_time_s,
+    )
+    controller.reset()
+    sensors = sensors.fresh() if sensors is not None else None
+    ref0 = controller.reference.at(batch.state.X)
+    batch.start_actuators(ref0.eta, ref0.alpha)
+    k = 0
+    while len(batch.active):
+        s = batch.state
+        seen = sensors.measure(batch.active, s, k) if sensors is not None else s
+        with np.errstate(all="ignore"):
+            res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
+        if observer is not None:
+            observer(batch.active, s, res, k)
+        keep = batch.step(res.eta, res.alpha)
+        if not keep.all():
+            controller.take(keep)
+            if sensors is not None:
+                sensors.take(keep)
+        k += 1
+        if progress is not None:
+            progress(batch)
+    return BatchOutcome(batch.ended, batch.contact, batch.final_state, k)
+
+
+class SensorErrors:
+    """The state the controller sees: true + bias + sigma * n, n ~ N(0, 1) per sample (h, V, gamma).
+
+    Biases and standard deviations are in the paper's units (h dimensionless, V Mach, gamma rad),
+    floats (one flight) or arrays of shape (n,). Each flight draws its noise from its own stream
+    (``seeds``: one ``numpy.random.SeedSequence`` per flight) in blocks of :attr:`BLOCK` samples, so a
+    flight sees the same noise alone or in any batch.
+    """
+
+    BLOCK = 256
+
+    def __init__(self, bias, sigma, seeds) -> None:
+        self.bias = tuple(bias)
+        self.sigma = tuple(sigma)
+        self.noisy = any(np.any(np.asarray(v) != 0.0) for v in self.sigma)
+        self.scalar = not _is_array(*self.bias, *self.sigma)
+        self.seeds = list(seeds) if not self.scalar else [seeds]
+        self._gens = [np.random.Generator(np.random.PCG64(ss)) for ss in self.seeds] if self.noisy else []
+        self._buf = None
+
+    def fresh(self) -> SensorErrors:
+        """The same sensors from the start of every flight's stream (each run draws from a fresh copy)."""
+        return SensorErrors(self.bias, self.sigma, self.seeds if not self.scalar else self.seeds[0])
+
+    def take(self, keep) -> None:
+        idx = np.nonzero(keep)[0] if np.asarray(keep).dtype == bool else np.asarray(keep)
+        self.bias = tuple(np.asarray(b)[idx] if np.ndim(b) else b for b in self.bias)
+        self.sigma = tuple(np.asarray(v)[idx] if np.ndim(v) else v for v in self.sigma)
+        self.seeds = [self.seeds[int(i)] for i in idx]
+        if self.noisy:
+            self._gens = [self._gens[int(i)] for i in idx]
+            if self._buf is not None:
+                self._buf = self._buf[idx]
+
+    def item(self, i: int) -> SensorErrors:
+        """Flight i's sensors alone, from the start of its stream (for a scalar re-run)."""
+
+        def pick(v):
+            return float(v[i]) if np.ndim(v) else float(v)
+
+        return SensorErrors([pick(b) for b in self.bias], [pick(v) for v in self.sigma], self.seeds[i])
+
+    def measure(self, active, s: PlantState, k: int) -> PlantState:
+        (bh, bv, bg), (sh, sv, sg) = self.bias, self.sigma
+        if not self.noisy:
+            return s._replace(h=s.h + bh, V=s.V + bv, gamma=s.gamma + bg)
+        j = k % self.BLOCK
+        if j == 0:
+            self._buf = np.stack([g.standard_normal((self.BLOCK, 3)) for g in self._gens])
+        n = self._buf[:, j, :]
+        if self.scalar:
+            nh, nv, ng = (float(x) for x in n[0])
+        else:
+            nh, nv, ng = n[:, 0], n[:, 1], n[:, 2]
+        return s._replace(h=s.h + (bh + sh * nh), V=s.V + (bv + sv * nv), gamma=s.gamma + (bg + sg * ng))
