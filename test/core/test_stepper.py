@@ -76,11 +76,11 @@ def test_batch_flights_equal_each_flight_alone(aircraft, terrain, reference_tabl
     amp = np.array([0.0, 40.0, 20.0, 0.0, 10.0])
     phase = np.array([0.0, 1.0, 2.5, 0.0, 0.3])
     seeds = [np.random.SeedSequence(7, spawn_key=(i,)) for i in range(n)]
-    turb_a = np.zeros((n, 24))
-    turb_k = np.ones((n, 24))
-    a, k = dryden_components(6.0, 1750.0, np.zeros(24))
+    turb_a = np.zeros((n, 12))
+    turb_k = np.ones((n, 12))
+    a, k = dryden_components(6.0, 1750.0, np.zeros(12))
     turb_a[4], turb_k[4] = a, k
-    phases = np.random.default_rng(3).uniform(0, 2 * np.pi, (n, 24))
+    phases = np.random.default_rng(3).uniform(0, 2 * np.pi, (n, 12))
     wind = DispersedWind(amp, np.full(n, 3500.0), phase, (turb_a, turb_k), phases)
     act = Actuators(
         np.array([0.0, 0.0, 8.0, 0.0, 0.0]),

@@ -115,6 +115,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    parser.add_argument(
+        "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
+    )
+    parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
     return parser
 
 
@@ -126,6 +130,13 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         common += ["--params-file", str(params_file)]
     # -p after --params-file: the later value wins.
     run = ["-p", f"scenario:={args.scenario}", "-p", f"mode:={args.mode}", "-p", f"rate_hz:={args.rate!r}"]
+    campaign = []
+    if getattr(args, "campaign", None):
+        campaign = ["-p", f"campaign_dir:={args.campaign}", "-p", f"campaign_flight:={args.flight}"]
+        campaign += ["-p", f"ground_contact:={args.ground_contact}"]
+        campaign_ref = ["-p", f"reference_file:={Path(args.campaign) / 'reference.csv'}"]
+    else:
+        campaign_ref = []
     py = [sys.executable, "-m"]
     lockstep = args.mode == "lockstep"
     recorder = []
@@ -138,7 +149,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     subscribers = 2 + len(recorder)
     return [
         *recorder,
-        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
+        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common, *campaign_ref]),
         Child(
             "tf_controller_node",
             [
@@ -161,6 +172,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"wait_for_subscribers:={subscribers}",
                 "-p",
                 f"max_flight_time_s:={args.max_flight_time!r}",
+                *campaign,
             ],
         ),
     ]
@@ -325,7 +337,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary["stale_events"] = int(final.get("stale_events", 0))
     summary["flight_wall_time_s"] = wall
     summary["max_rel_diff_vs_core"] = None
-    if lockstep:
+    if lockstep and getattr(args, "campaign", None):
+        from .campaign_flight import compare_with_replay
+
+        summary.update(compare_with_replay(args, reference, terrain, arrays))
+    elif lockstep:
         summary.update(_compare_with_core(scenario, args, reference, terrain, arrays))
     summary["node_exit_codes"] = codes
     if died:
@@ -418,6 +434,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"tf-fly: --rate {args.rate!r}: allowed range (0, 10000] Hz", file=sys.stderr)
         return EXIT_USAGE
     try:
+        if args.campaign:
+            from .campaign_flight import apply_campaign
+
+            apply_campaign(args)
         summary, status = fly(args)
     except TfCoreError as exc:
         print(f"tf-fly: {exc}", file=sys.stderr)

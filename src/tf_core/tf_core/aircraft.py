@@ -93,6 +93,7 @@ class ThrustTable:
     )
     _grid: np.ndarray = field(init=False, repr=False, compare=False)
     _bounds: tuple = field(init=False, repr=False, compare=False)
+    _arrays: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, axis in (("mach", self.mach), ("altitude_ft", self.altitude_ft)):
@@ -119,6 +120,13 @@ class ThrustTable:
             for j, value in enumerate(row):
                 _check_finite(f"thrust table thrust_lbf[{i}][{j}]", value, lo=0.0)
         object.__setattr__(self, "_grid", np.asarray(self.thrust_lbf, dtype=float))
+        ms_a, ys_a = np.asarray(self.mach, float), np.asarray(self.altitude_ft, float)
+        object.__setattr__(
+            self,
+            "_arrays",
+            # axes, cell widths (each ms[i + 1] - ms[i] as the scalar path computes it), flat grid
+            (ms_a, ys_a, ms_a[1:] - ms_a[:-1], ys_a[1:] - ys_a[:-1], self._grid.ravel(), len(ys_a)),
+        )
         # Axis ends and last cell indices, looked up once for the scalar path.
         ms, ys = self.mach, self.altitude_ft
         object.__setattr__(self, "_bounds", (ms[0], ms[-1], ys[0], ys[-1], len(ms) - 2, len(ys) - 2))
@@ -154,19 +162,20 @@ class ThrustTable:
         return ThrustSample(a + v * (b - a) + u * ((c - a) + v * (d - c - b + a)), clamped)
 
     def _lookup_array(self, mach: np.ndarray, altitude_ft: np.ndarray) -> ThrustSample:
-        ms = np.asarray(self.mach)
-        ys = np.asarray(self.altitude_ft)
-        mach, altitude_ft = np.broadcast_arrays(mach, altitude_ft)
-        m = np.clip(mach, ms[0], ms[-1])
-        y = np.clip(altitude_ft, ys[0], ys[-1])
+        ms, ys, dms, dys, flat, ncol = self._arrays
+        if mach.shape != altitude_ft.shape:
+            mach, altitude_ft = np.broadcast_arrays(mach, altitude_ft)
+        # minimum/maximum rather than clip (same values, NaN propagates too): the batch path's hot spot
+        m = np.minimum(np.maximum(mach, ms[0]), ms[-1])
+        y = np.minimum(np.maximum(altitude_ft, ys[0]), ys[-1])
         clamped = (m != mach) | (y != altitude_ft)
-        i = np.clip(np.searchsorted(ms, m, side="right") - 1, 0, len(ms) - 2)
-        j = np.clip(np.searchsorted(ys, y, side="right") - 1, 0, len(ys) - 2)
-        u = (m - ms[i]) / (ms[i + 1] - ms[i])
-        v = (y - ys[j]) / (ys[j + 1] - ys[j])
-        g = self._grid
+        i = np.minimum(np.maximum(np.searchsorted(ms, m, side="right") - 1, 0), len(ms) - 2)
+        j = np.minimum(np.maximum(np.searchsorted(ys, y, side="right") - 1, 0), len(ys) - 2)
+        u = (m - ms[i]) / dms[i]
+        v = (y - ys[j]) / dys[j]
         # The scalar path's formula, so one flight and a batch of flights get the same bits.
-        a, b, c, d = g[i, j], g[i, j + 1], g[i + 1, j], g[i + 1, j + 1]
+        k = i * ncol + j
+        a, b, c, d = flat[k], flat[k + 1], flat[k + ncol], flat[k + ncol + 1]
         thrust = a + v * (b - a) + u * ((c - a) + v * (d - c - b + a))
         return ThrustSample(thrust, clamped)
 

@@ -515,7 +515,11 @@ class SampledBatch:
         with np.errstate(all="ignore"):
             for _ in range(self.substeps):
                 nxt, nact = plant.rk4(s, act, dtau, eta, alpha)
-                over = ~landed & (nxt.X >= self.x_final)
+                over = nxt.X >= self.x_final
+                if not (over.any() or landed.any()):  # the common case: every flight steps on
+                    s, act = nxt, nact
+                    continue
+                over &= ~landed
                 go = ~landed & ~over
                 s = PlantState(*(np.where(go, a, b) for a, b in zip(nxt, s, strict=True)))
                 if act is not None:

@@ -221,6 +221,16 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
         ParamSpec("exit_on_end", False, "exit the process after the final status", read_only=ro),
         ParamSpec("aircraft_file", "", "aircraft YAML (empty: config/aircraft.yaml)", read_only=ro),
         ParamSpec("terrain_file", "", "terrain YAML (empty: config/terrain.yaml)", read_only=ro),
+        ParamSpec(
+            "campaign_dir",
+            "",
+            "fly one flight of this tf-campaign run directory instead of the scenario's plant "
+            "(its drawn dispersions, plant errors, wind and actuators; empty: off)",
+            read_only=ro,
+        ),
+        ParamSpec(
+            "campaign_flight", 0, "the flight index K in campaign_dir", lo=0, hi=10_000_000, read_only=ro
+        ),
     ]
 
 
@@ -372,6 +382,13 @@ class SimNode(Node):
             return
         try:
             table = reference_from_msg(msg)
+            plant = initial = None
+            if self.p["campaign_dir"]:
+                from tf_core.campaign.run import campaign_flight_plant
+
+                plant, initial = campaign_flight_plant(
+                    self.p["campaign_dir"], self.p["campaign_flight"], self.aircraft, table
+                )
             self.flight = Flight(
                 self.scenario,
                 self.aircraft,
@@ -381,6 +398,8 @@ class SimNode(Node):
                 self.p["substeps"],
                 self.p["ground_contact"] == "stop",
                 self.p["max_flight_time_s"],
+                plant,
+                initial,
             )
         except TfCoreError as exc:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")

@@ -109,6 +109,22 @@ def replay_flight(spec: CampaignSpec, world: World, k: int):
     return log, {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
 
 
+def campaign_flight_plant(run_dir: str | Path, k: int, aircraft: Aircraft, reference: ReferenceTable):
+    """(FlightPlant, initial PlantState) of flight k of a run directory, for a node to fly.
+
+    The sensor errors of a flight are the controller's view, which a sim node cannot impose on the
+    controller node, so such a flight is refused here (fly it with ``tf-campaign replay``).
+    """
+    spec = CampaignRun(Path(run_dir)).spec()
+    setup = BatchSetup(aircraft, reference, [spec.flight(k)], scalar=True)
+    if setup.sensors is not None:
+        raise InputError(
+            f"campaign flight {k}: has sensor errors, which the node suite does not model "
+            "(the controller node reads the true state); use tf-campaign replay"
+        )
+    return setup.plant, setup.initial
+
+
 def spec_digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 

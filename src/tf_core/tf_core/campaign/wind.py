@@ -6,7 +6,7 @@ is a frozen (spatial) Dryden vertical-gust field: the one-sided spectrum
     Phi_w(k) = sigma^2 L / pi * (1 + 3 (L k)^2) / (1 + (L k)^2)^2      (integrates to sigma^2 over k > 0)
 
 sampled at :data:`TURBULENCE_COMPONENTS` log-spaced wavenumbers between 0.05 / L and 20 / L (about
-88 % of sigma^2 is in that band; the component amplitudes a_j = sqrt(2 Phi_w(k_j) dk_j) keep it, so the
+94 % of sigma^2 is in that band; the component amplitudes a_j = sqrt(2 Phi_w(k_j) dk_j) keep it, so the
 field's RMS is slightly below sigma), with phases psi_j drawn from the flight's own random stream. A
 flown aircraft sweeps the frozen field at its ground speed, which is what a gust field does to a fast
 aircraft (Taylor's hypothesis). W_X is the exact derivative, as Eqs. 56-58 need.
@@ -23,7 +23,7 @@ import numpy as np
 
 from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
-TURBULENCE_COMPONENTS = 24
+TURBULENCE_COMPONENTS = 12
 """Sinusoids in the turbulence sum."""
 _BAND = (0.05, 20.0)  # wavenumber band in units of 1 / L
 
