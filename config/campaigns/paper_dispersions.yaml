@@ -1,8 +1,9 @@
 # Dispersions around the paper's case 1 (Eq. 53: 600 ft high, 557.5 ft/s fast, 10 deg climbing) and
 # its model-error and wind studies (Eqs. 55, 59), flown with the paper's gains (Eq. 52), plus the
 # dynamics the point-mass model leaves out (an alpha inner loop and engine lag) and sensor errors.
+# (Turbulence is left out here to keep the 1,000 flights within minutes on a 2-core host.)
 name: paper_dispersions
-description: Case 1 initial errors dispersed, model error, Eq. 59 wind with turbulence, sensors, actuators
+description: Case 1 initial errors dispersed, model error, Eq. 59 wind, sensors, actuators
 scenario: case1
 flights: 1000
 seed: 19950101
@@ -22,9 +23,6 @@ wind:
   amplitude_fps: {dist: uniform, low: 0.0, high: 60.0}
   wavelength_ft: {dist: uniform, low: 2500.0, high: 5000.0}
   phase_deg: {dist: uniform, low: 0.0, high: 360.0}
-turbulence:
-  sigma_fps: {dist: uniform, low: 0.0, high: 5.0}
-  length_ft: 1750.0
 sensors:
   altitude_bias_ft: {dist: normal, mean: 0.0, std: 5.0}
   altitude_noise_ft: 2.0

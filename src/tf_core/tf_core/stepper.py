@@ -436,6 +436,7 @@ class SampledBatch:
         self.act: ActuatorState | None = None
         self.ended: list[str | None] = [None] * n
         self.contact: list[dict | None] = [None] * n
+        self._touched = np.zeros(n, bool)  # has had ground contact, per batch index
         self.final_state: list[PlantState | None] = [None] * n
         self.steps = 0
 
@@ -480,8 +481,10 @@ class SampledBatch:
             else:
                 c["depth_ft"] = max(c["depth_ft"], float(depth[j]))
         done = np.zeros(len(s.X), bool)
+        if below.any():
+            self._touched[self.active[below]] = True
         if self.stop_on_ground_contact:
-            contact = np.array([self.contact[int(i)] is not None for i in self.active], bool)
+            contact = self._touched[self.active]
             self._finish(contact, "ground_contact", s)
             done |= contact
         at_xf = ~done & (s.X >= self.x_final)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 from pathlib import Path
 
@@ -55,6 +56,10 @@ def finish(run, spec, world) -> dict | None:
     return s
 
 
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def cmd_run(args) -> int:
     from ..campaign.run import CampaignRun, execute
 
@@ -65,6 +70,10 @@ def cmd_run(args) -> int:
     path = Path(args.file)
     run, spec, world = CampaignRun.prepare(path, Path(args.out), _world_factory)
     status = 0
+    # Ctrl-C, and SIGTERM from a supervisor, stop the run the same way, also when started as a
+    # background job (which inherits SIGINT ignored): the finished batches are kept.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _interrupt)
     try:
         execute(run, spec, world, args.workers, args.scheduler, progress=not args.no_progress)
     except KeyboardInterrupt:
