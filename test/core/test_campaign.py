@@ -142,6 +142,14 @@ def test_replay_equals_the_campaign_row(world):
             assert (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-6, key
 
 
+def _same_table(a, b):
+    """Equal column by column, bit for bit (NaN where no value: a flight that did not reach x_f)."""
+    assert a.column_names == b.column_names and a.num_rows == b.num_rows
+    for name in a.column_names:
+        x, y = a.column(name).to_numpy(zero_copy_only=False), b.column(name).to_numpy(zero_copy_only=False)
+        np.testing.assert_array_equal(x, y, err_msg=name)
+
+
 def _write(tmp_path, **over):
     doc = {
         "name": "tcamp",
@@ -166,7 +174,7 @@ def test_one_process_and_a_two_worker_cluster_give_identical_tables(tmp_path, wo
         execute(run, spec, world, workers=workers, progress=False)
         table, _ = run.assemble()
         tables.append(table)
-    assert tables[0].equals(tables[1])
+    _same_table(tables[0], tables[1])
     assert tables[0].num_rows == 4
 
 
@@ -188,7 +196,7 @@ def test_cli_run_resumes_and_summarises(tmp_path, capsys, world, monkeypatch):
     assert campaign_cli.main(["run", str(path), "--out", str(out), "--no-progress", "--json"]) == 0
     capsys.readouterr()
     assert sorted((out / "chunks").glob("*.parquet"))[0].stat().st_mtime_ns == mtime
-    assert pq.read_table(out / "flights.parquet").equals(table)
+    _same_table(pq.read_table(out / "flights.parquet"), table)
     # replay through the CLI matches its row
     assert campaign_cli.main(["replay", str(out), "--flight", "2", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)

@@ -3,6 +3,7 @@ clearance against each dispersed parameter."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +29,9 @@ def fan_chart(path: Path, profiles: np.ndarray, reference, terrain, title: str) 
     fig, ax = plt.subplots(figsize=(10, 4.8))
     ax.fill_between(x_ft, 0, terrain.ground_ft(x_ft), color="0.75", label="ground")
     ax.plot(x_ft, reference.at(X).h * LENGTH_SCALE_FT, "k--", lw=1, label="reference")
-    with np.errstate(all="ignore"):
+    with warnings.catch_warnings():
+        # stations past the end of a short flight (stopped at ground contact) hold NaN
+        warnings.simplefilter("ignore", RuntimeWarning)
         for (lo, hi), alpha in (((0.1, 99.9), 0.15), ((5, 95), 0.3), ((25, 75), 0.5)):
             a = np.nanpercentile(profiles, lo, axis=0)
             b = np.nanpercentile(profiles, hi, axis=0)
