@@ -160,7 +160,7 @@ def test_late_controller_is_waited_for(context, reference_csv, received_referenc
     assert "controller_timeout" not in [s["event"] for s in monitor.record.statuses]
     nodes = monitor.record.arrays(lockstep=True)
     core = core_flight(received_reference, "case1", max_time_s=2.0)
-    assert core["ended"] == "timeout"
+    assert core["ended"] == "time_limit"
     assert len(nodes["X"]) == len(core["X"])
     diff = compare_logs(nodes, core)
     assert max(diff.values()) < 1e-9, diff
