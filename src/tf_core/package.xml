@@ -11,6 +11,8 @@
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- tf-campaign also needs pyarrow and dask.distributed (from PyPI, requirements.lock) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -30,7 +30,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         *_config_files(),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml"],
+    install_requires=[
+        "setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "pyarrow", "tqdm", "distributed"
+    ],
     zip_safe=True,
     maintainer="Terrain-following project maintainers",
     maintainer_email="tf-maintainers@example.com",
