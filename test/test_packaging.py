@@ -25,6 +25,7 @@ EXPECTED_SCRIPTS = {
         "tf-reference": "tf_core.cli.reference_cli:main",
         "tf-paper": "tf_core.cli.paper_cli:main",
         "tf-terrain": "tf_core.cli.terrain_cli:main",
+        "tf-campaign": "tf_core.cli.campaign_cli:main",
     },
     "tf_live_view": {
         "tf_live_view": "tf_live_view.live_view_node:main",

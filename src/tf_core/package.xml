@@ -14,6 +14,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-rasterio</exec_depend>
   <exec_depend>python3-pyproj</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <!-- tf-campaign also needs pyarrow and dask.distributed (from PyPI, requirements.lock) -->
 
   <test_depend>python3-pytest</test_depend>
 

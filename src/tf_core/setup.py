@@ -40,7 +40,10 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         *_config_files(),
     ],
-    install_requires=["setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj"],
+    install_requires=[
+        "setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj", "pyarrow", "tqdm",
+        "distributed",
+    ],
     extras_require={"test": ["pytest"]},
     zip_safe=True,
     maintainer="Terrain-following project maintainers",
@@ -52,6 +55,7 @@ setup(
             "tf-reference = tf_core.cli.reference_cli:main",
             "tf-paper = tf_core.cli.paper_cli:main",
             "tf-terrain = tf_core.cli.terrain_cli:main",
+            "tf-campaign = tf_core.cli.campaign_cli:main",
         ],
     },
 )

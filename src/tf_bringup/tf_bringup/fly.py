@@ -1,7 +1,7 @@
 """Launcher CLI ``tf-fly``: fly a scenario with the three nodes as separate processes.
 
 ``tf-fly --scenario NAME [--mode lockstep|realtime] [--rate HZ] [--out DIR] [--json] [--timeout S]``
-``[--aircraft FILE] [--terrain FILE] [--reference FILE] [--flight FILE] [-p [NODE:]NAME:=VALUE ...]``
+``[--aircraft FILE] [--terrain FILE] [--reference FILE] [--flight-file FILE] [-p [NODE:]NAME:=VALUE ...]``
 
 1. starts an in-process monitor (:class:`~tf_bringup.monitor.FlightMonitor`), then the reference,
    controller and sim nodes as child processes (``python -m <module> --ros-args --params-file
@@ -129,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
     files.add_argument("--aircraft", help="aircraft YAML for every node")
     files.add_argument("--terrain", help="terrain YAML for every node (e.g. from tf-terrain profile)")
     files.add_argument("--reference", help="reference problem YAML")
-    files.add_argument("--flight", help="flight file naming the aircraft, terrain and reference problem")
+    files.add_argument("--flight-file", dest="flight_file", help="flight file naming the aircraft, terrain and reference problem")
     parser.add_argument(
         "-p",
         dest="params",
@@ -147,6 +147,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PORT",
         help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {LIVE_VIEW_PORT})",
     )
+    parser.add_argument(
+        "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
+    )
+    parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
     return parser
 
 
@@ -204,7 +208,7 @@ def parse_params(values: list[str]) -> dict[str | None, list[str]]:
 
 def flight_files(args: argparse.Namespace, scenario):
     """The files of this flight: --aircraft/--terrain/--reference (or -p NAME_file:= for every node)
-    over --flight over the scenario's flight: entry over config/ (tf_core.flight_files)."""
+    over --flight-file over the scenario's flight: entry over config/ (tf_core.flight_files)."""
     from tf_core.flight_files import resolve
 
     explicit = {k: getattr(args, k, None) for k in ("aircraft", "terrain", "reference")}
@@ -212,7 +216,7 @@ def flight_files(args: argparse.Namespace, scenario):
         name, _, value = entry.partition(":=")
         if name in FILE_PARAMETERS and value:
             explicit[FILE_PARAMETERS[name]] = explicit[FILE_PARAMETERS[name]] or value
-    return resolve(scenario.files, getattr(args, "flight", None), **explicit)
+    return resolve(scenario.files, getattr(args, "flight_file", None), **explicit)
 
 
 def node_commands(args: argparse.Namespace) -> list[Child]:
@@ -230,6 +234,13 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
             common += ["-p", f"{name}:={value}"]
     passed = parse_params(getattr(args, "params", []))
     extra = {n: [a for v in passed.get(None, []) + passed.get(n, []) for a in ("-p", v)] for n in NODE_NAMES}
+    campaign = []
+    if getattr(args, "campaign", None):
+        campaign = ["-p", f"campaign_dir:={args.campaign}", "-p", f"campaign_flight:={args.flight}"]
+        campaign += ["-p", f"ground_contact:={args.ground_contact}"]
+        campaign_ref = ["-p", f"reference_file:={Path(args.campaign) / 'reference.csv'}"]
+    else:
+        campaign_ref = []
     py = [sys.executable, "-m"]
     lockstep = args.mode == "lockstep"
     recorder = []
@@ -250,7 +261,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         *live_view,
         Child(
             "tf_reference_node",
-            [*py, "tf_reference_node.reference_node", *common, *extra["tf_reference_node"]],
+            [*py, "tf_reference_node.reference_node", *common, *campaign_ref, *extra["tf_reference_node"]],
         ),
         Child(
             "tf_controller_node",
@@ -275,6 +286,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"wait_for_subscribers:={subscribers}",
                 "-p",
                 f"max_flight_time_s:={args.max_flight_time!r}",
+                *campaign,
                 *extra["tf_sim_node"],
             ],
         ),
@@ -457,7 +469,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary.update(_input_guards(record, diag, final, monitor.writer_alarms))
     summary["flight_wall_time_s"] = wall
     summary["max_rel_diff_vs_core"] = None
-    if lockstep:
+    if lockstep and getattr(args, "campaign", None):
+        from .campaign_flight import compare_with_replay
+
+        summary.update(compare_with_replay(args, reference, terrain, arrays))
+    elif lockstep:
         summary.update(_compare_with_core(scenario, args, reference, terrain, arrays, aircraft))
     summary["node_exit_codes"] = codes
     if died:
@@ -587,6 +603,10 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         check_arguments(args)
+        if args.campaign:
+            from .campaign_flight import apply_campaign
+
+            apply_campaign(args)
         summary, status = fly(args)
     except TfCoreError as exc:
         print(f"tf-fly: {exc}", file=sys.stderr)

@@ -2,7 +2,7 @@
 
 A flight's files come, in this order of precedence, from explicit choices (``--aircraft``,
 ``--terrain``, ``--reference`` on a command line; ``*_file`` parameters of a node), a *flight file*
-(``--flight FILE``), the scenario's ``flight:`` entry, and last ``config/`` (the defaults). A flight
+(``--flight-file FILE``), the scenario's ``flight:`` entry, and last ``config/`` (the defaults). A flight
 file, or the scenario's ``flight:`` mapping, is::
 
     aircraft: path/to/aircraft.yaml     # each optional; relative to the file that names it
