@@ -129,7 +129,11 @@ def build_parser() -> argparse.ArgumentParser:
     files.add_argument("--aircraft", help="aircraft YAML for every node")
     files.add_argument("--terrain", help="terrain YAML for every node (e.g. from tf-terrain profile)")
     files.add_argument("--reference", help="reference problem YAML")
-    files.add_argument("--flight-file", dest="flight_file", help="flight file naming the aircraft, terrain and reference problem")
+    files.add_argument(
+        "--flight-file",
+        dest="flight_file",
+        help="flight file naming the aircraft, terrain and reference problem",
+    )
     parser.add_argument(
         "-p",
         dest="params",

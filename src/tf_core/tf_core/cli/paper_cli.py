@@ -59,7 +59,9 @@ def run(args: argparse.Namespace) -> int:
     from ..outdir import prepare_out_dir
 
     prepare_out_dir(args.out)
-    files = resolve(None, args.flight_file, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference)
+    files = resolve(
+        None, args.flight_file, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference
+    )
     aircraft, terrain, problem = files.load()
     print("tf-paper: generating the reference trajectory ...", file=sys.stderr)
     reference = ReferenceGenerator(aircraft, terrain, problem).generate()
@@ -103,7 +105,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     parser.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
     parser.add_argument("--reference", help="reference problem YAML (default config/reference.yaml)")
-    parser.add_argument("--flight-file", dest="flight_file", help="flight file naming aircraft, terrain and reference (see tf-fly)")
+    parser.add_argument(
+        "--flight-file",
+        dest="flight_file",
+        help="flight file naming aircraft, terrain and reference (see tf-fly)",
+    )
     args = parser.parse_args(argv)
     try:
         return run(args)

@@ -51,7 +51,9 @@ def generate(args: argparse.Namespace) -> int:
     from ..outdir import prepare_out_dir
 
     prepare_out_dir(args.out)
-    files = resolve(None, args.flight_file, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference)
+    files = resolve(
+        None, args.flight_file, aircraft=args.aircraft, terrain=args.terrain, reference=args.reference
+    )
     aircraft, terrain, problem = files.load()
     t0 = time.perf_counter()
     table = ReferenceGenerator(aircraft, terrain, problem).generate()
@@ -94,7 +96,11 @@ def main(argv: list[str] | None = None) -> int:
     gen.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     gen.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
     gen.add_argument("--reference", help="reference problem YAML (default config/reference.yaml)")
-    gen.add_argument("--flight-file", dest="flight_file", help="flight file naming aircraft, terrain and reference (see tf-fly)")
+    gen.add_argument(
+        "--flight-file",
+        dest="flight_file",
+        help="flight file naming aircraft, terrain and reference (see tf-fly)",
+    )
     gen.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     args = parser.parse_args(argv)
     try:
