@@ -7,7 +7,9 @@ table); they are marked as such in ``config/aircraft.yaml``.
 
 Everything here evaluates either one flight (Python floats: the fast path of a control loop) or many
 flights at once (numpy arrays that broadcast), with a single copy of each formula: see
-:func:`tf_core.dynamics.ops_for`.
+:func:`tf_core.dynamics.ops_for`. CasADi expressions are the third kind of argument
+(:mod:`tf_core.symbolic`): the same formulas, and the thrust table's one copy of its data, then build
+the NMPC peer's symbolic model.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 
 from .atmosphere import ExponentialAtmosphere
 from .errors import InputError
+from .symbolic import casadi_ops, is_symbolic
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
 BDH_1969_MACH = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4, 1.6, 1.8)
@@ -57,6 +60,19 @@ def polyval(coeffs: tuple[float, ...], x):
     for c in coeffs[-2::-1]:
         acc = acc * x + c
     return acc
+
+
+def _hats(x, axis: tuple[float, ...]):
+    """CasADi column of the piecewise-linear basis functions of ``axis`` at ``x`` (inside the axis)."""
+    import casadi
+
+    out = []
+    for i in range(len(axis)):
+        rise = (x - axis[i - 1]) / (axis[i] - axis[i - 1]) if i > 0 else None
+        fall = (axis[i + 1] - x) / (axis[i + 1] - axis[i]) if i < len(axis) - 1 else None
+        peak = fall if rise is None else (rise if fall is None else casadi.fmin(rise, fall))
+        out.append(casadi.fmax(peak, 0.0))
+    return casadi.vertcat(*out)
 
 
 class ThrustSample(NamedTuple):
@@ -129,7 +145,26 @@ class ThrustTable:
             return self._lookup_scalar(mach, altitude_ft)
         if isinstance(mach, np.ndarray) or isinstance(altitude_ft, np.ndarray):
             return self._lookup_array(np.asarray(mach, float), np.asarray(altitude_ft, float))
+        if is_symbolic(mach) or is_symbolic(altitude_ft):
+            return self._lookup_symbolic(mach, altitude_ft)
         return self._lookup_scalar(float(mach), float(altitude_ft))
+
+    def _lookup_symbolic(self, mach, altitude_ft) -> ThrustSample:
+        # The same bilinear interpolation as one expression on this table's data (never copied into
+        # the NMPC): T = phi(M)^T T_grid psi(y), phi and psi the piecewise-linear "hat" functions of
+        # the two axes, which is exactly the cell formula of the numeric paths; the arguments are
+        # clamped to the edges as there. Its first derivatives are exact (piecewise constant).
+        # casadi.interpolant("linear") gives the same values, but as a call node that cost ~25 us per
+        # evaluation here (80 per NMPC model pass), which made a solve about ten times slower.
+        import casadi
+
+        m_lo, m_hi, y_lo, y_hi = self._bounds[:4]
+        m = casadi.fmin(casadi.fmax(mach, m_lo), m_hi)
+        y = casadi.fmin(casadi.fmax(altitude_ft, y_lo), y_hi)
+        thrust = casadi.mtimes([_hats(m, self.mach).T, casadi.DM(self._grid), _hats(y, self.altitude_ft)])
+        outside_m = casadi.logic_or(mach < m_lo, mach > m_hi)
+        outside_y = casadi.logic_or(altitude_ft < y_lo, altitude_ft > y_hi)
+        return ThrustSample(thrust, casadi.logic_or(outside_m, outside_y))
 
     def _lookup_scalar(self, mach: float, altitude_ft: float) -> ThrustSample:
         ms, ys = self.mach, self.altitude_ft
@@ -313,6 +348,9 @@ class Aircraft:
             # scalar look-up, and positional fields below, which build the tuples faster.
             thrust = self.thrust._lookup_scalar(V, altitude_ft)
             density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
+        elif is_symbolic(h) or is_symbolic(V):
+            thrust = self.thrust(V, altitude_ft)
+            density_ratio = casadi_ops().exp(-altitude_ft / self.atmosphere.scale_height_ft)
         else:
             thrust = self.thrust(V, altitude_ft)
             density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)

@@ -9,7 +9,8 @@ Two equivalent forms of the same model:
 
 Every function accepts Python floats (one flight, the fast path) or numpy arrays broadcasting over
 flights, with a single copy of each equation: :func:`ops_for` picks ``math`` or ``numpy``
-elementary functions from the argument types.
+elementary functions from the argument types. CasADi expressions are a third kind of argument
+(:mod:`tf_core.symbolic`): the same equations then build the NMPC peer's symbolic model.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
+from .symbolic import casadi_ops, is_symbolic
 from .wind import VerticalWind
 
 MATH_OPS = SimpleNamespace(sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, sqrt=math.sqrt)
@@ -28,10 +30,14 @@ NUMPY_OPS = SimpleNamespace(sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, 
 
 
 def ops_for(*values) -> SimpleNamespace:
-    """Elementary functions for these arguments: numpy's if any is an array, else ``math``'s."""
+    """Elementary functions for these arguments: numpy's if any is an array, CasADi's if any is a
+    CasADi expression, else ``math``'s."""
     for value in values:
-        if type(value) is not float and isinstance(value, np.ndarray):
-            return NUMPY_OPS
+        if type(value) is not float:
+            if isinstance(value, np.ndarray):
+                return NUMPY_OPS
+            if is_symbolic(value):
+                return casadi_ops()
     return MATH_OPS
 
 

@@ -1,0 +1,550 @@
+"""A constrained NMPC tracking controller: the peer most engineers would pick instead of the paper's law.
+
+Not in the paper. The paper argues that its law handles the control limits "conveniently" with
+"minimal computation"; this module is the comparison: nonlinear model predictive control with a
+numerical optimiser (CasADi), on the *same* point-mass model. The model is not written again here: the
+equations of :mod:`tf_core.dynamics` and :mod:`tf_core.aircraft` (Eqs. 17-23, 39-42, the thrust table)
+are called with CasADi symbols (:mod:`tf_core.symbolic`), so law, plant and NMPC share every line.
+
+The problem, in the paper's downrange form (independent variable X, state (h, V, gamma), controls
+(eta, alpha); everything dimensionless as Eq. 20, angles in rad), over N intervals of length ``step``
+starting at the plant's X_0 (so the reference and the terrain are known at every node in advance)::
+
+    min  (1/N) sum_{k=1..N}  q_h (h_k - h*_k)^2 + q_v (V_k - V*_k)^2 + q_g (g_k - g*_k)^2
+       + (1/N) sum_{k=0..N-1} r_eta (eta_k - eta*_k)^2 + r_alpha (alpha_k - alpha*_k)^2
+       + w_slack sum s_k
+    s.t. x_{k+1} = RK4(x_k, u_k, step)               (multiple shooting; Eqs. 17-19, ``substeps`` RK4 steps)
+         x_0 = the plant's state
+         eta_min <= eta_k <= eta_max, alpha_min <= alpha_k <= alpha_max      (Eqs. 43-44)
+         [clearance] h_j + s_j >= ground_j + margin, s_j >= 0, at nodes 1..N and interval midpoints
+
+The clearance constraint is soft with an exact (L1) penalty: while it can be met the penalty is exact and
+the solution the hard-constrained one; when it cannot (a state already below the margin, model error)
+the solver still returns the least violation instead of failing. The midpoint altitude is the cubic
+Hermite interpolant of the nodes (h' = tan gamma, Eq. 17): a pull-out's path dips below both of its
+nodes. ``ground_j`` is the highest ground (terrain without its clearance) within a quarter interval of
+point j, so the margin holds between the points too.
+
+A solve that fails (solver status, non-finite result) or is late (``time_budget_s``) does not reach the
+aircraft: :class:`NmpcController` holds the previous plan's control at the current X (the planned,
+constraint-respecting continuation), or the reference control if there is none, and counts it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from .aircraft import Aircraft
+from .dynamics import downrange_rates
+from .errors import InputError
+from .reference import ReferenceTable
+from .terrain import Terrain
+from .units import LENGTH_SCALE_FT
+
+SOLVERS = ("sqp", "ipopt")
+"""``sqp``: CasADi's sqpmethod with its qrqp active-set QP solver (exact Hessian); ``ipopt``: IPOPT."""
+
+H_SCALE = 1000.0 / LENGTH_SCALE_FT
+"""Altitude decision variables are in kft (dimensionless h / H_SCALE), so all unknowns are O(1)."""
+
+
+@dataclass(frozen=True)
+class NmpcParameters:
+    """NMPC settings; horizon and weights dimensionless (Eq. 20) like :class:`~tf_core.tf_law.LawParameters`.
+
+    Parameters
+    ----------
+    horizon_steps : int
+        Shooting intervals N.
+    step : float
+        Interval length in dimensionless downrange X (0.005 is the paper's delta, about 193 ft).
+    substeps : int
+        RK4 steps per interval in the shooting constraints.
+    q_h, q_v, q_gamma : float
+        Weights of the altitude, speed and flight-path errors at every node.
+    r_eta, r_alpha : float
+        Weights of the controls' departure from the reference controls (eta*, alpha*).
+    clearance : bool
+        Impose h >= ground + ``clearance_margin_ft`` at every node of the horizon.
+    clearance_margin_ft : float
+        Margin over the ground (the terrain without its set clearance), ft.
+    clearance_backoff_ft : float
+        Tightening of the planned floor, ft: the plan holds each control over a whole interval and
+        integrates it with one RK4 step, while the aircraft's command changes every sample; the flown
+        path therefore departs from the planned one by about a foot (case 2 dips 1.1 ft below a
+        planned margin without it), and the back-off keeps the *flown* path above the margin.
+    slack_weight : float
+        Exact-penalty weight on the clearance slack (per dimensionless altitude unit).
+    solver : str
+        One of :data:`SOLVERS`.
+    max_iterations : int
+        Solver iteration cap (SQP or interior-point iterations).
+    tolerance : float
+        Solver tolerance (IPOPT ``tol``; sqpmethod ``tol_du`` and ``tol_pr``).
+    """
+
+    horizon_steps: int = 10
+    step: float = 0.01
+    substeps: int = 1
+    q_h: float = 30_000.0
+    q_v: float = 1.0
+    q_gamma: float = 1.0
+    r_eta: float = 0.001
+    r_alpha: float = 0.2
+    clearance: bool = False
+    clearance_margin_ft: float = 100.0
+    clearance_backoff_ft: float = 3.0
+    slack_weight: float = 1e4
+    solver: str = "sqp"
+    max_iterations: int = 50
+    tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        ints = {"horizon_steps": (1, 500), "substeps": (1, 20), "max_iterations": (1, 10_000)}
+        for name, (lo, hi) in ints.items():
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+                raise InputError(f"nmpc {name} = {value!r}: allowed range [{lo}, {hi}]")
+        floats = {
+            "step": (0.0, 0.1, True),
+            "q_h": (0.0, 1e12, False),
+            "q_v": (0.0, 1e12, False),
+            "q_gamma": (0.0, 1e12, False),
+            "r_eta": (0.0, 1e12, True),
+            "r_alpha": (0.0, 1e12, True),
+            "clearance_margin_ft": (0.0, 1e4, False),
+            "clearance_backoff_ft": (0.0, 1e3, False),
+            "slack_weight": (0.0, 1e12, True),
+            "tolerance": (0.0, 1.0, True),
+        }
+        for name, (lo, hi, lo_open) in floats.items():
+            value = getattr(self, name)
+            ok = isinstance(value, int | float) and math.isfinite(value)
+            ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
+            if not ok:
+                raise InputError(
+                    f"nmpc {name} = {value!r}: allowed range {'(' if lo_open else '['}{lo:g}, {hi:g}]"
+                )
+        if not isinstance(self.clearance, bool):
+            raise InputError(f"nmpc clearance = {self.clearance!r}: allowed true or false")
+        if self.solver not in SOLVERS:
+            raise InputError(f"nmpc solver = {self.solver!r}: allowed one of {', '.join(SOLVERS)}")
+
+    @property
+    def horizon(self) -> float:
+        """Prediction horizon in dimensionless X (N * step)."""
+        return self.horizon_steps * self.step
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+class NmpcPlan(NamedTuple):
+    """A solution of the NLP, kept to warm-start the next solve and to hold a command from."""
+
+    X: np.ndarray
+    """Node positions X_0 + k step, shape (N + 1,)."""
+    states: np.ndarray
+    """(h, V, gamma) at the nodes, shape (N + 1, 3), dimensionless/rad."""
+    controls: np.ndarray
+    """(eta, alpha) on the intervals, shape (N, 2)."""
+    slack: np.ndarray
+    """Clearance slack at the 2N clearance points (midpoints and nodes), dimensionless altitude; empty
+    without the constraint."""
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+
+
+class NmpcSolution(NamedTuple):
+    """One call of :meth:`NmpcProblem.solve`."""
+
+    success: bool
+    """The solver reported success and the result is finite."""
+    eta: float
+    alpha: float
+    """First control of the plan (the command), dimensionless and rad; only meaningful with ``success``."""
+    iterations: int
+    status: str
+    """The solver's return status."""
+    solve_time_s: float
+    """Wall time of the solver call (building the parameters and warm start included)."""
+    plan: NmpcPlan
+    cost: float
+    max_slack_ft: float
+    """Largest clearance violation the plan accepts, ft (0 when the constraint is met or off)."""
+
+
+class NmpcProblem:
+    """The NMPC's NLP, built once from the core's model; :meth:`solve` per control sample.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        The controller's (nominal) model.
+    params : NmpcParameters
+    terrain : Terrain, optional
+        Needed with ``params.clearance`` (the ground of the constraint).
+    """
+
+    def __init__(
+        self, aircraft: Aircraft, params: NmpcParameters | None = None, terrain: Terrain | None = None
+    ):
+        import casadi
+
+        self.aircraft = aircraft
+        self.params = p = params or NmpcParameters()
+        self.terrain = terrain
+        if p.clearance and terrain is None:
+            raise InputError("nmpc clearance = true needs a terrain (the ground of the constraint)")
+        n = p.horizon_steps
+        sx = casadi.SX
+
+        # One RK4 interval of the core's downrange equations (Eqs. 17-19), in scaled variables.
+        z = sx.sym("z", 3)  # (h / H_SCALE, V, gamma)
+        u = sx.sym("u", 2)  # (eta, alpha)
+        x_pos = sx.sym("X")
+
+        def rates(X, zz):
+            d = downrange_rates(aircraft, X, zz[0] * H_SCALE, zz[1], zz[2], u[0], u[1])
+            return casadi.vertcat(d.dh / H_SCALE, d.dv, d.dgamma)
+
+        hstep = p.step / p.substeps
+        zz, XX = z, x_pos
+        for _ in range(p.substeps):
+            k1 = rates(XX, zz)
+            k2 = rates(XX + 0.5 * hstep, zz + 0.5 * hstep * k1)
+            k3 = rates(XX + 0.5 * hstep, zz + 0.5 * hstep * k2)
+            k4 = rates(XX + hstep, zz + hstep * k3)
+            zz = zz + hstep / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            XX = XX + hstep
+        self._step_fn = casadi.Function("rk4_interval", [x_pos, z, u], [zz])
+
+        # Decision variables, node by node: z_0, u_0, z_1, u_1, ..., z_N, then the slacks s_1..s_N.
+        Z = [sx.sym(f"z{k}", 3) for k in range(n + 1)]
+        U = [sx.sym(f"u{k}", 2) for k in range(n)]
+        # One slack per clearance point: every node k = 1..N and the midpoint of every interval.
+        S = [sx.sym(f"s{j}", 1) for j in range(1, 2 * n + 1)] if p.clearance else []
+        # Parameters: initial state, X_0, reference states at nodes 1..N, reference controls, floors.
+        z_init = sx.sym("z_init", 3)
+        x0 = sx.sym("X0")
+        z_ref = sx.sym("z_ref", 3, n)
+        u_ref = sx.sym("u_ref", 2, n)
+        floor = sx.sym("floor", 2 * n) if p.clearance else sx(0, 1)
+        h2 = H_SCALE * H_SCALE
+        cost = 0
+        g = [Z[0] - z_init]
+        for k in range(n):
+            g.append(self._step_fn(x0 + k * p.step, Z[k], U[k]) - Z[k + 1])
+            e = Z[k + 1] - z_ref[:, k]
+            du = U[k] - u_ref[:, k]
+            cost += p.q_h * h2 * e[0] ** 2 + p.q_v * e[1] ** 2 + p.q_gamma * e[2] ** 2
+            cost += p.r_eta * du[0] ** 2 + p.r_alpha * du[1] ** 2
+        cost = cost / n
+        n_eq = 3 * (n + 1)
+        if p.clearance:
+            for k in range(n):
+                # Between two nodes a pull-out's path dips below both, so the midpoint is held too:
+                # the cubic Hermite of h with h' = tan(gamma) at the ends (Eq. 17), O(step^4).
+                za, zb = Z[k], Z[k + 1]
+                mid = 0.5 * (za[0] + zb[0]) + p.step / (8.0 * H_SCALE) * (
+                    casadi.tan(za[2]) - casadi.tan(zb[2])
+                )
+                # Altitude plus slack above the floor, in kft (the constraint's rows are O(1) too).
+                g.append(mid + S[2 * k] - floor[2 * k])
+                g.append(zb[0] + S[2 * k + 1] - floor[2 * k + 1])
+            for sj in S:
+                # Exact L1 penalty, plus a small quadratic term that keeps every QP strictly convex.
+                cost += p.slack_weight * H_SCALE * sj + 1e-3 * sj**2
+        w = []
+        for k in range(n):
+            w += [Z[k], U[k]]
+        w.append(Z[n])
+        w += S
+        w = casadi.vertcat(*w)
+        par = casadi.vertcat(z_init, x0, casadi.vec(z_ref), casadi.vec(u_ref), floor)
+        nlp = {"x": w, "p": par, "f": cost, "g": casadi.vertcat(*g)}
+        # Gauss-Newton Hessian: the cost's own (constant, diagonal), the constraints' curvature left
+        # out, as tracking NMPC usually does; it is positive semi-definite, so no convexification, and
+        # costs nothing per iteration (the exact Hessian through the model was most of a solve).
+        lam_f = sx.sym("lam_f")
+        lam_g = sx.sym("lam_g", nlp["g"].shape[0])
+        hess = lam_f * casadi.hessian(cost, w)[0]
+        if p.solver == "ipopt":
+            hess = casadi.triu(hess)  # IPOPT takes the upper triangle, sqpmethod the whole matrix
+        hess_lag = casadi.Function(
+            "nlp_hess_l", [w, par, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
+        )
+        if p.solver == "ipopt":
+            opts = {
+                "ipopt.print_level": 0,
+                "ipopt.sb": "yes",
+                "print_time": False,
+                "ipopt.tol": p.tolerance,
+                "ipopt.max_iter": p.max_iterations,
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+                "ipopt.mu_init": 1e-4,
+                "hess_lag": hess_lag,
+            }
+        else:
+            opts = {
+                "qpsol": "qrqp",
+                "qpsol_options": {
+                    "print_iter": False,
+                    "print_header": False,
+                    "print_info": False,
+                    "error_on_fail": False,
+                },
+                "print_header": False,
+                "print_iteration": False,
+                "print_status": False,
+                "print_time": False,
+                "max_iter": p.max_iterations,
+                "tol_du": p.tolerance,
+                "tol_pr": p.tolerance,
+                "error_on_fail": False,
+                "hess_lag": hess_lag,
+            }
+        self._solver = casadi.nlpsol("nmpc", "ipopt" if p.solver == "ipopt" else "sqpmethod", nlp, opts)
+        self._n_w = int(w.shape[0])
+        self._n_g = int(nlp["g"].shape[0])
+        # Bounds: controls (Eqs. 43-44), a state box keeping the model meaningful (V > 0, |gamma| < 80 deg).
+        lbw, ubw = [], []
+        big = 1e3
+        z_lo, z_hi = [-big, 0.05, -1.4], [big, 5.0, 1.4]
+        for _ in range(n):
+            lbw += z_lo + [aircraft.eta_min, aircraft.alpha_min_rad]
+            ubw += z_hi + [aircraft.eta_max, aircraft.alpha_max_rad]
+        lbw += z_lo
+        ubw += z_hi
+        lbw += [0.0] * len(S)
+        ubw += [math.inf] * len(S)
+        self._lbw, self._ubw = np.array(lbw), np.array(ubw)
+        self._lbg = np.zeros(self._n_g)
+        self._ubg = np.zeros(self._n_g)
+        self._ubg[n_eq:] = math.inf
+        self._offsets = np.arange(n + 1) * p.step
+        # Ground samples within half an interval of each node, for the floor.
+        self._clearance_offsets = np.arange(1, 2 * n + 1) * (0.5 * p.step)
+        # Ground samples within a quarter interval of each clearance point, for its floor.
+        self._floor_offsets = self._clearance_offsets[:, None] + np.linspace(-0.25, 0.25, 5)[None, :] * p.step
+
+    # --- per solve ------------------------------------------------------------------------------------
+
+    def reference_at(self, reference: ReferenceTable, X0: float):
+        """Node positions, reference states (3, N) at nodes X_0 + k step (k = 1..N), controls (2, N)."""
+        xs = X0 + self._offsets
+        # Point by point: the table's scalar look-up is much cheaper than its array path for a few
+        # dozen points (that one converts the whole table on every call).
+        at = reference.at
+        nodes = np.array([at(x)[:3] for x in xs[1:].tolist()])  # h, V, gamma
+        z_ref = nodes.T.copy()
+        z_ref[0] /= H_SCALE
+        # The interval's control: the reference at its midpoint (so an interval that straddles the
+        # throttle switch takes the arc it mostly lies on).
+        u_ref = np.array([at(x)[3:5] for x in (0.5 * (xs[:-1] + xs[1:])).tolist()]).T
+        return xs, z_ref, u_ref
+
+    def floor(self, X0: float) -> np.ndarray:
+        """Altitude floor ground + margin at the 2N clearance points (interval midpoints and nodes 1..N,
+        in X order), in kft (the decision variables' unit)."""
+        x_ft = (X0 + self._floor_offsets) * LENGTH_SCALE_FT
+        ground_ft = np.asarray(self.terrain.ground_ft(x_ft), float).max(axis=1)
+        return (ground_ft + self.params.clearance_margin_ft + self.params.clearance_backoff_ft) / 1000.0
+
+    def initial_guess(self, xs, z0, z_ref, u_ref, warm: NmpcPlan | None):
+        """Primal and dual start: the previous plan moved to the new nodes ``xs``, else the reference."""
+        n = self.params.horizon_steps
+        if warm is None:
+            # The reference itself from node 1 on, the measured state at node 0.
+            states = np.vstack([z0, z_ref.T])
+            controls = u_ref.T.copy()
+            slack = np.zeros(2 * n if self.params.clearance else 0)
+            return self._pack(states, controls, slack), None, None
+        # The previous plan, interpolated at the new node positions (held beyond its end).
+        states = np.column_stack([np.interp(xs, warm.X, warm.states[:, j]) for j in range(3)])
+        states[:, 0] /= H_SCALE
+        states[0] = z0
+        xm = warm.X[:-1]
+        controls = np.column_stack([np.interp(xs[:-1], xm, warm.controls[:, j]) for j in range(2)])
+        if self.params.clearance:
+            slack = np.interp(
+                xs[0] + self._clearance_offsets, warm.X[0] + self._clearance_offsets, warm.slack
+            )
+        else:
+            slack = np.zeros(0)
+        return self._pack(states, controls, slack), warm.lam_x, warm.lam_g
+
+    def _pack(self, states, controls, slack) -> np.ndarray:
+        n = self.params.horizon_steps
+        w = np.empty(self._n_w)
+        body = np.hstack([states[:n], controls]).ravel()
+        w[: 5 * n] = body
+        w[5 * n : 5 * n + 3] = states[n]
+        w[5 * n + 3 :] = slack / H_SCALE
+        return w
+
+    def _unpack(self, w: np.ndarray):
+        n = self.params.horizon_steps
+        body = w[: 5 * n].reshape(n, 5)
+        states = np.vstack([body[:, :3], w[5 * n : 5 * n + 3]])
+        controls = body[:, 3:].copy()
+        slack = w[5 * n + 3 :] * H_SCALE
+        states = states.copy()
+        states[:, 0] *= H_SCALE
+        return states, controls, slack
+
+    def solve(self, state, reference: ReferenceTable, warm_start: NmpcPlan | None = None) -> NmpcSolution:
+        """Solve the NLP from ``state`` = (X, h, V, gamma) (dimensionless, rad) against ``reference``.
+
+        Never raises on a solver failure: ``success`` says whether the plan may be flown.
+        """
+        t0 = time.perf_counter()
+        X0, h, V, gamma = (float(v) for v in state[:4])
+        z0 = np.array([h / H_SCALE, V, gamma])
+        xs, z_ref, u_ref = self.reference_at(reference, X0)
+        w0, lam_x, lam_g = self.initial_guess(xs, z0, z_ref, u_ref, warm_start)
+        floor = self.floor(X0) if self.params.clearance else np.zeros(0)
+        par = np.concatenate([z0, [X0], z_ref.ravel(order="F"), u_ref.ravel(order="F"), floor])
+        args = {"x0": w0, "p": par, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
+        if lam_x is not None:
+            args["lam_x0"] = lam_x
+            args["lam_g0"] = lam_g
+        out = self._solver(**args)
+        stats = self._solver.stats()
+        w = np.asarray(out["x"]).ravel()
+        states, controls, slack = self._unpack(w)
+        finite = bool(np.all(np.isfinite(w)))
+        success = bool(stats.get("success", False)) and finite
+        plan = NmpcPlan(
+            xs, states, controls, slack, np.asarray(out["lam_x"]).ravel(), np.asarray(out["lam_g"]).ravel()
+        )
+        iterations = int(stats.get("iter_count", -1))
+        return NmpcSolution(
+            success,
+            float(controls[0, 0]),
+            float(controls[0, 1]),
+            iterations,
+            str(stats.get("return_status", "")),
+            time.perf_counter() - t0,
+            plan,
+            float(out["f"]),
+            float(slack.max() * LENGTH_SCALE_FT) if slack.size else 0.0,
+        )
+
+
+class NmpcResult(NamedTuple):
+    """One control sample of :class:`NmpcController`, the fields of ``LawResult`` first."""
+
+    eta: float
+    alpha: float
+    iterations: int
+    converged: bool
+    """The solve succeeded in time and its first control is the command."""
+    eta_saturated: bool
+    alpha_saturated: bool
+    """The command lies on a bound (Eqs. 43-44)."""
+    held: bool
+    """The solve failed or was late: the command is the held one (see :class:`NmpcController`)."""
+    late: bool
+    status: str
+    solve_time_s: float
+
+
+class NmpcController:
+    """The sampled NMPC controller: warm starts between solves, a held command on failure, counters.
+
+    Duck-types :class:`~tf_core.simulation.ControllerCore` (``reference``, ``reset()``,
+    ``solve(X, h, V, gamma)``), so :func:`~tf_core.simulation.simulate_sampled` and the controller node
+    fly it as they fly the paper's law.
+
+    Parameters
+    ----------
+    problem : NmpcProblem
+    reference : ReferenceTable
+    time_budget_s : float, optional
+        A solve that takes longer is *late*: its result is not used (the command is held) and it is
+        counted. None (simulation, lock-step) never declares a solve late, so flights stay
+        deterministic.
+    """
+
+    def __init__(self, problem: NmpcProblem, reference: ReferenceTable, time_budget_s: float | None = None):
+        if time_budget_s is not None and not (math.isfinite(time_budget_s) and time_budget_s > 0.0):
+            raise InputError(f"nmpc time_budget_s = {time_budget_s!r}: allowed range (0, inf) s or None")
+        self.problem = problem
+        self.reference = reference
+        self.time_budget_s = time_budget_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.plan: NmpcPlan | None = None
+        self.solves = 0
+        self.failures = 0
+        self.late = 0
+        self.held = 0
+        self.solve_times_s: list[float] = []
+        self.iterations: list[int] = []
+
+    def held_command(self, X: float) -> tuple[float, float]:
+        """The safe command when a solve cannot be used: the last good plan's control at ``X``.
+
+        That plan was feasible (clearance included) from its start, so its continuation is the
+        command the controller had committed to; past the plan's end, or before any plan, the
+        reference control (the feed-forward that flies the reference).
+        """
+        plan = self.plan
+        if plan is not None and plan.X[0] <= X < plan.X[-1]:
+            k = min(int((X - plan.X[0]) / self.problem.params.step), len(plan.controls) - 1)
+            return float(plan.controls[k, 0]), float(plan.controls[k, 1])
+        r = self.reference.at(X)
+        return float(r.eta), float(r.alpha)
+
+    def solve(self, X: float, h: float, V: float, gamma: float) -> NmpcResult:
+        sol = self.problem.solve((X, h, V, gamma), self.reference, self.plan)
+        self.solves += 1
+        self.solve_times_s.append(sol.solve_time_s)
+        self.iterations.append(sol.iterations)
+        late = self.time_budget_s is not None and sol.solve_time_s > self.time_budget_s
+        if sol.success and not late:
+            self.plan = sol.plan
+            eta, alpha, held = sol.eta, sol.alpha, False
+        else:
+            self.failures += not sol.success
+            self.late += late
+            self.held += 1
+            eta, alpha = self.held_command(X)
+            held = True
+        ac = self.problem.aircraft
+        tol = 1e-7
+        return NmpcResult(
+            eta,
+            alpha,
+            sol.iterations,
+            not held,
+            eta <= ac.eta_min + tol or eta >= ac.eta_max - tol,
+            alpha <= ac.alpha_min_rad + tol or alpha >= ac.alpha_max_rad - tol,
+            held,
+            late,
+            sol.status,
+            sol.solve_time_s,
+        )
+
+    def statistics(self) -> dict:
+        """Solve-time percentiles (s), iterations and the failure/late/held counts so far."""
+        t = np.asarray(self.solve_times_s)
+        return {
+            "solves": self.solves,
+            "failures": self.failures,
+            "late": self.late,
+            "held": self.held,
+            "solve_time_median_s": float(np.median(t)) if t.size else None,
+            "solve_time_p99_s": float(np.percentile(t, 99)) if t.size else None,
+            "solve_time_max_s": float(t.max()) if t.size else None,
+            "iterations_max": int(max(self.iterations)) if self.iterations else None,
+        }
