@@ -115,6 +115,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    parser.add_argument(
+        "--law",
+        choices=("predictive", "nmpc"),
+        default="predictive",
+        help="controller: the paper's law (default) or the NMPC peer (its defaults, tf_core.nmpc)",
+    )
     return parser
 
 
@@ -148,6 +154,8 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 *run,
                 "-p",
                 f"use_sim_time:={lockstep}".lower(),
+                "-p",
+                f"law:={getattr(args, 'law', 'predictive')}",
             ],
         ),
         Child(
@@ -345,9 +353,15 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
 def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
     """Fly the core's sampled mode on the same reference and compare every sample."""
     aircraft = load_aircraft()
+    if getattr(args, "law", "predictive") == "nmpc":
+        from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
+
+        controller = NmpcController(NmpcProblem(aircraft, NmpcParameters(), terrain), reference)
+    else:
+        controller = scenario.controller(aircraft, reference)
     core = simulate_sampled(
         scenario.plant(aircraft),
-        scenario.controller(aircraft, reference),
+        controller,
         terrain,
         scenario.initial_state(reference),
         args.rate,

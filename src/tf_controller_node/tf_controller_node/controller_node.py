@@ -1,5 +1,10 @@
 """Predictive terrain-following controller node: the fixed-point law of Eqs. 47-52 on the latest state.
 
+``law: nmpc`` flies the NMPC peer (:mod:`tf_core.nmpc`, not in the paper) instead, with the same
+topics: warm starts between solves; a failed solve, or in real time one over the period, holds the
+previous plan's command and is counted (``nmpc_failures``, ``nmpc_late``, ``nmpc_held`` on the
+diagnostics topic).
+
 Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
 
 * subscribes ``/tf/reference`` (latched) and, once the reference is in, ``/tf/state``;
@@ -30,12 +35,14 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from tf_core.config import load_aircraft
+from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
 from tf_core.interface import TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE, TOPIC_STATE
+from tf_core.nmpc import SOLVERS, NmpcController, NmpcParameters, NmpcProblem
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
 from tf_core.tf_law import LawParameters, TerrainFollowingLaw
+from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.messages import (
     LEVEL_OK,
@@ -54,13 +61,60 @@ NODE_NAME = "tf_controller_node"
 MODES = ("lockstep", "realtime")
 LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
 REJECT_REASONS = ("non_finite", "impossible", "malformed", "out_of_order")
+LAWS = ("predictive", "nmpc")
 
 
 def parameter_specs(scenario_name: str) -> list[ParamSpec]:
     """The controller's parameters; weights default to the scenario's (ranges as LawParameters)."""
     sc = load_scenario(scenario_name)
     law = sc.law
+    nm = NmpcParameters()
     return [
+        ParamSpec(
+            "law",
+            "predictive",
+            "predictive (the paper's law, Eqs. 47-52) or nmpc (the CasADi NMPC peer, tf_core.nmpc)",
+            choices=LAWS,
+            read_only=True,
+        ),
+        ParamSpec(
+            "nmpc_horizon_steps", nm.horizon_steps, "nmpc: shooting intervals N", lo=1, hi=500, read_only=True
+        ),
+        ParamSpec(
+            "nmpc_step",
+            nm.step,
+            "nmpc: interval length in dimensionless downrange X (0.01: about 386 ft)",
+            lo=0.0,
+            hi=0.1,
+            lo_open=True,
+            read_only=True,
+        ),
+        ParamSpec("nmpc_solver", nm.solver, "nmpc: NLP solver", choices=SOLVERS, read_only=True),
+        ParamSpec(
+            "nmpc_max_iterations",
+            nm.max_iterations,
+            "nmpc: solver iteration cap",
+            lo=1,
+            hi=10_000,
+            read_only=True,
+        ),
+        ParamSpec(
+            "nmpc_clearance", nm.clearance, "nmpc: hold h >= ground + margin over the horizon", read_only=True
+        ),
+        ParamSpec(
+            "nmpc_clearance_margin_m",
+            nm.clearance_margin_ft * 0.3048,
+            "nmpc: margin over the ground (terrain without its set clearance), m",
+            lo=0.0,
+            hi=3048.0,
+            read_only=True,
+        ),
+        ParamSpec(
+            "terrain_file",
+            "",
+            "nmpc with clearance: terrain YAML of the ground (empty: config/terrain.yaml)",
+            read_only=True,
+        ),
         ParamSpec(
             "mode",
             "lockstep",
@@ -167,7 +221,24 @@ class ControllerNode(Node):
             self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
-        self.core: ControllerCore | None = None
+        self.law = p["law"]
+        self.nmpc_problem: NmpcProblem | None = None
+        if self.law == "nmpc":
+            try:
+                nmpc_params = NmpcParameters(
+                    horizon_steps=p["nmpc_horizon_steps"],
+                    step=p["nmpc_step"],
+                    solver=p["nmpc_solver"],
+                    max_iterations=p["nmpc_max_iterations"],
+                    clearance=p["nmpc_clearance"],
+                    clearance_margin_ft=p["nmpc_clearance_margin_m"] / FT_TO_M,
+                )
+                terrain = load_terrain(p["terrain_file"] or None) if nmpc_params.clearance else None
+                # Built once (about a second): the NLP does not depend on the reference.
+                self.nmpc_problem = NmpcProblem(self.aircraft, nmpc_params, terrain)
+            except TfCoreError as exc:
+                raise ParameterError(f"nmpc_*/terrain_file: {exc}") from None
+        self.core: ControllerCore | NmpcController | None = None
         self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
         self.last_ns = -1  # newest accepted stamp
         self.solved_ns = -1  # stamp of the last state solved on
@@ -196,6 +267,8 @@ class ControllerNode(Node):
         changed = {k: v for k, v in changes.items() if k in LAW_FIELDS}
         if not changed:
             return None
+        if self.law == "nmpc":
+            return f"{', '.join(changed)}: weights of law predictive; this node flies law nmpc"
         try:
             params = LawParameters(**{**self.law_params.as_dict(), **changed})
         except TfCoreError as exc:
@@ -222,7 +295,12 @@ class ControllerNode(Node):
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
         first = self.core is None
-        self.core = ControllerCore(TerrainFollowingLaw(self.aircraft, self.law_params), table)
+        if self.nmpc_problem is not None:
+            # Real time: a solve longer than the period is late, and its command is held instead.
+            budget = self.period_s if self.mode == "realtime" else None
+            self.core = NmpcController(self.nmpc_problem, table, time_budget_s=budget)
+        else:
+            self.core = ControllerCore(TerrainFollowingLaw(self.aircraft, self.law_params), table)
         self.reference_timer.cancel()
         if not first:
             self.get_logger().warning("a new reference arrived: solving against it from now on")
@@ -287,7 +365,7 @@ class ControllerNode(Node):
         self.loop.finish(time.monotonic())
 
     def solve(self) -> None:
-        if self.core.law.params is not self.law_params:
+        if self.nmpc_problem is None and self.core.law.params is not self.law_params:
             self.core.law = TerrainFollowingLaw(self.aircraft, self.law_params)
         ns, s = self.latest
         t0 = time.perf_counter()
@@ -317,13 +395,27 @@ class ControllerNode(Node):
         }
         if self.loop is not None:
             values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
+        if self.nmpc_problem is not None:
+            values.update(
+                {
+                    "law": "nmpc",
+                    "nmpc_status": res.status,
+                    "nmpc_held": bool(res.held),
+                    "nmpc_failures": self.core.failures,
+                    "nmpc_late": self.core.late,
+                    "nmpc_held_total": self.core.held,
+                }
+            )
         converged = bool(res.converged)
+        message = "converged" if converged else f"not converged after {res.iterations} iterations"
+        if self.nmpc_problem is not None and res.held:
+            message = f"nmpc solve {'late' if res.late else 'failed'} ({res.status}): command held"
         self.diag_pub.publish(
             encode_diagnostics(
                 ns,
                 f"{self.get_name()}/solve",
                 LEVEL_OK if converged else LEVEL_WARN,
-                "converged" if converged else f"not converged after {res.iterations} iterations",
+                message,
                 values,
             )
         )

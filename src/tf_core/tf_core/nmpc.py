@@ -102,7 +102,7 @@ class NmpcParameters:
     slack_weight: float = 1e4
     solver: str = "sqp"
     max_iterations: int = 50
-    tolerance: float = 1e-6
+    tolerance: float = 1e-4
 
     def __post_init__(self) -> None:
         ints = {"horizon_steps": (1, 500), "substeps": (1, 20), "max_iterations": (1, 10_000)}
