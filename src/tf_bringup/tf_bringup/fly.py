@@ -155,6 +155,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
     )
     parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
+    parser.add_argument(
+        "--law",
+        choices=("predictive", "nmpc"),
+        default="predictive",
+        help="controller: the paper's law (default) or the NMPC peer (its defaults, tf_core.nmpc)",
+    )
     return parser
 
 
@@ -276,6 +282,8 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 *run,
                 "-p",
                 f"use_sim_time:={lockstep}".lower(),
+                "-p",
+                f"law:={getattr(args, 'law', 'predictive')}",
                 *extra["tf_controller_node"],
             ],
         ),
@@ -532,9 +540,15 @@ def _input_guards(record, diag: dict, final: dict, writer_alarms: list[str]) -> 
 def _compare_with_core(scenario, args, reference, terrain, arrays, aircraft=None) -> dict:
     """Fly the core's sampled mode on the same reference and compare every sample."""
     aircraft = aircraft or load_aircraft()
+    if getattr(args, "law", "predictive") == "nmpc":
+        from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
+
+        controller = NmpcController(NmpcProblem(aircraft, NmpcParameters(), terrain), reference)
+    else:
+        controller = scenario.controller(aircraft, reference)
     core = simulate_sampled(
         scenario.plant(aircraft),
-        scenario.controller(aircraft, reference),
+        controller,
         terrain,
         scenario.initial_state(reference),
         args.rate,
