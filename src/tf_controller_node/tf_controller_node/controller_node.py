@@ -117,7 +117,7 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
         ParamSpec(
             "terrain_file",
             "",
-            "nmpc with clearance: terrain YAML of the ground (empty: the scenario's, else config/terrain.yaml)",
+            "nmpc with clearance: terrain YAML of the ground (empty: the scenario's or config/terrain.yaml)",
             read_only=True,
         ),
         ParamSpec(
