@@ -258,14 +258,15 @@ class FlightLog:
 def ground_clearance_ft(terrain: Terrain, X, h):
     """Height above the ground, ft, at dimensionless (X, h): THE clearance every flight check uses.
 
-    Floats or arrays. The ground is the terrain without its clearance (``terrain.ground_ft``); ground
-    contact is a negative clearance.
+    Floats or arrays. The ground is ``terrain.ground_ft``: the raw ground a sampled terrain was built
+    over (never its smoothed profile), and for the analytic default its profile without the clearance;
+    ground contact is a negative clearance.
     """
     return h * LENGTH_SCALE_FT - terrain.ground_ft(X * LENGTH_SCALE_FT)
 
 
 class GroundMonitor:
-    """Detects altitude below the ground (terrain without its clearance) and keeps the deepest point."""
+    """Detects altitude below the raw ground (:func:`ground_clearance_ft`) and keeps the deepest point."""
 
     def __init__(self, terrain: Terrain) -> None:
         self.terrain = terrain
