@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S
 from .wind import VerticalWind
+
+if TYPE_CHECKING:
+    from .protection import FlyUpMonitor
 
 
 class PlantState(NamedTuple):
@@ -211,8 +214,15 @@ class FlightLog:
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
     ended: str = "x_final"
     """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "timeout"."""
+    fly_up: list = field(default_factory=list)
+    """Per node, with fly-up protection: the monitor's command was (partly) applied (tf_core.protection)."""
+    predicted_clearance_ft: list = field(default_factory=list)
+    """Per node, with fly-up protection: lowest clearance of the recovery predicted there, ft."""
+    protection: dict | None = None
+    """With fly-up protection: :meth:`tf_core.protection.FlyUpMonitor.report` at the end of the run."""
 
     def arrays(self) -> dict[str, np.ndarray]:
+        extra = ("fly_up", "predicted_clearance_ft") if self.fly_up else ()
         return {
             k: np.asarray(getattr(self, k))
             for k in (
@@ -229,6 +239,7 @@ class FlightLog:
                 "solve_X",
                 "solve_iterations",
                 "solve_converged",
+                *extra,
             )
         }
 
@@ -417,11 +428,15 @@ def simulate_sampled(
     stop_on_ground_contact: bool = False,
     max_time_s: float = 600.0,
     progress: Callable[[float], None] | None = None,
+    protection: FlyUpMonitor | None = None,
 ) -> FlightLog:
     """Sampled mode: controller at ``rate_hz`` with zero-order hold, plant RK4 in time (what the nodes run).
 
     Each control period: solve on the current state, then integrate ``1 / rate_hz`` s in ``substeps``
     RK4 steps with the command held. The run ends exactly at x_f (or at ground contact, if asked).
+    With ``protection`` (a :class:`tf_core.protection.FlyUpMonitor`, as the controller node runs it)
+    the monitor may replace the law's command; without it, or while it stays out, the flight is the
+    law's alone.
     """
     check_state(initial, "initial")
     if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
@@ -434,9 +449,15 @@ def simulate_sampled(
     dt = 1.0 / rate_hz
     s = initial
     controller.reset()
+    if protection is not None:
+        protection.reset()
     last_report = -1
     while True:
         res = controller.solve(s.X, s.h, s.V, s.gamma)
+        if protection is not None:
+            res, fly = protection.step(s.X, s.h, s.V, s.gamma, s.t_s, res, dt)
+            log.fly_up.append(fly.blend > 0.0)
+            log.predicted_clearance_ft.append(fly.predicted_clearance_ft)
         log.record_node(s, res, plant.aircraft.state_terms(s.h, s.V).thrust_clamped)
         log.record_solve(s.X, res)
         if ground.check(s) and stop_on_ground_contact:
@@ -459,4 +480,6 @@ def simulate_sampled(
             last_report = int(100 * s.X / x_final)
             progress(s.X / x_final)
     log.ground_contact = ground.contact
+    if protection is not None:
+        log.protection = protection.report()
     return log
