@@ -93,13 +93,39 @@ def _check_bag(bag: Path, s: dict) -> None:
 
 
 def test_case2_flies_on_through_ground_contact_to_x_final(domain_id):
-    proc, s = _fly("--scenario", "case2")
+    # The paper's law alone (the fly-up protection would keep case 2 off the ground: next test).
+    proc, s = _fly("--scenario", "case2", "--fly-up", "off")
     assert proc.returncode == 0, proc.stderr[-3000:]
     # case2.yaml: ground_contact continue, so the contact is reported and the flight goes on to x_f.
     assert s["crashed"] is True and s["ground_contact"]["depth_ft"] > 0.0
     assert "ground_contact" in s["status_events"]
     assert s["ended"] == "x_final" and s["dy_f_ft"] is not None
     assert s["max_rel_diff_vs_core"] < 1e-9
+
+
+def test_case2_with_fly_up_stays_off_the_ground_and_reproduces_the_core(domain_id, tmp_path):
+    """On by default: the controller node's fly-up takes over in case 2's dive and hands back; the flight
+    stays clear, reports the fly-up on the diagnostics and in the flight status, equals the core's
+    sampled flight with the same monitor, and its bag report counts the same fly-ups."""
+    out = tmp_path / "flight"
+    proc, s = _fly("--scenario", "case2", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert s["crashed"] is False and s["min_ground_clearance_ft"] > 0.0
+    assert s["fly_ups"] >= 1 and s["fly_up_samples"] > 0
+    assert s["min_predicted_clearance_ft"] < 50.0 + 1e-6  # the trigger: below the 50 ft minimum
+    assert "fly_up" in s["status_events"] and "fly_up_end" in s["status_events"]
+    assert s["ended"] == "x_final" and s["max_rel_diff_vs_core"] < 1e-9
+    assert (out / "flight.csv").read_text().splitlines()[0].endswith(",fly_up")
+    proc = subprocess.run(
+        [shutil.which("tf-bag"), "report", str(out / "bag"), "--json"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    report = json.loads(proc.stdout)
+    for key in ("fly_ups", "fly_up_intervals_ft", "fly_up_samples", "crashed"):
+        assert report[key] == s[key], key
 
 
 def _ignore_sigint() -> None:

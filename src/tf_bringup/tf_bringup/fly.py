@@ -82,6 +82,7 @@ BAG_TOPICS = (
     TOPIC_CLOCK,
 )
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
+"""Columns of flight.csv (with fly-up protection also ``fly_up``, after them)."""
 
 
 @dataclass
@@ -115,6 +116,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
+    parser.add_argument(
+        "--fly-up",
+        choices=("on", "off"),
+        default="on",
+        help="the controller's automatic fly-up protection (default on; off: the paper's law alone)",
+    )
     return parser
 
 
@@ -148,6 +155,8 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 *run,
                 "-p",
                 f"use_sim_time:={lockstep}".lower(),
+                "-p",
+                f"fly_up:={args.fly_up == 'on'}".lower(),
             ],
         ),
         Child(
@@ -354,6 +363,7 @@ def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
         scenario.simulation.substeps,
         scenario.stop_on_ground_contact,
         max_time_s=args.max_flight_time,
+        protection=_core_fly_up(args, aircraft, terrain),
     )
     core_arrays = core.arrays()
     out = {"core_samples": len(core_arrays["X"]), "core_ended": core.ended}
@@ -365,6 +375,16 @@ def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
     out["max_rel_diff_vs_core"] = max(per_key.values())
     out["rel_diff_vs_core"] = per_key
     return out
+
+
+def _core_fly_up(args, aircraft, terrain):
+    """The controller node's fly-up monitor as the core runs it (its parameter defaults, in SI)."""
+    if getattr(args, "fly_up", "on") != "on":
+        return None
+    from tf_controller_node.controller_node import fly_up_specs
+    from tf_core.protection import FlyUpMonitor, parameters_from_si
+
+    return FlyUpMonitor(aircraft, terrain, parameters_from_si({s.name: s.default for s in fly_up_specs()}))
 
 
 def _num(value: str | None) -> float | None:
@@ -379,10 +399,9 @@ def _write_outputs(out: Path, summary: dict, arrays, reference, terrain, name: s
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    table = np.column_stack([np.asarray(arrays[k], dtype=float) for k in LOG_COLUMNS])
-    np.savetxt(
-        out / "flight.csv", table, delimiter=",", header=",".join(LOG_COLUMNS), comments="", fmt="%.17g"
-    )
+    columns = LOG_COLUMNS + (("fly_up",) if "fly_up" in arrays else ())
+    table = np.column_stack([np.asarray(arrays[k], dtype=float) for k in columns])
+    np.savetxt(out / "flight.csv", table, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
     plot_flight(arrays, reference, terrain, out, f"tf-fly {name} ({summary['mode']})")
 
 
@@ -397,6 +416,8 @@ def _print_summary(summary: dict) -> None:
         "min_dh_ft",
         "min_ground_clearance_ft",
         "crashed",
+        "fly_ups",
+        "min_predicted_clearance_ft",
         "fp_one_iteration_share",
         "fp_max_iterations",
         "samples",

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
@@ -30,18 +30,27 @@ from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from tf_core.config import load_aircraft
+from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
-from tf_core.interface import TOPIC_COMMAND, TOPIC_DIAGNOSTICS, TOPIC_REFERENCE, TOPIC_STATE
+from tf_core.interface import (
+    TOPIC_COMMAND,
+    TOPIC_DIAGNOSTICS,
+    TOPIC_FLIGHT_STATUS,
+    TOPIC_REFERENCE,
+    TOPIC_STATE,
+)
+from tf_core.protection import SI_FIELDS, FlyUpMonitor, FlyUpParameters, parameters_from_si
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
 from tf_core.tf_law import LawParameters, TerrainFollowingLaw
+from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.messages import (
     LEVEL_OK,
     LEVEL_WARN,
     StateError,
     reference_from_msg,
+    status_msg,
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
@@ -126,7 +135,38 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
             "controller's (nominal) aircraft YAML (empty: config/aircraft.yaml)",
             read_only=True,
         ),
+        *fly_up_specs(),
     ]
+
+
+def fly_up_specs() -> list[ParamSpec]:
+    """Fly-up protection (tf_core.protection): on/off, the terrain it guards against, and its settings
+    (defaults and ranges those of FlyUpParameters, in SI)."""
+    defaults = FlyUpParameters()
+    specs = [
+        ParamSpec("fly_up", True, "automatic fly-up protection (ground-collision monitor)", read_only=True),
+        ParamSpec(
+            "terrain_file",
+            "",
+            "terrain YAML the fly-up guards against (empty: config/terrain.yaml)",
+            read_only=True,
+        ),
+    ]
+    for f in SI_FIELDS:
+        lo, hi, lo_open = FlyUpParameters.LIMITS[f.field]
+        specs.append(
+            ParamSpec(
+                f.name,
+                getattr(defaults, f.field) * f.to_si,
+                f"fly-up: {f.description}",
+                lo=lo * f.to_si,
+                hi=hi * f.to_si,
+                lo_open=lo_open,
+                hi_open=f.field == "climb_gamma_deg",
+                read_only=True,
+            )
+        )
+    return specs
 
 
 class ControllerNode(Node):
@@ -165,8 +205,14 @@ class ControllerNode(Node):
         try:
             self.aircraft = load_aircraft(p["aircraft_file"] or None)
             self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
+            self.fly_up = None
+            if p["fly_up"]:
+                self.fly_up = FlyUpMonitor(
+                    self.aircraft, load_terrain(p["terrain_file"] or None), parameters_from_si(p)
+                )
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
+        self.status_pub = None
         self.core: ControllerCore | None = None
         self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
         self.last_ns = -1  # newest accepted stamp
@@ -234,6 +280,8 @@ class ControllerNode(Node):
         # to solve it against (the sim's transient_local history delivers the newest one on matching).
         self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
         self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
+        if self.fly_up is not None:
+            self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
         # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         state_sub = self.create_subscription(
             Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group, raw=True
@@ -292,6 +340,9 @@ class ControllerNode(Node):
         ns, s = self.latest
         t0 = time.perf_counter()
         res = self.core.solve(s.X, s.h, s.V, s.gamma)
+        fly = None
+        if self.fly_up is not None:
+            res, fly = self.fly_up.step(s.X, s.h, s.V, s.gamma, s.t_s, res, self.period_s)
         solve_s = time.perf_counter() - t0
         self.command_pub.publish(encode_command(ns, res.eta, res.alpha))
         self.solved_ns = ns
@@ -317,6 +368,8 @@ class ControllerNode(Node):
         }
         if self.loop is not None:
             values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
+        if fly is not None:
+            values.update(self.fly_up_values(fly))
         converged = bool(res.converged)
         self.diag_pub.publish(
             encode_diagnostics(
@@ -327,6 +380,48 @@ class ControllerNode(Node):
                 values,
             )
         )
+        if fly is not None and fly.event is not None:
+            self.publish_fly_up(fly.event)
+
+    def fly_up_values(self, fly) -> dict:
+        """Per-solve diagnostics of the fly-up monitor (SI)."""
+        rep = self.fly_up.report()
+        return {
+            "fly_up": fly.blend > 0.0,
+            "fly_up_blend": fly.blend,
+            "predicted_clearance_m": fly.predicted_clearance_ft * FT_TO_M,
+            "fly_ups": rep["fly_ups"],
+            "fly_up_min_predicted_clearance_m": rep["min_predicted_clearance_ft"] * FT_TO_M,
+        }
+
+    def publish_fly_up(self, event: str) -> None:
+        """A fly-up started or ended, on /tf/flight_status (never final: the sim ends the flight)."""
+        ev = self.fly_up.report()["events"][-1]
+        values = {
+            "final": False,
+            "fly_up_start_x_m": ev["start_x_ft"] * FT_TO_M,
+            "fly_up_start_t_s": ev["start_t_s"],
+            "fly_up_min_predicted_clearance_m": ev["min_predicted_clearance_ft"] * FT_TO_M,
+            "fly_ups": self.fly_up.report()["fly_ups"],
+        }
+        if event == "fly_up_end":
+            values.update(fly_up_end_x_m=ev["end_x_ft"] * FT_TO_M, fly_up_end_t_s=ev["end_t_s"])
+            message = f"fly-up ended at x = {values['fly_up_end_x_m']:.0f} m, control back to the law"
+        else:
+            message = (
+                f"fly-up at x = {values['fly_up_start_x_m']:.0f} m: predicted recovery "
+                f"{values['fly_up_min_predicted_clearance_m']:.1f} m above ground"
+            )
+        self.status_pub.publish(
+            status_msg(
+                f"{self.get_name()}/fly_up",
+                event,
+                LEVEL_WARN if event == "fly_up" else LEVEL_OK,
+                message,
+                values,
+            )
+        )
+        self.get_logger().info(f"{event}: {message}")
 
 
 def main(args: list[str] | None = None) -> int:

@@ -78,7 +78,7 @@ def flight_metrics(
         ``fp_one_iteration_share``, ``fp_max_iterations``, ``fp_max_iterations_x_ft``,
         ``fp_not_converged``, ``saturation_intervals_ft`` ({"eta": [...], "alpha": [...]}),
         ``thrust_table_clamped_samples`` (samples where the plant left the T_max table and its edge
-        value was used),
+        value was used), the fly-up keys of :func:`fly_up_metrics`,
         ``flight_time_s``, ``final_x_ft``, ``samples``, ``solves``, ``ended``.
     """
     X = np.asarray(arrays["X"], float)
@@ -124,6 +124,7 @@ def flight_metrics(
             "alpha": intervals(x_ft, arrays.get("alpha_saturated", np.zeros(len(X), bool))),
         },
         "thrust_table_clamped_samples": _clamped_samples(arrays, aircraft, h, V),
+        **fly_up_metrics(x_ft, arrays),
         "flight_time_s": float(t_s[-1] - t_s[0]),
         "final_x_ft": float(x_ft[-1]),
         "samples": int(len(X)),
@@ -131,6 +132,30 @@ def flight_metrics(
         "ended": ended,
     }
     return out
+
+
+def fly_up_metrics(x_ft: np.ndarray, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+    """Fly-up protection (tf_core.protection) in a flight: ``fly_ups`` (count of engagements),
+    ``fly_up_intervals_ft`` ([[x_start, x_end], ...] where its command was applied), ``fly_up_samples``
+    and ``min_predicted_clearance_ft`` (lowest clearance of a recovery predicted during the flight). All
+    None for a flight without protection (no ``fly_up`` column)."""
+    if "fly_up" not in arrays:
+        return {
+            "fly_ups": None,
+            "fly_up_intervals_ft": None,
+            "fly_up_samples": None,
+            "min_predicted_clearance_ft": None,
+        }
+    flags = np.asarray(arrays["fly_up"], bool)
+    spans = intervals(x_ft, flags)
+    pred = np.asarray(arrays.get("predicted_clearance_ft", []), float)
+    pred = pred[np.isfinite(pred)]
+    return {
+        "fly_ups": len(spans),
+        "fly_up_intervals_ft": spans,
+        "fly_up_samples": int(flags.sum()),
+        "min_predicted_clearance_ft": float(pred.min()) if pred.size else None,
+    }
 
 
 def compare_logs(

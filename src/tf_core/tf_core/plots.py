@@ -175,9 +175,24 @@ def flight_series(arrays: dict) -> dict[str, np.ndarray]:
     }
 
 
+def _shade_fly_ups(axes, x_ft, arrays: dict) -> None:
+    """Shade where the fly-up protection's command was applied (``fly_up`` column), on every panel."""
+    if "fly_up" not in arrays:
+        return
+    flags = np.asarray(arrays["fly_up"], bool)
+    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0] - 1
+    for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        for ax in axes:
+            ax.axvspan(x_ft[a], x_ft[b], color="C3", alpha=0.15, lw=0, label="fly-up" if k == 0 else None)
+    if len(starts):
+        axes[0].legend(loc="upper right", fontsize=8)
+
+
 def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = "flight") -> list[Path]:
     """One flight in one figure, ``out/flight.png``: altitude over the ground and the reference, angle of
-    attack with pitch theta = alpha + gamma, and throttle, against downrange (reference values dashed).
+    attack with pitch theta = alpha + gamma, and throttle, against downrange (reference values dashed);
+    with fly-up protection, where its command was applied is shaded.
 
     Returns ``[out / "flight.png"]``.
     """
@@ -208,6 +223,7 @@ def plot_flight(arrays: dict, reference, terrain, out: str | Path, title: str = 
     ax.set_ylabel("throttle")
     ax.set_xlabel("downrange x, ft")
     ax.legend(loc="upper right", fontsize=8)
+    _shade_fly_ups(axes, s["x_ft"], arrays)
     for a in axes:
         a.grid(True, alpha=0.3)
     path = out / "flight.png"

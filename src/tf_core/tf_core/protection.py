@@ -32,7 +32,7 @@ from .aircraft import Aircraft
 from .dynamics import NUMPY_OPS, forces, ops_for
 from .errors import InputError
 from .terrain import Terrain
-from .units import LENGTH_SCALE_FT, TIME_SCALE_S
+from .units import FT_TO_M, LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
 
 
@@ -110,6 +110,52 @@ class FlyUpParameters:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+class SiField(NamedTuple):
+    """A FlyUpParameters field as a node parameter in SI units (REP 103)."""
+
+    name: str
+    """Node parameter name."""
+    field: str
+    """FlyUpParameters field."""
+    to_si: float
+    """Factor from the field's unit to the parameter's."""
+    description: str
+
+
+SI_FIELDS = (
+    SiField(
+        "fly_up_min_clearance_m",
+        "min_clearance_ft",
+        FT_TO_M,
+        "lowest clearance above ground of the recovery, m",
+    ),
+    SiField(
+        "fly_up_reaction_delay_s", "reaction_delay_s", 1.0, "command held before the predicted pull-up, s"
+    ),
+    SiField("fly_up_look_ahead_s", "look_ahead_s", 1.0, "length of the predicted recovery, s"),
+    SiField(
+        "fly_up_climb_angle_rad",
+        "climb_gamma_deg",
+        math.pi / 180.0,
+        "flight-path angle the recovery holds, rad",
+    ),
+    SiField("fly_up_climb_gain", "climb_gain", 1.0, "recovery alpha per flight-path error, rad/rad"),
+    SiField("fly_up_alpha_lag_s", "alpha_lag_s", 1.0, "plant's angle-of-attack lag in the prediction, s"),
+    SiField("fly_up_engine_lag_s", "engine_lag_s", 1.0, "plant's engine lag in the prediction, s"),
+    SiField("fly_up_step_s", "step_s", 1.0, "RK4 step of the prediction, s"),
+    SiField(
+        "fly_up_release_margin_m", "release_margin_ft", FT_TO_M, "hand-back hysteresis over the clearance, m"
+    ),
+    SiField("fly_up_release_time_s", "release_time_s", 1.0, "blend back to the law's command, s"),
+)
+"""The monitor's node parameters: one per FlyUpParameters field (defaults and ranges from it, in SI)."""
+
+
+def parameters_from_si(values) -> FlyUpParameters:
+    """FlyUpParameters from node parameter values in SI (a mapping with the names of SI_FIELDS)."""
+    return FlyUpParameters(**{f.field: float(values[f.name]) / f.to_si for f in SI_FIELDS})
 
 
 class Prediction(NamedTuple):
@@ -197,9 +243,12 @@ class FlyUpMonitor:
         self.wind = wind
         p = self.params
         self._gamma_c = math.radians(p.climb_gamma_deg)
-        self._n_delay = int(math.ceil(p.reaction_delay_s / p.step_s - 1e-9))
-        self._n_steps = max(1, int(math.ceil(p.look_ahead_s / p.step_s - 1e-9)))
-        self._dtau = p.step_s / TIME_SCALE_S
+        # The delay in equal steps of at most step_s, so the pull-up starts exactly at its end.
+        n_delay = int(math.ceil(p.reaction_delay_s / p.step_s - 1e-9))
+        delay = min(p.reaction_delay_s, p.look_ahead_s)
+        n_pull = max(1, int(math.ceil((p.look_ahead_s - delay) / p.step_s - 1e-9)))
+        self._steps = [(delay / n_delay / TIME_SCALE_S, True)] * n_delay if n_delay else []
+        self._steps += [(p.step_s / TIME_SCALE_S, False)] * n_pull
         # Early end of a calm-air prediction: climbing 1 deg steeper than the steepest upslope of the
         # terrain (sampled every 25 ft, held flat beyond its end), the recovery can only gain clearance.
         grid = np.arange(0.0, terrain.x_final_ft + 25.0, 25.0)
@@ -263,12 +312,10 @@ class FlyUpMonitor:
         # Lagged controls start at the command now applied (the plant's lagged state is not measured).
         st = (X, h, V, gamma, alpha, eta)
         xs, ys = [X], [h]
-        dtau = self._dtau
-        half = 0.5 * dtau
-        c6 = dtau / 6.0
         exit_gamma = self._exit_gamma
-        for k in range(self._n_steps):
-            held = k < self._n_delay
+        for dtau, held in self._steps:
+            half = 0.5 * dtau
+            c6 = dtau / 6.0
             ks = []
             for c in (0.0, half, half, dtau):
                 s = st if c == 0.0 else tuple(a + c * d for a, d in zip(st, ks[-1], strict=True))

@@ -139,7 +139,15 @@ class FlightRecord:
         def flag(key):
             return np.asarray([sat.get(ns, {}).get(key) == "true" for ns in stamps], dtype=bool)
 
+        # With fly-up protection (the controller's fly_up diagnostics): where its command was applied.
+        fly_up = {}
+        if any("fly_up" in d for d in diag):
+            fly_up["fly_up"] = flag("fly_up")
+            fly_up["predicted_clearance_ft"] = np.asarray(
+                [float(sat.get(ns, {}).get("predicted_clearance_m", "nan")) / FT_TO_M for ns in stamps]
+            )
         return {
+            **fly_up,
             "X": st[:, 0],
             "t_s": np.asarray(stamps, dtype=float) * 1e-9,
             "h": st[:, 1],
