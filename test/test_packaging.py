@@ -21,7 +21,11 @@ NODE_PACKAGES = {
 EXPECTED_SCRIPTS = {
     **{pkg: {pkg: target} for pkg, target in NODE_PACKAGES.items()},
     "tf_bringup": {"tf-fly": "tf_bringup.fly:main"},
-    "tf_core": {"tf-reference": "tf_core.cli.reference_cli:main", "tf-paper": "tf_core.cli.paper_cli:main"},
+    "tf_core": {
+        "tf-reference": "tf_core.cli.reference_cli:main",
+        "tf-paper": "tf_core.cli.paper_cli:main",
+        "tf-tune": "tf_core.cli.tune_cli:main",
+    },
 }
 
 

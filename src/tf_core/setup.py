@@ -40,6 +40,7 @@ setup(
         "console_scripts": [
             "tf-reference = tf_core.cli.reference_cli:main",
             "tf-paper = tf_core.cli.paper_cli:main",
+            "tf-tune = tf_core.cli.tune_cli:main",
         ],
     },
 )

@@ -117,6 +117,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--log-level", default="warn", help="log level of the nodes (default warn)")
     parser.add_argument(
+        "--overlay",
+        default=None,
+        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): the controller's weights",
+    )
+    parser.add_argument(
         "--fly-up",
         choices=("on", "off"),
         default="on",
@@ -157,6 +162,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"use_sim_time:={lockstep}".lower(),
                 "-p",
                 f"fly_up:={args.fly_up == 'on'}".lower(),
+                *_overlay_params(args),
             ],
         ),
         Child(
@@ -240,7 +246,9 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
 
 def fly(args: argparse.Namespace) -> tuple[dict, int]:
     """Run one flight; returns (summary, exit status)."""
-    scenario = load_scenario(args.scenario)
+    from tf_core.overlay import apply_overlay
+
+    scenario = apply_overlay(load_scenario(args.scenario), _overlay_controller(args))
     if args.out and not args.no_record and (Path(args.out) / "bag").exists():
         # A bag is never overwritten; say so before any process starts rather than after the flight.
         raise TfCoreError(
@@ -374,6 +382,22 @@ def _compare_with_core(scenario, args, reference, terrain, arrays) -> dict:
         return out
     out["max_rel_diff_vs_core"] = max(per_key.values())
     out["rel_diff_vs_core"] = per_key
+    return out
+
+
+def _overlay_controller(args) -> dict:
+    if not getattr(args, "overlay", None):
+        return {}
+    from tf_core.overlay import load_overlay
+
+    return load_overlay(args.overlay)
+
+
+def _overlay_params(args) -> list[str]:
+    """The overlay's weights as the controller's -p arguments (they override the scenario's)."""
+    out = []
+    for k, v in _overlay_controller(args).items():
+        out += ["-p", f"{k}:={v!r}"]
     return out
 
 

@@ -164,9 +164,10 @@ def run_scenarios(
 ) -> dict[str, ScenarioRun]:
     """Fly several scenarios; ``progress(name, index, fraction)`` reports each one's advance."""
     runs = {}
-    for i, name in enumerate(names):
+    for i, scenario in enumerate(names):
+        name = scenario if isinstance(scenario, str) else scenario.name  # or a Scenario (an overlay's)
         cb = None if progress is None else (lambda f, name=name, i=i: progress(name, i, f))
-        runs[name] = run_scenario(name, aircraft, terrain, reference, cb)
+        runs[name] = run_scenario(scenario, aircraft, terrain, reference, cb)
     return runs
 
 

@@ -65,6 +65,11 @@ class FlyUpParameters:
         this much, ft, [0, 5000].
     release_time_s : float
         Blend from the fly-up command back to the law's, s, [0, 60] (0: hand back in one period).
+    lift_factor, drag_factor : float
+        The recovery is predicted for an aircraft with C_Lα times ``lift_factor``, (0, 1], and C_D0
+        times ``drag_factor``, [1, 10], of the controller's model: a pessimistic aircraft, as a real
+        fly-up does not rely on the nominal performance. The defaults are the worst plant of Eq. 55's
+        model-error study (0.7 and 2), so the fly-up comes in time for that plant too.
     """
 
     min_clearance_ft: float = 50.0
@@ -77,6 +82,8 @@ class FlyUpParameters:
     step_s: float = 0.2
     release_margin_ft: float = 50.0
     release_time_s: float = 1.0
+    lift_factor: float = 0.7
+    drag_factor: float = 2.0
 
     LIMITS = {
         "min_clearance_ft": (0.0, 5000.0, False),
@@ -89,6 +96,8 @@ class FlyUpParameters:
         "step_s": (0.0, 1.0, True),
         "release_margin_ft": (0.0, 5000.0, False),
         "release_time_s": (0.0, 60.0, False),
+        "lift_factor": (0.0, 1.0, True),
+        "drag_factor": (1.0, 10.0, False),
     }
     """name -> (lo, hi, lo_open): the allowed range of each field (hi closed; climb_gamma_deg below 60)."""
 
@@ -237,11 +246,19 @@ class FlyUpMonitor:
         params: FlyUpParameters | None = None,
         wind: VerticalWind | None = None,
     ) -> None:
-        self.aircraft = aircraft
-        self.terrain = terrain
         self.params = params or FlyUpParameters()
-        self.wind = wind
         p = self.params
+        self.aircraft = aircraft
+        # The aircraft the recovery is predicted for: the model with the pessimistic lift and drag.
+        self.recovery_aircraft = (
+            aircraft
+            if p.lift_factor == 1.0 and p.drag_factor == 1.0
+            else aircraft.with_model_error(
+                aircraft.cl_alpha_factor * p.lift_factor, aircraft.cd0_factor * p.drag_factor
+            )
+        )
+        self.terrain = terrain
+        self.wind = wind
         self._gamma_c = math.radians(p.climb_gamma_deg)
         # The delay in equal steps of at most step_s, so the pull-up starts exactly at its end.
         n_delay = int(math.ceil(p.reaction_delay_s / p.step_s - 1e-9))
@@ -265,7 +282,7 @@ class FlyUpMonitor:
 
     def _rates(self, X, h, V, g, a, e, a_cmd, e_cmd, ops):
         """d/dtau of (X, h, V, gamma, alpha, eta): time_rates' Eqs. 17-19 (56-58) plus the lags."""
-        ac = self.aircraft
+        ac = self.recovery_aircraft
         p = self.params
         terms = ac.state_terms(h, V)
         a_t, a_l, a_d = forces(terms, e, a)
@@ -297,7 +314,7 @@ class FlyUpMonitor:
         above the ground over the look-ahead. In calm air a recovery that climbs steeper than the
         terrain's steepest upslope (and so can only gain clearance from there on) ends early.
         """
-        ac = self.aircraft
+        ac = self.recovery_aircraft
         p = self.params
         ops = ops_for(X, h, V, gamma, eta, alpha)
         batch = ops is NUMPY_OPS
@@ -390,8 +407,9 @@ class FlyUpMonitor:
             return law, FlyUpCommand(law.eta, law.alpha, 0.0, clearance, event)
         f.engaged_periods += 1
         # The recovery command at this state (no delay: the fly-up flies now), blended with the law's.
-        terms = ac.state_terms(h, V)
-        alpha_hold = math.cos(self._gamma_c) / (terms.a_tmax * ac.eta_max + terms.qs_w * terms.cl_alpha)
+        rec = self.recovery_aircraft
+        terms = rec.state_terms(h, V)
+        alpha_hold = math.cos(self._gamma_c) / (terms.a_tmax * rec.eta_max + terms.qs_w * terms.cl_alpha)
         a_rec = self._recovery_command(gamma, alpha_hold)
         b = f.blend
         if b == 1.0:

@@ -60,7 +60,14 @@ def run(args: argparse.Namespace) -> int:
     problem = load_reference_problem(args.reference)
     print("tf-paper: generating the reference trajectory ...", file=sys.stderr)
     reference = ReferenceGenerator(aircraft, terrain, problem).generate()
-    runs = run_scenarios(names, aircraft, terrain, reference, _Progress(names))
+    scenarios = names
+    if args.overlay:
+        from ..overlay import apply_overlay, load_overlay
+        from ..scenarios import load_scenario
+
+        controller = load_overlay(args.overlay)
+        scenarios = [apply_overlay(load_scenario(n), controller) for n in names]
+    runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names))
     print("tf-paper: writing figures and report ...", file=sys.stderr)
     paths = write_outputs(runs, reference, terrain, aircraft, Path(args.out))
     result = summary(runs)
@@ -100,6 +107,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--aircraft", help="aircraft YAML (default config/aircraft.yaml)")
     parser.add_argument("--terrain", help="terrain YAML (default config/terrain.yaml)")
     parser.add_argument("--reference", help="reference problem YAML (default config/reference.yaml)")
+    parser.add_argument(
+        "--overlay",
+        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): controller weights for every scenario",
+    )
     args = parser.parse_args(argv)
     try:
         return run(args)

@@ -1,0 +1,212 @@
+"""The report of ``tf-tune``: paper against tuned gains, without and with fly-up protection, and the
+trials' Pareto front with the critical damping of Eq. 38 (see :mod:`tf_core.cli.tune_cli`)."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+GAINS = ("paper", "tuned")
+
+
+def _fmt(v, spec=".3g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def write_report(out: Path, study, law, ref: str, args, ctx, fly_job, wilson) -> dict:
+    from tqdm import tqdm
+
+    from ..tuning import (
+        PAPER_SCENARIOS,
+        SEARCH_SPACE,
+        damping_ratio_to_critical,
+        dispersed_flights,
+        paper_flights,
+    )
+
+    six = paper_flights()
+    campaign = dispersed_flights(args.report_flights, args.seed + 1000)
+    flights = six + campaign
+    jobs, keys = [], []
+    for gains in GAINS:
+        for protected in (False, True):
+            for f in flights:
+                jobs.append((ref, f, None if gains == "paper" else law, protected, None))
+                keys.append((gains, protected, f.label))
+    with ctx.Pool(args.workers) as pool:
+        results = list(
+            tqdm(pool.imap(fly_job, jobs), total=len(jobs), desc="report flights", file=sys.stderr)
+        )
+    by = dict(zip(keys, results, strict=True))
+    rows = {}
+    for gains in GAINS:
+        for protected in (False, True):
+            tag = f"{gains} gains, {'with' if protected else 'without'} protection"
+            scen = {n: by[(gains, protected, n)] for n in PAPER_SCENARIOS}
+            camp = [by[(gains, protected, f.label)] for f in campaign]
+            k = sum(m["crashed"] for m in camp)
+            lo, hi = wilson(k, len(camp))
+            rows[tag] = {
+                "scenarios": {
+                    n: {
+                        key: m[key]
+                        for key in (
+                            "crashed",
+                            "min_dh_ft",
+                            "min_ground_clearance_ft",
+                            "settling_distance_ft",
+                            "dy_f_ft",
+                            "dv_f_fps",
+                            "dgamma_f_deg",
+                            "fly_ups",
+                        )
+                    }
+                    for n, m in scen.items()
+                },
+                "campaign": {
+                    "flights": len(camp),
+                    "contacts": k,
+                    "p_contact": k / len(camp) if camp else None,
+                    "p_contact_95": [lo, hi],
+                    "worst_undershoot_ft": max((-m["min_dh_ft"] for m in camp), default=None),
+                    "mean_settling_ft": float(np.mean([m["settling_distance_ft"] for m in camp]))
+                    if camp
+                    else None,
+                    "fly_ups": sum(m["fly_ups"] or 0 for m in camp),
+                },
+            }
+    trials = [t for t in study.trials if t.state.is_finished() and t.value is not None]
+    report = {
+        "tuned": {k: getattr(law, k) for k in SEARCH_SPACE},
+        "tuned_q_h_over_critical": damping_ratio_to_critical(law),
+        "paper_q_h_over_critical": damping_ratio_to_critical(six[2].scenario.law),
+        "best_trial": study.best_trial.number,
+        "trials": len(trials),
+        "results": rows,
+    }
+    (out / "report.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    _pareto_png(out / "pareto.png", trials, law, damping_ratio_to_critical)
+    (out / "report.md").write_text(_markdown(report, args, len(campaign)), encoding="utf-8")
+    return report
+
+
+def _markdown(report: dict, args, n_campaign: int) -> str:
+    t = report["tuned"]
+    lines = [
+        "# tf-tune report",
+        "",
+        f"Best of {report['trials']} trials (trial {report['best_trial']}); scoring set: the six scenarios "
+        f"and {args.dispersed} dispersed flights in sampled mode ({args.substeps} RK4 sub-steps per period). "
+        "This report re-flies at the scenarios' own settings (100 Hz, 10 sub-steps) on the six scenarios "
+        f"and on {n_campaign} dispersed flights of another seed "
+        f"(`tuning.dispersed_flights`, seed {args.seed + 1000}).",
+        "",
+        "| weights | delta | Q_h | Q_V | Q_gamma | R1 | R2 | Q_h / Q_h,crit (Eq. 38) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| paper (Eq. 52; the wind cases: delta 0.0025, Q_h 5e5, Q_gamma 2; model error Q_gamma 2) "
+        f"| 0.005 | 30000 | 1 | 1 | 0.001 | 0.2 | {report['paper_q_h_over_critical']:.3f} |",
+        f"| tuned (one set for all) | {t['delta']:.4g} | {t['q_h']:.4g} | {t['q_v']:.4g} "
+        f"| {t['q_gamma']:.4g} | {t['r_eta']:.4g} | {t['r_alpha']:.4g} "
+        f"| {report['tuned_q_h_over_critical']:.3f} |",
+        "",
+        "## The six scenarios",
+        "",
+        "| weights | scenario | contact | lowest below ref, ft | lowest above ground, ft | settling, ft "
+        "| Δy_f ft | Δv_f ft/s | Δγ_f deg | fly-ups |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for tag, row in report["results"].items():
+        for n, m in row["scenarios"].items():
+            lines.append(
+                f"| {tag} | {n} | {'**yes**' if m['crashed'] else 'no'} | {m['min_dh_ft']:.1f} "
+                f"| {m['min_ground_clearance_ft']:.1f} | {m['settling_distance_ft']:.0f} "
+                f"| {_fmt(m['dy_f_ft'])} | {_fmt(m['dv_f_fps'])} | {_fmt(m['dgamma_f_deg'])} "
+                f"| {_fmt(m['fly_ups'], 'd')} |"
+            )
+    lines += [
+        "",
+        "## Dispersed campaign",
+        "",
+        "| weights | flights | contacts | P(contact) [95 % Wilson] | worst undershoot, ft "
+        "| mean settling, ft | fly-ups |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for tag, row in report["results"].items():
+        c = row["campaign"]
+        lo, hi = c["p_contact_95"]
+        lines.append(
+            f"| {tag} | {c['flights']} | {c['contacts']} | {_fmt(c['p_contact'], '.2f')} "
+            f"[{lo:.2f}, {hi:.2f}] | {_fmt(c['worst_undershoot_ft'], '.1f')} "
+            f"| {_fmt(c['mean_settling_ft'], '.0f')} | {c['fly_ups']} |"
+        )
+    lines += [
+        "",
+        "`pareto.png`: every trial's worst undershoot against its mean settling distance (Pareto front of "
+        "the contact-free trials drawn), and against Q_h / Q_h,crit with Eq. 38's critical damping marked.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _pareto_png(path: Path, trials, law, ratio) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..tuning import law_from_trial_params, pareto_front
+
+    und = np.array([t.user_attrs.get("worst_undershoot_ft", np.nan) for t in trials], float)
+    settle = np.array([t.user_attrs.get("mean_settling_ft", np.nan) for t in trials], float)
+    contacts = np.array([t.user_attrs.get("contacts", 0) for t in trials], int)
+    ratios = np.array([ratio(law_from_trial_params(t.params)) for t in trials], float)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
+    ax = axes[0]
+    clean = contacts == 0
+    ax.scatter(settle[~clean], und[~clean], c="0.6", marker="x", s=20, label="trials with ground contact")
+    sc = ax.scatter(
+        settle[clean], und[clean], c=np.log10(ratios[clean]), cmap="viridis", s=25, label="no contact"
+    )
+    if clean.any():
+        pts = np.column_stack([settle[clean], und[clean]])
+        f = pareto_front(pts)
+        ax.plot(pts[f, 0], pts[f, 1], "r-", lw=1.2, label="Pareto front (no contact)")
+    best = min(trials, key=lambda t: t.value)
+    ax.scatter(
+        [best.user_attrs.get("mean_settling_ft")],
+        [best.user_attrs.get("worst_undershoot_ft")],
+        s=120,
+        facecolors="none",
+        edgecolors="r",
+        label="chosen (best score)",
+    )
+    fig.colorbar(sc, ax=ax, label="log10 Q_h / Q_h,crit")
+    ax.axhline(50.0, color="k", ls=":", lw=0.8, label="50 ft below the reference")
+    ax.set_xlabel("mean settling distance, ft")
+    ax.set_ylabel("worst undershoot below the reference, ft")
+    ax.set_yscale("symlog", linthresh=10.0)
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    ax = axes[1]
+    ax.scatter(ratios[~clean], und[~clean], c="0.6", marker="x", s=20, label="ground contact")
+    ax.scatter(ratios[clean], und[clean], c="C0", s=25, label="no contact")
+    ax.axvline(1.0, color="r", ls="--", lw=1.0, label="critical damping, Eq. 38")
+    ax.scatter(
+        [ratio(law)],
+        [best.user_attrs.get("worst_undershoot_ft")],
+        s=120,
+        facecolors="none",
+        edgecolors="r",
+        label="chosen",
+    )
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=10.0)
+    ax.set_xlabel("Q_h / Q_h,crit = Q_h δ² / (2(√2 − 1) Q_γ)")
+    ax.set_ylabel("worst undershoot below the reference, ft")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
