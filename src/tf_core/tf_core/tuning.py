@@ -56,7 +56,7 @@ NOMINAL_TOLERANCE_FT = 0.01
 TERMINAL_FLOORS = {"dy_f_ft": 0.01, "dv_f_fps": 0.1, "dgamma_f_deg": 0.001}
 """Terminal errors below these count as equal (no worse) whatever the paper gains' value."""
 CONTACT_WEIGHT = 1e6
-UNDERSHOOT_WEIGHT = 10.0
+UNDERSHOOT_WEIGHT = 100.0
 SETTLE_WEIGHT = 1e-2
 CONSTRAINT_WEIGHT = 1e8
 
@@ -183,13 +183,31 @@ def score_metrics(results: Sequence[dict], baseline: dict[str, dict] | None = No
                 continue
             limit = max(abs(b[key]) if b[key] is not None else math.inf, floor)
             violations += max(0.0, abs(m[key]) / limit - 1.0)
-    value = (
-        CONSTRAINT_WEIGHT * ((not exact) + violations)
-        + CONTACT_WEIGHT * contacts
-        + UNDERSHOOT_WEIGHT * worst
-        + SETTLE_WEIGHT * settle
-    )
+    value = fold(contacts, worst, settle, exact, violations)
     return Score(value, contacts, worst, settle, exact, violations, len(results))
+
+
+def fold(
+    contacts: int, worst_undershoot_ft: float, mean_settling_ft: float, nominal_exact: bool, violations: float
+):
+    """The lexicographic score as one number (constraints, contacts, undershoot, settling)."""
+    return (
+        CONSTRAINT_WEIGHT * ((not nominal_exact) + violations)
+        + CONTACT_WEIGHT * contacts
+        + UNDERSHOOT_WEIGHT * worst_undershoot_ft
+        + SETTLE_WEIGHT * mean_settling_ft
+    )
+
+
+def refolded(user_attrs: dict) -> float:
+    """A stored trial's score folded again from its parts (so the weights of :func:`fold` may change)."""
+    return fold(
+        user_attrs["contacts"],
+        user_attrs["worst_undershoot_ft"],
+        user_attrs["mean_settling_ft"],
+        user_attrs["nominal_exact"],
+        user_attrs["terminal_violations"],
+    )
 
 
 def score_flights(

@@ -167,18 +167,18 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     storage = args.storage or f"sqlite:///{(out / 'study.db').resolve()}"
-    reference_csv = out / "reference.csv"
-    if not reference_csv.is_file():
-        print("tf-tune: generating the reference trajectory ...", file=sys.stderr)
-        aircraft, terrain = load_aircraft(), load_terrain()
-        ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate().save(reference_csv)
-    ref = str(reference_csv)
     six = paper_flights()
     chosen = args.scenario or [f.label for f in six if f.label != "nominal"]
     unknown = sorted(set(chosen) - {f.label for f in six})
     if unknown:
         raise TfCoreError(f"--scenario {unknown[0]!r}: choose from {', '.join(f.label for f in six)}")
     six = [f for f in six if f.label in chosen]
+    reference_csv = out / "reference.csv"
+    if not reference_csv.is_file():
+        print("tf-tune: generating the reference trajectory ...", file=sys.stderr)
+        aircraft, terrain = load_aircraft(), load_terrain()
+        ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate().save(reference_csv)
+    ref = str(reference_csv)
     flights = six + dispersed_flights(args.dispersed, args.seed)
     ctx = multiprocessing.get_context("spawn")
     baseline_path = out / "baseline.json"
@@ -234,7 +234,12 @@ def run(args: argparse.Namespace) -> int:
         if any(p.exitcode for p in procs):
             raise TfCoreError("a trial worker failed (see its traceback above)")
     study = optuna.load_study(study_name=args.study, storage=storage)
-    best = study.best_trial
+    from ..tuning import refolded
+
+    finished = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not finished:
+        raise TfCoreError(f"study {args.study!r} in {storage} has no complete trial")
+    best = min(finished, key=lambda t: refolded(t.user_attrs))
     law = law_from_trial_params(best.params)
     tuned = {k: getattr(law, k) for k in SEARCH_SPACE}
     (out / "tuned.yaml").write_text(
@@ -245,7 +250,7 @@ def run(args: argparse.Namespace) -> int:
                 "study": args.study,
                 "trial": best.number,
                 "trials": len(study.trials),
-                "score": best.value,
+                "score": refolded(best.user_attrs),
                 **{
                     k: best.user_attrs.get(k) for k in ("contacts", "worst_undershoot_ft", "mean_settling_ft")
                 },
@@ -260,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from .tune_report import write_report
 
-    report = write_report(out, study, law, ref, args, ctx, _fly_job, _wilson)
+    report = write_report(out, study, best, law, ref, args, ctx, _fly_job, _wilson)
     if args.json:
         print(json.dumps(report))
     else:

@@ -16,7 +16,7 @@ def _fmt(v, spec=".3g") -> str:
     return "-" if v is None else format(v, spec)
 
 
-def write_report(out: Path, study, law, ref: str, args, ctx, fly_job, wilson) -> dict:
+def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wilson) -> dict:
     from tqdm import tqdm
 
     from ..tuning import (
@@ -78,17 +78,17 @@ def write_report(out: Path, study, law, ref: str, args, ctx, fly_job, wilson) ->
                     "fly_ups": sum(m["fly_ups"] or 0 for m in camp),
                 },
             }
-    trials = [t for t in study.trials if t.state.is_finished() and t.value is not None]
+    trials = [t for t in study.trials if t.value is not None and "contacts" in t.user_attrs]
     report = {
         "tuned": {k: getattr(law, k) for k in SEARCH_SPACE},
         "tuned_q_h_over_critical": damping_ratio_to_critical(law),
         "paper_q_h_over_critical": damping_ratio_to_critical(six[2].scenario.law),
-        "best_trial": study.best_trial.number,
+        "best_trial": best.number,
         "trials": len(trials),
         "results": rows,
     }
     (out / "report.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
-    _pareto_png(out / "pareto.png", trials, law, damping_ratio_to_critical)
+    _pareto_png(out / "pareto.png", trials, best, law, damping_ratio_to_critical)
     (out / "report.md").write_text(_markdown(report, args, len(campaign)), encoding="utf-8")
     return report
 
@@ -98,8 +98,10 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
     lines = [
         "# tf-tune report",
         "",
-        f"Best of {report['trials']} trials (trial {report['best_trial']}); scoring set: the six scenarios "
-        f"and {args.dispersed} dispersed flights in sampled mode ({args.substeps} RK4 sub-steps per period). "
+        f"Best of {report['trials']} trials (trial {report['best_trial']}); scoring set: "
+        f"{', '.join(args.scenario or ('case1', 'case2', 'model_error', 'wind0', 'wind600'))} "
+        f"and {args.dispersed} dispersed flights in sampled mode "
+        f"({args.substeps} RK4 sub-step(s) per period). "
         "This report re-flies at the scenarios' own settings (100 Hz, 10 sub-steps) on the six scenarios "
         f"and on {n_campaign} dispersed flights of another seed "
         f"(`tuning.dispersed_flights`, seed {args.seed + 1000}).",
@@ -151,7 +153,7 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
     return "\n".join(lines)
 
 
-def _pareto_png(path: Path, trials, law, ratio) -> None:
+def _pareto_png(path: Path, trials, best, law, ratio) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -174,7 +176,6 @@ def _pareto_png(path: Path, trials, law, ratio) -> None:
         pts = np.column_stack([settle[clean], und[clean]])
         f = pareto_front(pts)
         ax.plot(pts[f, 0], pts[f, 1], "r-", lw=1.2, label="Pareto front (no contact)")
-    best = min(trials, key=lambda t: t.value)
     ax.scatter(
         [best.user_attrs.get("mean_settling_ft")],
         [best.user_attrs.get("worst_undershoot_ft")],
