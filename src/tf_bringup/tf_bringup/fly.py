@@ -124,9 +124,14 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--fly-up",
         choices=("on", "off"),
-        default="on",
-        help="the controller's automatic fly-up protection (default on; off: the paper's law alone)",
+        default=None,
+        help="the controller's automatic fly-up protection (default on; with --campaign off, as the "
+        "campaign's own flights, so the replay comparison holds; off: the paper's law alone)",
     )
+    parser.add_argument(
+        "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
+    )
+    parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
     return parser
 
 
@@ -138,6 +143,13 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
         common += ["--params-file", str(params_file)]
     # -p after --params-file: the later value wins.
     run = ["-p", f"scenario:={args.scenario}", "-p", f"mode:={args.mode}", "-p", f"rate_hz:={args.rate!r}"]
+    campaign = []
+    if getattr(args, "campaign", None):
+        campaign = ["-p", f"campaign_dir:={args.campaign}", "-p", f"campaign_flight:={args.flight}"]
+        campaign += ["-p", f"ground_contact:={args.ground_contact}"]
+        campaign_ref = ["-p", f"reference_file:={Path(args.campaign) / 'reference.csv'}"]
+    else:
+        campaign_ref = []
     py = [sys.executable, "-m"]
     lockstep = args.mode == "lockstep"
     recorder = []
@@ -150,7 +162,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     subscribers = 2 + len(recorder)
     return [
         *recorder,
-        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common]),
+        Child("tf_reference_node", [*py, "tf_reference_node.reference_node", *common, *campaign_ref]),
         Child(
             "tf_controller_node",
             [
@@ -161,7 +173,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 "-p",
                 f"use_sim_time:={lockstep}".lower(),
                 "-p",
-                f"fly_up:={args.fly_up == 'on'}".lower(),
+                f"fly_up:={args.fly_up != 'off'}".lower(),
                 *_overlay_params(args),
             ],
         ),
@@ -176,6 +188,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"wait_for_subscribers:={subscribers}",
                 "-p",
                 f"max_flight_time_s:={args.max_flight_time!r}",
+                *campaign,
             ],
         ),
     ]
@@ -342,7 +355,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     summary["stale_events"] = int(final.get("stale_events", 0))
     summary["flight_wall_time_s"] = wall
     summary["max_rel_diff_vs_core"] = None
-    if lockstep:
+    if lockstep and getattr(args, "campaign", None):
+        from .campaign_flight import compare_with_replay
+
+        summary.update(compare_with_replay(args, reference, terrain, arrays))
+    elif lockstep:
         summary.update(_compare_with_core(scenario, args, reference, terrain, arrays))
     summary["node_exit_codes"] = codes
     if died:
@@ -403,7 +420,7 @@ def _overlay_params(args) -> list[str]:
 
 def _core_fly_up(args, aircraft, terrain):
     """The controller node's fly-up monitor as the core runs it (its parameter defaults, in SI)."""
-    if getattr(args, "fly_up", "on") != "on":
+    if getattr(args, "fly_up", "on") == "off":
         return None
     from tf_controller_node.controller_node import fly_up_specs
     from tf_core.protection import FlyUpMonitor, parameters_from_si
@@ -462,7 +479,13 @@ def main(argv: list[str] | None = None) -> int:
     if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
         print(f"tf-fly: --rate {args.rate!r}: allowed range (0, 10000] Hz", file=sys.stderr)
         return EXIT_USAGE
+    if args.fly_up is None:
+        args.fly_up = "off" if args.campaign else "on"
     try:
+        if args.campaign:
+            from .campaign_flight import apply_campaign
+
+            apply_campaign(args)
         summary, status = fly(args)
     except TfCoreError as exc:
         print(f"tf-fly: {exc}", file=sys.stderr)
