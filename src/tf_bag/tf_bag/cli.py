@@ -28,28 +28,26 @@ def register(name: str, help_text: str, add_arguments: AddArgs, run: Run) -> Non
 
 # -- info ---------------------------------------------------------------------------------------
 def _info_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("bag", type=Path, help="bag directory or .mcap file")
+    p.add_argument('bag', type=Path, help='bag directory or .mcap file')
 
 
 def _info(args: argparse.Namespace) -> int:
     from tf_bag.info import format_info
-
     print(format_info(args.bag))
     return 0
 
 
 # -- reindex ------------------------------------------------------------------------------------
 def _reindex_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("bag", type=Path, help="bag directory")
+    p.add_argument('bag', type=Path, help='bag directory')
 
 
 def _reindex(args: argparse.Namespace) -> int:
     from tf_bag.reindex import reindex
-
     meta, damage = reindex(args.bag)
-    print(f"{args.bag / 'metadata.yaml'}: {meta.message_count} messages on {len(meta.topics)} topics")
+    print(f'{args.bag / "metadata.yaml"}: {meta.message_count} messages on {len(meta.topics)} topics')
     for d in damage:
-        print(f"warning: {d.message()}", file=sys.stderr)
+        print(f'warning: {d.message()}', file=sys.stderr)
     return 0
 
 
@@ -57,7 +55,6 @@ def _reindex(args: argparse.Namespace) -> int:
 def _spin_until(node, done: Callable[[], bool], stop: threading.Event) -> None:
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
-
     executor = SingleThreadedExecutor()
     executor.add_node(node)
     try:
@@ -73,22 +70,21 @@ def _install_stop(stop: threading.Event) -> None:
 
 
 def _record_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", type=Path, required=True, help="bag directory to create (must not exist)")
-    p.add_argument("--topics", nargs="+", default=[], help="topics to record")
-    p.add_argument("--all", action="store_true", help="record every topic that appears")
-    p.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    p.add_argument('--out', type=Path, required=True, help='bag directory to create (must not exist)')
+    p.add_argument('--topics', nargs='+', default=[], help='topics to record')
+    p.add_argument('--all', action='store_true', help='record every topic that appears')
+    p.add_argument('--duration', type=float, default=None, help='stop after this many seconds')
 
 
 def _record(args: argparse.Namespace) -> int:
     if not args.topics and not args.all:
-        raise BagError("record: give --topics or --all")
+        raise BagError('record: give --topics or --all')
     if args.duration is not None and args.duration <= 0:
-        raise BagError(f"record: --duration must be > 0 s, got {args.duration}")
+        raise BagError(f'record: --duration must be > 0 s, got {args.duration}')
     import rclpy
 
     from tf_bag.recorder import Recorder
     from tf_bag.writer import Writer
-
     stop = threading.Event()
     writer = Writer(args.out)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
@@ -100,7 +96,7 @@ def _record(args: argparse.Namespace) -> int:
         deadline = None if args.duration is None else time.monotonic() + args.duration
         _spin_until(node, lambda: deadline is not None and time.monotonic() >= deadline, stop)
         node.poll(final=True)
-        print(f"{args.out}: recorded {node.received} messages on {len(node.recorded_topics)} topics")
+        print(f'{args.out}: recorded {node.received} messages on {len(node.recorded_topics)} topics')
     finally:
         if node is not None:
             node.destroy_node()
@@ -110,31 +106,23 @@ def _record(args: argparse.Namespace) -> int:
 
 
 def _play_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("bag", type=Path, help="bag directory or .mcap file")
-    p.add_argument("--rate", type=float, default=1.0, help="speed factor (default 1.0)")
-    p.add_argument("--start-offset", type=float, default=0.0, help="skip the first S seconds")
-    p.add_argument("--topics", nargs="+", default=None, help="only these topics")
-    p.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="rename topics")
-    p.add_argument("--loop", action="store_true", help="play again at the end (stop with Ctrl-C)")
-    p.add_argument(
-        "--clock",
-        nargs="?",
-        type=float,
-        const=100.0,
-        default=None,
-        metavar="HZ",
-        help="publish /clock from the bag time (default 100 Hz)",
-    )
+    p.add_argument('bag', type=Path, help='bag directory or .mcap file')
+    p.add_argument('--rate', type=float, default=1.0, help='speed factor (default 1.0)')
+    p.add_argument('--start-offset', type=float, default=0.0, help='skip the first S seconds')
+    p.add_argument('--topics', nargs='+', default=None, help='only these topics')
+    p.add_argument('--remap', nargs='+', default=[], metavar='FROM:=TO', help='rename topics')
+    p.add_argument('--loop', action='store_true', help='play again at the end (stop with Ctrl-C)')
+    p.add_argument('--clock', nargs='?', type=float, const=100.0, default=None, metavar='HZ',
+                   help='publish /clock from the bag time (default 100 Hz)')
 
 
 def _play(args: argparse.Namespace) -> int:
     if args.start_offset < 0:
-        raise BagError(f"play: --start-offset must be >= 0 s, got {args.start_offset}")
+        raise BagError(f'play: --start-offset must be >= 0 s, got {args.start_offset}')
     import rclpy
 
     from tf_bag.player import Player, parse_remaps
     from tf_bag.reader import Reader
-
     remaps = parse_remaps(args.remap)
     reader = Reader(args.bag)
     reader.open()
@@ -142,15 +130,8 @@ def _play(args: argparse.Namespace) -> int:
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     node = None
     try:
-        node = Player(
-            reader,
-            rate=args.rate,
-            start_offset_ns=int(round(args.start_offset * 1e9)),
-            topics=args.topics,
-            remaps=remaps,
-            loop=args.loop,
-            clock_hz=args.clock,
-        )
+        node = Player(reader, rate=args.rate, start_offset_ns=int(round(args.start_offset * 1e9)),
+                      topics=args.topics, remaps=remaps, loop=args.loop, clock_hz=args.clock)
         _install_stop(stop)
         stop_watch = threading.Thread(target=lambda: (stop.wait(), node.stop()), daemon=True)
         stop_watch.start()
@@ -162,7 +143,7 @@ def _play(args: argparse.Namespace) -> int:
         count = node.play()
         stop.set()
         spinner.join(timeout=1.0)
-        print(f"{args.bag}: published {count} messages")
+        print(f'{args.bag}: published {count} messages')
     finally:
         if node is not None:
             node.destroy_node()
@@ -171,51 +152,43 @@ def _play(args: argparse.Namespace) -> int:
     return 0
 
 
-register("info", "summarise a bag (like ros2 bag info)", _info_args, _info)
-register("reindex", "rebuild metadata.yaml from the .mcap files", _reindex_args, _reindex)
-register("record", "record topics into a new bag", _record_args, _record)
-register("play", "publish a bag with its recorded QoS and timing", _play_args, _play)
+register('info', 'summarise a bag (like ros2 bag info)', _info_args, _info)
+register('reindex', 'rebuild metadata.yaml from the .mcap files', _reindex_args, _reindex)
+register('record', 'record topics into a new bag', _record_args, _record)
+register('play', 'publish a bag with its recorded QoS and timing', _play_args, _play)
 
 
 def _report_args(p: argparse.ArgumentParser) -> None:
     from tf_bag.report import add_arguments
-
     add_arguments(p)
 
 
 def _report(args: argparse.Namespace) -> int:
     from tf_bag.report import run
-
     return run(args)
 
 
-register("report", "tracking metrics, timing and figures of a recorded flight", _report_args, _report)
+register('report', 'tracking metrics, timing and figures of a recorded flight', _report_args, _report)
 
 
 def _regress_args(p: argparse.ArgumentParser) -> None:
     from tf_bag.regress import add_arguments
-
     add_arguments(p)
 
 
 def _regress(args: argparse.Namespace) -> int:
     from tf_bag.regress import run
-
     return run(args)
 
 
-register(
-    "regress",
-    "replay a flight's states into a fresh controller and compare its commands",
-    _regress_args,
-    _regress,
-)
+register('regress', "replay a flight's states into a fresh controller and compare its commands",
+         _regress_args, _regress)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``tf-bag`` argument parser with every registered subcommand."""
-    parser = argparse.ArgumentParser(prog="tf-bag", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser = argparse.ArgumentParser(prog='tf-bag', description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest='command', required=True)
     for name, (help_text, add_arguments, run) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text)
         add_arguments(p)
@@ -229,9 +202,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except ValueError as exc:  # BagError, and the core's ConfigError/InputError (report)
-        print(f"tf-bag {args.command}: error: {exc}", file=sys.stderr)
+        print(f'tf-bag {args.command}: error: {exc}', file=sys.stderr)
         return 2
 
 
-if __name__ == "__main__":
+if __name__ == '__main__':
     sys.exit(main())

@@ -9,28 +9,26 @@ from tf_bag.reader import Reader
 
 
 def _human_size(n: int) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB"):
-        if n < 1024 or unit == "GiB":
-            return f"{n:.1f} {unit}" if unit != "B" else f"{n} B"
+    for unit in ('B', 'KiB', 'MiB', 'GiB'):
+        if n < 1024 or unit == 'GiB':
+            return f'{n:.1f} {unit}' if unit != 'B' else f'{n} B'
         n /= 1024
-    return f"{n} B"
+    return f'{n} B'
 
 
 def _stamp(ns: int | None) -> str:
     if ns is None:
-        return "(no messages)"
+        return '(no messages)'
     when = dt.datetime.fromtimestamp(ns / 1e9, tz=dt.UTC)
     sec, nsec = divmod(ns, 1_000_000_000)
-    return f"{when:%b %d %Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})"
+    return f'{when:%b %d %Y %H:%M:%S}.{nsec:09d} ({sec}.{nsec:09d})'
 
 
 def _qos_summary(profiles) -> str:
     if not profiles:
-        return "none recorded"
-    return "; ".join(
-        f"{p.reliability.name.lower()}/{p.durability.name.lower()}/{p.history.name.lower()}({p.depth})"
-        for p in profiles
-    )
+        return 'none recorded'
+    return '; '.join(f'{p.reliability.name.lower()}/{p.durability.name.lower()}/'
+                     f'{p.history.name.lower()}({p.depth})' for p in profiles)
 
 
 def format_info(path: Path | str) -> str:
@@ -40,24 +38,22 @@ def format_info(path: Path | str) -> str:
         size = sum(f.stat().st_size for f in files)
         meta = reader.metadata
         lines = [
-            f"Files:             {', '.join(f.name for f in files)}",
-            f"Bag size:          {_human_size(size)}",
-            "Storage id:        mcap",
-            f"Metadata:          {f'version {meta.version}' if meta else 'none (read from the .mcap)'}",
-            f"ROS Distro:        {(meta.ros_distro if meta else '') or 'unknown'}",
-            f"Duration:          {reader.duration_ns / 1e9:.9f}s",
-            f"Start:             {_stamp(reader.start_time_ns)}",
-            f"End:               {_stamp(reader.end_time_ns)}",
-            f"Messages:          {reader.message_count}",
+            f'Files:             {", ".join(f.name for f in files)}',
+            f'Bag size:          {_human_size(size)}',
+            'Storage id:        mcap',
+            f'Metadata:          {f"version {meta.version}" if meta else "none (read from the .mcap)"}',
+            f'ROS Distro:        {(meta.ros_distro if meta else "") or "unknown"}',
+            f'Duration:          {reader.duration_ns / 1e9:.9f}s',
+            f'Start:             {_stamp(reader.start_time_ns)}',
+            f'End:               {_stamp(reader.end_time_ns)}',
+            f'Messages:          {reader.message_count}',
         ]
         topics = sorted(reader.topics.values(), key=lambda t: t.name)
-        lines.append(f"Topic information: {len(topics)} topics")
+        lines.append(f'Topic information: {len(topics)} topics')
         for t in topics:
             qos = _qos_summary(t.offered_qos_profiles)
-            lines.append(
-                f"  Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | "
-                f"Serialization Format: {t.serialization_format} | QoS: {qos}"
-            )
+            lines.append(f'  Topic: {t.name} | Type: {t.type} | Count: {t.message_count} | '
+                         f'Serialization Format: {t.serialization_format} | QoS: {qos}')
         for d in reader.damage:
-            lines.append(f"DAMAGE: {d.message()}")
-    return "\n".join(lines)
+            lines.append(f'DAMAGE: {d.message()}')
+    return '\n'.join(lines)

@@ -25,9 +25,9 @@ def parse_remaps(items: Iterable[str]) -> dict[str, str]:
     """``['/a:=/b', ...]`` -> ``{'/a': '/b'}``; a malformed item raises BagError naming it."""
     out = {}
     for item in items:
-        src, sep, dst = item.partition(":=")
+        src, sep, dst = item.partition(':=')
         if not sep or not src or not dst:
-            raise BagError(f"remap {item!r} is not of the form from:=to")
+            raise BagError(f'remap {item!r} is not of the form from:=to')
         out[src] = dst
     return out
 
@@ -39,9 +39,9 @@ def wall_offset_ns(log_time_ns: int, start_ns: int, rate: float) -> int:
     never publishes a message before this; a busy machine can only make it later.
     """
     if not rate > 0:
-        raise BagError(f"play: rate must be > 0, got {rate}")
+        raise BagError(f'play: rate must be > 0, got {rate}')
     if log_time_ns < start_ns:
-        raise BagError(f"play: log time {log_time_ns} ns precedes the start {start_ns} ns")
+        raise BagError(f'play: log time {log_time_ns} ns precedes the start {start_ns} ns')
     return int((log_time_ns - start_ns) / rate)
 
 
@@ -68,25 +68,16 @@ class Player(Node):
         The rclpy context (default: the global one).
     """
 
-    def __init__(
-        self,
-        reader: Reader,
-        *,
-        rate: float = 1.0,
-        start_offset_ns: int = 0,
-        topics: Iterable[str] | None = None,
-        remaps: dict[str, str] | None = None,
-        loop: bool = False,
-        clock_hz: float | None = None,
-        node_name: str = "tf_bag_player",
-        context=None,
-    ) -> None:
+    def __init__(self, reader: Reader, *, rate: float = 1.0, start_offset_ns: int = 0,
+                 topics: Iterable[str] | None = None, remaps: dict[str, str] | None = None,
+                 loop: bool = False, clock_hz: float | None = None, node_name: str = 'tf_bag_player',
+                 context=None) -> None:
         if not rate > 0:
-            raise BagError(f"play: rate must be > 0, got {rate}")
+            raise BagError(f'play: rate must be > 0, got {rate}')
         if start_offset_ns < 0:
-            raise BagError(f"play: start offset must be >= 0 ns, got {start_offset_ns}")
+            raise BagError(f'play: start offset must be >= 0 ns, got {start_offset_ns}')
         if clock_hz is not None and not clock_hz > 0:
-            raise BagError(f"play: clock rate must be > 0 Hz, got {clock_hz}")
+            raise BagError(f'play: clock rate must be > 0 Hz, got {clock_hz}')
         super().__init__(node_name, context=context)
         self.reader = reader
         self.rate = rate
@@ -98,17 +89,14 @@ class Player(Node):
         wanted = set(bag_topics) if topics is None else set(topics)
         missing = wanted - set(bag_topics)
         if missing:
-            raise BagError(f"{reader.path}: no topic(s) {', '.join(sorted(missing))} in bag")
+            raise BagError(f'{reader.path}: no topic(s) {", ".join(sorted(missing))} in bag')
         self._pubs = {}
         for name in sorted(wanted):
             info = bag_topics[name]
             cls = message_class(info.type)
             if cls is None:
-                warnings.warn(
-                    f"{reader.path}: message type {info.type} (topic {name}) is not installed; "
-                    "not playing it",
-                    stacklevel=2,
-                )
+                warnings.warn(f'{reader.path}: message type {info.type} (topic {name}) is not installed; '
+                              'not playing it', stacklevel=2)
                 continue
             qos: QoSProfile = replay_qos(list(info.offered_qos_profiles))
             self._pubs[name] = self.create_publisher(cls, self.remaps.get(name, name), qos)
@@ -118,9 +106,8 @@ class Player(Node):
         self._clock_pub = None
         if clock_hz is not None:
             from rosgraph_msgs.msg import Clock
-
             self._clock_msg = Clock
-            self._clock_pub = self.create_publisher(Clock, "/clock", 10)
+            self._clock_pub = self.create_publisher(Clock, '/clock', 10)
             self.create_timer(1.0 / clock_hz, self._publish_clock)
 
     def _publish_clock(self) -> None:

@@ -93,19 +93,19 @@ class QosProfile:
 
 
 _POLICIES: dict[str, type[IntEnum]] = {
-    "history": History,
-    "reliability": Reliability,
-    "durability": Durability,
-    "liveliness": Liveliness,
+    'history': History,
+    'reliability': Reliability,
+    'durability': Durability,
+    'liveliness': Liveliness,
 }
 
 
 def _duration_ns(item: Any, key: str, where: str) -> int:
     try:
-        sec = int(item[key]["sec"])
-        nsec = int(item[key]["nsec"])
+        sec = int(item[key]['sec'])
+        nsec = int(item[key]['nsec'])
     except (KeyError, TypeError, ValueError):
-        raise BagError(f"{where}: QoS field {key!r} must be a mapping with integer sec and nsec") from None
+        raise BagError(f'{where}: QoS field {key!r} must be a mapping with integer sec and nsec') from None
     if (sec, nsec) in _FOXY_INFINITIES:
         return INFINITE_NS
     return min(sec * 1_000_000_000 + nsec, INFINITE_NS)
@@ -121,8 +121,8 @@ def _policy(item: Any, key: str, where: str) -> IntEnum:
             return enum(value)
         return enum[str(value).upper()]
     except (KeyError, ValueError):
-        allowed = ", ".join(m.name.lower() for m in enum)
-        raise BagError(f"{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)") from None
+        allowed = ', '.join(m.name.lower() for m in enum)
+        raise BagError(f'{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)') from None
 
 
 def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
@@ -145,58 +145,56 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
     BagError
         When the YAML is malformed or a policy or duration is invalid.
     """
-    if data is None or data == "" or data == []:
+    if data is None or data == '' or data == []:
         return []
     if isinstance(data, str):
         try:
             data = yaml.safe_load(data)
         except yaml.YAMLError as exc:
-            raise BagError(f"{where}: offered_qos_profiles is not valid YAML: {exc}") from None
+            raise BagError(f'{where}: offered_qos_profiles is not valid YAML: {exc}') from None
         if data is None:
             return []
     if not isinstance(data, list):
-        raise BagError(f"{where}: offered_qos_profiles must be a list, got {type(data).__name__}")
+        raise BagError(f'{where}: offered_qos_profiles must be a list, got {type(data).__name__}')
     profiles = []
     for item in data:
         if not isinstance(item, dict):
-            raise BagError(f"{where}: each offered QoS profile must be a mapping")
+            raise BagError(f'{where}: each offered QoS profile must be a mapping')
         try:
-            depth = int(item.get("depth", 0))
+            depth = int(item.get('depth', 0))
         except (TypeError, ValueError):
-            raise BagError(f"{where}: QoS depth {item.get('depth')!r} is not an integer") from None
-        profiles.append(
-            QosProfile(
-                history=_policy(item, "history", where),
-                depth=depth,
-                reliability=_policy(item, "reliability", where),
-                durability=_policy(item, "durability", where),
-                deadline_ns=_duration_ns(item, "deadline", where),
-                lifespan_ns=_duration_ns(item, "lifespan", where),
-                liveliness=_policy(item, "liveliness", where),
-                liveliness_lease_duration_ns=_duration_ns(item, "liveliness_lease_duration", where),
-                avoid_ros_namespace_conventions=bool(item.get("avoid_ros_namespace_conventions", False)),
-            )
-        )
+            raise BagError(f'{where}: QoS depth {item.get("depth")!r} is not an integer') from None
+        profiles.append(QosProfile(
+            history=_policy(item, 'history', where),
+            depth=depth,
+            reliability=_policy(item, 'reliability', where),
+            durability=_policy(item, 'durability', where),
+            deadline_ns=_duration_ns(item, 'deadline', where),
+            lifespan_ns=_duration_ns(item, 'lifespan', where),
+            liveliness=_policy(item, 'liveliness', where),
+            liveliness_lease_duration_ns=_duration_ns(item, 'liveliness_lease_duration', where),
+            avoid_ros_namespace_conventions=bool(item.get('avoid_ros_namespace_conventions', False)),
+        ))
     return profiles
 
 
 def _split(ns: int) -> dict[str, int]:
-    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
 
 
 def qos_to_dicts(profiles: list[QosProfile]) -> list[dict[str, Any]]:
     """Version-9 form: a list of mappings with rmw policy names, as in Jazzy's metadata.yaml."""
     return [
         {
-            "history": p.history.name.lower(),
-            "depth": p.depth,
-            "reliability": p.reliability.name.lower(),
-            "durability": p.durability.name.lower(),
-            "deadline": _split(p.deadline_ns),
-            "lifespan": _split(p.lifespan_ns),
-            "liveliness": p.liveliness.name.lower(),
-            "liveliness_lease_duration": _split(p.liveliness_lease_duration_ns),
-            "avoid_ros_namespace_conventions": p.avoid_ros_namespace_conventions,
+            'history': p.history.name.lower(),
+            'depth': p.depth,
+            'reliability': p.reliability.name.lower(),
+            'durability': p.durability.name.lower(),
+            'deadline': _split(p.deadline_ns),
+            'lifespan': _split(p.lifespan_ns),
+            'liveliness': p.liveliness.name.lower(),
+            'liveliness_lease_duration': _split(p.liveliness_lease_duration_ns),
+            'avoid_ros_namespace_conventions': p.avoid_ros_namespace_conventions,
         }
         for p in profiles
     ]
@@ -208,16 +206,16 @@ def qos_to_yaml_string(profiles: list[QosProfile]) -> str:
     for d in qos_to_dicts(profiles):
         first = True
         for key, value in d.items():
-            prefix = "- " if first else "  "
+            prefix = '- ' if first else '  '
             first = False
             if isinstance(value, dict):
-                lines.append(f"{prefix}{key}:")
-                lines.extend(f"    {k}: {v}" for k, v in value.items())
+                lines.append(f'{prefix}{key}:')
+                lines.extend(f'    {k}: {v}' for k, v in value.items())
             elif isinstance(value, bool):
-                lines.append(f"{prefix}{key}: {'true' if value else 'false'}")
+                lines.append(f'{prefix}{key}: {"true" if value else "false"}')
             else:
-                lines.append(f"{prefix}{key}: {value}")
-    return "\n".join(lines)
+                lines.append(f'{prefix}{key}: {value}')
+    return '\n'.join(lines)
 
 
 def qos_from_rclpy(profile: Any) -> QosProfile:
@@ -259,9 +257,8 @@ def replay_qos(profiles: list[QosProfile], depth: int = 10) -> Any:
         if len(spans) == 1 and 0 < next(iter(spans)) < INFINITE_NS:
             lifespan = Duration(nanoseconds=next(iter(spans)))
         keep = max(depth, *(p.depth for p in known))
-    qos = QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=keep, reliability=reliability, durability=durability
-    )
+    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=keep, reliability=reliability,
+                     durability=durability)
     if lifespan is not None:
         qos.lifespan = lifespan
     return qos

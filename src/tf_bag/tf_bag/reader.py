@@ -53,7 +53,7 @@ def message_class(msgtype: str) -> type | None:
     """The generated rclpy class for ``pkg/msg/Type`` (or ``pkg/Type``), or None if not installed."""
     try:
         package, sub, name = split_type(msgtype)
-        module = importlib.import_module(f"{package}.{sub}")
+        module = importlib.import_module(f'{package}.{sub}')
         return getattr(module, name)
     except (BagError, ImportError, AttributeError):
         return None
@@ -76,9 +76,9 @@ class Reader:
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         if not self.path.exists():
-            raise BagError(f"{self.path}: no such bag directory or file")
-        if not self.path.is_dir() and self.path.suffix != ".mcap":
-            raise BagError(f"{self.path}: not a bag directory or an .mcap file")
+            raise BagError(f'{self.path}: no such bag directory or file')
+        if not self.path.is_dir() and self.path.suffix != '.mcap':
+            raise BagError(f'{self.path}: not a bag directory or an .mcap file')
         self._metadata: BagMetadata | None = None
         self._sources: list[_Source] | None = None
         self._topics: dict[str, TopicInfo] = {}
@@ -92,16 +92,16 @@ class Reader:
             meta_path = self.path / METADATA_FILE
             if meta_path.is_file():
                 self._metadata = read_metadata(meta_path)
-                if self._metadata.storage_identifier != "mcap":
-                    raise BagError(f"{meta_path}: storage {self._metadata.storage_identifier!r} is not mcap")
+                if self._metadata.storage_identifier != 'mcap':
+                    raise BagError(f'{meta_path}: storage {self._metadata.storage_identifier!r} is not mcap')
                 files = [self.path / name for name in self._metadata.relative_file_paths]
                 missing = [str(f) for f in files if not f.is_file()]
                 if missing:
-                    raise BagError(f"{meta_path}: listed storage files missing: {', '.join(missing)}")
+                    raise BagError(f'{meta_path}: listed storage files missing: {", ".join(missing)}')
             else:
-                files = sorted(self.path.glob("*.mcap"))
+                files = sorted(self.path.glob('*.mcap'))
                 if not files:
-                    raise BagError(f"{self.path}: no {METADATA_FILE} and no .mcap file")
+                    raise BagError(f'{self.path}: no {METADATA_FILE} and no .mcap file')
         else:
             files = [self.path]
         self._sources = [_Source(f, McapScanner(f).contents()) for f in files]
@@ -123,7 +123,7 @@ class Reader:
 
     def _require_open(self) -> list[_Source]:
         if self._sources is None:
-            raise BagError(f"{self.path}: reader is not open (call open() or use it as a context manager)")
+            raise BagError(f'{self.path}: reader is not open (call open() or use it as a context manager)')
         return self._sources
 
     # -- facts ------------------------------------------------------------------------------------
@@ -134,35 +134,22 @@ class Reader:
             c = src.contents
             for cid, ch in c.channels.items():
                 schema = c.schemas.get(ch.schema_id)
-                msgtype = _normal_type(schema.name) if schema else ""
+                msgtype = _normal_type(schema.name) if schema else ''
                 counts[ch.topic] = counts.get(ch.topic, 0) + c.channel_counts.get(cid, 0)
                 if ch.topic not in from_mcap:
                     from_mcap[ch.topic] = TopicInfo(
-                        name=ch.topic,
-                        type=msgtype,
-                        serialization_format=ch.message_encoding,
-                        offered_qos_profiles=tuple(
-                            parse_qos_profiles(
-                                ch.metadata.get("offered_qos_profiles"), f"{src.path}: channel {ch.topic}"
-                            )
-                        ),
-                        type_description_hash=ch.metadata.get("topic_type_hash", ""),
-                        message_count=0,
-                    )
+                        name=ch.topic, type=msgtype, serialization_format=ch.message_encoding,
+                        offered_qos_profiles=tuple(parse_qos_profiles(
+                            ch.metadata.get('offered_qos_profiles'), f'{src.path}: channel {ch.topic}')),
+                        type_description_hash=ch.metadata.get('topic_type_hash', ''), message_count=0)
         topics: dict[str, TopicInfo] = {}
         if self._metadata is not None:
             for t in self._metadata.topics:
                 topics[t.name] = t
         for name, t in from_mcap.items():
             if name not in topics:
-                topics[name] = TopicInfo(
-                    t.name,
-                    t.type,
-                    t.serialization_format,
-                    t.offered_qos_profiles,
-                    t.type_description_hash,
-                    counts.get(name, 0),
-                )
+                topics[name] = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
+                                         t.type_description_hash, counts.get(name, 0))
         return topics
 
     @property
@@ -223,18 +210,12 @@ class Reader:
                 if ch.topic == topic:
                     schema = src.contents.schemas.get(ch.schema_id)
                     if schema is not None:
-                        return schema.encoding, schema.data.decode("utf-8", errors="replace")
-        raise BagError(f"{self.path}: no schema stored for topic {topic}")
+                        return schema.encoding, schema.data.decode('utf-8', errors='replace')
+        raise BagError(f'{self.path}: no schema stored for topic {topic}')
 
     # -- messages ---------------------------------------------------------------------------------
-    def messages(
-        self,
-        topics: Iterable[str] | None = None,
-        start_ns: int | None = None,
-        stop_ns: int | None = None,
-        *,
-        recover: bool = False,
-    ) -> Iterator[BagMessage]:
+    def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
+                 stop_ns: int | None = None, *, recover: bool = False) -> Iterator[BagMessage]:
         """Iterate stored messages in log-time order.
 
         Parameters
@@ -258,45 +239,31 @@ class Reader:
         if wanted is not None:
             unknown = wanted - set(self._topics)
             if unknown:
-                raise BagError(f"{self.path}: no topic(s) {', '.join(sorted(unknown))} in bag")
+                raise BagError(f'{self.path}: no topic(s) {", ".join(sorted(unknown))} in bag')
         for src in sources:
             c = src.contents
             ids = None if wanted is None else {cid for cid, ch in c.channels.items() if ch.topic in wanted}
-            fresh = McapContents(
-                path=c.path, schemas=dict(c.schemas), channels=dict(c.channels), from_summary=c.from_summary
-            )
+            fresh = McapContents(path=c.path, schemas=dict(c.schemas), channels=dict(c.channels),
+                                 from_summary=c.from_summary)
             for raw in McapScanner(src.path).messages(fresh, ids, start_ns, stop_ns):
                 ch = fresh.channels.get(raw.channel_id)
                 if ch is None:
-                    raise BagError(
-                        f"{src.path}: message at log time {raw.log_time_ns} ns refers to "
-                        f"undeclared channel {raw.channel_id}"
-                    )
+                    raise BagError(f'{src.path}: message at log time {raw.log_time_ns} ns refers to '
+                                   f'undeclared channel {raw.channel_id}')
                 if wanted is not None and ch.topic not in wanted:
                     continue
-                yield BagMessage(
-                    ch.topic,
-                    self._topics[ch.topic].type if ch.topic in self._topics else "",
-                    raw.log_time_ns,
-                    raw.publish_time_ns,
-                    raw.data,
-                )
+                yield BagMessage(ch.topic, self._topics[ch.topic].type if ch.topic in self._topics else '',
+                                 raw.log_time_ns, raw.publish_time_ns, raw.data)
             if fresh.damage is not None:
                 if fresh.damage not in self.damage:
                     self.damage.append(fresh.damage)
                 if not recover:
                     raise BagError(fresh.damage.message())
-                warnings.warn(f"{fresh.damage.message()}; stopped reading this file there", stacklevel=2)
+                warnings.warn(f'{fresh.damage.message()}; stopped reading this file there', stacklevel=2)
 
-    def decoded(
-        self,
-        topics: Iterable[str] | None = None,
-        start_ns: int | None = None,
-        stop_ns: int | None = None,
-        *,
-        unknown: str = "skip",
-        recover: bool = False,
-    ) -> Iterator[DecodedMessage]:
+    def decoded(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
+                stop_ns: int | None = None, *, unknown: str = 'skip',
+                recover: bool = False) -> Iterator[DecodedMessage]:
         """Like :meth:`messages`, deserialised with ``rclpy.serialization.deserialize_message``.
 
         Parameters
@@ -305,7 +272,7 @@ class Reader:
             For a type with no installed rclpy class: ``'skip'`` (default; one warning per
             topic) or ``'raw'`` (yield the CDR bytes as the message).
         """
-        if unknown not in ("skip", "raw"):
+        if unknown not in ('skip', 'raw'):
             raise BagError(f"unknown must be 'skip' or 'raw', got {unknown!r}")
         from rclpy.serialization import deserialize_message
 
@@ -313,24 +280,19 @@ class Reader:
         for msg in self.messages(topics, start_ns, stop_ns, recover=recover):
             if msg.type not in classes:
                 classes[msg.type] = message_class(msg.type)
-                if classes[msg.type] is None and unknown == "skip":
-                    warnings.warn(
-                        f"{self.path}: message type {msg.type} (topic {msg.topic}) is not "
-                        "installed; skipping its messages",
-                        stacklevel=2,
-                    )
+                if classes[msg.type] is None and unknown == 'skip':
+                    warnings.warn(f'{self.path}: message type {msg.type} (topic {msg.topic}) is not '
+                                  'installed; skipping its messages', stacklevel=2)
             cls = classes[msg.type]
             if cls is None:
-                if unknown == "raw":
+                if unknown == 'raw':
                     yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, msg.data)
                 continue
             try:
                 obj = deserialize_message(msg.data, cls)
             except Exception as exc:  # noqa: BLE001 - rclpy raises bare exceptions on bad CDR
-                raise BagError(
-                    f"{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: "
-                    f"CDR does not deserialise as {msg.type}: {exc}"
-                ) from None
+                raise BagError(f'{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: '
+                               f'CDR does not deserialise as {msg.type}: {exc}') from None
             yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, obj)
 
 
@@ -340,7 +302,7 @@ def _normal_type(name: str) -> str:
         package, sub, type_name = split_type(name)
     except BagError:
         return name
-    return f"{package}/{sub}/{type_name}"
+    return f'{package}/{sub}/{type_name}'
 
 
-__all__ = ["BagMessage", "DecodedMessage", "Reader", "message_class", "parse_metadata"]
+__all__ = ['BagMessage', 'DecodedMessage', 'Reader', 'message_class', 'parse_metadata']
