@@ -8,11 +8,11 @@ in sampled mode (what the nodes run); the score is lexicographic, folded into on
 2. the worst undershoot below the reference over all flights (ft);
 3. the mean settling distance: downrange after which |Δy| stays within :data:`SETTLE_BAND_FT`;
 
-with two constraints as penalties above all three: nominal tracking stays exact (|Δy| at most
-:data:`NOMINAL_TOLERANCE_FT` on the nominal flight; with Δ = 0 the law returns r* for any weights,
-so only the fixed-point tolerance can spoil it), and the terminal errors of each paper scenario are no
-worse than with the paper's gains (each |e| at most max(|e_paper|, floor), floors in
-:data:`TERMINAL_FLOORS`).
+with two constraints: nominal tracking stays exact (|Δy| at most :data:`NOMINAL_TOLERANCE_FT` on the
+nominal flight, above everything; with Δ = 0 the law returns r* for any weights, so only the
+fixed-point tolerance can spoil it), and the terminal errors of each paper scenario are no worse than
+with the paper's gains (each |e| at most max(|e_paper|, floor), floors in :data:`TERMINAL_FLOORS`),
+ranked after the contacts and before the undershoot.
 
 The search space is log-uniform in each weight, inside the ranges of
 :class:`tf_core.tf_law.LawParameters`; :data:`SEARCH_SPACE` holds the default bounds.
@@ -56,6 +56,7 @@ NOMINAL_TOLERANCE_FT = 0.01
 TERMINAL_FLOORS = {"dy_f_ft": 0.01, "dv_f_fps": 0.1, "dgamma_f_deg": 0.001}
 """Terminal errors below these count as equal (no worse) whatever the paper gains' value."""
 CONTACT_WEIGHT = 1e6
+VIOLATION_WEIGHT = 1e4
 UNDERSHOOT_WEIGHT = 100.0
 SETTLE_WEIGHT = 1e-2
 CONSTRAINT_WEIGHT = 1e8
@@ -190,9 +191,11 @@ def score_metrics(results: Sequence[dict], baseline: dict[str, dict] | None = No
 def fold(
     contacts: int, worst_undershoot_ft: float, mean_settling_ft: float, nominal_exact: bool, violations: float
 ):
-    """The lexicographic score as one number (constraints, contacts, undershoot, settling)."""
+    """The lexicographic score as one number: nominal exactness, contacts, terminal errors worse than the
+    paper gains' (capped at 50 units, so that they never outweigh a contact), undershoot, settling."""
     return (
-        CONSTRAINT_WEIGHT * ((not nominal_exact) + violations)
+        CONSTRAINT_WEIGHT * (not nominal_exact)
+        + VIOLATION_WEIGHT * min(violations, 50.0)
         + CONTACT_WEIGHT * contacts
         + UNDERSHOOT_WEIGHT * worst_undershoot_ft
         + SETTLE_WEIGHT * mean_settling_ft

@@ -202,10 +202,15 @@ def run(args: argparse.Namespace) -> int:
     if not study.trials:
         # Start from the paper's gains (Eq. 52), so the best found is never worse than them.
         study.enqueue_trial({k: getattr(LawParameters(), k) for k in SEARCH_SPACE})
-        # and from Eq. 38's guideline: longer horizons, overdamped (Q_h at half its critical value).
-        for delta in (0.0075, 0.01, 0.015):
+        # and from Eq. 38's guideline: longer horizons, Q_h at or below its critical value.
+        for delta, ratio, q_gamma in (
+            (0.0075, 0.5, 1.0),
+            (0.0075, 1.0, 2.0),
+            (0.006, 0.7, 2.0),
+            (0.01, 1.0, 4.0),
+        ):
             guide = {k: getattr(LawParameters(), k) for k in SEARCH_SPACE}
-            guide.update(delta=delta, q_h=0.5 * critical_q_h(delta, guide["q_gamma"]))
+            guide.update(delta=delta, q_gamma=q_gamma, q_h=ratio * critical_q_h(delta, q_gamma))
             study.enqueue_trial(guide)
     done = sum(t.state.is_finished() for t in study.trials)
     todo = max(0, args.trials - done)

@@ -1,0 +1,173 @@
+"""Fly-up protection over a batch of flights (the campaigns' batch stepper), and a campaign flown with it.
+
+:class:`ProtectedController` wraps a :class:`~tf_core.simulation.ControllerCore` so that
+:func:`tf_core.stepper.simulate_batch` flies every flight of a batch with the fly-up monitor of
+:mod:`tf_core.protection`: the same recovery prediction (on arrays), the same trigger, hand-back and
+blend as :meth:`FlyUpMonitor.step`, flight by flight. :func:`fly_campaign` flies a campaign spec
+(``config/campaigns/*.yaml``) chunk by chunk as ``tf_core.campaign.run.fly_chunk`` does, with it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .protection import FlyUpMonitor, FlyUpParameters
+from .simulation import ControllerCore
+from .tf_law import LawResult
+from .units import LENGTH_SCALE_FT
+
+
+class ProtectedController:
+    """A batch controller: the law's solve, then the fly-up monitor on each flight (arrays)."""
+
+    def __init__(self, core: ControllerCore, monitor: FlyUpMonitor, n: int, dt_s: float) -> None:
+        self.core = core
+        self.reference = core.reference
+        self.monitor = monitor
+        self.n = n
+        self.dt_s = dt_s
+        self.reset()
+
+    def reset(self) -> None:
+        self.core.reset()
+        self.ids = np.arange(self.n)
+        self.blend = np.zeros(self.n)
+        self.fly_ups = np.zeros(self.n, int)
+        self.engaged_periods = np.zeros(self.n, int)
+        self.min_predicted_ft = np.full(self.n, np.inf)
+
+    def take(self, keep) -> None:
+        self.core.take(keep)
+        self.ids = self.ids[keep]
+        self.blend = self.blend[keep]
+
+    def solve(self, X, h, V, gamma) -> LawResult:
+        law = self.core.solve(X, h, V, gamma)
+        mon, p = self.monitor, self.monitor.params
+        ac = mon.aircraft
+        clearance = np.asarray(mon.predict(X, h, V, gamma, law.eta, law.alpha).min_clearance_ft)
+        ids = self.ids
+        np.minimum.at(self.min_predicted_ft, ids, clearance)
+        trigger = clearance < p.min_clearance_ft
+        starts = trigger & (self.blend == 0.0)
+        self.fly_ups[ids[starts]] += 1
+        slope = mon.terrain.profile_ft(np.asarray(X) * LENGTH_SCALE_FT)[1]
+        release = (
+            ~trigger
+            & (self.blend > 0.0)
+            & (clearance >= p.min_clearance_ft + p.release_margin_ft)
+            & (np.tan(gamma) >= slope)
+        )
+        step = 1.0 if p.release_time_s <= self.dt_s else self.dt_s / p.release_time_s
+        blend = np.where(trigger, 1.0, np.where(release, np.maximum(0.0, self.blend - step), self.blend))
+        self.blend = blend
+        if not (blend > 0.0).any():
+            return law
+        self.engaged_periods[ids[blend > 0.0]] += 1
+        rec = mon.recovery_aircraft
+        terms = rec.state_terms(h, V)
+        alpha_hold = math.cos(math.radians(p.climb_gamma_deg)) / (
+            terms.a_tmax * rec.eta_max + terms.qs_w * terms.cl_alpha
+        )
+        a_rec = mon._recovery_command(gamma, alpha_hold)
+        eta = np.where(
+            blend == 1.0, ac.eta_max, np.where(blend > 0.0, law.eta + blend * (ac.eta_max - law.eta), law.eta)
+        )
+        alpha = np.where(
+            blend == 1.0, a_rec, np.where(blend > 0.0, law.alpha + blend * (a_rec - law.alpha), law.alpha)
+        )
+        return law._replace(eta=eta, alpha=alpha)
+
+
+def campaign_fly_up_parameters(spec) -> FlyUpParameters:
+    """The monitor matched to a campaign's actuators: the slowest alpha loop (as a first-order lag of
+    2 zeta / omega) and the slowest engine the campaign draws."""
+    d = spec.distributions
+
+    def worst(key, pick):
+        dist = d.get(key)
+        if dist is None:
+            return None
+        if dist.dist == "fixed":
+            return float(dist.a)
+        if dist.dist == "uniform":
+            return float(pick(dist.a, dist.b))
+        return float(pick(dist.a - 3.0 * dist.b, dist.a + 3.0 * dist.b))  # normal: 3 sigma
+
+    omega = worst("actuators.alpha_frequency_rad_s", min)
+    zeta = worst("actuators.alpha_damping", max) or 0.7
+    engine = worst("actuators.engine_lag_s", max)
+    kw = {}
+    if omega:
+        kw["alpha_lag_s"] = min(20.0, 2.0 * zeta / omega)
+    if engine:
+        kw["engine_lag_s"] = min(20.0, engine)
+    return FlyUpParameters(**kw)
+
+
+def fly_campaign(
+    spec, world, params: FlyUpParameters | None, first: int = 0, count: int | None = None, progress=None
+):
+    """Flights ``first .. first + count - 1`` of a campaign in batches of its batch size, the law with the
+    fly-up (``params``; None: the law alone). Returns per-flight columns: ended, contact depth (ft, 0
+    without), min_dh_ft, min_clearance_ft, fly_ups, engaged_periods, min_predicted_clearance_ft."""
+    from .campaign.metrics import FlightStats
+    from .campaign.spec import BatchSetup
+    from .stepper import simulate_batch
+
+    count = spec.flights - first if count is None else count
+    sc = spec.scenario
+    rate = sc.simulation.rate_hz
+    cols: dict[str, list] = {
+        k: []
+        for k in (
+            "flight",
+            "crashed",
+            "contact_depth_ft",
+            "min_dh_ft",
+            "min_clearance_ft",
+            "fly_ups",
+            "engaged_periods",
+            "min_predicted_clearance_ft",
+        )
+    }
+    for c in range(first, first + count, spec.batch_size):
+        n = min(spec.batch_size, first + count - c)
+        flights = [spec.flight(k) for k in range(c, c + n)]
+        setup = BatchSetup(world.aircraft, world.reference, flights)
+        stats = FlightStats(n, world.reference, world.terrain, rate, world.aircraft)
+        core = ControllerCore(sc.controller_law(world.aircraft), world.reference)
+        ctl = core
+        if params is not None:
+            ctl = ProtectedController(
+                core, FlyUpMonitor(world.aircraft, world.terrain, params), n, 1.0 / rate
+            )
+        out = simulate_batch(
+            setup.plant,
+            ctl,
+            world.terrain,
+            setup.initial,
+            rate,
+            sc.simulation.substeps,
+            spec.stop_on_ground_contact,
+            spec.max_flight_time_s,
+            setup.sensors,
+            stats,
+            progress,
+        )
+        cols["flight"] += list(range(c, c + n))
+        cols["crashed"] += [ct is not None for ct in out.contact]
+        cols["contact_depth_ft"] += [0.0 if ct is None else float(ct["depth_ft"]) for ct in out.contact]
+        cols["min_dh_ft"] += stats.min_dh.tolist()
+        cols["min_clearance_ft"] += stats.min_clr.tolist()
+        if params is not None:
+            cols["fly_ups"] += ctl.fly_ups.tolist()
+            cols["engaged_periods"] += ctl.engaged_periods.tolist()
+            cols["min_predicted_clearance_ft"] += ctl.min_predicted_ft.tolist()
+        else:
+            cols["fly_ups"] += [0] * n
+            cols["engaged_periods"] += [0] * n
+            cols["min_predicted_clearance_ft"] += [None] * n
+    return cols
