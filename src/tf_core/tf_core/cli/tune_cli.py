@@ -66,6 +66,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=12,
         help="dispersed flights of the report's campaign (default 12)",
     )
+    p.add_argument(
+        "--report-substeps",
+        type=int,
+        default=None,
+        help="plant RK4 sub-steps per period of the report's flights (default: the scenarios' own, 10)",
+    )
     p.add_argument("--no-report", action="store_true", help="only search; write tuned.yaml")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     return p

@@ -34,7 +34,7 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
     for gains in GAINS:
         for protected in (False, True):
             for f in flights:
-                jobs.append((ref, f, None if gains == "paper" else law, protected, None))
+                jobs.append((ref, f, None if gains == "paper" else law, protected, args.report_substeps))
                 keys.append((gains, protected, f.label))
     with ctx.Pool(args.workers) as pool:
         results = list(
@@ -102,7 +102,8 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         f"{', '.join(args.scenario or ('case1', 'case2', 'model_error', 'wind0', 'wind600'))} "
         f"and {args.dispersed} dispersed flights in sampled mode "
         f"({args.substeps} RK4 sub-step(s) per period). "
-        "This report re-flies at the scenarios' own settings (100 Hz, 10 sub-steps) on the six scenarios "
+        f"This report re-flies at 100 Hz with {args.report_substeps or 10} RK4 sub-step(s) per period "
+        "on the six scenarios "
         f"and on {n_campaign} dispersed flights of another seed "
         f"(`tuning.dispersed_flights`, seed {args.seed + 1000}).",
         "",
