@@ -29,7 +29,7 @@ from tf_core.protection import FlyUpMonitor, FlyUpParameters
 from tf_core.reference import ReferenceGenerator
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import PlantState, simulate_sampled
-from tf_core.tf_law import LawResult
+from tf_core.tf_law import LawResult, TerrainFollowingLaw
 from tf_core.units import LENGTH_SCALE_FT, TIME_SCALE_S
 
 
@@ -222,3 +222,41 @@ def test_sampled_terrain_case2_clear_with_protection(aircraft, sampled_world):
     log = _fly("case2", aircraft, terrain, reference, FlyUpMonitor(aircraft, terrain))
     assert plain.ground_contact is not None
     assert log.ground_contact is None and log.protection["fly_ups"] >= 1
+
+
+def test_batch_monitor_decides_as_the_scalar_one(aircraft, terrain, reference_table):
+    """tf_core.protection_batch.ProtectedController on arrays against FlyUpMonitor.step flight by flight,
+    over a scripted sequence of states (a dive to near the ground, then a climb away): the same
+    commands, blends and fly-up counts; a flight dropped from the batch (take) keeps the others'."""
+    from tf_core.protection_batch import ProtectedController
+    from tf_core.simulation import ControllerCore
+
+    n = 3
+    dt = 0.01
+    core = ControllerCore(TerrainFollowingLaw(aircraft), reference_table)
+    batch = ProtectedController(core, FlyUpMonitor(aircraft, terrain), n, dt)
+    scalars = [FlyUpMonitor(aircraft, terrain) for _ in range(n)]
+    cores = [ControllerCore(TerrainFollowingLaw(aircraft), reference_table) for _ in range(n)]
+    X0 = np.array([0.05, 0.2, 0.4])
+    ids = np.arange(n)
+    for k in range(260):
+        t = k * dt
+        # clearance falls from 400 ft to 60 ft in a -20 deg dive, then climbs at +8 deg
+        c = np.where(t < 1.3, 400.0 - 260.0 * t, 62.0 + 100.0 * (t - 1.3)) + np.array([0.0, 40.0, -10.0])
+        g = np.radians(np.where(t < 1.3, -20.0, 8.0)) + 0.0 * X0
+        X = X0 + 0.02 * t
+        h = (terrain.ground_ft(X * LENGTH_SCALE_FT) + c) / LENGTH_SCALE_FT
+        V = np.full(n, 0.7)
+        if k == 150:  # flight 1 leaves the batch
+            keep = np.array([True, False, True])
+            batch.take(keep)
+            ids = ids[keep]
+        res = batch.solve(X[ids], h[ids], V[ids], g[ids])
+        for j, i in enumerate(ids):
+            law = cores[i].solve(float(X[i]), float(h[i]), float(V[i]), float(g[i]))
+            one, _ = scalars[i].step(float(X[i]), float(h[i]), float(V[i]), float(g[i]), t, law, dt)
+            assert res.alpha[j] == pytest.approx(one.alpha, abs=1e-12), (k, i)
+            assert res.eta[j] == pytest.approx(one.eta, abs=1e-12), (k, i)
+    for i in range(n):
+        assert batch.fly_ups[i] == scalars[i].report()["fly_ups"]
+    assert batch.fly_ups.sum() >= 2
