@@ -165,3 +165,96 @@ def test_tf_tune_searches_resumes_and_writes_an_overlay(tmp_path):
     assert set(ctl) == {"delta", "q_h", "q_v", "q_gamma", "r_eta", "r_alpha"}
     baseline = json.loads((out / "baseline.json").read_text())
     assert set(baseline) == {"nominal"}
+
+
+def test_report_tables_and_pareto_figure(tmp_path):
+    """The report writer on a small stored study, with the flights replaced by made-up metrics (the
+    real flights are the slow test's business): tables, P(contact) interval, JSON and the PNG."""
+    import argparse
+
+    import optuna
+
+    from tf_core.cli.tune_cli import _wilson
+    from tf_core.cli.tune_report import write_report
+    from tf_core.tuning import SEARCH_SPACE, law_from_trial_params
+
+    study = optuna.create_study(storage=f"sqlite:///{tmp_path / 's.db'}", study_name="t")
+    rng = np.random.default_rng(1)
+    for i in range(6):
+        t = study.ask(
+            {
+                k: optuna.distributions.FloatDistribution(lo, hi, log=True)
+                for k, (lo, hi) in SEARCH_SPACE.items()
+            }
+        )
+        attrs = {
+            "contacts": int(i % 3 == 0),
+            "worst_undershoot_ft": float(rng.uniform(5, 300)),
+            "mean_settling_ft": float(rng.uniform(1e3, 3e4)),
+            "nominal_exact": True,
+            "terminal_violations": 0.0,
+        }
+        for k, v in attrs.items():
+            t.set_user_attr(k, v)
+        study.tell(t, float(i))
+    best = study.trials[1]
+    law = law_from_trial_params(best.params)
+    args = argparse.Namespace(
+        report_flights=3, seed=1, workers=1, dispersed=2, substeps=1, scenario=None, report_substeps=None
+    )
+    report = write_report(
+        tmp_path,
+        study,
+        best,
+        law,
+        "unused.csv",
+        args,
+        _SerialContext(),
+        _fake_fly_job,
+        _wilson,
+    )
+    rows = report["results"]
+    assert set(rows) == {
+        f"{g} gains, {w} protection" for g in ("paper", "tuned") for w in ("with", "without")
+    }
+    camp = rows["paper gains, without protection"]["campaign"]
+    assert camp["flights"] == 3 and camp["contacts"] == 3 and camp["p_contact_95"][0] > 0.3
+    assert rows["tuned gains, with protection"]["campaign"]["contacts"] == 0
+    md = (tmp_path / "report.md").read_text()
+    assert "P(contact)" in md and "Q_h / Q_h,crit" in md
+    assert (tmp_path / "pareto.png").stat().st_size > 10_000
+    assert json.loads((tmp_path / "report.json").read_text())["best_trial"] == 1
+
+
+def _fake_fly_job(job):
+    _ref, flight, law, protected, _sub = job
+    crashed = law is None and not protected and flight.label.startswith("dispersed")
+    return {
+        "label": flight.label,
+        "crashed": crashed,
+        "ended": "x_final",
+        "min_dh_ft": -10.0,
+        "min_ground_clearance_ft": 190.0,
+        "settling_distance_ft": 5000.0,
+        "dy_f_ft": 0.01,
+        "dv_f_fps": 0.1,
+        "dgamma_f_deg": 0.0,
+        "fly_ups": 1 if protected else None,
+    }
+
+
+class _SerialContext:
+    """Stands in for a multiprocessing context: the report's flights run in this process."""
+
+    class Pool:
+        def __init__(self, _workers):
+            pass
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            return False
+
+        def imap(self, fn, jobs):
+            return map(fn, jobs)
