@@ -25,6 +25,7 @@ EXPECTED_SCRIPTS = {
         "tf-reference": "tf_core.cli.reference_cli:main",
         "tf-paper": "tf_core.cli.paper_cli:main",
         "tf-tune": "tf_core.cli.tune_cli:main",
+        "tf-campaign": "tf_core.cli.campaign_cli:main",
     },
 }
 

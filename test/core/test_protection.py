@@ -83,6 +83,9 @@ def test_predicted_recovery_matches_an_independent_integration(aircraft, terrain
             eta = aircraft.eta_max
         return list(time_rates(aircraft, X, h, V, g, eta, alpha))
 
+    # the recovery is predicted for the pessimistic aircraft (lift 0.7, drag 2 of the model's)
+    aircraft = aircraft.with_model_error(p.lift_factor, p.drag_factor)
+
     tau_end = p.look_ahead_s / TIME_SCALE_S
     sol = solve_ivp(
         rhs,
