@@ -55,6 +55,7 @@ setup(
             "tf-reference = tf_core.cli.reference_cli:main",
             "tf-paper = tf_core.cli.paper_cli:main",
             "tf-terrain = tf_core.cli.terrain_cli:main",
+            "tf-tune = tf_core.cli.tune_cli:main",
             "tf-campaign = tf_core.cli.campaign_cli:main",
         ],
     },

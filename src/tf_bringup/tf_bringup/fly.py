@@ -86,6 +86,7 @@ BAG_TOPICS = (
     TOPIC_CLOCK,
 )
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
+"""Columns of flight.csv (with fly-up protection also ``fly_up``, after them)."""
 
 
 @dataclass
@@ -150,6 +151,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         metavar="PORT",
         help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {LIVE_VIEW_PORT})",
+    )
+    parser.add_argument(
+        "--overlay",
+        default=None,
+        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): the controller's weights",
+    )
+    parser.add_argument(
+        "--fly-up",
+        choices=("on", "off"),
+        default=None,
+        help="the controller's automatic fly-up protection (default on; with --campaign off, as the "
+        "campaign's own flights, so the replay comparison holds; off: the paper's law alone)",
     )
     parser.add_argument(
         "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
@@ -284,6 +297,9 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
                 f"use_sim_time:={lockstep}".lower(),
                 "-p",
                 f"law:={getattr(args, 'law', 'predictive')}",
+                "-p",
+                f"fly_up:={args.fly_up != 'off'}".lower(),
+                *_overlay_params(args),
                 *extra["tf_controller_node"],
             ],
         ),
@@ -370,7 +386,9 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
 
 def fly(args: argparse.Namespace) -> tuple[dict, int]:
     """Run one flight; returns (summary, exit status)."""
-    scenario = load_scenario(args.scenario)
+    from tf_core.overlay import apply_overlay
+
+    scenario = apply_overlay(load_scenario(args.scenario), _overlay_controller(args))
     args.files = flight_files(args, scenario)
     # Loaded before any node starts: a bad file is a usage error (exit 2), not a failed flight.
     aircraft, terrain = load_aircraft(args.files.aircraft), load_terrain(args.files.terrain)
@@ -555,6 +573,7 @@ def _compare_with_core(scenario, args, reference, terrain, arrays, aircraft=None
         scenario.simulation.substeps,
         scenario.stop_on_ground_contact,
         max_time_s=args.max_flight_time,
+        protection=_core_fly_up(args, aircraft, terrain),
     )
     core_arrays = core.arrays()
     out = {"core_samples": len(core_arrays["X"]), "core_ended": core.ended}
@@ -566,6 +585,32 @@ def _compare_with_core(scenario, args, reference, terrain, arrays, aircraft=None
     out["max_rel_diff_vs_core"] = max(per_key.values())
     out["rel_diff_vs_core"] = per_key
     return out
+
+
+def _overlay_controller(args) -> dict:
+    if not getattr(args, "overlay", None):
+        return {}
+    from tf_core.overlay import load_overlay
+
+    return load_overlay(args.overlay)
+
+
+def _overlay_params(args) -> list[str]:
+    """The overlay's weights as the controller's -p arguments (they override the scenario's)."""
+    out = []
+    for k, v in _overlay_controller(args).items():
+        out += ["-p", f"{k}:={v!r}"]
+    return out
+
+
+def _core_fly_up(args, aircraft, terrain):
+    """The controller node's fly-up monitor as the core runs it (its parameter defaults, in SI)."""
+    if getattr(args, "fly_up", "on") == "off":
+        return None
+    from tf_controller_node.controller_node import fly_up_specs
+    from tf_core.protection import FlyUpMonitor, parameters_from_si
+
+    return FlyUpMonitor(aircraft, terrain, parameters_from_si({s.name: s.default for s in fly_up_specs()}))
 
 
 def _num(value: str | None) -> float | None:
@@ -580,10 +625,9 @@ def _write_outputs(out: Path, summary: dict, arrays, reference, terrain, name: s
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-    table = np.column_stack([np.asarray(arrays[k], dtype=float) for k in LOG_COLUMNS])
-    np.savetxt(
-        out / "flight.csv", table, delimiter=",", header=",".join(LOG_COLUMNS), comments="", fmt="%.17g"
-    )
+    columns = LOG_COLUMNS + (("fly_up",) if "fly_up" in arrays else ())
+    table = np.column_stack([np.asarray(arrays[k], dtype=float) for k in columns])
+    np.savetxt(out / "flight.csv", table, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
     plot_flight(arrays, reference, terrain, out, f"tf-fly {name} ({summary['mode']})")
 
 
@@ -598,6 +642,8 @@ def _print_summary(summary: dict) -> None:
         "min_dh_ft",
         "min_ground_clearance_ft",
         "crashed",
+        "fly_ups",
+        "min_predicted_clearance_ft",
         "fp_one_iteration_share",
         "fp_max_iterations",
         "samples",
@@ -619,6 +665,8 @@ def _print_summary(summary: dict) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status."""
     args = build_parser().parse_args(argv)
+    if args.fly_up is None:
+        args.fly_up = "off" if args.campaign else "on"
     try:
         check_arguments(args)
         if args.campaign:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S
 from .wind import VerticalWind
+
+if TYPE_CHECKING:
+    from .protection import FlyUpMonitor
 
 
 class PlantState(NamedTuple):
@@ -216,8 +219,15 @@ class FlightLog:
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
     ended: str = "x_final"
     """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "time_limit"."""
+    fly_up: list = field(default_factory=list)
+    """Per node, with fly-up protection: the monitor's command was (partly) applied (tf_core.protection)."""
+    predicted_clearance_ft: list = field(default_factory=list)
+    """Per node, with fly-up protection: lowest clearance of the recovery predicted there, ft."""
+    protection: dict | None = None
+    """With fly-up protection: :meth:`tf_core.protection.FlyUpMonitor.report` at the end of the run."""
 
     def arrays(self) -> dict[str, np.ndarray]:
+        extra = ("fly_up", "predicted_clearance_ft") if self.fly_up else ()
         return {
             k: np.asarray(getattr(self, k))
             for k in (
@@ -234,6 +244,7 @@ class FlightLog:
                 "solve_X",
                 "solve_iterations",
                 "solve_converged",
+                *extra,
             )
         }
 
@@ -431,6 +442,7 @@ def simulate_sampled(
     stop_on_ground_contact: bool = False,
     max_time_s: float = 600.0,
     progress: Callable[[float], None] | None = None,
+    protection: FlyUpMonitor | None = None,
     sensors=None,
 ) -> FlightLog:
     """Sampled mode: controller at ``rate_hz`` with zero-order hold, plant RK4 in time (what the nodes run).
@@ -439,6 +451,9 @@ def simulate_sampled(
     RK4 steps with the command held. The run ends exactly at x_f (or at ground contact, if asked).
     The plant side of the loop is :class:`tf_core.stepper.SampledFlight`, which the sim node steps
     too; ``sensors`` (:class:`tf_core.stepper.SensorErrors`) make the controller see a measured state.
+    With ``protection`` (a :class:`tf_core.protection.FlyUpMonitor`, as the controller node runs it)
+    the monitor may replace the law's command; without it, or while it stays out, the flight is the
+    law's alone.
     """
     from .stepper import SampledFlight  # the sampled loop's plant side, shared with the sim node
 
@@ -450,6 +465,8 @@ def simulate_sampled(
     )
     log = FlightLog(f"sampled@{rate_hz:g}Hz")
     controller.reset()
+    if protection is not None:
+        protection.reset()
     sensors = sensors.fresh() if sensors is not None else None
     last_report = -1
     k = 0
@@ -457,6 +474,11 @@ def simulate_sampled(
         s = flight.state
         seen = s if sensors is None else sensors.measure(None, s, k)
         res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
+        if protection is not None:
+            # The monitor sits in the controller: it sees what the controller sees.
+            res, fly = protection.step(seen.X, seen.h, seen.V, seen.gamma, seen.t_s, res, 1.0 / rate_hz)
+            log.fly_up.append(fly.blend > 0.0)
+            log.predicted_clearance_ft.append(fly.predicted_clearance_ft)
         log.record_node(s, res, plant.aircraft.state_terms(s.h, s.V).thrust_clamped)
         log.record_solve(s.X, res)
         flight.step(res.eta, res.alpha)
@@ -469,4 +491,6 @@ def simulate_sampled(
             last_report = int(100 * s.X / x_final)
             progress(s.X / x_final)
     log.ground_contact = flight.ground.contact
+    if protection is not None:
+        log.protection = protection.report()
     return log

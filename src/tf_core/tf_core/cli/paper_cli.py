@@ -65,7 +65,14 @@ def run(args: argparse.Namespace) -> int:
     aircraft, terrain, problem = files.load()
     print("tf-paper: generating the reference trajectory ...", file=sys.stderr)
     reference = ReferenceGenerator(aircraft, terrain, problem).generate()
-    runs = run_scenarios(names, aircraft, terrain, reference, _Progress(names))
+    scenarios = names
+    if args.overlay:
+        from ..overlay import apply_overlay, load_overlay
+        from ..scenarios import load_scenario
+
+        controller = load_overlay(args.overlay)
+        scenarios = [apply_overlay(load_scenario(n), controller) for n in names]
+    runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names))
     print("tf-paper: writing figures and report ...", file=sys.stderr)
     paths = write_outputs(runs, reference, terrain, aircraft, Path(args.out))
     result = summary(runs)
@@ -109,6 +116,10 @@ def main(argv: list[str] | None = None) -> int:
         "--flight-file",
         dest="flight_file",
         help="flight file naming aircraft, terrain and reference (see tf-fly)",
+    )
+    parser.add_argument(
+        "--overlay",
+        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): controller weights for every scenario",
     )
     args = parser.parse_args(argv)
     try:
