@@ -3,11 +3,12 @@ from pathlib import Path
 from setuptools import find_packages, setup
 
 package_name = "tf_core"
-# The configuration (aircraft, terrain, reference problem, scenarios, node parameters) is installed as
-# share/tf_core/config, where tf_core.config.config_dir() finds it in a colcon install. Every node reads
-# its defaults there, so a build without it is refused here rather than installing packages that all
-# fail at start on a missing scenario file.
-config = Path("../../config")
+# The configuration (aircraft, terrain, reference problem, scenarios, node parameters) lives in this
+# package, config/ beside setup.py (the repository's top-level config is a symlink to it), and is
+# installed as share/tf_core/config, where tf_core.config.config_dir() finds it in a colcon install.
+# Every node reads its defaults there, so a build without it is refused here rather than installing
+# packages that all fail at start on a missing scenario file.
+config = Path("config")
 REQUIRED = ("aircraft.yaml", "terrain.yaml", "reference.yaml", "nodes.yaml", "scenarios/case1.yaml")
 
 

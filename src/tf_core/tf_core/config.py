@@ -28,13 +28,14 @@ AIRCRAFT_SUBSTITUTABLE = ("reference_area_ft2", "thrust")
 def config_dir() -> Path:
     """Directory of the default configuration files.
 
-    ``$TF_CONFIG_DIR`` if set; else the repository's ``config/`` (source or editable install); else
-    the ``share/tf_core/config`` directory of an installed (colcon) package.
+    ``$TF_CONFIG_DIR`` if set; else the package's own ``config/`` beside ``tf_core/`` (a source tree
+    or an editable install; the repository's top-level ``config`` is a symlink to it); else the
+    ``share/tf_core/config`` directory of an installed (colcon) package.
     """
     env = os.environ.get("TF_CONFIG_DIR")
     if env:
         return Path(env)
-    repo = Path(__file__).resolve().parents[3] / "config"
+    repo = Path(__file__).resolve().parents[1] / "config"
     if (repo / "aircraft.yaml").is_file():
         return repo
     try:
