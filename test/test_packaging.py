@@ -113,13 +113,23 @@ ROSDEP_KEYS = {
     "scipy": "python3-scipy",
     "matplotlib": "python3-matplotlib",
     "pytest": "python3-pytest",
+    "rasterio": "python3-rasterio",
+    "pyproj": "python3-pyproj",
+    "tqdm": "python3-tqdm",
     "websockets": "python3-websockets",
     "rosbags": "python3-rosbags-pip",
     # mcap has no key of its own; mcap-ros2-support's pip key installs it (and mcap_ros2).
     "mcap": "mcap-ros2-support",
     "mcap_ros2": "mcap-ros2-support",
 }
-ROSDEP_NONE = {"zstandard": "zstandard", "foxglove": "foxglove-sdk"}
+ROSDEP_NONE = {
+    "zstandard": "zstandard",
+    "foxglove": "foxglove-sdk",
+    "pyarrow": "pyarrow",
+    "dask": "distributed",
+    "optuna": "optuna",
+    "casadi": "casadi",
+}
 OPTIONAL_IMPORTS = {"lz4"}
 
 

@@ -20,6 +20,7 @@
   <exec_depend>tf_bag</exec_depend>
   <exec_depend>tf_live_view</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
+  <!-- pip only (no rosdep key), required in setup.py: pyarrow (tf-fly, a campaign flight) -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -15,7 +15,8 @@
   <exec_depend>python3-rasterio</exec_depend>
   <exec_depend>python3-pyproj</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
-  <!-- tf-campaign also needs pyarrow and dask.distributed (from PyPI, requirements.lock) -->
+  <!-- pip only (no rosdep key), required in setup.py: pyarrow and dask.distributed (tf-campaign),
+       optuna (tf-tune), casadi (the NMPC peer) -->
 
   <test_depend>python3-pytest</test_depend>
 

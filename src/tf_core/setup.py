@@ -41,9 +41,11 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         *_config_files(),
     ],
+    # rosdep has keys for the first ones (package.xml); pyarrow, dask.distributed, optuna and casadi
+    # come from pip only.
     install_requires=[
-        "setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj", "pyarrow", "tqdm",
-        "distributed",
+        "setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj", "tqdm",
+        "pyarrow", "distributed", "optuna", "casadi",
     ],
     extras_require={"test": ["pytest"]},
     zip_safe=True,
