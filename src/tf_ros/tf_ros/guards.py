@@ -60,10 +60,13 @@ SINGLE_WRITER_TOPICS = (
     TOPIC_COMMAND,
     TOPIC_REFERENCE,
     TOPIC_CLOCK,
-    TOPIC_FLIGHT_STATUS,
     TOPIC_DIAGNOSTICS,
 )
 """Topics of a flight that exactly one node writes."""
+
+WRITER_NODES = {**dict.fromkeys(SINGLE_WRITER_TOPICS, 1), TOPIC_FLIGHT_STATUS: 2}
+"""How many nodes may write each flight topic: one, but two on ``/tf/flight_status`` (the sim's flight
+events and the controller's fly-up events); one more than that raises the alarm."""
 
 
 class StampGuard:
@@ -207,7 +210,7 @@ def writers(node, topic: str) -> list[Writer]:
 
 
 class WriterWatch:
-    """Raises an alarm when a single-writer topic gains a writer of a second node.
+    """Raises an alarm when a flight topic gains a writer of more nodes than it has (one, mostly).
 
     A restarted node reappears under the same name (and a killed one may linger in the graph until
     its DDS lease ends), so writers are told apart by node name; the alarm names every writer with its
@@ -217,13 +220,15 @@ class WriterWatch:
     ----------
     node : rclpy Node
         Whose graph view is asked.
-    topics : iterable of str
-        :data:`SINGLE_WRITER_TOPICS` by default.
+    topics : iterable of str, or mapping of str to int
+        The topics watched, each written by one node, or a mapping of each topic to how many nodes
+        may write it; :data:`WRITER_NODES` by default.
     """
 
-    def __init__(self, node, topics: Iterable[str] = SINGLE_WRITER_TOPICS) -> None:
+    def __init__(self, node, topics: Iterable[str] | dict[str, int] = WRITER_NODES) -> None:
         self.node = node
-        self.topics = tuple(topics)
+        self.limits = dict(topics) if isinstance(topics, dict) else dict.fromkeys(topics, 1)
+        self.topics = tuple(self.limits)
         self.alarms: list[str] = []
         self._seen: dict[str, frozenset[str]] = {}
 
@@ -236,7 +241,7 @@ class WriterWatch:
             except Exception:  # noqa: BLE001 - a graph query during shutdown: nothing to judge
                 return new
             names = frozenset(w.node for w in found)
-            if len(names) > 1 and not names <= self._seen.get(topic, frozenset()):
+            if len(names) > self.limits[topic] and not names <= self._seen.get(topic, frozenset()):
                 self._seen[topic] = names | self._seen.get(topic, frozenset())
                 text = f"{topic} has writers of {len(names)} nodes: " + ", ".join(str(w) for w in found)
                 new.append(text)

@@ -52,7 +52,7 @@ from scipy.optimize import linprog
 
 from ..errors import InputError
 from .ground import RawGround
-from .profile import _ARRAY, _SCALAR, FloatOrArray, _backend, _FieldError, _TerrainBase
+from .profile import _ARRAY, _SCALAR, FloatOrArray, _FieldError, _TerrainBase, held_outside
 
 G_FTPS2: float = 32.174
 """Standard gravity, ft/s^2."""
@@ -322,18 +322,7 @@ class EnvelopeTerrain(_TerrainBase):
     # -- evaluation (the same piecewise-cubic scheme as SampledTerrain) -------------------------
     def profile_ft(self, x_ft: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         """F (ft), dF/dx and d2F/dx2 (1/ft); held with zero slope and curvature outside [0, x_f]."""
-        be, x = _backend(x_ft)
-        xc = be.clip(x, 0.0, self.x_final_ft)
-        f, d1, d2 = self._evaluate(be, xc)
-        if be is _SCALAR:
-            if x != xc:
-                return f, 0.0, 0.0
-            return f, d1, d2
-        outside = x != xc
-        if outside.any():
-            d1 = np.where(outside, 0.0, d1)
-            d2 = np.where(outside, 0.0, d2)
-        return f, d1, d2
+        return held_outside(self._evaluate, x_ft, self.x_final_ft)
 
     def _evaluate(self, be, x):
         if be is _SCALAR:

@@ -147,6 +147,23 @@ def _backend(x_ft: FloatOrArray) -> tuple[_Backend, FloatOrArray]:
     return _ARRAY, np.asarray(x_ft, dtype=float)
 
 
+def held_outside(evaluate, x_ft: FloatOrArray, x_final_ft: float):
+    """``evaluate(backend, x)`` (F, dF/dx, d2F/dx2 of a piecewise cubic on [0, x_final_ft]) at ``x_ft``,
+    with F held at its end values, and zero slope and curvature, outside that interval."""
+    be, x = _backend(x_ft)
+    xc = be.clip(x, 0.0, x_final_ft)
+    f, d1, d2 = evaluate(be, xc)
+    if be is _SCALAR:
+        if x != xc:
+            return f, 0.0, 0.0
+        return f, d1, d2
+    outside = x != xc
+    if outside.any():
+        d1 = np.where(outside, 0.0, d1)
+        d2 = np.where(outside, 0.0, d2)
+    return f, d1, d2
+
+
 class Bump(NamedTuple):
     """One ``cos**4`` bump ``height_ft * cos**4(pi (x - center_ft) / (2 half_width_ft))``, all in ft."""
 
@@ -483,18 +500,7 @@ class SampledTerrain(_TerrainBase):
 
         Outside ``[0, x_final_ft]`` F holds its end value with zero slope and curvature.
         """
-        be, x = _backend(x_ft)
-        xc = be.clip(x, 0.0, self.x_final_ft)
-        f, d1, d2 = self._evaluate(be, xc)
-        if be is _SCALAR:
-            if x != xc:
-                return f, 0.0, 0.0
-            return f, d1, d2
-        outside = x != xc
-        if outside.any():
-            d1 = np.where(outside, 0.0, d1)
-            d2 = np.where(outside, 0.0, d2)
-        return f, d1, d2
+        return held_outside(self._evaluate, x_ft, self.x_final_ft)
 
     def _evaluate(self, be: _Backend, x: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         """The spline pieces at ``x`` (no hold): piece lookup per backend, then one Horner scheme."""
