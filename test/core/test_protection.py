@@ -28,7 +28,7 @@ from tf_core.metrics import flight_metrics
 from tf_core.protection import FlyUpMonitor, FlyUpParameters
 from tf_core.reference import ReferenceGenerator
 from tf_core.scenarios import load_scenario
-from tf_core.simulation import PlantState, simulate_sampled
+from tf_core.simulation import PlantState, ground_clearance_ft, simulate_sampled
 from tf_core.tf_law import LawResult, TerrainFollowingLaw
 from tf_core.units import LENGTH_SCALE_FT, TIME_SCALE_S
 
@@ -221,10 +221,20 @@ def sampled_world(aircraft, problem, tmp_path_factory):
 @pytest.mark.slow
 def test_sampled_terrain_case2_clear_with_protection(aircraft, sampled_world):
     terrain, reference = sampled_world
+    # Clearance over the raw ground (the CSV samples), which lies below the smoothed profile's
+    # F - clearance: the unprotected dive misses it (by 8.6 ft here) but passes well inside the
+    # monitor's minimum clearance; the fly-up keeps that minimum.
+    monitor = FlyUpMonitor(aircraft, terrain)
     plain = _fly("case2", aircraft, terrain, reference, None)
-    log = _fly("case2", aircraft, terrain, reference, FlyUpMonitor(aircraft, terrain))
-    assert plain.ground_contact is not None
+    log = _fly("case2", aircraft, terrain, reference, monitor)
+
+    def lowest(flight):
+        a = flight.arrays()
+        return float(np.min(ground_clearance_ft(terrain, a["X"], a["h"])))
+
+    assert lowest(plain) < monitor.params.min_clearance_ft
     assert log.ground_contact is None and log.protection["fly_ups"] >= 1
+    assert lowest(log) >= monitor.params.min_clearance_ft
 
 
 def test_batch_monitor_decides_as_the_scalar_one(aircraft, terrain, reference_table):
