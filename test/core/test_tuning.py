@@ -157,7 +157,8 @@ def test_tf_tune_searches_resumes_and_writes_an_overlay(tmp_path):
     import optuna
 
     study = optuna.load_study(study_name="tf-tune", storage=f"sqlite:///{out / 'study.db'}")
-    assert len(study.trials) == 3
+    # The paper's gains and Eq. 38's starting points are enqueued first; those not yet flown wait.
+    assert sum(t.state.is_finished() for t in study.trials) == 3
     first = study.trials[0]
     assert first.params["q_h"] == 30_000.0 and first.params["delta"] == 0.005
     assert first.user_attrs["contacts"] == 0 and first.user_attrs["nominal_exact"] is True

@@ -51,8 +51,10 @@ SEARCH_SPACE = {
 """Default log-uniform bounds of each weight (inside LawParameters' ranges)."""
 SETTLE_BAND_FT = 20.0
 """|Δy| band of the settling distance, ft."""
-NOMINAL_TOLERANCE_FT = 0.01
-"""Largest |Δy| on the nominal flight for its tracking to count as exact, ft."""
+NOMINAL_TOLERANCE_FT = 0.05
+"""Largest |Δy| on the nominal flight for its tracking to count as exact, ft: above the sampled loop's
+own error with the paper's gains (0.025 ft at 100 Hz, measured on this version), far below any
+tracking error that matters."""
 TERMINAL_FLOORS = {"dy_f_ft": 0.01, "dv_f_fps": 0.1, "dgamma_f_deg": 0.001}
 """Terminal errors below these count as equal (no worse) whatever the paper gains' value."""
 CONTACT_WEIGHT = 1e6
