@@ -110,6 +110,7 @@ class ThrustTable:
     _grid: np.ndarray = field(init=False, repr=False, compare=False)
     _bounds: tuple = field(init=False, repr=False, compare=False)
     _arrays: tuple = field(init=False, repr=False, compare=False)
+    _cell: tuple | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for name, axis in (("mach", self.mach), ("altitude_ft", self.altitude_ft)):
@@ -146,6 +147,7 @@ class ThrustTable:
         # Axis ends and last cell indices, looked up once for the scalar path.
         ms, ys = self.mach, self.altitude_ft
         object.__setattr__(self, "_bounds", (ms[0], ms[-1], ys[0], ys[-1], len(ms) - 2, len(ys) - 2))
+        object.__setattr__(self, "_cell", None)
 
     def __call__(self, mach, altitude_ft) -> ThrustSample:
         """T_max(M, y) in lbf, floats or broadcasting numpy arrays."""
@@ -204,14 +206,34 @@ class ThrustTable:
         m = np.minimum(np.maximum(mach, ms[0]), ms[-1])
         y = np.minimum(np.maximum(altitude_ft, ys[0]), ys[-1])
         clamped = (m != mach) | (y != altitude_ft)
-        i = np.minimum(np.maximum(np.searchsorted(ms, m, side="right") - 1, 0), len(ms) - 2)
-        j = np.minimum(np.maximum(np.searchsorted(ys, y, side="right") - 1, 0), len(ys) - 2)
-        u = (m - ms[i]) / dms[i]
-        v = (y - ys[j]) / dys[j]
-        # The scalar path's formula, so one flight and a batch of flights get the same bits.
-        k = i * ncol + j
-        a, b, c, d = flat[k], flat[k + 1], flat[k + ncol], flat[k + ncol + 1]
-        thrust = a + v * (b - a) + u * ((c - a) + v * (d - c - b + a))
+        # A batch flies 40 look-ups per control period (RK4 stages), nearly always in the cells of the
+        # previous one: the cells of the last call are kept and reused where every (M, y) still lies
+        # in its cell (ms[i] <= M < ms[i + 1], the last cell closed above), which is exactly where
+        # searchsorted would find them again, so the result is the same to the bit. Two searchsorted
+        # and ten gathers become eight comparisons: the batch plant step costs 0.6x (measured at
+        # 2,000 flights, bench_campaign.py; see README "Benchmarks").
+        cell = self._cell
+        if not (
+            cell is not None
+            and cell[0].shape == m.shape
+            and ((m >= cell[0]) & (m < cell[1]) & (y >= cell[2]) & (y < cell[3])).all()
+        ):
+            i = np.minimum(np.maximum(np.searchsorted(ms, m, side="right") - 1, 0), len(ms) - 2)
+            j = np.minimum(np.maximum(np.searchsorted(ys, y, side="right") - 1, 0), len(ys) - 2)
+            k = i * ncol + j
+            a, b, c, d = flat[k], flat[k + 1], flat[k + ncol], flat[k + ncol + 1]
+            hi_m = np.where(i == len(ms) - 2, np.inf, ms[i + 1])
+            hi_y = np.where(j == len(ys) - 2, np.inf, ys[j + 1])
+            # (b - a), (c - a), (d - c - b + a): the sub-expressions of the formula below, as it
+            # evaluates them
+            cell = (ms[i], hi_m, ys[j], hi_y, dms[i], dys[j], a, b - a, c - a, d - c - b + a)
+            object.__setattr__(self, "_cell", cell)
+        lo_m, _, lo_y, _, dm, dy, a, b_a, c_a, dcba = cell
+        u = (m - lo_m) / dm
+        v = (y - lo_y) / dy
+        # The scalar path's formula, so one flight and a batch of flights get the same bits:
+        # a + v * (b - a) + u * ((c - a) + v * (d - c - b + a)).
+        thrust = a + v * b_a + u * (c_a + v * dcba)
         return ThrustSample(thrust, clamped)
 
 

@@ -125,14 +125,19 @@ class TimeRates(NamedTuple):
     dgamma: float | np.ndarray
 
 
-def time_rates(aircraft: Aircraft, X, h, V, gamma, eta, alpha, wind: VerticalWind | None = None) -> TimeRates:
+def time_rates(
+    aircraft: Aircraft, X, h, V, gamma, eta, alpha, wind: VerticalWind | None = None, ops=None
+) -> TimeRates:
     """Time form of Eqs. 17-19 / 56-58: the downrange rates times dX/dtau = V cos(gamma).
 
     In dimensional terms: dx/dt = v cos(gamma), dy/dt = v sin(gamma) + w,
     dv/dt = g (A_T cos(alpha) - A_D - sin(gamma)) - ..., the wind terms following Eqs. 56-58.
-    Singular only at gamma = +-90 deg, like the downrange form.
+    Singular only at gamma = +-90 deg, like the downrange form. ``ops`` (elementary functions for
+    the argument kinds) may be given by a caller that knows them, e.g. a batch plant's
+    :class:`tf_core.held_ops.HeldOps` that evaluates the held command's trig once per period.
     """
-    ops = ops_for(X, h, V, gamma, eta, alpha)
+    if ops is None:
+        ops = ops_for(X, h, V, gamma, eta, alpha)
     terms = aircraft.state_terms(h, V)
     a_t, a_l, a_d = forces(terms, eta, alpha)
     ca, sa = ops.cos(alpha), ops.sin(alpha)

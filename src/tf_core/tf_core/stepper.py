@@ -48,6 +48,7 @@ import numpy as np
 from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
 from .errors import InputError
+from .held_ops import HeldOps
 from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
@@ -178,6 +179,7 @@ class FlightPlant:
         self.actuators = actuators if (actuators is not None and actuators.any_on()) else None
         self._plant = Plant(model.aircraft if model._scale is None else model, wind)
         self.act: ActuatorState | None = None
+        self._act_const = None
 
     def take(self, idx) -> FlightPlant:
         wind = self.wind.take(idx) if self.wind is not None else None
@@ -216,31 +218,47 @@ class FlightPlant:
             )
         return eta, alpha
 
-    def _rates(self, X, h, V, g, al, q, e, eta_c, alpha_c):
-        a = self.actuators
-        inner = a.alpha_wn_rad_s > 0
-        lag = a.engine_tau_s > 0
-        if _is_array(inner, lag, X):
+    def _act_constants(self):
+        """What the actuator rates use that is constant over a flight, evaluated once (same bits)."""
+        if self._act_const is None:
+            a = self.actuators
+            inner = a.alpha_wn_rad_s > 0
+            lag = a.engine_tau_s > 0
+            wn = a.alpha_wn_rad_s * TIME_SCALE_S  # rad per unit of tau
+            tau_e = a.engine_tau_s / TIME_SCALE_S
+            if isinstance(inner, np.ndarray):
+                # one flag where all flights agree (np.where would pick every element anyway)
+                inner = True if inner.all() else (False if not inner.any() else inner)
+            if isinstance(lag, np.ndarray):
+                lag = True if lag.all() else (False if not lag.any() else lag)
+            # wn * wn * (alpha_c - al) - 2.0 * zeta * wn * q: the products of constants first, as
+            # Python evaluates them; an engine without lag holds eta at its command (tau_e = 0
+            # would divide by zero)
+            self._act_const = (inner, lag, wn * wn, 2.0 * a.alpha_zeta * wn, tau_e + (tau_e == 0), tau_e > 0)
+        return self._act_const
+
+    def _rates(self, X, h, V, g, al, q, e, eta_c, alpha_c, ops=None):
+        inner, lag, wn2, damp, tau_den, tau_on = self._act_constants()
+        if isinstance(inner, np.ndarray):
             alpha = np.where(inner, al, alpha_c)
-            eta = np.where(lag, e, eta_c)
         else:
             alpha = al if inner else alpha_c
+        if isinstance(lag, np.ndarray):
+            eta = np.where(lag, e, eta_c)
+        else:
             eta = e if lag else eta_c
-        r = time_rates(self._plant.aircraft, X, h, V, g, eta, alpha, self.wind)
-        wn = a.alpha_wn_rad_s * TIME_SCALE_S  # rad per unit of tau
-        tau_e = a.engine_tau_s / TIME_SCALE_S
-        dq = wn * wn * (alpha_c - al) - 2.0 * a.alpha_zeta * wn * q
-        # an engine without lag holds eta at its command (tau_e = 0 would divide by zero)
-        de = (eta_c - e) / (tau_e + (tau_e == 0)) * (tau_e > 0)
+        r = time_rates(self._plant.aircraft, X, h, V, g, eta, alpha, self.wind, ops)
+        dq = wn2 * (alpha_c - al) - damp * q
+        de = (eta_c - e) / tau_den * tau_on
         return (*r, q, dq, de)
 
-    def _rk4_act(self, s: PlantState, act: ActuatorState, dtau, eta_c, alpha_c):
+    def _rk4_act(self, s: PlantState, act: ActuatorState, dtau, eta_c, alpha_c, ops=None):
         y = (s.X, s.h, s.V, s.gamma, act.alpha, act.alpha_rate, act.eta)
         half = 0.5 * dtau
-        k1 = self._rates(*y, eta_c, alpha_c)
-        k2 = self._rates(*(v + half * k for v, k in zip(y, k1, strict=True)), eta_c, alpha_c)
-        k3 = self._rates(*(v + half * k for v, k in zip(y, k2, strict=True)), eta_c, alpha_c)
-        k4 = self._rates(*(v + dtau * k for v, k in zip(y, k3, strict=True)), eta_c, alpha_c)
+        k1 = self._rates(*y, eta_c, alpha_c, ops)
+        k2 = self._rates(*(v + half * k for v, k in zip(y, k1, strict=True)), eta_c, alpha_c, ops)
+        k3 = self._rates(*(v + half * k for v, k in zip(y, k2, strict=True)), eta_c, alpha_c, ops)
+        k4 = self._rates(*(v + dtau * k for v, k in zip(y, k3, strict=True)), eta_c, alpha_c, ops)
         c = dtau / 6.0
         out = [v + c * (a + 2.0 * (b + d) + e) for v, a, b, d, e in zip(y, k1, k2, k3, k4, strict=True)]
         return (
@@ -248,11 +266,16 @@ class FlightPlant:
             ActuatorState(out[4], out[5], out[6], eta_c, alpha_c),
         )
 
-    def rk4(self, s: PlantState, act: ActuatorState | None, dtau, eta, alpha):
-        """One RK4 step of length dtau (floats, or arrays with per-flight dtau)."""
+    def rk4(self, s: PlantState, act: ActuatorState | None, dtau, eta, alpha, ops=None):
+        """One RK4 step of length dtau (floats, or arrays with per-flight dtau).
+
+        ``ops``: the batch's :class:`~tf_core.held_ops.HeldOps` for this period (arrays only).
+        """
         if self.actuators is None:
-            return self._plant._rk4(s, dtau, eta, alpha), None
-        return self._rk4_act(s, act, dtau, eta, alpha)
+            if ops is None:
+                return self._plant._rk4(s, dtau, eta, alpha), None
+            return _rk4_held(self._plant, s, dtau, eta, alpha, ops), None
+        return self._rk4_act(s, act, dtau, eta, alpha, ops)
 
     def advance(self, state: PlantState, dt_s: float, eta: float, alpha: float, substeps: int, x_stop=None):
         """One flight: as :meth:`Plant.advance` (the actuator state is kept in the plant)."""
@@ -290,6 +313,36 @@ class FlightPlant:
             else:
                 hi, x_hi = dt, out.X
         return (out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out), oact
+
+
+def _rk4_held(plant: Plant, s: PlantState, dtau, eta, alpha, ops) -> PlantState:
+    """:meth:`tf_core.simulation.Plant._rk4` for a batch, with the period's ``ops`` passed down.
+
+    The same arithmetic in the same order (the same bits); kept beside ``Plant._rk4`` because the
+    scalar loop must not pay for the extra argument. With :class:`~tf_core.held_ops.HeldOps` the held
+    command's cos/sin are evaluated once per period instead of 40 times.
+    """
+    ac, w = plant.aircraft, plant.wind
+    X, h, V, g = s.X, s.h, s.V, s.gamma
+    k1 = time_rates(ac, X, h, V, g, eta, alpha, w, ops)
+    half = 0.5 * dtau
+    k2 = time_rates(
+        ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w, ops
+    )
+    k3 = time_rates(
+        ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w, ops
+    )
+    k4 = time_rates(
+        ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w, ops
+    )
+    c = dtau / 6.0
+    return PlantState(
+        X + c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+        h + c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+        V + c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+        g + c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+        s.t_s + dtau * TIME_SCALE_S,
+    )
 
 
 def _finite_state(s: PlantState):
@@ -460,14 +513,17 @@ class SampledBatch:
         if self.act is not None:
             self.act = self.act.take(keep)
 
-    def step(self, eta: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    def step(self, eta: np.ndarray, alpha: np.ndarray, clearance_ft: np.ndarray | None = None) -> np.ndarray:
         """Apply the commands answering :attr:`state` (one per active flight).
 
-        Returns the keep mask over the flights that were active: False where the flight ended (the
-        controller drops the same ones).
+        ``clearance_ft``: :func:`~tf_core.simulation.ground_clearance_ft` of :attr:`state`, if the
+        caller has it already. Returns the keep mask over the flights that were active: False where
+        the flight ended (the controller drops the same ones).
         """
         s = self.state
-        depth = -ground_clearance_ft(self.terrain, s.X, s.h)
+        if clearance_ft is None:
+            clearance_ft = ground_clearance_ft(self.terrain, s.X, s.h)
+        depth = -clearance_ft
         below = depth > 0.0
         for j in np.nonzero(below)[0]:
             i = int(self.active[j])
@@ -515,9 +571,10 @@ class SampledBatch:
             eta, alpha = plant.limit(act, eta, alpha, self.dt_s)
         dtau = self.dt_s / TIME_SCALE_S / self.substeps
         landed = np.zeros(len(s.X), bool)
+        ops = HeldOps(alpha)  # the command is held over the period: its trig once
         with np.errstate(all="ignore"):
             for _ in range(self.substeps):
-                nxt, nact = plant.rk4(s, act, dtau, eta, alpha)
+                nxt, nact = plant.rk4(s, act, dtau, eta, alpha, ops)
                 over = nxt.X >= self.x_final
                 if not (over.any() or landed.any()):  # the common case: every flight steps on
                     s, act = nxt, nact
@@ -587,14 +644,28 @@ def simulate_batch(
     ref0 = controller.reference.at(batch.state.X)
     batch.start_actuators(ref0.eta, ref0.alpha)
     k = 0
+    # The reference at the sample and its clearance are computed once per step and shared by the
+    # controller, the observer and the end checks (they would each look them up again otherwise).
+    core = isinstance(controller, ControllerCore)
+    shared = observer is not None and getattr(observer, "takes_shared_terms", False)
+    table = controller.reference
     while len(batch.active):
         s = batch.state
         seen = sensors.measure(batch.active, s, k) if sensors is not None else s
+        ref = table.at(s.X) if (core or shared) else None
         with np.errstate(all="ignore"):
-            res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
+            if core:
+                # the sensors leave X as it is (the same array): the reference is the true X's
+                res = controller.solve(seen.X, seen.h, seen.V, seen.gamma, ref if seen.X is s.X else None)
+            else:
+                res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
+        clearance = ground_clearance_ft(terrain, s.X, s.h)
         if observer is not None:
-            observer(batch.active, s, res, k)
-        keep = batch.step(res.eta, res.alpha)
+            if shared:
+                observer(batch.active, s, res, k, ref=ref, clearance_ft=clearance)
+            else:
+                observer(batch.active, s, res, k)
+        keep = batch.step(res.eta, res.alpha, clearance)
         if not keep.all():
             controller.take(keep)
             if sensors is not None:

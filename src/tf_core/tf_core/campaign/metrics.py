@@ -71,11 +71,14 @@ class FlightStats:
         self._next = np.zeros(n, int)  # next station index per flight
         self._prev = np.full((n, 2), np.nan)  # previous sample's (X, h)
 
-    def __call__(self, idx, s, res, k) -> None:
+    takes_shared_terms = True
+    """``simulate_batch`` passes the reference point and the clearance it computed for the sample."""
+
+    def __call__(self, idx, s, res, k, ref=None, clearance_ft=None) -> None:
         X, h = np.asarray(s.X), np.asarray(s.h)
-        ref = self.reference.at(X)
+        ref = self.reference.at(X) if ref is None else ref
         dh = (h - ref.h) * LENGTH_SCALE_FT
-        clr = ground_clearance_ft(self.terrain, X, h)
+        clr = ground_clearance_ft(self.terrain, X, h) if clearance_ft is None else clearance_ft
         x_ft = X * LENGTH_SCALE_FT
         better = dh < self.min_dh[idx]
         self.min_dh[idx] = np.where(better, dh, self.min_dh[idx])
