@@ -202,28 +202,32 @@ class ThrustTable:
         ms, ys, dms, dys, flat, ncol = self._arrays
         if mach.shape != altitude_ft.shape:
             mach, altitude_ft = np.broadcast_arrays(mach, altitude_ft)
-        # minimum/maximum rather than clip (same values, NaN propagates too): the batch path's hot spot
-        m = np.minimum(np.maximum(mach, ms[0]), ms[-1])
-        y = np.minimum(np.maximum(altitude_ft, ys[0]), ys[-1])
-        clamped = (m != mach) | (y != altitude_ft)
         # A batch flies 40 look-ups per control period (RK4 stages), nearly always in the cells of the
         # previous one: the cells of the last call are kept and reused where every (M, y) still lies
-        # in its cell (ms[i] <= M < ms[i + 1], the last cell closed above), which is exactly where
-        # searchsorted would find them again, so the result is the same to the bit. Two searchsorted
-        # and ten gathers become eight comparisons: the batch plant step costs 0.6x (measured at
-        # 2,000 flights, bench_campaign.py; see README "Benchmarks").
+        # in its cell (ms[i] <= M < ms[i + 1], the last cell closed above at the table's edge), which
+        # is exactly where searchsorted would find them again, and inside the table, where clamping
+        # changes nothing: the result is the same to the bit. The clamps, two searchsorted and ten
+        # gathers become eight comparisons (the thrust look-up costs about 0.4x; bench_campaign.py).
         cell = self._cell
-        if not (
+        if (
             cell is not None
-            and cell[0].shape == m.shape
-            and ((m >= cell[0]) & (m < cell[1]) & (y >= cell[2]) & (y < cell[3])).all()
+            and cell[0].shape == mach.shape
+            and ((mach >= cell[0]) & (mach < cell[1])).all()
+            and ((altitude_ft >= cell[2]) & (altitude_ft < cell[3])).all()
         ):
+            m, y = mach, altitude_ft
+            clamped = np.zeros(m.shape, bool)
+        else:
+            # minimum/maximum rather than clip (same values, NaN propagates too)
+            m = np.minimum(np.maximum(mach, ms[0]), ms[-1])
+            y = np.minimum(np.maximum(altitude_ft, ys[0]), ys[-1])
+            clamped = (m != mach) | (y != altitude_ft)
             i = np.minimum(np.maximum(np.searchsorted(ms, m, side="right") - 1, 0), len(ms) - 2)
             j = np.minimum(np.maximum(np.searchsorted(ys, y, side="right") - 1, 0), len(ys) - 2)
             k = i * ncol + j
             a, b, c, d = flat[k], flat[k + 1], flat[k + ncol], flat[k + ncol + 1]
-            hi_m = np.where(i == len(ms) - 2, np.inf, ms[i + 1])
-            hi_y = np.where(j == len(ys) - 2, np.inf, ys[j + 1])
+            hi_m = np.where(i == len(ms) - 2, np.nextafter(ms[-1], np.inf), ms[i + 1])
+            hi_y = np.where(j == len(ys) - 2, np.nextafter(ys[-1], np.inf), ys[j + 1])
             # (b - a), (c - a), (d - c - b + a): the sub-expressions of the formula below, as it
             # evaluates them
             cell = (ms[i], hi_m, ys[j], hi_y, dms[i], dys[j], a, b - a, c - a, d - c - b + a)

@@ -7,7 +7,7 @@ description: Case 1 initial errors dispersed, model error, Eq. 59 wind, sensors,
 scenario: case1
 flights: 1000
 seed: 19950101
-batch_size: 125
+batch_size: 250
 max_flight_time_s: 600
 ground_contact: stop
 initial:
