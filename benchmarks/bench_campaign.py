@@ -55,7 +55,7 @@ def case1_spec(flights: int, batch: int, max_time: float):
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--flights", type=int, default=1000)
-    ap.add_argument("--batch", type=int, default=500, help="flights per batch (per worker chunk)")
+    ap.add_argument("--batch", type=int, default=1000, help="flights in the one-process batch")
     ap.add_argument("--scalar-flights", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-time", type=float, default=600.0)
@@ -105,6 +105,7 @@ def main() -> None:
         f"{1.0 / (per_step_batch * mean_steps):.3f} flights/s/core"
     )
     print(f"batched / scalar: {ratio:.1f}x (target >= 30x: {ratio / 30:.2f} of it)")
+    print(f"load average now {os.getloadavg()[0]:.1f}")
 
     if args.workers:
         from tf_core.campaign.run import CampaignRun, execute
@@ -118,7 +119,8 @@ def main() -> None:
                 "scenario": "case1",
                 "flights": args.flights,
                 "seed": 1,
-                "batch_size": max(1, args.flights // (2 * args.workers)),
+                # one chunk per worker: large batches amortise numpy's per-call cost
+                "batch_size": max(1, -(-args.flights // args.workers)),
                 "max_flight_time_s": args.max_time,
                 "initial": {
                     "altitude_ft": {
@@ -134,12 +136,22 @@ def main() -> None:
             }
             path.write_text(yaml.safe_dump(doc))
             run, spec2, _ = CampaignRun.prepare(path, Path(tmp) / "run", lambda reference=True: world)
+            load0 = os.getloadavg()[0]
             t0 = time.perf_counter()
             execute(run, spec2, world, workers=args.workers, progress=False)
             wall = time.perf_counter() - t0
+            table, _ = run.assemble()
+            steps = int(np.sum(table.column("samples").to_numpy()))
+        per = wall * args.workers / steps
         print(
-            f"{args.flights} flights on a local cluster of {args.workers} workers: {wall:.1f} s wall "
-            f"(target <= 30 s for 1,000: {30.0 * args.flights / 1000 / wall:.2f} of the speed needed)"
+            f"{args.flights} flights on a local cluster of {args.workers} workers: {wall:.1f} s wall, "
+            f"{steps} flight-steps, {per * 1e6:.1f} us wall x workers per flight-step "
+            f"(load average {load0:.1f} -> {os.getloadavg()[0]:.1f})"
+        )
+        full = 1000 * 7000 * per / args.workers if args.max_time < 600.0 else wall * 1000 / args.flights
+        print(
+            f"  1,000 full case-1 flights (~7,000 steps each) at this rate: {full:.0f} s "
+            f"(target <= 30 s: {30.0 / full:.2f} of the speed needed)"
         )
 
 

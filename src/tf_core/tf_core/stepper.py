@@ -29,6 +29,14 @@ Batch API (stable; used by campaigns and by other modules that fly many flights 
 - :class:`SampledBatch` is the stepper under :func:`simulate_batch`, for callers with their own
   controller (``state``, ``active`` indices, ``step(eta, alpha) -> {index: [events]}``, ``ended``).
 
+What makes the batch fast (each gives the bits of the straightforward evaluation; tested in
+``test/core/test_batch_speed.py``): the command's cos/sin once per period (:class:`~tf_core.held_ops.
+HeldOps`, passed to the one copy of the equations as their ``ops``); the thrust table's cells kept
+while every flight stays in its cell (:class:`~tf_core.aircraft.ThrustTable`); the law's fixed-point
+iteration on the still-iterating flights only; one reference look-up and one clearance per step,
+shared by the controller, the observer and the end checks. numpy's cost per call is a few
+microseconds, so batches of a thousand flights or more run best (``bench_campaign.py``).
+
 Why a batch flight is not bit-identical to its scalar flight: numpy's vectorised ``sin``, ``cos``,
 ``exp`` and ``arctan`` may differ from ``math``'s in the last bit. The arithmetic is otherwise the same
 (one copy of every equation, evaluated on floats or arrays), so the two agree to rounding
@@ -103,7 +111,9 @@ class PlantModel:
         t = self.aircraft.state_terms(h, V)
         if self._scale is None:
             return t
-        return t._replace(a_tmax=t.a_tmax * self._scale[0], qs_w=t.qs_w * self._scale[1])
+        kt, kw = self._scale
+        # positional: NamedTuple._replace costs more than the two products at a batch's sizes
+        return StateTerms(t[0] * kt, t[1] * kw, t[2], t[3], t[4])
 
     # What the Aircraft protocol of the dynamics needs beyond state_terms.
     @property

@@ -119,6 +119,13 @@ class PredictedErrors(NamedTuple):
     e_gamma: float | np.ndarray
 
 
+def _as_shape(v, shape) -> np.ndarray:
+    """``v`` as a float array of ``shape`` (itself when it is one already)."""
+    if isinstance(v, np.ndarray) and v.shape == shape:
+        return v
+    return np.broadcast_to(np.asarray(v, float), shape)
+
+
 class TerrainFollowingLaw:
     """The problem object of the aircraft law: built once from the model and the weights.
 
@@ -218,31 +225,32 @@ class TerrainFollowingLaw:
         return LawResult(eta, alpha, p.max_iterations, False, sat_e, sat_a)
 
     def _solve_batch(self, terms, h, V, gamma, ref, eta, alpha) -> LawResult:
-        # Each flight iterates as it would alone (the scalar loop above, elementwise): a flight that
-        # has converged or failed leaves the iteration, and the later iterations evaluate rho on the
-        # flights still iterating only (most converge in one or two, a few in a transient take ten),
-        # which cost the batch's law solve 0.5x of iterating every flight to the last one's end.
+        # Each flight iterates as it would alone (the scalar loop above, elementwise). A flight that
+        # has converged or failed holds its values; once a third of the flights still iterating have
+        # stopped, the iteration goes on with the others only (rho evaluated on fewer flights; most
+        # converge in one or two iterations, a few in a transient take ten or more).
         ac = self.aircraft
         p = self.params
         shape = np.broadcast(h, V, gamma).shape
-        eta = np.clip(np.broadcast_to(np.asarray(eta, float), shape), ac.eta_min, ac.eta_max)
-        alpha = np.clip(np.broadcast_to(np.asarray(alpha, float), shape), ac.alpha_min_rad, ac.alpha_max_rad)
-        iterations = np.zeros(shape, dtype=int)
-        converged = np.zeros(shape, dtype=bool)
-        sat_e = np.zeros(shape, dtype=bool)
-        sat_a = np.zeros(shape, dtype=bool)
         if len(shape) != 1:  # the general broadcast (not a batch of flights): every element iterates
+            eta = np.clip(np.broadcast_to(np.asarray(eta, float), shape), ac.eta_min, ac.eta_max)
+            alpha = np.clip(
+                np.broadcast_to(np.asarray(alpha, float), shape), ac.alpha_min_rad, ac.alpha_max_rad
+            )
             return self._solve_masked(terms, h, V, gamma, ref, eta, alpha)
-        h, V, gamma = (np.broadcast_to(np.asarray(v, float), shape) for v in (h, V, gamma))
-        terms = StateTerms(*(np.broadcast_to(np.asarray(v), shape) for v in terms))
-        ref = ReferencePoint(*(np.broadcast_to(np.asarray(v, float), shape) for v in ref))
-        eta, alpha = eta.copy(), alpha.copy()
-        idx = None  # indices of the flights still iterating (None: all of them)
-        sub = (terms, h, V, gamma, ref, eta, alpha)
+        h, V, gamma = (_as_shape(v, shape) for v in (h, V, gamma))
+        t_ = StateTerms(*(_as_shape(v, shape) for v in terms))
+        r_ = ReferencePoint(*(_as_shape(v, shape) for v in ref))
+        e_ = np.clip(_as_shape(eta, shape), ac.eta_min, ac.eta_max)
+        a_ = np.clip(_as_shape(alpha, shape), ac.alpha_min_rad, ac.alpha_max_rad)
+        h_, v_, g_ = h, V, gamma
+        out = None  # full-size results, once the iteration has left some flights behind
+        idx = None  # indices (into the batch) of the flights iterated (None: all of them)
+        live = None  # of those, the ones still iterating (None: all)
+        it_ = conv_ = se_ = sa_ = None
         # the state's and the reference's gamma are the same in every iteration: their trig once
-        ops = HeldOps(gamma, ref.gamma)
+        ops = HeldOps(g_, r_.gamma)
         for k in range(1, p.max_iterations + 1):
-            t_, h_, v_, g_, r_, e_, a_ = sub
             e_raw, a_raw, _ = self.rho(t_, h_, v_, g_, r_, e_, a_, ops)
             finite = np.isfinite(e_raw) & np.isfinite(a_raw)
             e_new = np.clip(e_raw, ac.eta_min, ac.eta_max)
@@ -251,33 +259,45 @@ class TerrainFollowingLaw:
             se = (e_raw < ac.eta_min) | (e_raw > ac.eta_max)
             sa = (a_raw < ac.alpha_min_rad) | (a_raw > ac.alpha_max_rad)
             # NaN: the flight keeps its last iterate and its flags, reported not converged
-            e_next = np.where(finite, e_new, e_)
-            a_next = np.where(finite, a_new, a_)
-            stop = ~finite | small
-            if idx is None:
-                iterations[:] = k
-                eta, alpha = e_next, a_next
-                sat_e = np.where(finite, se, sat_e)
-                sat_a = np.where(finite, sa, sat_a)
-                converged = finite & small
+            upd = finite if live is None else finite & live
+            if it_ is None:
+                it_ = np.full(len(e_), k)
+                conv_ = upd & small
+                se_ = upd & se
+                sa_ = upd & sa
             else:
-                iterations[idx] = k
-                eta[idx], alpha[idx] = e_next, a_next
-                sat_e[idx] = np.where(finite, se, sat_e[idx])
-                sat_a[idx] = np.where(finite, sa, sat_a[idx])
-                converged[idx] = finite & small
-            if stop.all():
+                it_ = np.where(live, k, it_) if live is not None else np.full(len(e_), k)
+                conv_ = conv_ | (upd & small)
+                se_ = np.where(upd, se, se_)
+                sa_ = np.where(upd, sa, sa_)
+            e_ = np.where(upd, e_new, e_)
+            a_ = np.where(upd, a_new, a_)
+            stop = ~finite | small
+            live = ~stop if live is None else live & ~stop
+            n_live = int(np.count_nonzero(live))
+            if n_live == 0:
                 break
-            if stop.any():
-                go = ~stop
-                idx = np.nonzero(go)[0] if idx is None else idx[go]
-                t_ = StateTerms(*(v[go] for v in t_))
-                r_ = ReferencePoint(*(v[go] for v in r_))
-                h_, v_, g_ = h_[go], v_[go], g_[go]
-                e_next, a_next = e_next[go], a_next[go]
+            if n_live <= (2 * len(live)) // 3:
+                # leave the stopped flights behind: their values go to the full-size results
+                if out is None:
+                    out = [np.empty(shape), np.empty(shape), np.zeros(shape, int)] + [
+                        np.zeros(shape, bool) for _ in range(3)
+                    ]
+                sel = slice(None) if idx is None else idx
+                for o, v in zip(out, (e_, a_, it_, conv_, se_, sa_), strict=True):
+                    o[sel] = v
+                idx = np.nonzero(live)[0] if idx is None else idx[live]
+                t_ = StateTerms(*(v[live] for v in t_))
+                r_ = ReferencePoint(*(v[live] for v in r_))
+                h_, v_, g_ = h_[live], v_[live], g_[live]
+                e_, a_, it_, conv_, se_, sa_ = (v[live] for v in (e_, a_, it_, conv_, se_, sa_))
+                live = None
                 ops = HeldOps(g_, r_.gamma)
-            sub = (t_, h_, v_, g_, r_, e_next, a_next)
-        return LawResult(eta, alpha, iterations, converged, sat_e, sat_a)
+        if out is None:
+            return LawResult(e_, a_, it_, conv_, se_, sa_)
+        for o, v in zip(out, (e_, a_, it_, conv_, se_, sa_), strict=True):
+            o[idx] = v
+        return LawResult(*out)
 
     def _solve_masked(self, terms, h, V, gamma, ref, eta, alpha) -> LawResult:
         """Every element iterates until all have converged or failed (any broadcast shape)."""
