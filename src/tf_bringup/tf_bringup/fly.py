@@ -495,6 +495,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         summary[f"controller_{key}"] = _num(diag.get(key))
     for key in ("loop_deadline_misses", "loop_latency_p99_us", "loop_jitter_p99_us"):
         summary[f"sim_{key}"] = _num(final.get(key))
+    summary.update(_loop_timing(diag, final))
     summary["stale_events"] = int(final.get("stale_events", 0))
     summary.update(_input_guards(record, diag, final, monitor.writer_alarms))
     summary["flight_wall_time_s"] = wall
@@ -513,9 +514,13 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     elif summary["rejected_total"]:
         summary["error"] = f"input refused: {summary['rejected_by_kind']}"
     summary["status_events"] = [s.get("event") for s in record.statuses]
-    ok = ended in NORMAL_ENDS and final.get("level") != str(LEVEL_ERROR) and not died
-    ok = ok and all(code == 0 for name, code in codes.items() if name not in lost) and not record.errors
-    ok = ok and not summary["compromised"] and not summary["rejected_total"] and not lost
+    reasons = _failure_reasons(summary, ended, final, died, codes, lost, record.errors)
+    ok = not reasons
+    if reasons:
+        # Every failed flight says why (a flight that reached x_final can still fail: a node that did
+        # not exit cleanly, a monitor that could not read a message, a bag left incomplete).
+        summary["failure_reasons"] = reasons
+        summary.setdefault("error", "; ".join(reasons))
     if lost:
         summary["recorder_error"] = lost[RECORDER]
     if record.errors:
@@ -525,6 +530,50 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_OK if ok else EXIT_FAILURE
+
+
+def _failure_reasons(summary, ended, final, died, codes, lost, monitor_errors) -> list[str]:
+    """Why a flight failed, one line per reason (empty: it did not)."""
+    reasons = []
+    if ended not in NORMAL_ENDS:
+        reasons.append(f"the flight ended {ended!r}, not one of {', '.join(NORMAL_ENDS)}")
+    elif final.get("level") == str(LEVEL_ERROR):
+        reasons.append(f"the final status {ended!r} has level ERROR: {final.get('message', '')}")
+    if died:
+        reasons.append(died)
+    for name, code in codes.items():
+        if name not in lost and code != 0:
+            how = "was still running" if code is None else f"exited with status {code}"
+            if code is not None and code < 0:
+                how = f"was killed by signal {-code}"
+            reasons.append(f"{name} {how} after the flight (expected 0 after SIGINT)")
+    if monitor_errors:
+        reasons.append(f"the monitor could not read {len(monitor_errors)} message(s): {monitor_errors[0]}")
+    if summary.get("compromised"):
+        reasons.append("compromised: " + "; ".join(summary.get("writer_alarms", [])))
+    if summary.get("rejected_total"):
+        reasons.append(f"input refused: {summary['rejected_by_kind']}")
+    if lost:
+        reasons.extend(lost.values())
+    return reasons
+
+
+LOOP_TIMING_PREFIXES = ("latency_p", "jitter_p", "stalls", "gc_", "os_scheduling", "ticks", "skipped_periods")
+
+
+def _loop_timing(diag: dict, final: dict) -> dict:
+    """Real time: both loops' percentiles, stalls and collector figures (controller_*, sim_loop_*)."""
+    out = {}
+    for key, value in diag.items():
+        if key.startswith(LOOP_TIMING_PREFIXES):
+            out[f"controller_{key}"] = (
+                value if key in ("stalls_worst", "os_scheduling", "gc_mode") else _num(value)
+            )
+    for key, value in final.items():
+        if key.startswith("loop_") or key == "os_scheduling":
+            text = key.endswith(("stalls_worst", "gc_mode")) or key == "os_scheduling"
+            out[f"sim_{key}"] = value if text else _num(value)
+    return out
 
 
 def _input_guards(record, diag: dict, final: dict, writer_alarms: list[str]) -> dict:

@@ -65,6 +65,7 @@ from tf_ros.messages import (
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
+from tf_ros.realtime import LoopHygiene, check_cpus_parameter, configure_os, loop_specs
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_state, encode_command, encode_diagnostics
@@ -188,6 +189,7 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
             read_only=True,
         ),
         *fly_up_specs(),
+        *loop_specs(),
     ]
 
 
@@ -255,6 +257,20 @@ class ControllerNode(Node):
         self.p = p
         self.mode = p["mode"]
         self.period_s = 1.0 / p["rate_hz"]
+        try:
+            check_cpus_parameter(p["cpu_affinity"])
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
+        # Real-time hygiene of the loop (tf_ros.realtime): gc control, stall records, optional trace.
+        self.hygiene = LoopHygiene(
+            self.get_name(),
+            p["gc_mode"],
+            p["stall_threshold_s"],
+            ("release", "start", "solved", "published", "gc"),
+        )
+        self.os_report: list[str] = []
+        self.solved_at_ns = 0
+        self.published_at_ns = 0
         try:
             aircraft_file = p["aircraft_file"] or load_scenario(scenario_name).files.aircraft
             self.aircraft = load_aircraft(aircraft_file)
@@ -382,10 +398,19 @@ class ControllerNode(Node):
             Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group, raw=True
         )
         if self.mode == "lockstep" and has_executor_to_itself(self):
-            self.direct = DirectWait(state_sub, self.context)
+            self.direct = DirectWait(state_sub, self.context, self.p["lockstep_spin_s"])
+        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"])
+        for line in self.os_report:
+            if "refused" in line:
+                self.get_logger().warning(f"loop scheduling: {line}")
+            else:
+                self.get_logger().info(f"loop scheduling: {line}")
+        self.hygiene.start()
         if self.mode == "realtime":
             self.loop = LoopStats(self.period_s, time.monotonic())
-            self.create_timer(self.period_s, self.tick, callback_group=self.group, clock=self.steady)
+            self.tick_timer = self.create_timer(
+                self.period_s, self.tick, callback_group=self.group, clock=self.steady
+            )
 
     # --- states and solves ----------------------------------------------------------------------------
 
@@ -400,6 +425,7 @@ class ControllerNode(Node):
         if self.direct is not None:
             self.direct.destroy()
             self.direct = None
+        self.hygiene.close()
         super().destroy_node()
 
     def take_state(self, data: bytes) -> None:
@@ -415,7 +441,14 @@ class ControllerNode(Node):
         self.stamps.accept(ns)
         self.latest = (ns, state)
         if self.mode == "lockstep":
+            rx = time.monotonic_ns()
             self.solve()
+            # Command and diagnostics are out: collect (if due) while the sim steps the plant.
+            if self.hygiene.trace is not None:
+                self.hygiene.trace.row(
+                    0, rx, self.solved_at_ns, self.published_at_ns, self.hygiene.gc_watch.take()[0]
+                )
+            self.hygiene.gc.idle()
 
     def clock_ns(self) -> int | None:
         """Simulated time from /clock (lock-step with use_sim_time), or None."""
@@ -425,10 +458,18 @@ class ControllerNode(Node):
         return clock.now().nanoseconds
 
     def tick(self) -> None:
-        self.loop.start(time.monotonic())
+        start_ns = time.monotonic_ns()
+        # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
+        late_ns = round(self.period_s * 1e9) - self.tick_timer.time_until_next_call()
+        self.loop.start(start_ns * 1e-9)
         if self.latest is not None and self.latest[0] != self.solved_ns:
             self.solve()
-        self.loop.finish(time.monotonic())
+            self.loop.finish(self.published_at_ns * 1e-9)
+            release_ns = start_ns - max(late_ns, 0)
+            t_s = self.latest[1].t_s
+            self.hygiene.period(t_s, release_ns, start_ns, self.solved_at_ns, self.published_at_ns)
+        else:
+            self.loop.finish(time.monotonic())
 
     def solve(self) -> None:
         if self.nmpc_problem is None and self.core.law.params is not self.law_params:
@@ -440,7 +481,9 @@ class ControllerNode(Node):
         if self.fly_up is not None:
             res, fly = self.fly_up.step(s.X, s.h, s.V, s.gamma, s.t_s, res, self.period_s)
         solve_s = time.perf_counter() - t0
+        self.solved_at_ns = time.monotonic_ns()
         self.command_pub.publish(encode_command(ns, res.eta, res.alpha))
+        self.published_at_ns = time.monotonic_ns()
         self.solved_ns = ns
         self.solves += 1
         self.not_converged += not res.converged
@@ -465,6 +508,9 @@ class ControllerNode(Node):
         }
         if self.loop is not None:
             values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
+            values.update(self.hygiene.summary())
+            if self.os_report:
+                values["os_scheduling"] = "; ".join(self.os_report)
         if self.nmpc_problem is not None:
             values.update(
                 {

@@ -90,10 +90,16 @@ class DirectWait:
     sub : rclpy Subscription
     context : rclpy Context
         The context of the subscription's node.
+    spin_s : float
+        Before blocking, poll the subscription for up to this long, s (0: block at once). The answer
+        of a peer that is working on the other core then costs no wake-up of this thread; a blocked
+        wait is woken by the middleware's listener thread through a condition variable, one more
+        scheduling round trip per message.
     """
 
-    def __init__(self, sub: Subscription, context) -> None:
+    def __init__(self, sub: Subscription, context, spin_s: float = 0.0) -> None:
         self.sub = sub
+        self.spin_s = spin_s
         # The wait set rclpy's wait_for_message builds: one subscription, one guard condition.
         self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context.handle)
         self._sigint = SignalHandlerGuardCondition(context=context)
@@ -106,6 +112,17 @@ class DirectWait:
             return got[0]
         if timeout_s <= 0.0:
             return None
+        if self.spin_s > 0.0:
+            now = time.monotonic()
+            end = now + min(self.spin_s, timeout_s)
+            while now < end:
+                got = take_all(self.sub, limit=1)
+                if got:
+                    return got[0]
+                now = time.monotonic()
+            timeout_s -= self.spin_s
+            if timeout_s <= 0.0:
+                return None
         ws = self._wait_set
         ws.clear_entities()
         try:

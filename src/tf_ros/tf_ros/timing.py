@@ -102,8 +102,12 @@ class LoopStats:
             "deadline_misses": self.deadline_misses,
             "skipped_periods": self.skipped_periods,
             "latency_us": us(self.last_latency_s),
+            "latency_p50_us": us(self.latency.quantile(0.5)),
             "latency_p99_us": us(self.latency.quantile(0.99)),
+            "latency_p999_us": us(self.latency.quantile(0.999)),
             "latency_max_us": us(self.latency.max_s if self.latency.n else None),
+            "jitter_p50_us": us(self.jitter.quantile(0.5)),
             "jitter_p99_us": us(self.jitter.quantile(0.99)),
+            "jitter_p999_us": us(self.jitter.quantile(0.999)),
             "jitter_max_us": us(self.jitter.max_s if self.jitter.n else None),
         }

@@ -74,6 +74,7 @@ from tf_ros.messages import (
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
+from tf_ros.realtime import LoopHygiene, check_cpus_parameter, configure_os, loop_specs
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_command, encode_clock, encode_state
@@ -244,6 +245,7 @@ def parameter_specs(scenario_name: str) -> list[ParamSpec]:
         ParamSpec(
             "campaign_flight", 0, "the flight index K in campaign_dir", lo=0, hi=10_000_000, read_only=ro
         ),
+        *loop_specs(),
     ]
 
 
@@ -282,7 +284,20 @@ class SimNode(Node):
         except TfCoreError as exc:
             raise ParameterError(f"aircraft_file/terrain_file: {exc}") from None
         self.provenance = provenance(self.terrain, self.aircraft, files.terrain, files.aircraft)
+        try:
+            check_cpus_parameter(p["cpu_affinity"])
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
         self.p = p
+        # Real-time hygiene of the loop (tf_ros.realtime): gc control, stall records, optional trace.
+        self.hygiene = LoopHygiene(
+            self.get_name(),
+            p["gc_mode"],
+            p["stall_threshold_s"],
+            ("release", "start", "stepped", "published", "gc"),
+        )
+        self.os_report: list[str] = []
+        self.stepped_ns = 0
         self.flight: Flight | None = None
         self.reference = None
         self.waiting_since = time.monotonic()
@@ -369,22 +384,28 @@ class SimNode(Node):
                 message += f" (wall {wall:.2f} s, real-time factor {base['real_time_factor']:.1f})"
             if self.loop is not None:
                 base.update({f"loop_{k}": v for k, v in self.loop.summary().items()})
+                base.update({f"loop_{k}": v for k, v in self.hygiene.summary().items()})
+            if self.os_report:
+                base["os_scheduling"] = "; ".join(self.os_report)
         self.status_pub.publish(
             status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
         )
         # One call site per severity: rclpy's logger refuses a call site whose severity changes.
         log = self.get_logger()
+        t_log = time.monotonic_ns()
         if level == LEVEL_ERROR:
             log.error(f"{event}: {message}")
         elif level == LEVEL_WARN:
             log.warning(f"{event}: {message}")
         else:
             log.info(f"{event}: {message}")
+        self.hygiene.log_ns += time.monotonic_ns() - t_log
         if final:
             self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
 
     def end(self, status: int) -> None:
         self.stop_direct()
+        self.hygiene.close()
         if self.mode == "lockstep" and self.flight is not None and self.clock_ns is not None:
             ns = stamp_ns(self.flight.state.t_s)
             if ns != self.clock_ns:
@@ -472,6 +493,7 @@ class SimNode(Node):
 
     def destroy_node(self) -> None:
         self.stop_direct()
+        self.hygiene.close()
         super().destroy_node()
 
     def take_command(self, data: bytes) -> None:
@@ -517,7 +539,14 @@ class SimNode(Node):
             self.ignored_commands += 1
             return
         self.pending_ns = None
+        rx = time.monotonic_ns()
         self.advance(cmd.eta, cmd.alpha_rad)
+        # The next state is out: the controller works on it while this process collects, if due.
+        if self.hygiene.trace is not None:
+            self.hygiene.trace.row(
+                0, rx, self.stepped_ns, time.monotonic_ns(), self.hygiene.gc_watch.take()[0]
+            )
+        self.hygiene.gc.idle()
 
     def reject_command(self, kind: str, why) -> None:
         self.rejected_commands += 1
@@ -568,15 +597,23 @@ class SimNode(Node):
                 )
 
     def start(self) -> None:
+        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"])
+        for line in self.os_report:
+            if "refused" in line:
+                self.get_logger().warning(f"loop scheduling: {line}")
+            else:
+                self.get_logger().info(f"loop scheduling: {line}")
+        self.hygiene.start()
         self.wall_start = time.monotonic()
         self.t_start_s = self.flight.state.t_s
         self.publish_status("flying", LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
         if self.mode == "lockstep":
             if has_executor_to_itself(self):
-                self.direct = DirectWait(self.command_sub, self.context)
+                self.direct = DirectWait(self.command_sub, self.context, self.p["lockstep_spin_s"])
             self.send_state()
         else:
             period = 1.0 / self.rate_hz
+            self.period_ns = round(period * 1e9)
             self.loop = LoopStats(period, time.monotonic())
             self.step_timer = self.create_timer(
                 period, self.tick, callback_group=self.group, clock=self.steady
@@ -601,6 +638,7 @@ class SimNode(Node):
 
     def advance(self, eta: float, alpha: float) -> None:
         events = self.flight.step(eta, alpha)
+        self.stepped_ns = time.monotonic_ns()
         for event in events:
             self.report(event)
         if self.flight.ended is None:
@@ -628,7 +666,10 @@ class SimNode(Node):
 
     def tick(self) -> None:
         """Real-time step: advance one period with the held command, publish the state."""
-        now = time.monotonic()
+        start_ns = time.monotonic_ns()
+        # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
+        late_ns = self.period_ns - self.step_timer.time_until_next_call()
+        now = start_ns * 1e-9
         self.loop.start(now)
         if self.command is None:
             if now - self.wall_start > self.p["controller_timeout_s"]:
@@ -657,7 +698,11 @@ class SimNode(Node):
                 f"{self.p['stale_command_timeout_s']} s): holding it; controller lost?",
             )
         self.advance(*self.command)
-        self.loop.finish(time.monotonic())
+        published_ns = time.monotonic_ns()
+        self.loop.finish(published_ns * 1e-9)
+        if self.flight.ended is None:
+            release_ns = start_ns - max(late_ns, 0)
+            self.hygiene.period(self.flight.state.t_s, release_ns, start_ns, self.stepped_ns, published_ns)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,0 +1,444 @@
+"""Real-time hygiene of a node's control loop: garbage collector, OS scheduling, and stall records.
+
+ROS-free, so that it is tested on its own. A 100 Hz loop in Python stalls for a handful of reasons,
+and each leaves a different trace, so every period is stamped and a stall says which one it was:
+
+* **garbage collection**: CPython's automatic collector runs inside whatever allocation crosses its
+  threshold, in the middle of a solve; a generation-2 pass over the tens of thousands of objects a
+  ROS node holds after start-up takes milliseconds. :class:`GcControl` freezes the start-up objects
+  (``gc.freeze``: never traversed again) and, in mode ``idle``, turns the automatic collector off and
+  runs the collections its thresholds would have run *between* periods, after the period's output is
+  published; :class:`GcWatch` times every pass through ``gc.callbacks``.
+* **wake-up**: the period's callback starts late, because the process was preempted (the thread's
+  involuntary context switches, ``getrusage(RUSAGE_THREAD)``, went up) or because the executor took
+  long to get to it (none did);
+* **work**: the solve or the plant step itself took long (minus any collection inside it);
+* **publish**: ``publish`` blocked (a reliable writer with a full history blocks; the streams' writer
+  histories are deep for that reason, :mod:`tf_ros.qos`);
+* **logging**: a log call in the period (rcutils writes to stderr synchronously).
+
+:class:`StallLog` keeps the counts and the worst few stalls with their causes; ``TF_LOOP_TRACE=DIR``
+in a node's environment also writes every period's stamps to ``DIR/<node>.npy`` at the end
+(:class:`PeriodTrace`), for the profile of where a lock-step step's time goes.
+
+:func:`configure_os` applies the optional real-time priority (``SCHED_FIFO``) and CPU affinity; a
+refusal (no ``CAP_SYS_NICE``, a CPU that does not exist) is returned as text for the node to report,
+never raised: the loop then runs as it would have without.
+"""
+
+from __future__ import annotations
+
+import gc
+import heapq
+import os
+import resource
+import time
+from pathlib import Path
+
+import numpy as np
+
+GC_MODES = ("auto", "freeze", "idle")
+"""auto: CPython's own collector; freeze: start-up objects frozen, collector automatic; idle: frozen,
+and the collections run between periods only."""
+STALL_THRESHOLD_S = 0.002
+"""Default: a period whose output is published this late after its release is a stall, s."""
+WORST_STALLS = 5
+LOCKSTEP_SPIN_S = 0.0
+"""Default of the lock-step nodes' poll before a blocking wait for the answer, s."""
+TRACE_ENV = "TF_LOOP_TRACE"
+TRACE_CAPACITY = 1 << 17
+"""Periods a trace holds (about 22 minutes at 100 Hz); later periods overwrite the oldest."""
+
+
+class GcWatch:
+    """Every collector pass, timed through ``gc.callbacks``; :meth:`take` gives the ones since the last."""
+
+    def __init__(self) -> None:
+        self.passes = 0
+        self.total_ns = 0
+        self.max_ns = 0
+        self.max_generation = -1
+        self._since_ns = 0
+        self._since_gen = -1
+        self._t0 = 0
+        gc.callbacks.append(self._callback)
+
+    def _callback(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._t0 = time.perf_counter_ns()
+            return
+        took = time.perf_counter_ns() - self._t0
+        gen = info.get("generation", -1)
+        self.passes += 1
+        self.total_ns += took
+        if took > self.max_ns:
+            self.max_ns, self.max_generation = took, gen
+        self._since_ns += took
+        self._since_gen = max(self._since_gen, gen)
+
+    def reset(self) -> None:
+        """Forget every pass so far (the deliberate full collection at start-up is not the loop's)."""
+        self.passes = self.total_ns = self.max_ns = self._since_ns = 0
+        self.max_generation = self._since_gen = -1
+
+    def take(self) -> tuple[int, int]:
+        """(ns spent collecting, highest generation collected or -1) since the previous take."""
+        out = (self._since_ns, self._since_gen)
+        self._since_ns, self._since_gen = 0, -1
+        return out
+
+    def close(self) -> None:
+        if self._callback in gc.callbacks:
+            gc.callbacks.remove(self._callback)
+
+
+class GcControl:
+    """The collector's mode on a node's hot path (see the module docstring).
+
+    Parameters
+    ----------
+    mode : str
+        One of :data:`GC_MODES`.
+    """
+
+    def __init__(self, mode: str) -> None:
+        if mode not in GC_MODES:
+            raise ValueError(f"gc mode {mode!r}: one of {', '.join(GC_MODES)}")
+        self.mode = mode
+        self.active = False
+        self.idle_collections = 0
+        self._was_enabled = gc.isenabled()
+
+    def start(self) -> None:
+        """After start-up, before the first period: freeze what exists; ``idle`` stops the automatic one."""
+        if self.mode == "auto" or self.active:
+            return
+        self.active = True
+        gc.collect()
+        gc.freeze()
+        if self.mode == "idle":
+            self._was_enabled = gc.isenabled()
+            gc.disable()
+
+    def idle(self) -> int:
+        """Between periods: the collection the thresholds call for, if any (-1: none); ``idle`` mode only."""
+        if not self.active or self.mode != "idle":
+            return -1
+        c0, c1, c2 = gc.get_count()
+        t0, t1, t2 = gc.get_threshold()
+        if t0 == 0 or c0 <= t0:
+            return -1
+        # CPython's own choice (gc_collect_generations): the oldest generation over its threshold.
+        gen = 2 if c2 > t2 else 1 if c1 > t1 else 0
+        gc.collect(gen)
+        self.idle_collections += 1
+        return gen
+
+    def stop(self) -> None:
+        """The flight is over: the collector back as it was."""
+        if self.active and self.mode == "idle" and self._was_enabled:
+            gc.enable()
+        self.active = False
+
+
+def parse_cpus(text: str) -> set[int]:
+    """``"1"``, ``"0,1"`` or ``"0-3"`` to a CPU set; ValueError naming the text."""
+    cpus: set[int] = set()
+    for part in text.replace(" ", "").split(","):
+        if not part:
+            continue
+        lo, sep, hi = part.partition("-")
+        try:
+            a = int(lo)
+            b = int(hi) if sep else a
+        except ValueError:
+            raise ValueError(f"cpu list {text!r}: expected e.g. 1, 0,1 or 0-3") from None
+        if a < 0 or b < a:
+            raise ValueError(f"cpu list {text!r}: {part!r} is not a range of CPU numbers >= 0")
+        cpus.update(range(a, b + 1))
+    return cpus
+
+
+def configure_os(priority: int, cpus: str) -> list[str]:
+    """SCHED_FIFO at ``priority`` (0: leave the scheduler alone) and the CPU affinity ``cpus`` ("" none).
+
+    Returns what was applied and what was refused, one line each (empty if nothing was asked).
+    """
+    report: list[str] = []
+    if cpus:
+        try:
+            cpu_set = parse_cpus(cpus)
+            os.sched_setaffinity(0, cpu_set)
+            report.append(f"cpu_affinity {sorted(cpu_set)} applied")
+        except (ValueError, OSError) as exc:
+            report.append(f"cpu_affinity {cpus!r} refused: {exc}")
+    if priority > 0:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+            report.append(f"rt_priority SCHED_FIFO {priority} applied")
+        except PermissionError as exc:
+            report.append(
+                f"rt_priority SCHED_FIFO {priority} refused: {exc.strerror} (needs CAP_SYS_NICE or an "
+                "RLIMIT_RTPRIO >= the priority); running at normal priority"
+            )
+        except OSError as exc:
+            report.append(f"rt_priority SCHED_FIFO {priority} refused: {exc}; running at normal priority")
+    return report
+
+
+def involuntary_switches() -> int:
+    """Involuntary context switches of the calling thread so far (preemptions)."""
+    return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
+
+
+class PeriodTrace:
+    """Per-period stamps (ns, ``time.monotonic_ns``) in a preallocated ring, written out at the end.
+
+    Parameters
+    ----------
+    columns : tuple of str
+        Names of the stamps of one period, in the order they are taken.
+    capacity : int
+    """
+
+    def __init__(self, columns: tuple[str, ...], capacity: int = TRACE_CAPACITY) -> None:
+        self.columns = columns
+        self.data = np.zeros((capacity, len(columns)), dtype=np.int64)
+        self.n = 0
+
+    def row(self, *stamps: int) -> None:
+        self.data[self.n % len(self.data)] = stamps
+        self.n += 1
+
+    def rows(self) -> np.ndarray:
+        """The periods held, oldest first."""
+        cap = len(self.data)
+        if self.n <= cap:
+            return self.data[: self.n].copy()
+        k = self.n % cap
+        return np.concatenate([self.data[k:], self.data[:k]])
+
+    def save(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        np.save(path, self.rows())
+        path.with_suffix(".columns").write_text(",".join(self.columns) + "\n", encoding="utf-8")
+
+
+def trace_from_env(node_name: str, columns: tuple[str, ...]) -> tuple[PeriodTrace | None, Path | None]:
+    """A :class:`PeriodTrace` and its file if ``TF_LOOP_TRACE`` names a directory, else (None, None)."""
+    where = os.environ.get(TRACE_ENV)
+    if not where:
+        return None, None
+    return PeriodTrace(columns), Path(where) / f"{node_name.strip('/').replace('/', '_')}.npy"
+
+
+class StallLog:
+    """Stalls of a periodic loop and what each was (see the module docstring).
+
+    Parameters
+    ----------
+    threshold_s : float
+        A period whose output was published more than this after its release is a stall.
+    keep : int
+        How many of the worst stalls to keep.
+    """
+
+    def __init__(self, threshold_s: float = STALL_THRESHOLD_S, keep: int = WORST_STALLS) -> None:
+        self.threshold_ns = int(threshold_s * 1e9)
+        self.keep = keep
+        self.stalls = 0
+        self.by_cause: dict[str, int] = {}
+        self._worst: list[tuple[int, int, str]] = []  # min-heap of (delay ns, sequence, text)
+        self._seq = 0
+
+    def period(
+        self,
+        t_s: float,
+        release_ns: int,
+        start_ns: int,
+        done_ns: int,
+        published_ns: int,
+        gc_ns: int,
+        gc_generation: int,
+        preemptions: int,
+        log_ns: int = 0,
+    ) -> str | None:
+        """Register one period; returns the cause if it was a stall.
+
+        ``t_s`` is the flight time of the period (to find it in a bag); ``gc_ns`` the collection time
+        inside it, ``preemptions`` the thread's involuntary context switches during it and the wait
+        before it, ``log_ns`` the time spent logging in it.
+        """
+        delay = published_ns - release_ns
+        if delay <= self.threshold_ns:
+            return None
+        wake = max(start_ns - release_ns, 0)
+        work = max(done_ns - start_ns - gc_ns - log_ns, 0)
+        publish = max(published_ns - done_ns, 0)
+        parts = {"wake-up": wake, "gc": gc_ns, "work": work, "publish": publish, "logging": log_ns}
+        cause = max(parts, key=parts.get)
+        if cause == "wake-up":
+            how = (
+                f"preempted, {preemptions} involuntary context switch(es)"
+                if preemptions
+                else "not preempted: executor/timer wake-up"
+            )
+            detail = f"wake-up {wake / 1e6:.2f} ms late ({how})"
+        elif cause == "gc":
+            detail = f"gc generation {gc_generation} pass(es) {gc_ns / 1e6:.2f} ms"
+        elif cause == "work":
+            detail = f"work (solve/step) {work / 1e6:.2f} ms" + (
+                f", preempted {preemptions}x" if preemptions else ""
+            )
+        elif cause == "publish":
+            detail = f"publish blocked {publish / 1e6:.2f} ms" + (
+                f", preempted {preemptions}x" if preemptions else ""
+            )
+        else:
+            detail = f"logging {log_ns / 1e6:.2f} ms"
+        text = f"t={t_s:.2f}s {delay / 1e6:.2f} ms: {detail}"
+        self.stalls += 1
+        self.by_cause[cause] = self.by_cause.get(cause, 0) + 1
+        self._seq += 1
+        item = (delay, self._seq, text)
+        if len(self._worst) < self.keep:
+            heapq.heappush(self._worst, item)
+        elif delay > self._worst[0][0]:
+            heapq.heapreplace(self._worst, item)
+        return cause
+
+    def worst(self) -> list[str]:
+        """The worst stalls, worst first."""
+        return [text for _, _, text in sorted(self._worst, reverse=True)]
+
+    def summary(self) -> dict[str, object]:
+        """Counts and the worst stalls as flat values (for a diagnostics or status message)."""
+        out: dict[str, object] = {"stalls": self.stalls}
+        out.update({f"stalls_{k.replace('-', '_')}": v for k, v in sorted(self.by_cause.items())})
+        out["stalls_worst"] = " | ".join(self.worst())
+        return out
+
+
+class LoopHygiene:
+    """What a node's loop does per period for all of the above: one object per node.
+
+    Parameters
+    ----------
+    node_name : str
+    gc_mode : str
+    stall_threshold_s : float
+    trace_columns : tuple of str
+        Columns of the ``TF_LOOP_TRACE`` file, if that is set.
+    """
+
+    def __init__(
+        self, node_name: str, gc_mode: str, stall_threshold_s: float, trace_columns: tuple[str, ...]
+    ) -> None:
+        self.gc = GcControl(gc_mode)
+        self.gc_watch = GcWatch()
+        self.stalls = StallLog(stall_threshold_s)
+        self.trace, self.trace_path = trace_from_env(node_name, trace_columns)
+        self._switches = involuntary_switches()
+        self.log_ns = 0
+
+    def start(self) -> None:
+        self.gc.start()
+        self.gc_watch.reset()
+        self._switches = involuntary_switches()
+
+    def period(self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int) -> None:
+        """After a real-time period's output is out: classify it, then collect in the idle time."""
+        gc_ns, gen = self.gc_watch.take()
+        switches = involuntary_switches()
+        self.stalls.period(
+            t_s,
+            release_ns,
+            start_ns,
+            done_ns,
+            published_ns,
+            gc_ns,
+            gen,
+            switches - self._switches,
+            self.log_ns,
+        )
+        self._switches = switches
+        self.log_ns = 0
+        if self.trace is not None:
+            self.trace.row(release_ns, start_ns, done_ns, published_ns, gc_ns)
+        self.gc.idle()
+
+    def summary(self) -> dict[str, object]:
+        w = self.gc_watch
+        return {
+            "gc_mode": self.gc.mode,
+            "gc_passes": w.passes,
+            "gc_max_us": round(w.max_ns / 1e3, 1),
+            "gc_max_generation": w.max_generation,
+            "gc_total_ms": round(w.total_ns / 1e6, 3),
+            **self.stalls.summary(),
+        }
+
+    def close(self) -> None:
+        self.gc.stop()
+        self.gc_watch.close()
+        if self.trace is not None and self.trace_path is not None:
+            self.trace.save(self.trace_path)
+            self.trace = None
+
+
+def loop_specs(default_gc_mode: str = "idle") -> list:
+    """The loop-hygiene parameters both loop nodes declare (one place for their defaults and ranges)."""
+    from .params import ParamSpec
+
+    return [
+        ParamSpec(
+            "gc_mode",
+            default_gc_mode,
+            "garbage collector on the loop: auto (CPython's), freeze (start-up objects frozen), idle "
+            "(frozen, and collections only between periods, after the output is published)",
+            choices=GC_MODES,
+            read_only=True,
+        ),
+        ParamSpec(
+            "rt_priority",
+            0,
+            "SCHED_FIFO priority of the process from the start of the flight (0: normal scheduling); "
+            "needs CAP_SYS_NICE, refused otherwise and reported",
+            lo=0,
+            hi=99,
+            read_only=True,
+        ),
+        ParamSpec(
+            "cpu_affinity",
+            "",
+            "CPUs the process runs on from the start of the flight, e.g. 1, 0,1 or 0-3 (empty: any)",
+            read_only=True,
+        ),
+        ParamSpec(
+            "lockstep_spin_s",
+            LOCKSTEP_SPIN_S,
+            "lock-step, own process: poll for the answer this long before blocking in the wait "
+            "(tf_ros.polling.DirectWait), s (0: block at once)",
+            lo=0.0,
+            hi=0.1,
+            read_only=True,
+        ),
+        ParamSpec(
+            "stall_threshold_s",
+            STALL_THRESHOLD_S,
+            "real time: a period whose output is published this late after its release is a stall, "
+            "recorded with its cause, s",
+            lo=0.0,
+            hi=10.0,
+            lo_open=True,
+            read_only=True,
+        ),
+    ]
+
+
+def check_cpus_parameter(text: str) -> None:
+    """Refuse a bad ``cpu_affinity`` at start (ValueError naming the parameter)."""
+    try:
+        parse_cpus(text)
+    except ValueError as exc:
+        raise ValueError(f"parameter cpu_affinity: {exc}") from None
