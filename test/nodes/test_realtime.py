@@ -1,0 +1,212 @@
+"""tf_ros.realtime (loop hygiene), DirectWait's poll before blocking, and why tf-fly says a flight failed.
+
+The stall classification is checked on constructed periods whose cause is known by construction; the
+collector control against CPython's own counters; the OS settings against what the kernel reports
+back (a refusal must be reported, never raised).
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import time
+
+import numpy as np
+import pytest
+
+from tf_bringup.fly import _failure_reasons, _loop_timing
+from tf_ros.polling import DirectWait
+from tf_ros.realtime import (
+    GcControl,
+    GcWatch,
+    LoopHygiene,
+    PeriodTrace,
+    StallLog,
+    configure_os,
+    parse_cpus,
+)
+from tf_ros.timing import LoopStats
+
+MS = 1_000_000
+
+
+def test_stall_log_names_the_largest_cause_and_keeps_the_worst_five():
+    log = StallLog(threshold_s=0.002, keep=5)
+    # release, start, done, published; output within 2 ms of the release is no stall.
+    assert log.period(0.01, 0, 1 * MS, 1 * MS + 500_000, 2 * MS, 0, -1, 0) is None
+    assert log.period(0.02, 0, 4 * MS, 4 * MS + 100_000, 4 * MS + 200_000, 0, -1, 3) == "wake-up"
+    assert log.period(0.03, 0, 4 * MS, 4 * MS, 4 * MS, 0, -1, 0) == "wake-up"
+    assert log.period(0.04, 0, 100_000, 6 * MS, 6 * MS + 100_000, 5 * MS, 2, 0) == "gc"
+    assert log.period(0.05, 0, 100_000, 3 * MS, 3 * MS + 50_000, 0, -1, 0) == "work"
+    assert log.period(0.06, 0, 100_000, 200_000, 9 * MS, 0, -1, 1) == "publish"
+    assert log.period(0.07, 0, 100_000, 3 * MS, 3 * MS, 0, -1, 0, log_ns=2 * MS) == "logging"
+    worst = log.worst()
+    assert len(worst) == 5 and worst[0].startswith("t=0.06s 9.00 ms: publish blocked 8.80 ms")
+    texts = " | ".join(worst)
+    assert "preempted" in texts and "gc generation 2" in texts
+    # The second wake-up stall had no involuntary context switch: the executor's own delay.
+    assert "t=0.03s 4.00 ms: wake-up 4.00 ms late (not preempted" in texts
+    assert "t=0.02s 4.20 ms: wake-up 4.00 ms late (preempted, 3 involuntary" in texts
+    s = log.summary()
+    assert s["stalls"] == 6 and s["stalls_wake_up"] == 2 and s["stalls_gc"] == 1
+    assert s["stalls_worst"].count(" | ") == 4
+    # Six stalls: the mildest one (t=0.07 s, 3.00 ms) has left the five.
+    assert "t=0.07s" not in s["stalls_worst"] and "t=0.05s 3.05 ms" in s["stalls_worst"]
+
+
+def test_gc_watch_times_every_pass_and_gc_control_idle_collects_only_when_called():
+    watch = GcWatch()
+    control = GcControl("idle")
+    was = gc.isenabled()
+    try:
+        gc.collect(0)
+        assert watch.passes >= 1 and watch.take()[1] >= 0
+        control.start()
+        watch.reset()
+        assert not gc.isenabled() and watch.passes == 0
+        threshold = gc.get_threshold()[0]
+        junk = [[i] for i in range(3 * threshold)]  # containers: they count towards gen 0
+        assert gc.get_count()[0] > threshold and watch.passes == 0  # no automatic pass on the path
+        assert control.idle() == 0
+        assert watch.passes == 1 and gc.get_count()[0] < threshold
+        assert control.idle() == -1  # below the threshold: nothing to do between these periods
+        del junk
+    finally:
+        control.stop()
+        watch.close()
+        gc.unfreeze()
+    assert gc.isenabled() == was
+    with pytest.raises(ValueError, match="gc mode"):
+        GcControl("sometimes")
+
+
+def test_os_settings_are_applied_or_reported_refused_never_raised():
+    assert configure_os(0, "") == []
+    mine = os.sched_getaffinity(0)
+    cpu = min(mine)
+    report = configure_os(0, str(cpu))
+    try:
+        assert report == [f"cpu_affinity [{cpu}] applied"] and os.sched_getaffinity(0) == {cpu}
+    finally:
+        os.sched_setaffinity(0, mine)
+    assert "refused" in configure_os(0, "4095")[0]
+    report = configure_os(10, "")
+    if os.sched_getscheduler(0) == os.SCHED_FIFO:  # the process may have CAP_SYS_NICE
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        assert report == ["rt_priority SCHED_FIFO 10 applied"]
+    else:
+        assert "refused" in report[0] and "CAP_SYS_NICE" in report[0]
+    assert parse_cpus("0-2,5") == {0, 1, 2, 5}
+    for bad in ("x", "3-1", "-1"):
+        with pytest.raises(ValueError, match="cpu list"):
+            parse_cpus(bad)
+
+
+def test_period_trace_keeps_the_newest_rows_in_order(tmp_path):
+    trace = PeriodTrace(("a", "b"), capacity=4)
+    for i in range(6):
+        trace.row(i, 10 * i)
+    assert trace.rows()[:, 0].tolist() == [2, 3, 4, 5]
+    trace.save(tmp_path / "n.npy")
+    assert np.load(tmp_path / "n.npy")[:, 1].tolist() == [20, 30, 40, 50]
+    assert (tmp_path / "n.columns").read_text().strip() == "a,b"
+
+
+def test_loop_hygiene_records_a_collection_inside_a_period_as_its_stall(monkeypatch):
+    monkeypatch.delenv("TF_LOOP_TRACE", raising=False)
+    hyg = LoopHygiene("n", "freeze", 0.0005, ("r", "s", "d", "p", "g"))
+    try:
+        hyg.start()
+        release = time.monotonic_ns()
+        start = time.monotonic_ns()
+        junk = [[i] for i in range(200_000)]
+        gc.collect()  # a full pass inside the period's work
+        done = time.monotonic_ns()
+        del junk
+        hyg.period(1.0, release, start, done, time.monotonic_ns())
+        s = hyg.summary()
+        assert s["gc_passes"] >= 1 and s["gc_max_us"] > 0
+        if done - release > 500_000:
+            assert s["stalls"] == 1 and "gc generation 2" in s["stalls_worst"]
+    finally:
+        hyg.close()
+        gc.unfreeze()
+
+
+def test_loop_stats_median_and_p999():
+    stats = LoopStats(0.01, 0.0)
+    for n in range(1, 1001):
+        stats.start(n * 0.01 + (5e-3 if n == 500 else 1e-4))
+        stats.finish(n * 0.01 + 2e-4)
+    s = stats.summary()
+    assert s["latency_p50_us"] == pytest.approx(110.0, abs=10.0)
+    assert s["latency_p999_us"] == pytest.approx(110.0, abs=10.0)  # one in 1,000 is beyond p99.9
+    assert s["latency_max_us"] == pytest.approx(5000.0, abs=1.0)
+    assert s["jitter_p50_us"] <= 10.0
+
+
+def test_every_failed_flight_says_why():
+    ok = _failure_reasons({}, "x_final", {"level": "0"}, None, {"tf_sim_node": 0}, {}, [])
+    assert ok == []
+    # The case of the issue: x_final, and still exit 1: a node that did not exit cleanly.
+    reasons = _failure_reasons(
+        {}, "x_final", {"level": "0"}, None, {"tf_sim_node": 0, "tf_controller_node": -11}, {}, []
+    )
+    assert reasons == [
+        "tf_controller_node was killed by signal 11 after the flight (expected 0 after SIGINT)"
+    ]
+    reasons = _failure_reasons({}, "x_final", {"level": "0"}, None, {"tf_sim_node": 1}, {}, ["bad CDR"])
+    assert "tf_sim_node exited with status 1" in reasons[0] and "bad CDR" in reasons[1]
+    reasons = _failure_reasons(
+        {}, "controller_timeout", {"level": "2", "message": "no command"}, None, {}, {}, []
+    )
+    assert "controller_timeout" in reasons[0]
+    reasons = _failure_reasons({}, "ground_contact", {"level": "2", "message": "hit"}, None, {}, {}, [])
+    assert "level ERROR: hit" in reasons[0]
+
+
+def test_loop_timing_reaches_the_summary_with_numbers_and_texts():
+    diag = {"jitter_p999_us": "120.0", "stalls": "2", "stalls_worst": "t=1.00s 3 ms: gc", "iterations": "1"}
+    final = {"loop_jitter_p50_us": "30.0", "loop_gc_mode": "idle", "os_scheduling": "x refused"}
+    out = _loop_timing(diag, final)
+    assert out == {
+        "controller_jitter_p999_us": 120.0,
+        "controller_stalls": 2.0,
+        "controller_stalls_worst": "t=1.00s 3 ms: gc",
+        "sim_loop_jitter_p50_us": 30.0,
+        "sim_loop_gc_mode": "idle",
+        "sim_os_scheduling": "x refused",
+    }
+
+
+@pytest.mark.ros
+def test_direct_wait_polling_before_it_blocks_loses_nothing_and_keeps_its_timeout(context):
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import UInt32
+
+    qos = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=100,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    node = Node("direct_spin_test", context=context)
+    sub = node.create_subscription(UInt32, "/direct_spin", lambda m: None, qos)
+    pub = node.create_publisher(UInt32, "/direct_spin", qos)
+    wait = DirectWait(sub, context, spin_s=0.05)
+    try:
+        t0 = time.monotonic()
+        assert wait.take(0.2) is None  # polled 50 ms, then blocked for the rest: the whole timeout
+        assert 0.15 < time.monotonic() - t0 < 5.0
+        t0 = time.monotonic()
+        assert wait.take(0.02) is None  # a timeout shorter than the poll ends the poll
+        assert time.monotonic() - t0 < 5.0
+        for i in range(30):
+            pub.publish(UInt32(data=i))
+        got = []
+        assert wait.serve(lambda m: got.append(m.data), 10.0, lambda: len(got) < 30) == 30
+        assert got == list(range(30))
+    finally:
+        wait.destroy()
+        node.destroy_node()
