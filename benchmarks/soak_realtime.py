@@ -32,6 +32,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 TARGET_P999_MS = 2.0
@@ -39,7 +40,9 @@ TARGET_MAX_MS = 5.0
 LEG_FT = 65_000.0
 """Length of one leg of the soak terrain (the default terrain's), ft."""
 SPEED_MARGIN = 1.3
-"""x_f of the soak terrain: this times the reference's final speed times the duration."""
+"""x_f of the soak terrain: this times the fastest speed the reference can reach times the duration."""
+TOP_SPEED_FPS = 1800.0
+"""Over hundreds of km the throttle band's terminal speeds are reached; above both, ft/s."""
 
 
 def cpu_times() -> tuple[int, int]:
@@ -57,14 +60,18 @@ def soak_files(where: Path, duration_s: float) -> tuple[Path, Path]:
 
     The default terrain's bumps repeat every leg on its rise (analytic, so slopes and curvatures stay
     the default's); the reference's RK4 step grows with the length so that the reference table keeps
-    the default's ~16,700 rows (one /tf/reference message of ~1.2 MB).
+    the default's ~16,700 rows (one /tf/reference message of ~1.2 MB). Over that length the aircraft
+    reaches its terminal speed at either end of the throttle band, so the final speed of the
+    reference problem is set half-way between the two (the default's Mach 1 is not reachable).
     """
-    from tf_core.config import config_dir
+    from tf_core.config import config_dir, load_aircraft, load_reference_problem, load_terrain
+    from tf_core.reference import ReferenceGenerator
+    from tf_core.units import SPEED_OF_SOUND_FTPS
 
     base_t = yaml.safe_load((config_dir() / "terrain.yaml").read_text(encoding="utf-8"))
     base_r = yaml.safe_load((config_dir() / "reference.yaml").read_text(encoding="utf-8"))
     final_fps = float(base_r["final"]["speed_fps"])
-    x_final = max(LEG_FT, SPEED_MARGIN * final_fps * duration_s)
+    x_final = max(LEG_FT, SPEED_MARGIN * max(final_fps, TOP_SPEED_FPS) * duration_s)
     legs = int(x_final // LEG_FT) + 1
     x_final = legs * LEG_FT
     bumps = [
@@ -87,6 +94,11 @@ def soak_files(where: Path, duration_s: float) -> tuple[Path, Path]:
     where.mkdir(parents=True, exist_ok=True)
     t_path, r_path = where / "soak_terrain.yaml", where / "soak_reference.yaml"
     t_path.write_text(yaml.safe_dump(terrain, sort_keys=False), encoding="utf-8")
+    r_path.write_text(yaml.safe_dump(reference, sort_keys=False), encoding="utf-8")
+    gen = ReferenceGenerator(load_aircraft(), load_terrain(t_path), load_reference_problem(r_path))
+    _, passes = gen.candidates(np.linspace(0.0, gen.x_final, 2001))
+    ends = sorted(float(p.V[-1]) * SPEED_OF_SOUND_FTPS for p in passes["forward"].values())
+    reference["final"] = {**base_r["final"], "speed_fps": round(0.5 * (ends[0] + ends[1]), 1)}
     r_path.write_text(yaml.safe_dump(reference, sort_keys=False), encoding="utf-8")
     return t_path, r_path
 
