@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -169,6 +170,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
     parser.add_argument(
+        "--dds-transport",
+        choices=DDS_TRANSPORTS,
+        default="default",
+        help="Fast DDS transports of the monitor and every node (FASTDDS_BUILTIN_TRANSPORTS): default "
+        "(UDPv4 and shared memory), shm (shared memory only: the cheapest publish measured here) or udp",
+    )
+    parser.add_argument(
         "--law",
         choices=("predictive", "nmpc"),
         default="predictive",
@@ -178,6 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
+DDS_TRANSPORTS = ("default", "shm", "udp")
+_TRANSPORT_ENV = {"shm": "SHM", "udp": "UDPv4"}
 TIMEOUT_RANGE_S = (1.0, 86_400.0)
 """--timeout: at least the nodes' start-up (imports alone take 1-8 s), at most a day, s."""
 MAX_FLIGHT_TIME_RANGE_S = (0.0, 3600.0)
@@ -400,6 +410,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     interrupts = Interrupts()
     # Before rclpy.init: rclpy's own handlers chain to the ones they find.
     interrupts.install()
+    transport = _TRANSPORT_ENV.get(getattr(args, "dds_transport", "default"))
+    saved_transport = os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")
+    if transport:
+        # Read when a participant is created: the monitor's below and every child's inherit it.
+        os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = transport
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = FlightMonitor(context=context)
@@ -459,6 +474,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
         interrupts.restore()
+        if transport:
+            if saved_transport is None:
+                os.environ.pop("FASTDDS_BUILTIN_TRANSPORTS", None)
+            else:
+                os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = saved_transport
     interrupted = interrupted or bool(interrupts.received)
     final = record.final or {}
     unfinished = "interrupted" if interrupted else "timeout" if died is None else "node_failure"
