@@ -462,14 +462,17 @@ class ControllerNode(Node):
         # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
         late_ns = round(self.period_s * 1e9) - self.tick_timer.time_until_next_call()
         self.loop.start(start_ns * 1e-9)
+        release_ns = start_ns - max(late_ns, 0)
         if self.latest is not None and self.latest[0] != self.solved_ns:
             self.solve()
             self.loop.finish(self.published_at_ns * 1e-9)
-            release_ns = start_ns - max(late_ns, 0)
             t_s = self.latest[1].t_s
             self.hygiene.period(t_s, release_ns, start_ns, self.solved_at_ns, self.published_at_ns)
         else:
-            self.loop.finish(time.monotonic())
+            now_ns = time.monotonic_ns()
+            self.loop.finish(now_ns * 1e-9)
+            t_s = self.latest[1].t_s if self.latest is not None else 0.0
+            self.hygiene.period(t_s, release_ns, start_ns, now_ns, now_ns)  # nothing new to solve
 
     def solve(self) -> None:
         if self.nmpc_problem is None and self.core.law.params is not self.law_params:
