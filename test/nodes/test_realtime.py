@@ -114,21 +114,24 @@ def test_period_trace_keeps_the_newest_rows_in_order(tmp_path):
 
 def test_loop_hygiene_records_a_collection_inside_a_period_as_its_stall(monkeypatch):
     monkeypatch.delenv("TF_LOOP_TRACE", raising=False)
-    hyg = LoopHygiene("n", "freeze", 0.0005, ("r", "s", "d", "p", "g"))
+    hyg = LoopHygiene("n", "idle", 0.0005, ("r", "s", "d", "p", "g"))
+    threshold = gc.get_threshold()
     try:
         hyg.start()
-        release = time.monotonic_ns()
-        start = time.monotonic_ns()
-        junk = [[i] for i in range(200_000)]
-        gc.collect()  # a full pass inside the period's work
+        junk = [[i] for i in range(200_000)]  # young objects for the collector to traverse
+        release = start = time.monotonic_ns()
+        gc.collect()  # a full pass inside the period: all of its work
         done = time.monotonic_ns()
         del junk
-        hyg.period(1.0, release, start, done, time.monotonic_ns())
+        gc.set_threshold(100_000_000)  # no collection between periods here either
+        hyg.period(1.0, release, start, done, done)
         s = hyg.summary()
-        assert s["gc_passes"] >= 1 and s["gc_max_us"] > 0
-        if done - release > 500_000:
-            assert s["stalls"] == 1 and "gc generation 2" in s["stalls_worst"]
+        # The automatic collector is off (idle): the one pass is the full one inside the period.
+        assert s["gc_passes"] == 1 and s["gc_max_generation"] == 2 and s["gc_max_us"] > 0
+        if done - release > 500_000:  # a pass over 200,000 lists takes longer on any machine here
+            assert s["stalls"] == 1 and s["stalls_gc"] == 1 and "gc generation 2" in s["stalls_worst"]
     finally:
+        gc.set_threshold(*threshold)
         hyg.close()
         gc.unfreeze()
 
