@@ -19,6 +19,7 @@ from tf_ros.polling import DirectWait
 from tf_ros.realtime import (
     GcControl,
     GcWatch,
+    LogThread,
     LoopHygiene,
     PeriodTrace,
     StallLog,
@@ -213,3 +214,33 @@ def test_direct_wait_polling_before_it_blocks_loses_nothing_and_keeps_its_timeou
     finally:
         wait.destroy()
         node.destroy_node()
+
+
+def test_log_thread_keeps_the_order_and_writes_everything_out_on_close():
+    class Slow:
+        def __init__(self):
+            self.got = []
+
+        def _add(self, severity, text):
+            time.sleep(0.01)  # a slow sink: the caller must not wait for it
+            self.got.append((severity, text))
+
+        def error(self, text):
+            self._add("error", text)
+
+        def warning(self, text):
+            self._add("warning", text)
+
+        def info(self, text):
+            self._add("info", text)
+
+    sink = Slow()
+    logs = LogThread(sink)
+    t0 = time.monotonic()
+    for i, severity in enumerate(["info", "warning", "error"] * 10):
+        logs.log(severity, f"m{i}")
+    queued_s = time.monotonic() - t0
+    logs.close(timeout_s=30.0)
+    assert sink.got == [(sev, f"m{i}") for i, sev in enumerate(["info", "warning", "error"] * 10)]
+    assert queued_s < 0.25  # the sink itself takes 0.3 s for the thirty
+    logs.close()  # a second close is harmless

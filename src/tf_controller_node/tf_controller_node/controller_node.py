@@ -65,7 +65,7 @@ from tf_ros.messages import (
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
-from tf_ros.realtime import LoopHygiene, check_cpus_parameter, configure_os, loop_specs
+from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os, loop_specs
 from tf_ros.runner import EXIT_FAILURE, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_state, encode_command, encode_diagnostics
@@ -269,6 +269,7 @@ class ControllerNode(Node):
             ("release", "start", "solved", "published", "gc"),
         )
         self.os_report: list[str] = []
+        self.log_thread = LogThread(self.get_logger())
         self.solved_at_ns = 0
         self.published_at_ns = 0
         try:
@@ -426,6 +427,7 @@ class ControllerNode(Node):
             self.direct.destroy()
             self.direct = None
         self.hygiene.close()
+        self.log_thread.close()
         super().destroy_node()
 
     def take_state(self, data: bytes) -> None:
@@ -581,7 +583,10 @@ class ControllerNode(Node):
                 values,
             )
         )
-        self.get_logger().info(f"{event}: {message}")
+        if self.mode == "realtime":
+            self.log_thread.log("info", f"{event}: {message}")  # off the loop's thread
+        else:
+            self.get_logger().info(f"{event}: {message}")
 
 
 def main(args: list[str] | None = None) -> int:

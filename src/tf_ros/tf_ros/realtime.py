@@ -15,7 +15,10 @@ and each leaves a different trace, so every period is stamped and a stall says w
 * **work**: the solve or the plant step itself took long (minus any collection inside it);
 * **publish**: ``publish`` blocked (a reliable writer with a full history blocks; the streams' writer
   histories are deep for that reason, :mod:`tf_ros.qos`);
-* **logging**: a log call in the period (rcutils writes to stderr synchronously).
+* **logging**: a log call in the period (rcutils writes to stderr, the log file and /rosout
+  synchronously; behind a slow stderr pipe one call took 0.6-0.9 s in the soak on a loaded host).
+  :class:`LogThread` takes the loop's event messages off the loop's thread (rclpy's logging call
+  releases the GIL while it writes, so the loop runs on meanwhile).
 
 :class:`StallLog` keeps the counts and the worst few stalls with their causes; ``TF_LOOP_TRACE=DIR``
 in a node's environment also writes every period's stamps to ``DIR/<node>.npy`` at the end
@@ -31,7 +34,9 @@ from __future__ import annotations
 import gc
 import heapq
 import os
+import queue
 import resource
+import threading
 import time
 from pathlib import Path
 
@@ -189,6 +194,48 @@ def configure_os(priority: int, cpus: str) -> list[str]:
 def involuntary_switches() -> int:
     """Involuntary context switches of the calling thread so far (preemptions)."""
     return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
+
+
+class LogThread:
+    """Log calls made from a loop, run on a thread of their own, in order.
+
+    Parameters
+    ----------
+    logger : rclpy logger (``node.get_logger()``)
+    """
+
+    def __init__(self, logger) -> None:
+        self.logger = logger
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+
+    def log(self, severity: str, text: str) -> None:
+        """Queue one message (``severity``: error, warning or info); starts the thread on first use."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self._run, name="tf-loop-log", daemon=True)
+            self._thread.start()
+        self._queue.put((severity, text))
+
+    def _run(self) -> None:
+        while True:
+            item = self._queue.get()
+            if item is None:
+                return
+            severity, text = item
+            # One call site per severity: rclpy's logger refuses a call site whose severity changes.
+            if severity == "error":
+                self.logger.error(text)
+            elif severity == "warning":
+                self.logger.warning(text)
+            else:
+                self.logger.info(text)
+
+    def close(self, timeout_s: float = 2.0) -> None:
+        """Write out what is queued (waiting at most ``timeout_s``), then stop the thread."""
+        if self._thread is not None:
+            self._queue.put(None)
+            self._thread.join(timeout_s)
+            self._thread = None
 
 
 class PeriodTrace:

@@ -74,7 +74,7 @@ from tf_ros.messages import (
 )
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
-from tf_ros.realtime import LoopHygiene, check_cpus_parameter, configure_os, loop_specs
+from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os, loop_specs
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_command, encode_clock, encode_state
@@ -298,6 +298,7 @@ class SimNode(Node):
         )
         self.os_report: list[str] = []
         self.stepped_ns = 0
+        self.log_thread = LogThread(self.get_logger())
         self.flight: Flight | None = None
         self.reference = None
         self.waiting_since = time.monotonic()
@@ -390,22 +391,32 @@ class SimNode(Node):
         self.status_pub.publish(
             status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
         )
-        # One call site per severity: rclpy's logger refuses a call site whose severity changes.
-        log = self.get_logger()
         t_log = time.monotonic_ns()
-        if level == LEVEL_ERROR:
-            log.error(f"{event}: {message}")
-        elif level == LEVEL_WARN:
-            log.warning(f"{event}: {message}")
+        severity = "error" if level == LEVEL_ERROR else "warning" if level == LEVEL_WARN else "info"
+        if self.step_timer is not None and not final:
+            # Real time, mid-flight: a log call can block for long (stderr, log file, /rosout); the
+            # loop's thread only queues it (tf_ros.realtime.LogThread).
+            self.log_thread.log(severity, f"{event}: {message}")
         else:
-            log.info(f"{event}: {message}")
+            self.log_direct(severity, f"{event}: {message}")
         self.hygiene.log_ns += time.monotonic_ns() - t_log
         if final:
             self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
 
+    def log_direct(self, severity: str, text: str) -> None:
+        # One call site per severity: rclpy's logger refuses a call site whose severity changes.
+        log = self.get_logger()
+        if severity == "error":
+            log.error(text)
+        elif severity == "warning":
+            log.warning(text)
+        else:
+            log.info(text)
+
     def end(self, status: int) -> None:
         self.stop_direct()
         self.hygiene.close()
+        self.log_thread.close()
         if self.mode == "lockstep" and self.flight is not None and self.clock_ns is not None:
             ns = stamp_ns(self.flight.state.t_s)
             if ns != self.clock_ns:
@@ -494,6 +505,7 @@ class SimNode(Node):
     def destroy_node(self) -> None:
         self.stop_direct()
         self.hygiene.close()
+        self.log_thread.close()
         super().destroy_node()
 
     def take_command(self, data: bytes) -> None:
