@@ -244,3 +244,18 @@ def test_log_thread_keeps_the_order_and_writes_everything_out_on_close():
     assert sink.got == [(sev, f"m{i}") for i, sev in enumerate(["info", "warning", "error"] * 10)]
     assert queued_s < 0.25  # the sink itself takes 0.3 s for the thirty
     logs.close()  # a second close is harmless
+
+
+def test_a_start_periods_late_counts_from_the_release_after_the_previous_start(monkeypatch):
+    monkeypatch.delenv("TF_LOOP_TRACE", raising=False)
+    hyg = LoopHygiene("n", "auto", 0.002, ("r", "s", "d", "p", "g"))
+    try:
+        hyg.start()
+        period = 10 * MS
+        hyg.period(0.01, 100 * MS, 100 * MS, 100 * MS, 100 * MS, period)
+        # rcl skipped 30 periods: the timer's own phase says 1 ms late, the gap says 300 ms.
+        hyg.period(0.02, 409 * MS, 410 * MS, 410 * MS, 410 * MS, period)
+        s = hyg.summary()
+        assert s["stalls"] == 1 and "t=0.02s 300.00 ms: wake-up 300.00 ms late" in s["stalls_worst"]
+    finally:
+        hyg.close()

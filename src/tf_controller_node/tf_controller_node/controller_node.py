@@ -257,6 +257,7 @@ class ControllerNode(Node):
         self.p = p
         self.mode = p["mode"]
         self.period_s = 1.0 / p["rate_hz"]
+        self.period_ns = round(self.period_s * 1e9)
         try:
             check_cpus_parameter(p["cpu_affinity"])
         except ValueError as exc:
@@ -462,19 +463,21 @@ class ControllerNode(Node):
     def tick(self) -> None:
         start_ns = time.monotonic_ns()
         # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
-        late_ns = round(self.period_s * 1e9) - self.tick_timer.time_until_next_call()
+        late_ns = self.period_ns - self.tick_timer.time_until_next_call()
         self.loop.start(start_ns * 1e-9)
         release_ns = start_ns - max(late_ns, 0)
         if self.latest is not None and self.latest[0] != self.solved_ns:
             self.solve()
             self.loop.finish(self.published_at_ns * 1e-9)
             t_s = self.latest[1].t_s
-            self.hygiene.period(t_s, release_ns, start_ns, self.solved_at_ns, self.published_at_ns)
+            self.hygiene.period(
+                t_s, release_ns, start_ns, self.solved_at_ns, self.published_at_ns, self.period_ns
+            )
         else:
             now_ns = time.monotonic_ns()
             self.loop.finish(now_ns * 1e-9)
-            t_s = self.latest[1].t_s if self.latest is not None else 0.0
-            self.hygiene.period(t_s, release_ns, start_ns, now_ns, now_ns)  # nothing new to solve
+            if self.latest is not None:  # flying, nothing new to solve (before the flight: not a period)
+                self.hygiene.period(self.latest[1].t_s, release_ns, start_ns, now_ns, now_ns, self.period_ns)
 
     def solve(self) -> None:
         if self.nmpc_problem is None and self.core.law.params is not self.law_params:

@@ -387,14 +387,25 @@ class LoopHygiene:
         self.trace, self.trace_path = trace_from_env(node_name, trace_columns)
         self._switches = involuntary_switches()
         self.log_ns = 0
+        self._prev_start_ns = 0
 
     def start(self) -> None:
         self.gc.start()
         self.gc_watch.reset()
         self._switches = involuntary_switches()
 
-    def period(self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int) -> None:
-        """After a real-time period's output is out: classify it, then collect in the idle time."""
+    def period(
+        self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int, period_ns: int = 0
+    ) -> None:
+        """After a real-time period's output is out: classify it, then collect in the idle time.
+
+        With ``period_ns``, a start more than a period after the previous one (rcl skipped the
+        periods in between) counts from the release that followed the previous start, so a stall of
+        several periods is not taken for one of a fraction of a period.
+        """
+        if period_ns and self._prev_start_ns:
+            release_ns = min(release_ns, self._prev_start_ns + period_ns)
+        self._prev_start_ns = start_ns
         gc_ns, gen = self.gc_watch.take()
         switches = involuntary_switches()
         self.stalls.period(

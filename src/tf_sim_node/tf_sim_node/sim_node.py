@@ -714,7 +714,9 @@ class SimNode(Node):
         self.loop.finish(published_ns * 1e-9)
         if self.flight.ended is None:
             release_ns = start_ns - max(late_ns, 0)
-            self.hygiene.period(self.flight.state.t_s, release_ns, start_ns, self.stepped_ns, published_ns)
+            self.hygiene.period(
+                self.flight.state.t_s, release_ns, start_ns, self.stepped_ns, published_ns, self.period_ns
+            )
 
 
 def main(args: list[str] | None = None) -> int:
