@@ -26,11 +26,8 @@ def context():
 def test_every_parameter_is_described_with_its_range(context):
     node = ControllerNode(context=context)
     try:
-        names = [
-            n
-            for n in node.get_parameters_by_prefix("")
-            if n not in ("use_sim_time", "start_type_description_service")
-        ]
+        names = [n for n in node.get_parameters_by_prefix("")
+                 if n not in ("use_sim_time", "start_type_description_service")]
         assert {"mode", "rate_hz", "q_h", "max_iterations"} <= set(names)
         for name, d in zip(names, node.describe_parameters(names), strict=True):
             assert d.description, name
