@@ -115,11 +115,13 @@ def test_period_trace_keeps_the_newest_rows_in_order(tmp_path):
 
 def test_loop_hygiene_records_a_collection_inside_a_period_as_its_stall(monkeypatch):
     monkeypatch.delenv("TF_LOOP_TRACE", raising=False)
-    hyg = LoopHygiene("n", "idle", 0.0005, ("r", "s", "d", "p", "g"))
+    hyg = LoopHygiene("n", "freeze", 0.0005, ("r", "s", "d", "p", "g"))  # timed by gc.callbacks
     threshold = gc.get_threshold()
     try:
         hyg.start()
+        gc.disable()
         junk = [[i] for i in range(200_000)]  # young objects for the collector to traverse
+        hyg.gc_watch.reset()
         release = start = time.monotonic_ns()
         gc.collect()  # a full pass inside the period: all of its work
         done = time.monotonic_ns()
@@ -127,12 +129,13 @@ def test_loop_hygiene_records_a_collection_inside_a_period_as_its_stall(monkeypa
         gc.set_threshold(100_000_000)  # no collection between periods here either
         hyg.period(1.0, release, start, done, done)
         s = hyg.summary()
-        # The automatic collector is off (idle): the one pass is the full one inside the period.
+        # The automatic collector is off: the one pass is the full one inside the period.
         assert s["gc_passes"] == 1 and s["gc_max_generation"] == 2 and s["gc_max_us"] > 0
         if done - release > 500_000:  # a pass over 200,000 lists takes longer on any machine here
             assert s["stalls"] == 1 and s["stalls_gc"] == 1 and "gc generation 2" in s["stalls_worst"]
     finally:
         gc.set_threshold(*threshold)
+        gc.enable()
         hyg.close()
         gc.unfreeze()
 
@@ -259,3 +262,18 @@ def test_a_start_periods_late_counts_from_the_release_after_the_previous_start(m
         assert s["stalls"] == 1 and "t=0.02s 300.00 ms: wake-up 300.00 ms late" in s["stalls_worst"]
     finally:
         hyg.close()
+
+
+def test_idle_mode_times_its_own_collections_without_a_gc_callback():
+    hyg = LoopHygiene("n", "idle", 0.002, ("r", "s", "d", "p", "g"))
+    try:
+        assert hyg.gc_watch._callback not in gc.callbacks  # a Ctrl-C can never land in one
+        hyg.start()
+        junk = [[i] for i in range(3 * gc.get_threshold()[0])]
+        assert hyg.gc.idle() >= 0
+        assert hyg.gc_watch.passes == 1 and hyg.gc_watch.take()[0] > 0
+        del junk
+    finally:
+        hyg.close()
+        gc.unfreeze()
+    assert gc.isenabled()

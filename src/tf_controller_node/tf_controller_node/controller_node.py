@@ -452,6 +452,7 @@ class ControllerNode(Node):
                     0, rx, self.solved_at_ns, self.published_at_ns, self.hygiene.gc_watch.take()[0]
                 )
             self.hygiene.gc.idle()
+            self.hygiene.check_interrupt()
 
     def clock_ns(self) -> int | None:
         """Simulated time from /clock (lock-step with use_sim_time), or None."""

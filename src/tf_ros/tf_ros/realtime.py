@@ -56,9 +56,14 @@ TRACE_CAPACITY = 1 << 17
 
 
 class GcWatch:
-    """Every collector pass, timed through ``gc.callbacks``; :meth:`take` gives the ones since the last."""
+    """Every collector pass, timed through ``gc.callbacks``; :meth:`take` gives the ones since the last.
 
-    def __init__(self) -> None:
+    With ``hooked=False`` nothing is registered and only the passes given to :meth:`record` count
+    (mode ``idle``, whose only collections are its own: a Ctrl-C that lands in a Python gc callback,
+    even on its first line, is printed and dropped by CPython, so the default mode has none).
+    """
+
+    def __init__(self, hooked: bool = True) -> None:
         self.passes = 0
         self.total_ns = 0
         self.max_ns = 0
@@ -66,14 +71,24 @@ class GcWatch:
         self._since_ns = 0
         self._since_gen = -1
         self._t0 = 0
-        gc.callbacks.append(self._callback)
+        self.interrupted = False
+        self.hooked = hooked
+        if hooked:
+            gc.callbacks.append(self._callback)
 
     def _callback(self, phase: str, info: dict) -> None:
-        if phase == "start":
-            self._t0 = time.perf_counter_ns()
-            return
-        took = time.perf_counter_ns() - self._t0
-        gen = info.get("generation", -1)
+        # A Ctrl-C raised in here would be printed and dropped by CPython ("Exception ignored in"):
+        # it is kept, and re-raised by the loop after the collection (LoopHygiene.check_interrupt).
+        try:
+            if phase == "start":
+                self._t0 = time.perf_counter_ns()
+                return
+            self.record(info.get("generation", -1), time.perf_counter_ns() - self._t0)
+        except KeyboardInterrupt:
+            self.interrupted = True
+
+    def record(self, gen: int, took: int) -> None:
+        """One pass of generation ``gen`` that took ``took`` ns."""
         self.passes += 1
         self.total_ns += took
         if took > self.max_ns:
@@ -106,7 +121,8 @@ class GcControl:
         One of :data:`GC_MODES`.
     """
 
-    def __init__(self, mode: str) -> None:
+    def __init__(self, mode: str, watch: GcWatch | None = None) -> None:
+        self.watch = watch
         if mode not in GC_MODES:
             raise ValueError(f"gc mode {mode!r}: one of {', '.join(GC_MODES)}")
         self.mode = mode
@@ -135,7 +151,10 @@ class GcControl:
             return -1
         # CPython's own choice (gc_collect_generations): the oldest generation over its threshold.
         gen = 2 if c2 > t2 else 1 if c1 > t1 else 0
+        t0 = time.perf_counter_ns()
         gc.collect(gen)
+        if self.watch is not None and not self.watch.hooked:
+            self.watch.record(gen, time.perf_counter_ns() - t0)
         self.idle_collections += 1
         return gen
 
@@ -381,8 +400,8 @@ class LoopHygiene:
     def __init__(
         self, node_name: str, gc_mode: str, stall_threshold_s: float, trace_columns: tuple[str, ...]
     ) -> None:
-        self.gc = GcControl(gc_mode)
-        self.gc_watch = GcWatch()
+        self.gc_watch = GcWatch(hooked=gc_mode != "idle")
+        self.gc = GcControl(gc_mode, self.gc_watch)
         self.stalls = StallLog(stall_threshold_s)
         self.trace, self.trace_path = trace_from_env(node_name, trace_columns)
         self._switches = involuntary_switches()
@@ -393,6 +412,13 @@ class LoopHygiene:
         self.gc.start()
         self.gc_watch.reset()
         self._switches = involuntary_switches()
+        self.check_interrupt()
+
+    def check_interrupt(self) -> None:
+        """Raise the Ctrl-C that landed inside a collection (see GcWatch._callback)."""
+        if self.gc_watch.interrupted:
+            self.gc_watch.interrupted = False
+            raise KeyboardInterrupt
 
     def period(
         self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int, period_ns: int = 0
@@ -424,6 +450,7 @@ class LoopHygiene:
         if self.trace is not None:
             self.trace.row(release_ns, start_ns, done_ns, published_ns, gc_ns)
         self.gc.idle()
+        self.check_interrupt()
 
     def summary(self) -> dict[str, object]:
         w = self.gc_watch

@@ -559,6 +559,7 @@ class SimNode(Node):
                 0, rx, self.stepped_ns, time.monotonic_ns(), self.hygiene.gc_watch.take()[0]
             )
         self.hygiene.gc.idle()
+        self.hygiene.check_interrupt()
 
     def reject_command(self, kind: str, why) -> None:
         self.rejected_commands += 1
