@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import subprocess
 import sys
@@ -169,6 +170,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--flight", type=int, default=0, help="with --campaign: the flight index K")
     parser.add_argument(
+        "--dds-transport",
+        choices=DDS_TRANSPORTS,
+        default="default",
+        help="Fast DDS transports of the monitor and every node (FASTDDS_BUILTIN_TRANSPORTS): default "
+        "(UDPv4 and shared memory), shm (shared memory only: the cheapest publish measured here) or udp",
+    )
+    parser.add_argument(
         "--law",
         choices=("predictive", "nmpc"),
         default="predictive",
@@ -178,6 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
+DDS_TRANSPORTS = ("default", "shm", "udp")
+_TRANSPORT_ENV = {"shm": "SHM", "udp": "UDPv4"}
 TIMEOUT_RANGE_S = (1.0, 86_400.0)
 """--timeout: at least the nodes' start-up (imports alone take 1-8 s), at most a day, s."""
 MAX_FLIGHT_TIME_RANGE_S = (0.0, 3600.0)
@@ -400,6 +410,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     interrupts = Interrupts()
     # Before rclpy.init: rclpy's own handlers chain to the ones they find.
     interrupts.install()
+    transport = _TRANSPORT_ENV.get(getattr(args, "dds_transport", "default"))
+    saved_transport = os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")
+    if transport:
+        # Read when a participant is created: the monitor's below and every child's inherit it.
+        os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = transport
     context = Context()
     rclpy.init(context=context, args=[])
     monitor = FlightMonitor(context=context)
@@ -459,6 +474,11 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         monitor.destroy_node()
         rclpy.try_shutdown(context=context)
         interrupts.restore()
+        if transport:
+            if saved_transport is None:
+                os.environ.pop("FASTDDS_BUILTIN_TRANSPORTS", None)
+            else:
+                os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = saved_transport
     interrupted = interrupted or bool(interrupts.received)
     final = record.final or {}
     unfinished = "interrupted" if interrupted else "timeout" if died is None else "node_failure"
@@ -495,6 +515,7 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
         summary[f"controller_{key}"] = _num(diag.get(key))
     for key in ("loop_deadline_misses", "loop_latency_p99_us", "loop_jitter_p99_us"):
         summary[f"sim_{key}"] = _num(final.get(key))
+    summary.update(_loop_timing(diag, final))
     summary["stale_events"] = int(final.get("stale_events", 0))
     summary.update(_input_guards(record, diag, final, monitor.writer_alarms))
     summary["flight_wall_time_s"] = wall
@@ -513,9 +534,13 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     elif summary["rejected_total"]:
         summary["error"] = f"input refused: {summary['rejected_by_kind']}"
     summary["status_events"] = [s.get("event") for s in record.statuses]
-    ok = ended in NORMAL_ENDS and final.get("level") != str(LEVEL_ERROR) and not died
-    ok = ok and all(code == 0 for name, code in codes.items() if name not in lost) and not record.errors
-    ok = ok and not summary["compromised"] and not summary["rejected_total"] and not lost
+    reasons = _failure_reasons(summary, ended, final, died, codes, lost, record.errors)
+    ok = not reasons
+    if reasons:
+        # Every failed flight says why (a flight that reached x_final can still fail: a node that did
+        # not exit cleanly, a monitor that could not read a message, a bag left incomplete).
+        summary["failure_reasons"] = reasons
+        summary.setdefault("error", "; ".join(reasons))
     if lost:
         summary["recorder_error"] = lost[RECORDER]
     if record.errors:
@@ -525,6 +550,50 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_OK if ok else EXIT_FAILURE
+
+
+def _failure_reasons(summary, ended, final, died, codes, lost, monitor_errors) -> list[str]:
+    """Why a flight failed, one line per reason (empty: it did not)."""
+    reasons = []
+    if ended not in NORMAL_ENDS:
+        reasons.append(f"the flight ended {ended!r}, not one of {', '.join(NORMAL_ENDS)}")
+    elif final.get("level") == str(LEVEL_ERROR):
+        reasons.append(f"the final status {ended!r} has level ERROR: {final.get('message', '')}")
+    if died:
+        reasons.append(died)
+    for name, code in codes.items():
+        if name not in lost and code != 0:
+            how = "was still running" if code is None else f"exited with status {code}"
+            if code is not None and code < 0:
+                how = f"was killed by signal {-code}"
+            reasons.append(f"{name} {how} after the flight (expected 0 after SIGINT)")
+    if monitor_errors:
+        reasons.append(f"the monitor could not read {len(monitor_errors)} message(s): {monitor_errors[0]}")
+    if summary.get("compromised"):
+        reasons.append("compromised: " + "; ".join(summary.get("writer_alarms", [])))
+    if summary.get("rejected_total"):
+        reasons.append(f"input refused: {summary['rejected_by_kind']}")
+    if lost:
+        reasons.extend(lost.values())
+    return reasons
+
+
+LOOP_TIMING_PREFIXES = ("latency_p", "jitter_p", "stalls", "gc_", "os_scheduling", "ticks", "skipped_periods")
+
+
+def _loop_timing(diag: dict, final: dict) -> dict:
+    """Real time: both loops' percentiles, stalls and collector figures (controller_*, sim_loop_*)."""
+    out = {}
+    for key, value in diag.items():
+        if key.startswith(LOOP_TIMING_PREFIXES):
+            out[f"controller_{key}"] = (
+                value if key in ("stalls_worst", "os_scheduling", "gc_mode") else _num(value)
+            )
+    for key, value in final.items():
+        if key.startswith("loop_") or key == "os_scheduling":
+            text = key.endswith(("stalls_worst", "gc_mode")) or key == "os_scheduling"
+            out[f"sim_{key}"] = value if text else _num(value)
+    return out
 
 
 def _input_guards(record, diag: dict, final: dict, writer_alarms: list[str]) -> dict:
