@@ -31,7 +31,6 @@ import shutil
 import subprocess
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -39,6 +38,7 @@ import numpy as np
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
 from tf_core.metrics import flight_metrics
 from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
+from tf_core.overlay import load_overlay
 from tf_core.reference import ReferenceGenerator, ReferenceTable
 from tf_core.scenarios import Scenario, list_scenarios, load_scenario
 from tf_core.simulation import ControllerCore, Dispersion, simulate_sampled
@@ -66,10 +66,14 @@ class Timed:
         return res
 
 
-_W: dict = {}  # per-process: aircraft, terrain, reference, NMPC problems
+_W: dict = {}  # per-process (per dask worker): aircraft, terrain, reference, NMPC problems
 
 
 def _init(reference_csv: str, overlay: dict | None, nmpc_kw: dict) -> None:
+    key = (reference_csv, repr(overlay), repr(sorted(nmpc_kw.items())))
+    if _W.get("key") == key:
+        return
+    _W["key"] = key
     _W["aircraft"] = load_aircraft()
     _W["terrain"] = load_terrain()
     _W["reference"] = ReferenceTable.load(reference_csv)
@@ -94,9 +98,11 @@ def _controller(kind: str, scenario: Scenario):
     return NmpcController(_W["nmpc"][kind == "nmpc+clr"], ref)
 
 
-def fly(job: tuple) -> dict:
-    """One flight: (controller kind, scenario, dispersion or None, plant factors or None, rate, time)."""
-    kind, scenario_name, dispersion, factors, rate_hz, max_time_s = job
+def fly(job: tuple, init: tuple) -> dict:
+    """One flight: (controller kind, scenario, dispersion or None, plant factors or None, rate, time,
+    plant RK4 step in ms); ``init`` the arguments of :func:`_init` (done once per worker process)."""
+    _init(*init)
+    kind, scenario_name, dispersion, factors, rate_hz, max_time_s, plant_step_ms = job
     sc = load_scenario(scenario_name)
     if dispersion is not None:
         sc = Scenario(
@@ -118,7 +124,7 @@ def fly(job: tuple) -> dict:
         terrain,
         sc.initial_state(ref),
         rate_hz,
-        max(1, round(1000 / rate_hz)),
+        max(1, round(1000.0 / (plant_step_ms * rate_hz))),
         stop,
         max_time_s,
     )
@@ -144,7 +150,7 @@ def fly(job: tuple) -> dict:
     return out
 
 
-def campaign_jobs(kinds, n: int, seed: int, time_s: float, nmpc_rate: float) -> list[tuple]:
+def campaign_jobs(kinds, n: int, seed: int, time_s: float, nmpc_rate: float, plant_ms: float) -> list[tuple]:
     rng = np.random.default_rng(np.random.SeedSequence(seed))
     dy = rng.uniform(-100.0, 1500.0, n)
     dv = rng.normal(0.0, 60.0, n)
@@ -155,7 +161,7 @@ def campaign_jobs(kinds, n: int, seed: int, time_s: float, nmpc_rate: float) -> 
     for k in kinds:
         rate = 100.0 if k.startswith("law") else nmpc_rate
         for i in range(n):
-            jobs.append((k, "nominal", (dy[i], dv[i], dg[i]), (cla[i], cd0[i]), rate, time_s))
+            jobs.append((k, "nominal", (dy[i], dv[i], dg[i]), (cla[i], cd0[i]), rate, time_s, plant_ms))
     return jobs
 
 
@@ -259,8 +265,20 @@ def main() -> None:
     ap.add_argument("--campaign-time", type=float, default=12.0, help="simulated seconds per campaign flight")
     ap.add_argument("--seed", type=int, default=15)
     ap.add_argument("--nmpc-rate", type=float, default=20.0, help="NMPC control rate in the simulations, Hz")
-    ap.add_argument("--workers", type=int, default=2, help="processes")
+    ap.add_argument(
+        "--plant-step-ms",
+        type=float,
+        default=1.0,
+        help="the plant's RK4 step, ms, for every controller (1: the scenarios' 10 sub-steps at 100 Hz); "
+        "the scalar plant is most of a flight's cost",
+    )
+    ap.add_argument("--workers", type=int, default=2, help="dask LocalCluster worker processes")
     ap.add_argument("--overlay", default=None, help="tf-overlay/1 YAML with tuned gains (law/tuned)")
+    ap.add_argument(
+        "--nmpc-jit",
+        action="store_true",
+        help="compile the NMPC's NLP with CasADi's JIT (needs a C compiler; falls back interpreted)",
+    )
     ap.add_argument("--realtime-s", type=float, default=10.0, help="real-time node flights, s (0: skip)")
     ap.add_argument("--out", default="out/compare_nmpc")
     ap.add_argument(
@@ -275,13 +293,8 @@ def main() -> None:
     t_start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    overlay = None
-    if args.overlay:
-        import yaml
-
-        doc = yaml.safe_load(Path(args.overlay).read_text())
-        overlay = dict(doc.get("controller", {}))
-        LawParameters(**overlay)  # validated
+    load_start = os.getloadavg()
+    overlay = load_overlay(args.overlay) if args.overlay else None
     ac, terrain = load_aircraft(), load_terrain()
     reference = ReferenceGenerator(ac, terrain, load_reference_problem()).generate()
     ref_csv = out / "reference.csv"
@@ -289,20 +302,38 @@ def main() -> None:
     kinds = ["law/paper", *(["law/tuned"] if overlay else []), "nmpc", "nmpc+clr"]
     scen = [s for s in args.scenarios if s in list_scenarios()]
     jobs = [
-        (k, s, None, None, 100.0 if k.startswith("law") else args.nmpc_rate, 600.0)
+        (k, s, None, None, 100.0 if k.startswith("law") else args.nmpc_rate, 600.0, args.plant_step_ms)
         for s in scen
         for k in kinds
     ]
-    jobs += campaign_jobs(kinds, args.flights, args.seed, args.campaign_time, args.nmpc_rate)
+    jobs += campaign_jobs(
+        kinds, args.flights, args.seed, args.campaign_time, args.nmpc_rate, args.plant_step_ms
+    )
     # The slow NMPC flights first, so the pool's tail is short.
     order = sorted(range(len(jobs)), key=lambda i: (jobs[i][0].startswith("law"), jobs[i][2] is not None))
     results: list = [None] * len(jobs)
-    with ProcessPoolExecutor(args.workers, initargs=(str(ref_csv), overlay, {}), initializer=_init) as pool:
-        futures = {pool.submit(fly, jobs[i]): i for i in order}
-        from concurrent.futures import as_completed
+    init = (str(ref_csv.resolve()), overlay, {"jit": True} if args.nmpc_jit else {})
+    # The campaign's workers: a dask LocalCluster of single-threaded processes (as tf-campaign run).
+    from dask.distributed import Client, LocalCluster, as_completed
 
-        for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
-            results[futures[f]] = f.result()
+    with (
+        LocalCluster(
+            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        futures = {
+            client.submit(fly, jobs[i], init, pure=False, priority=len(order) - rank): i
+            for rank, i in enumerate(order)
+        }
+        # Each flight's row as it arrives (without its solve times), so an interrupted run leaves them.
+        with (out / "flights.jsonl").open("w") as rows_file:
+            for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
+                i = futures[f]
+                results[i] = f.result()
+                row = {k: v for k, v in results[i].items() if k != "times_s"}
+                rows_file.write(json.dumps({"job": i, **row}) + "\n")
+                rows_file.flush()
     rows = [r for r in results if r is not None]
     n_paper = len(scen) * len(kinds)
     paper_rows = {}
@@ -310,13 +341,22 @@ def main() -> None:
         paper_rows.setdefault(r["scenario"], {})[r["kind"]] = r
     camp = {k: [r for r in rows[n_paper:] if r["kind"] == k] for k in kinds}
     md = [f"Run: `python benchmarks/compare_nmpc.py {' '.join(sys.argv[1:])}`", ""]
-    md.append(
-        table(
-            "The six paper scenarios (full flights)",
-            {k: summarise([paper_rows[s][k] for s in scen]) for k in kinds},
+    if args.overlay:
+        md += [f"Tuned gains (law/tuned): `{args.overlay}` = {overlay}", ""]
+    md += [
+        f"Every flight: `simulate_sampled`, the law at 100 Hz, the NMPC at {args.nmpc_rate:g} Hz "
+        f"({'JIT-compiled' if args.nmpc_jit else 'interpreted'} CasADi functions), the plant's RK4 "
+        f"step {args.plant_step_ms:g} ms for every controller.",
+        "",
+    ]
+    if scen:
+        md.append(
+            table(
+                f"The {len(scen)} paper scenarios (full flights)",
+                {k: summarise([paper_rows[s][k] for s in scen]) for k in kinds},
+            )
         )
-    )
-    md.append("")
+        md.append("")
     md.append("Per scenario: lowest height over the ground, ft (contacts in bold)")
     md.append("")
     md.append("| scenario | " + " | ".join(kinds) + " |")
@@ -329,8 +369,25 @@ def main() -> None:
             cells.append(f"**{c}**" if r["crashed"] else c)
         md.append(f"| {s} | " + " | ".join(cells) + " |")
     md.append("")
+    md.append("Per scenario: dy_f ft / dv_f ft/s at x_f (– : the flight ended before x_f)")
+    md.append("")
+    md.append("| scenario | " + " | ".join(kinds) + " |")
+    md.append("|" + " --- |" * (len(kinds) + 1))
+    for s in scen:
+        cells = [
+            f"{_fmt(paper_rows[s][k]['dy_f_ft'], '.2g')} / {_fmt(paper_rows[s][k]['dv_f_fps'], '.2g')}"
+            for k in kinds
+        ]
+        md.append(f"| {s} | " + " | ".join(cells) + " |")
+    md.append("")
     camp_stats = {k: summarise(v) for k, v in camp.items()}
-    md.append(table(f"Campaign: {args.flights} dispersed flights, {args.campaign_time:g} s each", camp_stats))
+    md.append(
+        table(
+            f"Campaign: {args.flights} dispersed flights, only the first {args.campaign_time:g} s of each "
+            "(the dispersion's transient; a contact later in the flight is not counted)",
+            camp_stats,
+        )
+    )
     rt = {}
     if args.realtime_s > 0:
         for law in ("predictive", "nmpc"):
@@ -357,8 +414,9 @@ def main() -> None:
     elapsed = time.perf_counter() - t_start
     md.append("")
     md.append(
-        f"Wall time of the run: {elapsed:.0f} s on {os.cpu_count()} cores "
-        f"(load average {os.getloadavg()[0]:.1f})."
+        f"Wall time of the run: {elapsed:.0f} s on {os.cpu_count()} cores, {args.workers} dask workers; "
+        f"load average (1/5/15 min) {'/'.join(f'{v:.1f}' for v in load_start)} at the start, "
+        f"{'/'.join(f'{v:.1f}' for v in os.getloadavg())} at the end."
     )
     text = "\n".join(md)
     (out / "compare_nmpc.md").write_text(text + "\n")

@@ -33,7 +33,11 @@ constraint-respecting continuation), or the reference control if there is none, 
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
 import time
+import warnings
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
@@ -48,6 +52,13 @@ from .units import LENGTH_SCALE_FT
 
 SOLVERS = ("sqp", "ipopt")
 """``sqp``: CasADi's sqpmethod with its qrqp active-set QP solver (exact Hessian); ``ipopt``: IPOPT."""
+
+JIT_FLAGS = ["-O0"]
+"""C compiler flags of the JIT: -O1 took minutes for the NLP's ~4 MB of C here, -O0 about one."""
+
+JIT_FALLBACK: str | None = None
+"""Why the last ``jit=True`` problem of this process runs interpreted (None: it was compiled)."""
+_JIT_REPORTED = False
 
 H_SCALE = 1000.0 / LENGTH_SCALE_FT
 """Altitude decision variables are in kft (dimensionless h / H_SCALE), so all unknowns are O(1)."""
@@ -86,6 +97,11 @@ class NmpcParameters:
         Solver iteration cap (SQP or interior-point iterations).
     tolerance : float
         Solver tolerance (IPOPT ``tol``; sqpmethod ``tol_du`` and ``tol_pr``).
+    jit : bool
+        Compile the NLP's functions to C with CasADi's JIT (the system C compiler, ``-O0``: about a
+        minute per problem here, for solves about twice as fast). The problem is the same; without a
+        compiler, or if compiling fails, the problem is built interpreted and :data:`JIT_FALLBACK`
+        says why (reported once per process).
     """
 
     horizon_steps: int = 10
@@ -103,6 +119,7 @@ class NmpcParameters:
     solver: str = "sqp"
     max_iterations: int = 50
     tolerance: float = 1e-4
+    jit: bool = False
 
     def __post_init__(self) -> None:
         ints = {"horizon_steps": (1, 500), "substeps": (1, 20), "max_iterations": (1, 10_000)}
@@ -130,8 +147,9 @@ class NmpcParameters:
                 raise InputError(
                     f"nmpc {name} = {value!r}: allowed range {'(' if lo_open else '['}{lo:g}, {hi:g}]"
                 )
-        if not isinstance(self.clearance, bool):
-            raise InputError(f"nmpc clearance = {self.clearance!r}: allowed true or false")
+        for name in ("clearance", "jit"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"nmpc {name} = {getattr(self, name)!r}: allowed true or false")
         if self.solver not in SOLVERS:
             raise InputError(f"nmpc solver = {self.solver!r}: allowed one of {', '.join(SOLVERS)}")
 
@@ -311,7 +329,14 @@ class NmpcProblem:
                 "error_on_fail": False,
                 "hess_lag": hess_lag,
             }
-        self._solver = casadi.nlpsol("nmpc", "ipopt" if p.solver == "ipopt" else "sqpmethod", nlp, opts)
+        plugin = "ipopt" if p.solver == "ipopt" else "sqpmethod"
+        self._nlp_plugin, self._nlp_opts = plugin, opts
+        self.jit_active = False
+        if p.jit:
+            self._solver = _jit_nlpsol(plugin, nlp, opts)
+            self.jit_active = self._solver is not None
+        if not self.jit_active:
+            self._solver = casadi.nlpsol("nmpc", plugin, nlp, opts)
         self._n_w = int(w.shape[0])
         self._n_g = int(nlp["g"].shape[0])
         # Bounds: controls (Eqs. 43-44), a state box keeping the model meaningful (V > 0, |gamma| < 80 deg).
@@ -329,6 +354,11 @@ class NmpcProblem:
         self._lbg = np.zeros(self._n_g)
         self._ubg = np.zeros(self._n_g)
         self._ubg[n_eq:] = math.inf
+        # The bounds never change: converted to CasADi's matrices once, not on every solve.
+        self._bounds = {
+            k: casadi.DM(v)
+            for k, v in (("lbx", self._lbw), ("ubx", self._ubw), ("lbg", self._lbg), ("ubg", self._ubg))
+        }
         self._offsets = np.arange(n + 1) * p.step
         # Ground samples within half an interval of each node, for the floor.
         self._clearance_offsets = np.arange(1, 2 * n + 1) * (0.5 * p.step)
@@ -412,7 +442,7 @@ class NmpcProblem:
         w0, lam_x, lam_g = self.initial_guess(xs, z0, z_ref, u_ref, warm_start)
         floor = self.floor(X0) if self.params.clearance else np.zeros(0)
         par = np.concatenate([z0, [X0], z_ref.ravel(order="F"), u_ref.ravel(order="F"), floor])
-        args = {"x0": w0, "p": par, "lbx": self._lbw, "ubx": self._ubw, "lbg": self._lbg, "ubg": self._ubg}
+        args = {"x0": w0, "p": par, **self._bounds}
         if lam_x is not None:
             args["lam_x0"] = lam_x
             args["lam_g0"] = lam_g
@@ -437,6 +467,43 @@ class NmpcProblem:
             float(out["f"]),
             float(slack.max() * LENGTH_SCALE_FT) if slack.size else 0.0,
         )
+
+
+def _jit_nlpsol(plugin: str, nlp: dict, opts: dict):
+    """The NLP solver with its functions compiled by the system C compiler, or None (and
+    :data:`JIT_FALLBACK` set, reported once per process) when that is not possible here."""
+    import casadi
+
+    global JIT_FALLBACK, _JIT_REPORTED
+    compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    reason = None
+    solver = None
+    if compiler is None:
+        reason = "no C compiler on PATH (gcc, cc or $CC)"
+    else:
+        # CasADi writes the generated C and the library to the working directory unless told.
+        tmp = tempfile.mkdtemp(prefix="tf-nmpc-jit-")
+        jit_opts = {
+            "jit": True,
+            "compiler": "shell",
+            "jit_options": {
+                "compiler": compiler,
+                "flags": JIT_FLAGS,
+                "verbose": False,
+                "directory": tmp + "/",
+            },
+        }
+        try:
+            solver = casadi.nlpsol("nmpc", plugin, nlp, {**opts, **jit_opts})
+        except RuntimeError as exc:
+            reason = f"compiling with {compiler} failed: {str(exc).strip().splitlines()[-1][:200]}"
+    JIT_FALLBACK = reason
+    if reason is None:
+        return solver
+    if not _JIT_REPORTED:
+        _JIT_REPORTED = True
+        warnings.warn(f"nmpc jit: {reason}; the NMPC runs interpreted (same problem)", stacklevel=3)
+    return None
 
 
 class NmpcResult(NamedTuple):

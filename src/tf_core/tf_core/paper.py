@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .aircraft import Aircraft
+from .errors import InputError
 from .metrics import flight_metrics
 from .reference import ReferenceTable
 from .scenarios import Scenario, load_scenario
@@ -76,6 +77,8 @@ class ScenarioRun:
     log: FlightLog
     metrics: dict[str, Any]
     elapsed_s: float
+    law: str = "predictive"
+    """``predictive`` (the paper's law, paper mode) or ``nmpc`` (the NMPC peer, sampled mode)."""
 
     @property
     def name(self) -> str:
@@ -88,8 +91,12 @@ def run_scenario(
     terrain: Terrain,
     reference: ReferenceTable,
     progress: Callable[[float], None] | None = None,
+    law: str = "predictive",
+    nmpc=None,
+    nmpc_rate_hz: float | None = None,
+    max_time_s: float = 600.0,
 ) -> ScenarioRun:
-    """Fly one scenario in paper mode and score it.
+    """Fly one scenario in paper mode (or, with ``law="nmpc"``, the NMPC peer in sampled mode) and score it.
 
     Parameters
     ----------
@@ -102,10 +109,23 @@ def run_scenario(
     reference : ReferenceTable
     progress : callable, optional
         Called with the fraction of x_f flown.
+    law : str
+        ``predictive``: the paper's law in paper mode. ``nmpc``: :mod:`tf_core.nmpc` on the nominal
+        model, which cannot be solved at every right-hand-side evaluation, so it flies the sampled loop
+        (``simulate_sampled``, the nodes' loop) at ``nmpc_rate_hz`` (default the scenario's rate) with
+        the scenario's plant step; its solve statistics go into ``metrics["nmpc"]``.
+    nmpc : NmpcParameters, optional
+        The NMPC's settings (default :class:`~tf_core.nmpc.NmpcParameters`).
+    max_time_s : float
+        NMPC flights only: simulated-time limit, s.
     """
     import time
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
+    if law == "nmpc":
+        return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
+    if law != "predictive":
+        raise InputError(f"law = {law!r}: allowed predictive or nmpc")
     t0 = time.perf_counter()
     log = simulate_paper(
         sc.plant_aircraft(aircraft),
@@ -123,6 +143,38 @@ def run_scenario(
     metrics["wall_time_s"] = elapsed
     metrics.update(transient_notes(log, aircraft, sc))
     return ScenarioRun(sc, log, metrics, elapsed)
+
+
+def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_time_s) -> ScenarioRun:
+    import time
+
+    from .nmpc import NmpcController, NmpcParameters, NmpcProblem
+    from .simulation import simulate_sampled
+
+    rate = float(rate_hz or sc.simulation.rate_hz)
+    if not (math.isfinite(rate) and 0.0 < rate <= 10_000.0):
+        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range (0, 10000]")
+    # The plant's RK4 step stays the scenario's (1 / (rate_hz substeps)) whatever the NMPC's rate.
+    substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
+    ctl = NmpcController(NmpcProblem(aircraft, params or NmpcParameters(), terrain), reference)
+    t0 = time.perf_counter()
+    log = simulate_sampled(
+        sc.plant(aircraft),
+        ctl,
+        terrain,
+        sc.initial_state(reference),
+        rate,
+        substeps,
+        sc.stop_on_ground_contact,
+        max_time_s,
+        progress,
+    )
+    elapsed = time.perf_counter() - t0
+    metrics = flight_metrics(log.arrays(), reference, terrain, log.ended, log.ground_contact)
+    metrics["wall_time_s"] = elapsed
+    metrics.update(transient_notes(log, aircraft, sc))
+    metrics["nmpc"] = {**ctl.statistics(), "rate_hz": rate, "plant_substeps": substeps}
+    return ScenarioRun(sc, log, metrics, elapsed, "nmpc")
 
 
 def transient_notes(log: FlightLog, aircraft: Aircraft, scenario: Scenario) -> dict[str, Any]:
@@ -161,13 +213,15 @@ def run_scenarios(
     terrain: Terrain,
     reference: ReferenceTable,
     progress: Callable[[str, int, float], None] | None = None,
+    **law,
 ) -> dict[str, ScenarioRun]:
-    """Fly several scenarios; ``progress(name, index, fraction)`` reports each one's advance."""
+    """Fly several scenarios; ``progress(name, index, fraction)`` reports each one's advance; ``law``:
+    the keyword arguments of :func:`run_scenario` that pick the controller."""
     runs = {}
     for i, scenario in enumerate(names):
         name = scenario if isinstance(scenario, str) else scenario.name  # or a Scenario (an overlay's)
         cb = None if progress is None else (lambda f, name=name, i=i: progress(name, i, f))
-        runs[name] = run_scenario(scenario, aircraft, terrain, reference, cb)
+        runs[name] = run_scenario(scenario, aircraft, terrain, reference, cb, **law)
     return runs
 
 
@@ -181,6 +235,9 @@ def summary(runs: dict[str, ScenarioRun]) -> dict[str, dict[str, Any]]:
         entry["saturation_bounds"] = run.metrics.get("saturation_bounds")
         entry["min_gamma_deg"] = run.metrics.get("min_gamma_deg")
         entry["wall_time_s"] = run.elapsed_s
+        entry["law"] = run.law
+        if "nmpc" in run.metrics:
+            entry["nmpc"] = run.metrics["nmpc"]
         out[name] = entry
     return out
 
