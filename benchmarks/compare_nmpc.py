@@ -259,6 +259,31 @@ def figure(path: Path, per_kind: dict[str, list[dict]]) -> None:
     plt.close(fig)
 
 
+def fly_all(args, out: Path, jobs, order, results, ref_csv: Path, overlay, tqdm) -> None:
+    """Fly ``jobs`` (in ``order``) on a dask LocalCluster into ``results``, each row also to flights.jsonl."""
+    init = (str(ref_csv.resolve()), overlay, {"jit": True} if args.nmpc_jit else {})
+    # The campaign's workers: a dask LocalCluster of single-threaded processes (as tf-campaign run).
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    with (
+        LocalCluster(
+            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        futures = {
+            client.submit(fly, jobs[i], init, pure=False, priority=len(order) - rank): i
+            for rank, i in enumerate(order)
+        }
+        # Each flight's row as it arrives, so an interrupted run leaves them (--from-rows tabulates them).
+        with (out / "flights.jsonl").open("w") as rows_file:
+            for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
+                i = futures[f]
+                results[i] = f.result()
+                rows_file.write(json.dumps({"job": i, **results[i]}) + "\n")
+                rows_file.flush()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=200, help="campaign flights per controller")
@@ -281,6 +306,7 @@ def main() -> None:
     )
     ap.add_argument("--realtime-s", type=float, default=10.0, help="real-time node flights, s (0: skip)")
     ap.add_argument("--out", default="out/compare_nmpc")
+    ap.add_argument("--from-rows", default=None, help="tabulate a run's flights.jsonl instead of flying")
     ap.add_argument(
         "--scenarios",
         nargs="*",
@@ -309,38 +335,35 @@ def main() -> None:
     jobs += campaign_jobs(
         kinds, args.flights, args.seed, args.campaign_time, args.nmpc_rate, args.plant_step_ms
     )
-    # The slow NMPC flights first, so the pool's tail is short.
-    order = sorted(range(len(jobs)), key=lambda i: (jobs[i][0].startswith("law"), jobs[i][2] is not None))
-    results: list = [None] * len(jobs)
-    init = (str(ref_csv.resolve()), overlay, {"jit": True} if args.nmpc_jit else {})
-    # The campaign's workers: a dask LocalCluster of single-threaded processes (as tf-campaign run).
-    from dask.distributed import Client, LocalCluster, as_completed
+    # The paper scenarios first (the NMPC's, the longest flights, before the law's), then campaign
+    # flight by flight with every controller, so an interrupted run compares the same flights.
+    n_paper_jobs = len(scen) * len(kinds)
 
-    with (
-        LocalCluster(
-            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
-        futures = {
-            client.submit(fly, jobs[i], init, pure=False, priority=len(order) - rank): i
-            for rank, i in enumerate(order)
-        }
-        # Each flight's row as it arrives (without its solve times), so an interrupted run leaves them.
-        with (out / "flights.jsonl").open("w") as rows_file:
-            for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
-                i = futures[f]
-                results[i] = f.result()
-                row = {k: v for k, v in results[i].items() if k != "times_s"}
-                rows_file.write(json.dumps({"job": i, **row}) + "\n")
-                rows_file.flush()
-    rows = [r for r in results if r is not None]
+    def rank(i):
+        if i < n_paper_jobs:
+            return (0, jobs[i][0].startswith("law"), i)
+        return (1, (i - n_paper_jobs) % args.flights, i)
+
+    order = sorted(range(len(jobs)), key=rank)
+    results: list = [None] * len(jobs)
+    if args.from_rows:
+        for line in Path(args.from_rows).read_text().splitlines():
+            r = json.loads(line)
+            results[r.pop("job")] = r
+    else:
+        fly_all(args, out, jobs, order, results, ref_csv, overlay, tqdm)
     n_paper = len(scen) * len(kinds)
+    missing = sum(r is None for r in results)
     paper_rows = {}
-    for r in rows[:n_paper]:
-        paper_rows.setdefault(r["scenario"], {})[r["kind"]] = r
-    camp = {k: [r for r in rows[n_paper:] if r["kind"] == k] for k in kinds}
+    for r in results[:n_paper]:
+        if r is not None:
+            paper_rows.setdefault(r["scenario"], {})[r["kind"]] = r
+    # With --from-rows of an interrupted run: the scenarios every controller finished.
+    scen = [s for s in scen if len(paper_rows.get(s, {})) == len(kinds)]
+    camp = {k: [r for r in results[n_paper:] if r is not None and r["kind"] == k] for k in kinds}
     md = [f"Run: `python benchmarks/compare_nmpc.py {' '.join(sys.argv[1:])}`", ""]
+    if missing:
+        md += [f"**Incomplete: {missing} of {len(results)} flights missing.**", ""]
     if args.overlay:
         md += [f"Tuned gains (law/tuned): `{args.overlay}` = {overlay}", ""]
     md += [
