@@ -422,6 +422,7 @@ def write_report(
         + ", ".join(f"{x * LENGTH_SCALE_FT:.1f}" for x in reference.switch_points)
         + f" ft, flight time {reference.flight_time_s:.2f} s (paper: 70.7 s).",
         "",
+        *_nmpc_note(runs),
         "## Terminal errors at x_f = 65,000 ft",
         "",
         terminal_table(runs),
@@ -565,6 +566,33 @@ def write_report(
     path = out / "report.md"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
+
+
+def _nmpc_note(runs: dict[str, ScenarioRun]) -> list[str]:
+    """The report's statement that (some) flights are the NMPC peer's, not the paper's law's."""
+    nmpc = {n: r.metrics["nmpc"] for n, r in runs.items() if r.law == "nmpc"}
+    if not nmpc:
+        return []
+    lines = [
+        "**Flown by the NMPC peer, not the paper's law** (`tf-paper --law nmpc`, `tf_core.nmpc`): sampled "
+        "mode (`simulate_sampled`, the nodes' loop), the NMPC on the nominal model at the rate below, the "
+        "plant's RK4 at the scenario's step; the paper-mode sentence above describes the law's runs, and "
+        "the paper's columns are the paper's law's values, for comparison. 'Iterations' are the NMPC's "
+        "SQP (or IPOPT) iterations per solve.",
+        "",
+        "| scenario | rate Hz | solves | failed | held | solve median / p99 / max ms |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for n, s in nmpc.items():
+        t = [
+            s[k] * 1e3 if s[k] is not None else math.nan
+            for k in ("solve_time_median_s", "solve_time_p99_s", "solve_time_max_s")
+        ]
+        lines.append(
+            f"| {n} | {s['rate_hz']:g} | {s['solves']} | {s['failures']} | {s['held']} | "
+            f"{t[0]:.1f} / {t[1]:.1f} / {t[2]:.1f} |"
+        )
+    return [*lines, ""]
 
 
 def write_outputs(

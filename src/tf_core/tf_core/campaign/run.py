@@ -46,7 +46,13 @@ def chunks(spec: CampaignSpec) -> list[tuple[int, int]]:
 
 
 def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress=None) -> dict:
-    """Fly flights first .. first + count - 1 as one batch; returns their table columns and profiles."""
+    """Fly flights first .. first + count - 1 as one batch; returns their table columns and profiles.
+
+    With ``law: nmpc`` the flights are flown one after another on the scalar path (the NMPC cannot
+    batch): the same columns, plus its solve times and counts.
+    """
+    if spec.law == "nmpc":
+        return _fly_chunk_scalar(spec, world, first, count)
     flights = [spec.flight(k) for k in range(first, first + count)]
     setup = BatchSetup(world.aircraft, world.reference, flights)
     sc = spec.scenario
@@ -72,18 +78,76 @@ def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress
     return {"columns": cols, "profile": stats.profile}
 
 
+NMPC_COLUMNS = (
+    "nmpc_solves",
+    "nmpc_failures",
+    "nmpc_held",
+    "solve_time_median_us",
+    "solve_time_p99_us",
+    "solve_time_max_us",
+)
+"""The extra Parquet columns of a ``law: nmpc`` campaign (per flight)."""
+
+
+def _fly_chunk_scalar(spec: CampaignSpec, world: World, first: int, count: int) -> dict:
+    rows, profiles = [], []
+    for k in range(first, first + count):
+        _log, row, stats, ctl = _fly_scalar(spec, world, k)
+        st = ctl.statistics()
+        row.update(
+            nmpc_solves=st["solves"],
+            nmpc_failures=st["failures"],
+            nmpc_held=st["held"],
+            solve_time_median_us=st["solve_time_median_s"] * 1e6,
+            solve_time_p99_us=st["solve_time_p99_s"] * 1e6,
+            solve_time_max_us=st["solve_time_max_s"] * 1e6,
+        )
+        rows.append(row)
+        profiles.append(stats.profile)
+    flights = [spec.flight(k) for k in range(first, first + count)]
+    cols = {"flight": np.arange(first, first + count)}
+    for p in PARAMS:
+        cols[p.column] = np.array([f.values[p.key] for f in flights], float)
+    for key in rows[0]:
+        cols[key] = (
+            np.array([r[key] for r in rows]) if not isinstance(rows[0][key], str) else [r[key] for r in rows]
+        )
+    return {"columns": cols, "profile": np.concatenate(profiles)}
+
+
+def _controller(spec: CampaignSpec, world: World):
+    """The campaign's controller and its rate (Hz): the scenario's law, or the NMPC peer."""
+    sc = spec.scenario
+    if spec.law != "nmpc":
+        return ControllerCore(sc.controller_law(world.aircraft), world.reference), sc.simulation.rate_hz
+    from ..nmpc import NmpcController, NmpcParameters, NmpcProblem
+
+    params = NmpcParameters(
+        clearance=spec.nmpc["clearance"], clearance_margin_ft=spec.nmpc["clearance_margin_ft"]
+    )
+    ctl = NmpcController(NmpcProblem(world.aircraft, params, world.terrain), world.reference)
+    return ctl, spec.nmpc["rate_hz"] or sc.simulation.rate_hz
+
+
 def replay_flight(spec: CampaignSpec, world: World, k: int):
     """Flight k alone on the scalar path (``simulate_sampled``); returns (FlightLog, its table row)."""
+    log, row, _stats, _ctl = _fly_scalar(spec, world, k)
+    return log, row
+
+
+def _fly_scalar(spec: CampaignSpec, world: World, k: int):
     setup = BatchSetup(world.aircraft, world.reference, [spec.flight(k)], scalar=True)
     sc = spec.scenario
-    rate = sc.simulation.rate_hz
+    ctl, rate = _controller(spec, world)
+    # The plant's RK4 step stays the scenario's whatever the controller's rate.
+    substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
     log = simulate_sampled(
         setup.plant,
-        ControllerCore(sc.controller_law(world.aircraft), world.reference),
+        ctl,
         world.terrain,
         setup.initial,
         rate,
-        sc.simulation.substeps,
+        substeps,
         spec.stop_on_ground_contact,
         spec.max_flight_time_s,
         sensors=setup.sensors,
@@ -106,7 +170,7 @@ def replay_flight(spec: CampaignSpec, world: World, k: int):
         )
         stats(idx, s, res, j)
     row = stats.rows([log.ended], [log.ground_contact])
-    return log, {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
+    return log, {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}, stats, ctl
 
 
 def campaign_flight_plant(run_dir: str | Path, k: int, aircraft: Aircraft, reference: ReferenceTable):

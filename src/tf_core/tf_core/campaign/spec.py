@@ -12,6 +12,9 @@ allowed range)::
     batch_size: 250                         # flights per batch (results never depend on it)
     max_flight_time_s: 600                  # (0, 3600]
     ground_contact: stop | continue         # default: the scenario's
+    law: predictive | nmpc                  # default predictive (batched); nmpc: the NMPC peer, each
+                                            # flight on the scalar path (it cannot batch)
+    nmpc: {rate_hz, clearance, clearance_margin_ft}   # law nmpc only; default the scenario's rate, off, 100
     initial:    {altitude_ft, speed_fps, gamma_deg}                    # initial state - reference at x = 0
     plant:      {cl_alpha_factor, cd0_factor, thrust_factor, weight_factor}
     wind:       {amplitude_fps, wavelength_ft, phase_deg}               # Eq. 59 with a phase
@@ -257,6 +260,10 @@ class CampaignSpec:
     distributions: dict = field(default_factory=dict)
     """Parameter key -> Distribution, for every parameter (the scenario's value where not given)."""
     source: str = ""
+    law: str = "predictive"
+    """``predictive`` (the paper's law, in batches) or ``nmpc`` (:mod:`tf_core.nmpc`, flight by flight)."""
+    nmpc: dict = field(default_factory=dict)
+    """Law nmpc: ``rate_hz`` (None: the scenario's), ``clearance``, ``clearance_margin_ft``."""
 
     @property
     def dispersed(self) -> list[str]:
@@ -286,6 +293,7 @@ class CampaignSpec:
             "max_flight_time_s": self.max_flight_time_s,
             "ground_contact": "stop" if self.stop_on_ground_contact else "continue",
             "distributions": {k: d.describe() for k, d in self.distributions.items() if d.dispersed},
+            **({"law": self.law, "nmpc": self.nmpc} if self.law != "predictive" else {}),
         }
 
 
@@ -311,9 +319,30 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
                 continue
             dists[p.key] = _distribution(g, p) if g.has(p.name) else Distribution("fixed", base[p.key])
         g.finish()
+    law = sec.string("law", "predictive", choices=("predictive", "nmpc"))
+    n = sec.section("nmpc", {})
+    nmpc = {
+        "rate_hz": n.number("rate_hz", None, lo=0.0, lo_open=True, hi=10_000.0) if n.has("rate_hz") else None,
+        "clearance": n.boolean("clearance", False),
+        "clearance_margin_ft": n.number("clearance_margin_ft", 100.0, lo=0.0, hi=10_000.0),
+    }
+    n.finish()
+    if law != "nmpc" and sec.has("nmpc"):
+        raise sec.error("nmpc", "only with law: nmpc")
     sec.finish()
     return CampaignSpec(
-        name, description, scenario, flights, seed, batch_size, max_t, gc == "stop", dists, sec.source
+        name,
+        description,
+        scenario,
+        flights,
+        seed,
+        batch_size,
+        max_t,
+        gc == "stop",
+        dists,
+        sec.source,
+        law,
+        nmpc if law == "nmpc" else {},
     )
 
 

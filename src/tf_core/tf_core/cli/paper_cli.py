@@ -1,12 +1,14 @@
 """``tf-paper``: reproduce the numerical experiments of Sec. IV in paper mode.
 
     tf-paper --out DIR [--json] [--scenario NAME ...] [--aircraft FILE] [--terrain FILE] [--reference FILE]
-             [--flight-file FILE]
+             [--flight-file FILE] [--overlay FILE] [--law predictive|nmpc [--nmpc-rate HZ] [--nmpc-clearance]]
 
 runs the scenarios (default: all six of Sec. IV), and writes into DIR the PNG figures matching
 Figs. 1-9, ``report.md`` (tables beside the paper's values, and every difference explained) and
-``summary.json``. Progress goes to stderr; with ``--json`` stdout carries one JSON object keyed by
-scenario and nothing else. Exit code 2 on bad input.
+``summary.json``. ``--law nmpc`` flies the same scenarios with the NMPC peer (:mod:`tf_core.nmpc`) in
+sampled mode instead of the paper's law in paper mode, reported the same way (plus its solve times).
+Progress goes to stderr; with ``--json`` stdout carries one JSON object keyed by scenario and nothing
+else. Exit code 2 on bad input.
 """
 
 from __future__ import annotations
@@ -72,7 +74,17 @@ def run(args: argparse.Namespace) -> int:
 
         controller = load_overlay(args.overlay)
         scenarios = [apply_overlay(load_scenario(n), controller) for n in names]
-    runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names))
+    law = {}
+    if args.law == "nmpc":
+        from ..nmpc import NmpcParameters
+
+        if args.overlay:
+            raise TfCoreError("--overlay: sets the paper's law's weights; not with --law nmpc")
+        nmpc = NmpcParameters(clearance=args.nmpc_clearance)
+        law = {"law": "nmpc", "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
+    elif args.nmpc_clearance or args.nmpc_rate is not None:
+        raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc")
+    runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names), **law)
     print("tf-paper: writing figures and report ...", file=sys.stderr)
     paths = write_outputs(runs, reference, terrain, aircraft, Path(args.out))
     result = summary(runs)
@@ -120,6 +132,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--overlay",
         help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): controller weights for every scenario",
+    )
+    parser.add_argument(
+        "--law",
+        choices=("predictive", "nmpc"),
+        default="predictive",
+        help="the paper's law in paper mode (default) or the NMPC peer in sampled mode",
+    )
+    parser.add_argument(
+        "--nmpc-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help="--law nmpc: control rate, (0, 10000] Hz (default the scenario's, 100; the plant step stays)",
+    )
+    parser.add_argument(
+        "--nmpc-clearance",
+        action="store_true",
+        help="--law nmpc: impose h >= ground + 100 ft over the horizon",
     )
     args = parser.parse_args(argv)
     try:
