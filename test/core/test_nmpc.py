@@ -209,3 +209,25 @@ def test_clearance_floor_is_the_highest_ground_near_each_node(aircraft, terrain)
     assert H_SCALE * 1000.0 == pytest.approx(1000.0 / LENGTH_SCALE_FT * 1000.0)
     with pytest.raises(InputError, match="needs a terrain"):
         NmpcProblem(aircraft, params, None)
+
+
+def test_jit_without_a_compiler_falls_back_once_to_the_same_problem(
+    aircraft, terrain, reference_table, monkeypatch
+):
+    import tf_core.nmpc as nmpc_module
+
+    # No compiler on this "machine": the JIT problem is built interpreted, says why once, solves the same.
+    monkeypatch.setattr(nmpc_module.shutil, "which", lambda name: None)
+    monkeypatch.setattr(nmpc_module, "_JIT_REPORTED", False)
+    with pytest.warns(UserWarning, match="nmpc jit: no C compiler") as record:
+        jit = NmpcProblem(aircraft, NmpcParameters(jit=True), terrain)
+        again = NmpcProblem(aircraft, NmpcParameters(jit=True), terrain)
+    assert len([w for w in record if "nmpc jit" in str(w.message)]) == 1  # reported once per process
+    assert not jit.jit_active and not again.jit_active and "no C compiler" in nmpc_module.JIT_FALLBACK
+    plain = NmpcProblem(aircraft, NmpcParameters(), terrain)
+    r = reference_table.at(0.0)
+    state = (0.0, r.h + 600.0 / LENGTH_SCALE_FT, r.V, r.gamma + math.radians(10.0))
+    a, b = jit.solve(state, reference_table), plain.solve(state, reference_table)
+    assert a.success and b.success and (a.eta, a.alpha, a.iterations) == (b.eta, b.alpha, b.iterations)
+    with pytest.raises(InputError, match=r"nmpc jit = 1: allowed true or false"):
+        NmpcParameters(jit=1)
