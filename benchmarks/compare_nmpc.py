@@ -277,6 +277,9 @@ def fly_all(args, out: Path, jobs, order, results, ref_csv: Path, overlay, tqdm)
         }
         # Each flight's row as it arrives, so an interrupted run leaves them (--from-rows tabulates them).
         with (out / "flights.jsonl").open("w") as rows_file:
+            for i, r in enumerate(results):
+                if r is not None:
+                    rows_file.write(json.dumps({"job": i, **r}) + "\n")
             for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
                 i = futures[f]
                 results[i] = f.result()
@@ -306,6 +309,15 @@ def main() -> None:
     )
     ap.add_argument("--realtime-s", type=float, default=10.0, help="real-time node flights, s (0: skip)")
     ap.add_argument("--out", default="out/compare_nmpc")
+    ap.add_argument(
+        "--campaign-nmpc-rate",
+        type=float,
+        default=None,
+        help="NMPC rate in the campaign, Hz (default --nmpc-rate)",
+    )
+    ap.add_argument(
+        "--reuse-paper-rows", default=None, help="an earlier run's flights.jsonl: its paper flights"
+    )
     ap.add_argument("--from-rows", default=None, help="tabulate a run's flights.jsonl instead of flying")
     ap.add_argument(
         "--scenarios",
@@ -332,9 +344,8 @@ def main() -> None:
         for s in scen
         for k in kinds
     ]
-    jobs += campaign_jobs(
-        kinds, args.flights, args.seed, args.campaign_time, args.nmpc_rate, args.plant_step_ms
-    )
+    camp_rate = args.campaign_nmpc_rate or args.nmpc_rate
+    jobs += campaign_jobs(kinds, args.flights, args.seed, args.campaign_time, camp_rate, args.plant_step_ms)
     # The paper scenarios first (the NMPC's, the longest flights, before the law's), then campaign
     # flight by flight with every controller, so an interrupted run compares the same flights.
     n_paper_jobs = len(scen) * len(kinds)
@@ -351,7 +362,16 @@ def main() -> None:
             r = json.loads(line)
             results[r.pop("job")] = r
     else:
-        fly_all(args, out, jobs, order, results, ref_csv, overlay, tqdm)
+        if args.reuse_paper_rows:
+            # The paper-scenario flights of an earlier run with the same settings (they come first
+            # in the job list and do not depend on the campaign's options).
+            for line in Path(args.reuse_paper_rows).read_text().splitlines():
+                r = json.loads(line)
+                i = r.pop("job")
+                if i < n_paper_jobs and (r["kind"], r["scenario"]) == jobs[i][:2]:
+                    results[i] = r
+            print(f"reused {sum(r is not None for r in results)} paper-scenario flights", file=sys.stderr)
+        fly_all(args, out, jobs, [i for i in order if results[i] is None], results, ref_csv, overlay, tqdm)
     n_paper = len(scen) * len(kinds)
     missing = sum(r is None for r in results)
     paper_rows = {}
@@ -368,6 +388,7 @@ def main() -> None:
         md += [f"Tuned gains (law/tuned): `{args.overlay}` = {overlay}", ""]
     md += [
         f"Every flight: `simulate_sampled`, the law at 100 Hz, the NMPC at {args.nmpc_rate:g} Hz "
+        f"(in the campaign {camp_rate:g} Hz) "
         f"({'JIT-compiled' if args.nmpc_jit else 'interpreted'} CasADi functions), the plant's RK4 "
         f"step {args.plant_step_ms:g} ms for every controller.",
         "",
