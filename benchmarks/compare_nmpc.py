@@ -380,7 +380,14 @@ def main() -> None:
             paper_rows.setdefault(r["scenario"], {})[r["kind"]] = r
     # With --from-rows of an interrupted run: the scenarios every controller finished.
     scen = [s for s in scen if len(paper_rows.get(s, {})) == len(kinds)]
-    camp = {k: [r for r in results[n_paper:] if r is not None and r["kind"] == k] for k in kinds}
+    # Campaign flights that every controller finished (all of them unless the run was interrupted).
+    camp_rows = results[n_paper:]
+    complete = [
+        i
+        for i in range(args.flights)
+        if all(camp_rows[j * args.flights + i] is not None for j in range(len(kinds)))
+    ]
+    camp = {k: [camp_rows[j * args.flights + i] for i in complete] for j, k in enumerate(kinds)}
     md = [f"Run: `python benchmarks/compare_nmpc.py {' '.join(sys.argv[1:])}`", ""]
     if missing:
         md += [f"**Incomplete: {missing} of {len(results)} flights missing.**", ""]
@@ -427,7 +434,8 @@ def main() -> None:
     camp_stats = {k: summarise(v) for k, v in camp.items()}
     md.append(
         table(
-            f"Campaign: {args.flights} dispersed flights, only the first {args.campaign_time:g} s of each "
+            f"Campaign: {len(complete)}{'' if len(complete) == args.flights else f' of {args.flights}'} "
+            f"dispersed flights (flown by every controller), only the first {args.campaign_time:g} s of each "
             "(the dispersion's transient; a contact later in the flight is not counted)",
             camp_stats,
         )
