@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -54,6 +55,21 @@ class _Progress:
 
 def run(args: argparse.Namespace) -> int:
     names = args.scenario or list(PAPER_SCENARIOS)
+    # The controller's options first, so a bad combination costs nothing and prints one line.
+    law = {}
+    if args.law == "nmpc":
+        from ..nmpc import NmpcParameters
+
+        if args.overlay:
+            raise TfCoreError("--overlay: sets the paper's law's weights; not with --law nmpc")
+        if args.nmpc_rate is not None and not (
+            math.isfinite(args.nmpc_rate) and 0.0 < args.nmpc_rate <= 10_000.0
+        ):
+            raise TfCoreError(f"--nmpc-rate {args.nmpc_rate!r}: allowed range (0, 10000] Hz")
+        nmpc = NmpcParameters(clearance=args.nmpc_clearance)
+        law = {"law": "nmpc", "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
+    elif args.nmpc_clearance or args.nmpc_rate is not None:
+        raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc")
     known = list_scenarios()
     for n in names:
         if n not in known:
@@ -74,16 +90,6 @@ def run(args: argparse.Namespace) -> int:
 
         controller = load_overlay(args.overlay)
         scenarios = [apply_overlay(load_scenario(n), controller) for n in names]
-    law = {}
-    if args.law == "nmpc":
-        from ..nmpc import NmpcParameters
-
-        if args.overlay:
-            raise TfCoreError("--overlay: sets the paper's law's weights; not with --law nmpc")
-        nmpc = NmpcParameters(clearance=args.nmpc_clearance)
-        law = {"law": "nmpc", "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
-    elif args.nmpc_clearance or args.nmpc_rate is not None:
-        raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc")
     runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names), **law)
     print("tf-paper: writing figures and report ...", file=sys.stderr)
     paths = write_outputs(runs, reference, terrain, aircraft, Path(args.out))
