@@ -591,8 +591,10 @@ def _overlay_controller(args) -> dict:
     if not getattr(args, "overlay", None):
         return {}
     from tf_core.overlay import load_overlay
+    from tf_core.scenarios import load_scenario
 
-    return load_overlay(args.overlay)
+    # A per-scenario overlay (its scenarios: entries) gives this scenario's own weights.
+    return load_overlay(args.overlay, load_scenario(args.scenario).name)
 
 
 def _overlay_params(args) -> list[str]:

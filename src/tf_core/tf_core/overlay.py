@@ -6,11 +6,16 @@ else (dispersion, model error, wind, simulation settings)::
     format: tf-overlay/1
     description: str                    # optional
     controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, tolerance, max_iterations}   # any subset
+    scenarios:                          # optional: weights of one scenario (class), over `controller`
+      model_error: {q_gamma: 4.0, ...}  # same keys as controller
     # anything under `tuning:` is provenance (study, trials, score) and is not applied
 
-Each value is validated with the range of :class:`tf_core.tf_law.LawParameters`; errors name the file
-and the dotted field. ``tf-paper --overlay``, ``tf-fly --overlay`` (and a campaign runner through
-:func:`apply_overlay`) accept it.
+The paper itself flies different weights per scenario class (Eq. 52 for nominal and cases 1-2,
+Q_γ = 2 for the model error, Q_h = 5e5 and δ = 0.0025 for the wind), so an overlay may carry one set
+per scenario name under ``scenarios:``; a scenario not named there gets ``controller:``. Each value is
+validated with the range of :class:`tf_core.tf_law.LawParameters`; errors name the file and the
+dotted field. ``tf-paper --overlay``, ``tf-fly --overlay`` and ``tf-campaign run --overlay`` (the
+entry of the campaign's base scenario) accept it, through :func:`load_overlay` and :func:`apply_overlay`.
 """
 
 from __future__ import annotations
@@ -36,8 +41,20 @@ _FLOAT_LIMITS = {
 }
 
 
-def load_overlay(path: str | Path) -> dict:
-    """The validated ``controller`` mapping of an overlay file (only the keys it sets)."""
+def _weights(c: Section) -> dict:
+    out = {}
+    for name, (lo, hi, lo_open) in _FLOAT_LIMITS.items():
+        if c.has(name):
+            out[name] = c.number(name, lo=lo, lo_open=lo_open, hi=hi)
+    if c.has("max_iterations"):
+        out["max_iterations"] = c.integer("max_iterations", lo=1, hi=10_000)
+    c.finish()
+    return out
+
+
+def load_overlay(path: str | Path, scenario: str | None = None) -> dict:
+    """The validated weights of an overlay file (only the keys it sets) for ``scenario`` (a scenario
+    name: its ``scenarios:`` entry laid over ``controller:``; None: ``controller:`` alone)."""
     path = Path(path)
     if not path.is_file():
         raise ConfigError(str(path), "<file>", "no such overlay file")
@@ -47,20 +64,21 @@ def load_overlay(path: str | Path) -> dict:
     del fmt
     sec.string("description", "")
     sec.raw("tuning", {})
-    c = sec.section("controller", {})
-    out = {}
-    for name, (lo, hi, lo_open) in _FLOAT_LIMITS.items():
-        if c.has(name):
-            out[name] = c.number(name, lo=lo, lo_open=lo_open, hi=hi)
-    if c.has("max_iterations"):
-        out["max_iterations"] = c.integer("max_iterations", lo=1, hi=10_000)
-    c.finish()
+    base = _weights(sec.section("controller", {}))
+    per = sec.section("scenarios", {})
+    classes = {}
+    for name in list(per.data):
+        if not isinstance(name, str):
+            raise per.error(str(name), "a scenario name (string) is expected")
+        classes[name] = {**base, **_weights(per.section(name))}
+    per.finish()
     sec.finish()
-    try:
-        LawParameters(**out)
-    except InputError as exc:
-        raise ConfigError(source, "controller", str(exc)) from exc
-    return out
+    for field, weights in [("controller", base)] + [(f"scenarios.{n}", w) for n, w in classes.items()]:
+        try:
+            LawParameters(**weights)
+        except InputError as exc:
+            raise ConfigError(source, field, str(exc)) from exc
+    return classes.get(scenario, base) if scenario is not None else base
 
 
 def apply_overlay(scenario: Scenario, controller: dict | None) -> Scenario:
@@ -70,11 +88,15 @@ def apply_overlay(scenario: Scenario, controller: dict | None) -> Scenario:
     return dataclasses.replace(scenario, law=LawParameters(**{**scenario.law.as_dict(), **controller}))
 
 
-def overlay_text(controller: dict, description: str, tuning: dict | None = None) -> str:
-    """An overlay file's text (YAML) for these weights."""
+def overlay_text(
+    controller: dict, description: str, tuning: dict | None = None, scenarios: dict | None = None
+) -> str:
+    """An overlay file's text (YAML) for these weights (``scenarios``: name -> that scenario's own)."""
     import yaml
 
     doc = {"format": FORMAT, "description": description, "controller": dict(controller)}
+    if scenarios:
+        doc["scenarios"] = {n: dict(w) for n, w in scenarios.items()}
     if tuning:
         doc["tuning"] = tuning
     return "# Scenario overlay (tf_core.overlay): controller weights for any scenario.\n" + yaml.safe_dump(

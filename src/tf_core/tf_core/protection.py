@@ -8,9 +8,11 @@ current command held for a reaction delay, then the strongest pull-up the aircra
 throttle, angle of attack at its limit until the flight path reaches a climb angle, then held
 there), through the plant's angle-of-attack and engine lags where the plant has them, over a
 look-ahead time, against the terrain ahead. Only when that recovery would pass below the ground plus a
-minimum clearance does it take over, and it flies the recovery itself; once a recovery started from the
-law's command is safe again (by a margin) and the aircraft climbs away from the terrain, it hands control
-back by blending from its command to the law's over a release time, so the command has no jump.
+minimum clearance does it take over, and it flies the recovery itself. It hands control back by
+blending from its command to the law's over a release time, so the command has no jump, and each
+blend step only if the command one step nearer the law's, held for a release hold longer than the
+reaction delay, still leaves a recovery that clears the minimum by a margin: a law still diving at its
+limit gets control only once that dive is harmless, and does not dive straight back into a fly-up.
 
 A flight whose recovery stays clear is never touched: the monitor returns the law's command object
 itself, so such a flight is bit-for-bit the flight without protection.
@@ -28,7 +30,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .aircraft import Aircraft
+from .aircraft import Aircraft, polyval
 from .dynamics import NUMPY_OPS, forces, ops_for
 from .errors import InputError
 from .terrain import Terrain
@@ -61,10 +63,17 @@ class FlyUpParameters:
     step_s : float
         RK4 step of the prediction, s, (0, 1].
     release_margin_ft : float
-        Hysteresis of the hand-back: a recovery from the law's command must clear min_clearance_ft by
+        Hysteresis of the hand-back: the recovery of the hand-back test must clear min_clearance_ft by
         this much, ft, [0, 5000].
     release_time_s : float
         Blend from the fly-up command back to the law's, s, [0, 60] (0: hand back in one period).
+    release_hold_s : float
+        The hand-back test's hold, s, [0, 60]: each period of a fly-up, the command one blend step
+        nearer the law's is held this long before the predicted pull-up; the blend takes that step
+        only if the recovery still clears min_clearance_ft + release_margin_ft, else it holds (or
+        returns to the full recovery when even the command applied now would not clear the minimum).
+        Longer than the reaction delay, so that a law still commanding a dive at its limit is not
+        handed control until that dive is harmless, and does not dive straight back into a fly-up.
     lift_factor, drag_factor : float
         The recovery is predicted for an aircraft with C_Lα times ``lift_factor``, (0, 1], and C_D0
         times ``drag_factor``, [1, 10], of the controller's model: a pessimistic aircraft, as a real
@@ -82,6 +91,7 @@ class FlyUpParameters:
     step_s: float = 0.2
     release_margin_ft: float = 50.0
     release_time_s: float = 1.0
+    release_hold_s: float = 2.0
     lift_factor: float = 0.7
     drag_factor: float = 2.0
 
@@ -96,6 +106,7 @@ class FlyUpParameters:
         "step_s": (0.0, 1.0, True),
         "release_margin_ft": (0.0, 5000.0, False),
         "release_time_s": (0.0, 60.0, False),
+        "release_hold_s": (0.0, 60.0, False),
         "lift_factor": (0.0, 1.0, True),
         "drag_factor": (1.0, 10.0, False),
     }
@@ -158,6 +169,12 @@ SI_FIELDS = (
         "fly_up_release_margin_m", "release_margin_ft", FT_TO_M, "hand-back hysteresis over the clearance, m"
     ),
     SiField("fly_up_release_time_s", "release_time_s", 1.0, "blend back to the law's command, s"),
+    SiField(
+        "fly_up_release_hold_s",
+        "release_hold_s",
+        1.0,
+        "command held in the hand-back's predicted recovery, s",
+    ),
 )
 """The monitor's node parameters: one per FlyUpParameters field (defaults and ranges from it, in SI)."""
 
@@ -219,6 +236,17 @@ GROUND_SAMPLES = 4
 _FRACTIONS = np.arange(GROUND_SAMPLES) / GROUND_SAMPLES
 
 
+def _mix(eta_law, alpha_law, eta_rec, alpha_rec, b):
+    """The command with share ``b`` of the recovery's (b = 1: the recovery's itself, exactly)."""
+    if isinstance(b, np.ndarray):
+        full = b == 1.0
+        eta = np.where(full, eta_rec, eta_law + b * (eta_rec - eta_law))
+        return eta, np.where(full, alpha_rec, alpha_law + b * (alpha_rec - alpha_law))
+    if b == 1.0:
+        return eta_rec, alpha_rec
+    return eta_law + b * (eta_rec - eta_law), alpha_law + b * (alpha_rec - alpha_law)
+
+
 def _clip(x, lo, hi):
     if isinstance(x, np.ndarray):
         return np.clip(x, lo, hi)
@@ -260,12 +288,8 @@ class FlyUpMonitor:
         self.terrain = terrain
         self.wind = wind
         self._gamma_c = math.radians(p.climb_gamma_deg)
-        # The delay in equal steps of at most step_s, so the pull-up starts exactly at its end.
-        n_delay = int(math.ceil(p.reaction_delay_s / p.step_s - 1e-9))
-        delay = min(p.reaction_delay_s, p.look_ahead_s)
-        n_pull = max(1, int(math.ceil((p.look_ahead_s - delay) / p.step_s - 1e-9)))
-        self._steps = [(delay / n_delay / TIME_SCALE_S, True)] * n_delay if n_delay else []
-        self._steps += [(p.step_s / TIME_SCALE_S, False)] * n_pull
+        self._steps = self._schedule(p.reaction_delay_s)
+        self._release_steps = self._schedule(p.release_hold_s)
         # Early end of a calm-air prediction: climbing 1 deg steeper than the steepest upslope of the
         # terrain (sampled every 25 ft, held flat beyond its end), the recovery can only gain clearance.
         grid = np.arange(0.0, terrain.x_final_ft + 25.0, 25.0)
@@ -273,6 +297,16 @@ class FlyUpMonitor:
         exit_gamma = steepest + math.radians(1.0)
         self._exit_gamma = exit_gamma if wind is None and exit_gamma < self._gamma_c else None
         self.reset()
+
+    def _schedule(self, hold_s: float) -> list[tuple[float, bool]]:
+        """RK4 steps (dtau, command held) of a recovery whose command is held ``hold_s``: the hold in
+        equal steps of at most step_s, so the pull-up starts exactly at its end."""
+        p = self.params
+        n_delay = int(math.ceil(hold_s / p.step_s - 1e-9))
+        delay = min(hold_s, p.look_ahead_s)
+        n_pull = max(1, int(math.ceil((p.look_ahead_s - delay) / p.step_s - 1e-9)))
+        steps = [(delay / n_delay / TIME_SCALE_S, True)] * n_delay if n_delay else []
+        return steps + [(p.step_s / TIME_SCALE_S, False)] * n_pull
 
     def reset(self) -> None:
         """Forget the flight so far (a new flight starts with the law alone)."""
@@ -307,16 +341,48 @@ class FlyUpMonitor:
             alpha_hold + self.params.climb_gain * (self._gamma_c - g), ac.alpha_min_rad, ac.alpha_max_rad
         )
 
-    def predict(self, X, h, V, gamma, eta, alpha) -> Prediction:
-        """The recovery from state (X, h, V, gamma) with the command (eta, alpha) held for the delay.
+    def predict(self, X, h, V, gamma, eta, alpha, release: bool = False) -> Prediction:
+        """The recovery from state (X, h, V, gamma) with the command (eta, alpha) held for the delay
+        (``release``: for the hand-back test's hold, release_hold_s).
 
         Floats (one flight) or arrays (a batch, one recovery each). Returns the lowest clearance
         above the ground over the look-ahead. In calm air a recovery that climbs steeper than the
         terrain's steepest upslope (and so can only gain clearance from there on) ends early.
         """
+        ops = ops_for(X, h, V, gamma, eta, alpha)
+        batch = ops is NUMPY_OPS
+        steps = self._release_steps if release else self._steps
+        if self.fast_path and all(type(v) is float for v in (X, h, V, gamma, eta, alpha)):
+            xs, ys = self._path_floats(X, h, V, gamma, eta, alpha, steps)
+        elif self.fast_path and batch:
+            xs, ys = self._path_batch(X, h, V, gamma, eta, alpha, steps)
+        else:
+            xs, ys = self._path(X, h, V, gamma, eta, alpha, steps, ops)
+        scale = LENGTH_SCALE_FT
+        # The ground between the RK4 nodes too (a ridge narrower than a step would hide between
+        # them): the path interpolated linearly at GROUND_SAMPLES points per step.
+        x_n, y_n = np.asarray(xs), np.asarray(ys)
+        w = _FRACTIONS.reshape((-1,) + (1,) * (x_n.ndim - 1))
+        x_ft = (x_n[:-1, None] * (1.0 - w) + x_n[1:, None] * w).reshape((-1,) + x_n.shape[1:]) * scale
+        y_ft = (y_n[:-1, None] * (1.0 - w) + y_n[1:, None] * w).reshape((-1,) + y_n.shape[1:]) * scale
+        x_ft = np.concatenate([x_ft, x_n[-1:] * scale])
+        y_ft = np.concatenate([y_ft, y_n[-1:] * scale])
+        clearance = y_ft - self.terrain.ground_ft(x_ft)
+        i = np.argmin(clearance, axis=0)
+        if batch:
+            cols = np.arange(clearance.shape[1])
+            return Prediction(clearance[i, cols], x_ft[i, cols])
+        return Prediction(float(clearance[i]), float(x_ft[i]))
+
+    fast_path = True
+    """Fly one flight's recovery with :meth:`_path_floats` (the same arithmetic as :meth:`_path`, in
+    fewer Python operations: identical nodes, checked by test_protection_speed) and a batch's with
+    :meth:`_path_batch` (each flight's recovery ends at its own early end); False: :meth:`_path`."""
+
+    def _path(self, X, h, V, gamma, eta, alpha, steps, ops):
+        """The recovery's RK4 nodes (lists of X and h): floats, arrays or CasADi, with the wind."""
         ac = self.recovery_aircraft
         p = self.params
-        ops = ops_for(X, h, V, gamma, eta, alpha)
         batch = ops is NUMPY_OPS
         lags = p.alpha_lag_s > 0.0 or p.engine_lag_s > 0.0
         # Angle of attack that holds the climb angle (small-alpha lift balance at full throttle), from
@@ -330,7 +396,7 @@ class FlyUpMonitor:
         st = (X, h, V, gamma, alpha, eta)
         xs, ys = [X], [h]
         exit_gamma = self._exit_gamma
-        for dtau, held in self._steps:
+        for dtau, held in steps:
             half = 0.5 * dtau
             c6 = dtau / 6.0
             ks = []
@@ -353,21 +419,167 @@ class FlyUpMonitor:
             if exit_gamma is not None and not held:
                 if (st[3] >= exit_gamma).all() if batch else st[3] >= exit_gamma:
                     break
-        scale = LENGTH_SCALE_FT
-        # The ground between the RK4 nodes too (a ridge narrower than a step would hide between
-        # them): the path interpolated linearly at GROUND_SAMPLES points per step.
-        x_n, y_n = np.asarray(xs), np.asarray(ys)
-        w = _FRACTIONS.reshape((-1,) + (1,) * (x_n.ndim - 1))
-        x_ft = (x_n[:-1, None] * (1.0 - w) + x_n[1:, None] * w).reshape((-1,) + x_n.shape[1:]) * scale
-        y_ft = (y_n[:-1, None] * (1.0 - w) + y_n[1:, None] * w).reshape((-1,) + y_n.shape[1:]) * scale
-        x_ft = np.concatenate([x_ft, x_n[-1:] * scale])
-        y_ft = np.concatenate([y_ft, y_n[-1:] * scale])
-        clearance = y_ft - self.terrain.ground_ft(x_ft)
-        i = np.argmin(clearance, axis=0)
-        if batch:
-            cols = np.arange(clearance.shape[1])
-            return Prediction(clearance[i, cols], x_ft[i, cols])
-        return Prediction(float(clearance[i]), float(x_ft[i]))
+        return xs, ys
+
+    def _path_batch(self, X, h, V, gamma, eta, alpha, steps):
+        """:meth:`_path` on arrays (one recovery per flight), each flight's recovery ending where it
+        climbs past the early-end angle, as a single flight's does: the flights still flying are
+        integrated alone (the cost follows them), a finished one's last node is repeated (which adds
+        no new point to its clearance)."""
+        ac = self.recovery_aircraft
+        p = self.params
+        ops = NUMPY_OPS
+        lags = p.alpha_lag_s > 0.0 or p.engine_lag_s > 0.0
+        st = list(np.broadcast_arrays(*(np.asarray(v, float) for v in (X, h, V, gamma, alpha, eta))))
+        terms = ac.state_terms(st[1], st[2])
+        alpha_hold = ops.cos(self._gamma_c) / (terms.a_tmax * ac.eta_max + terms.qs_w * terms.cl_alpha)
+        alpha_hold = np.broadcast_to(alpha_hold, st[0].shape)
+        a_held, e_held = st[4], st[5]
+        e_max = ac.eta_max
+        recovery = self._recovery_command
+        rates = self._rates
+        last_x, last_h = st[0].copy(), st[1].copy()
+        xs, ys = [last_x.copy()], [last_h.copy()]
+        rows = None  # indices of the flights still flying (None: all)
+        exit_gamma = self._exit_gamma
+        for dtau, held in steps:
+            half = 0.5 * dtau
+            c6 = dtau / 6.0
+            ks = []
+            for c in (0.0, half, half, dtau):
+                s = st if c == 0.0 else [a + c * d for a, d in zip(st, ks[-1], strict=True)]
+                if held:
+                    a_cmd, e_cmd = a_held, e_held
+                else:
+                    a_cmd, e_cmd = recovery(s[3], alpha_hold), e_max
+                a_act, e_act = (s[4], s[5]) if lags else (a_cmd, e_cmd)
+                ks.append(rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops))
+            k1, k2, k3, k4 = ks
+            st = [
+                a + c6 * (d1 + 2.0 * (d2 + d3) + d4)
+                for a, d1, d2, d3, d4 in zip(st, k1, k2, k3, k4, strict=True)
+            ]
+            if rows is None:
+                last_x, last_h = st[0].copy(), st[1].copy()
+            else:
+                last_x[rows], last_h[rows] = st[0], st[1]
+            xs.append(last_x.copy())
+            ys.append(last_h.copy())
+            if exit_gamma is not None and not held:
+                done = st[3] >= exit_gamma
+                if done.all():
+                    break
+                if done.any():
+                    keep = ~done
+                    rows = np.nonzero(keep)[0] if rows is None else rows[keep]
+                    st = [a[keep] for a in st]
+                    a_held, e_held, alpha_hold = a_held[keep], e_held[keep], alpha_hold[keep]
+        return xs, ys
+
+    def _path_floats(self, X, h, V, gamma, eta, alpha, steps):
+        """:meth:`_path` for one flight of floats: the same floating-point operations in the same order
+        (so the same nodes, bit for bit), with Aircraft.state_terms, forces, _rates and the recovery
+        command inlined and, without lags, the lag states (whose rates are then zero) left out."""
+        ac = self.recovery_aircraft
+        p = self.params
+        lookup = ac.thrust._lookup_scalar
+        exp, cos, sin = math.exp, math.cos, math.sin
+        scale_h = ac.atmosphere.scale_height_ft
+        weight = ac.weight_lbf
+        qs_coeff = ac._qs_w_coeff
+        cla_c, cd0_c = ac._cla, ac._cd0
+        wind = self.wind
+        lag_a = TIME_SCALE_S / p.alpha_lag_s if p.alpha_lag_s > 0.0 else None
+        lag_e = TIME_SCALE_S / p.engine_lag_s if p.engine_lag_s > 0.0 else None
+        lags = lag_a is not None or lag_e is not None
+        a_lo, a_hi = self.aircraft.alpha_min_rad, self.aircraft.alpha_max_rad
+        gain, gamma_c = p.climb_gain, self._gamma_c
+        e_max = ac.eta_max
+
+        def terms(hh, VV):
+            alt = hh * LENGTH_SCALE_FT
+            a_tmax = lookup(VV, alt).thrust_lbf / weight
+            qs_w = qs_coeff * exp(-alt / scale_h) * VV * VV
+            cl = polyval(cla_c, VV)
+            return a_tmax, qs_w, cl, polyval(cd0_c, VV)
+
+        a_tmax0, qs_w0, cl0, _ = terms(h, V)
+        alpha_hold = cos(gamma_c) / (a_tmax0 * ac.eta_max + qs_w0 * cl0)
+        x0, h0, v0, g0, al0, e0 = X, h, V, gamma, alpha, eta
+        xs, ys = [X], [h]
+        exit_gamma = self._exit_gamma
+
+        def rates(x, hh, VV, g, al, e, held):
+            if held:
+                a_cmd, e_cmd = alpha, eta
+            else:
+                r = alpha_hold + gain * (gamma_c - g)
+                a_cmd, e_cmd = (a_lo if r < a_lo else (a_hi if r > a_hi else r)), e_max
+            a, ee = (al, e) if lags else (a_cmd, e_cmd)
+            a_tmax, qs_w, cl, cd0 = terms(hh, VV)
+            qs_cla = qs_w * cl
+            a_t = ee * a_tmax
+            a_l = qs_cla * a
+            a_d = qs_w * cd0 + qs_cla * a * a
+            cg, sg = cos(g), sin(g)
+            dx = VV * cg
+            dh = VV * sg
+            dv = a_t * cos(a) - a_d - sg
+            dg = (a_t * sin(a) + a_l - cg) / VV
+            if wind is not None:
+                w, w_x = wind(x)
+                dh = dh + w
+                dv = dv - dx * w_x * sg
+                dg = dg - w_x * cg * cg
+            if not lags:
+                return dx, dh, dv, dg, 0.0, 0.0
+            da = (a_cmd - al) * lag_a if lag_a is not None else 0.0 * al
+            de = (e_cmd - e) * lag_e if lag_e is not None else 0.0 * e
+            return dx, dh, dv, dg, da, de
+
+        for dtau, held in steps:
+            half = 0.5 * dtau
+            c6 = dtau / 6.0
+            k1 = rates(x0, h0, v0, g0, al0, e0, held)
+            k2 = rates(
+                x0 + half * k1[0],
+                h0 + half * k1[1],
+                v0 + half * k1[2],
+                g0 + half * k1[3],
+                al0 + half * k1[4],
+                e0 + half * k1[5],
+                held,
+            )
+            k3 = rates(
+                x0 + half * k2[0],
+                h0 + half * k2[1],
+                v0 + half * k2[2],
+                g0 + half * k2[3],
+                al0 + half * k2[4],
+                e0 + half * k2[5],
+                held,
+            )
+            k4 = rates(
+                x0 + dtau * k3[0],
+                h0 + dtau * k3[1],
+                v0 + dtau * k3[2],
+                g0 + dtau * k3[3],
+                al0 + dtau * k3[4],
+                e0 + dtau * k3[5],
+                held,
+            )
+            x0 = x0 + c6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+            h0 = h0 + c6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+            v0 = v0 + c6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+            g0 = g0 + c6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+            if lags:
+                al0 = al0 + c6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4])
+                e0 = e0 + c6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5])
+            xs.append(x0)
+            ys.append(h0)
+            if exit_gamma is not None and not held and g0 >= exit_gamma:
+                break
+        return xs, ys
 
     # --- the monitor of one flight -------------------------------------------------------------------
 
@@ -386,20 +598,30 @@ class FlyUpMonitor:
         f.min_predicted_ft = min(f.min_predicted_ft, clearance)
         x_ft = X * LENGTH_SCALE_FT
         event = None
-        if clearance < p.min_clearance_ft:
-            if f.blend == 0.0:
+        a_rec = None
+        if f.blend == 0.0:
+            if clearance < p.min_clearance_ft:
                 f.events.append(FlyUpEvent(x_ft, t_s))
                 event = "fly_up"
-            f.blend = 1.0
-        elif f.blend > 0.0:
-            slope = self.terrain.profile_ft(x_ft)[1]
-            climbing = math.tan(gamma) >= slope
-            if clearance >= p.min_clearance_ft + p.release_margin_ft and climbing:
-                f.blend = 0.0 if p.release_time_s <= dt_s else max(0.0, f.blend - dt_s / p.release_time_s)
+                f.blend = 1.0
+        else:
+            # Hand-back test: the command one blend step nearer the law's, held release_hold_s, must
+            # leave a recovery that clears the minimum by the margin; else hold the blend, or go back
+            # to the full recovery when even the command applied now would not clear the minimum.
+            a_rec = self.recovery_alpha(h, V, gamma)
+            b_next = 0.0 if p.release_time_s <= dt_s else max(0.0, f.blend - dt_s / p.release_time_s)
+            eta_n, alpha_n = _mix(law.eta, law.alpha, ac.eta_max, a_rec, b_next)
+            c_next = float(self.predict(X, h, V, gamma, eta_n, alpha_n, release=True).min_clearance_ft)
+            if c_next >= p.min_clearance_ft + p.release_margin_ft:
+                f.blend = b_next
                 if f.blend == 0.0:
                     ev = f.events[-1]
                     ev.end_x_ft, ev.end_t_s = x_ft, t_s
                     event = "fly_up_end"
+            elif f.blend < 1.0:
+                eta_b, alpha_b = _mix(law.eta, law.alpha, ac.eta_max, a_rec, f.blend)
+                if float(self.predict(X, h, V, gamma, eta_b, alpha_b).min_clearance_ft) < p.min_clearance_ft:
+                    f.blend = 1.0
         if f.events and (f.events[-1].end_x_ft is None or event == "fly_up_end"):
             f.events[-1].min_predicted_clearance_ft = min(f.events[-1].min_predicted_clearance_ft, clearance)
         if f.blend == 0.0:
@@ -407,18 +629,20 @@ class FlyUpMonitor:
             return law, FlyUpCommand(law.eta, law.alpha, 0.0, clearance, event)
         f.engaged_periods += 1
         # The recovery command at this state (no delay: the fly-up flies now), blended with the law's.
+        if a_rec is None:
+            a_rec = self.recovery_alpha(h, V, gamma)
+        b = f.blend
+        eta, alpha = _mix(law.eta, law.alpha, ac.eta_max, a_rec, b)
+        f.applied = (eta, alpha)
+        return law._replace(eta=eta, alpha=alpha), FlyUpCommand(eta, alpha, b, clearance, event)
+
+    def recovery_alpha(self, h, V, gamma):
+        """The recovery's angle of attack now (floats or arrays): the pull to the climb angle from the
+        trim that holds it (small-alpha lift balance at full throttle, the pessimistic aircraft)."""
         rec = self.recovery_aircraft
         terms = rec.state_terms(h, V)
         alpha_hold = math.cos(self._gamma_c) / (terms.a_tmax * rec.eta_max + terms.qs_w * terms.cl_alpha)
-        a_rec = self._recovery_command(gamma, alpha_hold)
-        b = f.blend
-        if b == 1.0:
-            eta, alpha = ac.eta_max, a_rec
-        else:
-            eta = law.eta + b * (ac.eta_max - law.eta)
-            alpha = law.alpha + b * (a_rec - law.alpha)
-        f.applied = (eta, alpha)
-        return law._replace(eta=eta, alpha=alpha), FlyUpCommand(eta, alpha, b, clearance, event)
+        return self._recovery_command(gamma, alpha_hold)
 
     @property
     def engaged(self) -> bool:

@@ -9,14 +9,11 @@ blend as :meth:`FlyUpMonitor.step`, flight by flight. :func:`fly_campaign` flies
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
-from .protection import FlyUpMonitor, FlyUpParameters
+from .protection import FlyUpMonitor, FlyUpParameters, _mix
 from .simulation import ControllerCore
 from .tf_law import LawResult
-from .units import LENGTH_SCALE_FT
 
 
 class ProtectedController:
@@ -50,34 +47,39 @@ class ProtectedController:
         clearance = np.asarray(mon.predict(X, h, V, gamma, law.eta, law.alpha).min_clearance_ft)
         ids = self.ids
         np.minimum.at(self.min_predicted_ft, ids, clearance)
-        trigger = clearance < p.min_clearance_ft
-        starts = trigger & (self.blend == 0.0)
+        was = self.blend
+        starts = (was == 0.0) & (clearance < p.min_clearance_ft)
         self.fly_ups[ids[starts]] += 1
-        slope = mon.terrain.profile_ft(np.asarray(X) * LENGTH_SCALE_FT)[1]
-        release = (
-            ~trigger
-            & (self.blend > 0.0)
-            & (clearance >= p.min_clearance_ft + p.release_margin_ft)
-            & (np.tan(gamma) >= slope)
-        )
-        step = 1.0 if p.release_time_s <= self.dt_s else self.dt_s / p.release_time_s
-        blend = np.where(trigger, 1.0, np.where(release, np.maximum(0.0, self.blend - step), self.blend))
+        blend = np.where(starts, 1.0, was)
+        engaged = was > 0.0
+        a_rec = None
+        if engaged.any():
+            # The hand-back test of FlyUpMonitor.step, on the flights in a fly-up only.
+            a_rec = mon.recovery_alpha(h, V, gamma)
+            e = np.nonzero(engaged)[0]
+            Xe, he, Ve, ge = (np.asarray(v)[e] for v in (X, h, V, gamma))
+            le, la, re, we = np.asarray(law.eta)[e], np.asarray(law.alpha)[e], a_rec[e], was[e]
+            step = 1.0 if p.release_time_s <= self.dt_s else self.dt_s / p.release_time_s
+            b_next = np.maximum(0.0, we - step)
+            eta_n, alpha_n = _mix(le, la, ac.eta_max, re, b_next)
+            c_next = np.asarray(mon.predict(Xe, he, Ve, ge, eta_n, alpha_n, release=True).min_clearance_ft)
+            release = c_next >= p.min_clearance_ft + p.release_margin_ft
+            new = np.where(release, b_next, we)
+            partial = ~release & (we < 1.0)
+            if partial.any():
+                q = np.nonzero(partial)[0]
+                eta_b, alpha_b = _mix(le[q], la[q], ac.eta_max, re[q], we[q])
+                c_b = np.asarray(mon.predict(Xe[q], he[q], Ve[q], ge[q], eta_b, alpha_b).min_clearance_ft)
+                new[q] = np.where(c_b < p.min_clearance_ft, 1.0, new[q])
+            blend = blend.copy()
+            blend[e] = new
         self.blend = blend
         if not (blend > 0.0).any():
             return law
         self.engaged_periods[ids[blend > 0.0]] += 1
-        rec = mon.recovery_aircraft
-        terms = rec.state_terms(h, V)
-        alpha_hold = math.cos(math.radians(p.climb_gamma_deg)) / (
-            terms.a_tmax * rec.eta_max + terms.qs_w * terms.cl_alpha
-        )
-        a_rec = mon._recovery_command(gamma, alpha_hold)
-        eta = np.where(
-            blend == 1.0, ac.eta_max, np.where(blend > 0.0, law.eta + blend * (ac.eta_max - law.eta), law.eta)
-        )
-        alpha = np.where(
-            blend == 1.0, a_rec, np.where(blend > 0.0, law.alpha + blend * (a_rec - law.alpha), law.alpha)
-        )
+        if a_rec is None:
+            a_rec = mon.recovery_alpha(h, V, gamma)
+        eta, alpha = _mix(law.eta, law.alpha, ac.eta_max, a_rec, blend)
         return law._replace(eta=eta, alpha=alpha)
 
 

@@ -49,6 +49,8 @@ def summarize(table, spec, total: int) -> dict:
         "ended": {str(e): int(c) for e, c in zip(ended, counts, strict=True)},
         "fp_not_converged_flights": int(np.sum(cols["fp_not_converged"] > 0)),
         "fp_iterations_max": int(np.max(cols["fp_iterations_max"])),
+        "fly_up": bool(spec.fly_up),
+        **_fly_ups(cols),
         "worst_flights": [
             {
                 "flight": int(cols["flight"][i]),
@@ -63,6 +65,24 @@ def summarize(table, spec, total: int) -> dict:
             for i in worst
         ],
         "distributions": spec.to_dict()["distributions"],
+    }
+
+
+def _fly_ups(cols: dict) -> dict:
+    """Fly-up counts (columns of tf_core.campaign.run.FLY_UP_COLUMNS; zeros for a table without)."""
+    if "fly_ups" not in cols:
+        return {
+            "fly_ups": 0,
+            "flights_with_fly_up": 0,
+            "fly_up_samples": 0,
+            "min_predicted_clearance_ft": None,
+        }
+    pred = np.asarray(cols["min_predicted_clearance_ft"], float)
+    return {
+        "fly_ups": int(np.sum(cols["fly_ups"])),
+        "flights_with_fly_up": int(np.sum(np.asarray(cols["fly_ups"]) > 0)),
+        "fly_up_samples": int(np.sum(cols["fly_up_samples"])),
+        "min_predicted_clearance_ft": float(np.nanmin(pred)) if np.isfinite(pred).any() else None,
     }
 
 
@@ -81,6 +101,14 @@ def summary_markdown(s: dict) -> str:
     ]
     for key in s["min_clearance_ft"]:
         lines.append(f"| {key[1:]} % | {s['min_clearance_ft'][key]:.1f} | {s['min_dh_ft'][key]:.1f} |")
+    if s.get("fly_up"):
+        mp = s["min_predicted_clearance_ft"]
+        lines += [
+            "",
+            f"Fly-up protection on: {s['fly_ups']} fly-ups in {s['flights_with_fly_up']} flights, "
+            f"{s['fly_up_samples']} control periods with the monitor's command; lowest predicted recovery "
+            f"clearance {'-' if mp is None else format(mp, '.1f')} ft",
+        ]
     lines += ["", "Ends: " + ", ".join(f"{k} {v}" for k, v in s["ended"].items()), ""]
     lines += ["Dispersions: " + "; ".join(f"{k} ~ {v}" for k, v in s["distributions"].items()), ""]
     lines += [

@@ -45,6 +45,32 @@ def chunks(spec: CampaignSpec) -> list[tuple[int, int]]:
     return [(c, min(b, spec.flights - c)) for c in range(0, spec.flights, b)]
 
 
+FLY_UP_COLUMNS = ("fly_ups", "fly_up_samples", "min_predicted_clearance_ft")
+"""Per-flight fly-up columns: fly-ups started, control periods with the monitor's command (partly)
+applied, lowest recovery clearance it predicted (ft; NaN when the campaign flies without it)."""
+
+
+def with_options(spec: CampaignSpec, fly_up: bool | None = None, controller: dict | None = None):
+    """The spec with the run's options: fly-up on or off (None: the file's ``fly_up``), and the
+    controller weights of an overlay (tf_core.overlay) laid over the scenario's."""
+    import dataclasses
+
+    from ..overlay import apply_overlay
+
+    return dataclasses.replace(
+        spec,
+        fly_up=spec.fly_up if fly_up is None else bool(fly_up),
+        scenario=apply_overlay(spec.scenario, controller),
+    )
+
+
+def _monitor(spec: CampaignSpec, world: World):
+    from ..protection import FlyUpMonitor
+    from ..protection_batch import campaign_fly_up_parameters
+
+    return FlyUpMonitor(world.aircraft, world.terrain, campaign_fly_up_parameters(spec))
+
+
 def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress=None) -> dict:
     """Fly flights first .. first + count - 1 as one batch; returns their table columns and profiles."""
     flights = [spec.flight(k) for k in range(first, first + count)]
@@ -52,9 +78,14 @@ def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress
     sc = spec.scenario
     rate = sc.simulation.rate_hz
     stats = FlightStats(count, world.reference, world.terrain, rate, world.aircraft)
+    ctl = ControllerCore(sc.controller_law(world.aircraft), world.reference)
+    if spec.fly_up:
+        from ..protection_batch import ProtectedController
+
+        ctl = ProtectedController(ctl, _monitor(spec, world), count, 1.0 / rate)
     out = simulate_batch(
         setup.plant,
-        ControllerCore(sc.controller_law(world.aircraft), world.reference),
+        ctl,
         world.terrain,
         setup.initial,
         rate,
@@ -69,6 +100,14 @@ def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress
     for p in PARAMS:
         cols[p.column] = np.array([f.values[p.key] for f in flights], float)
     cols.update(stats.rows(out.ended, out.contact))
+    if spec.fly_up:
+        cols["fly_ups"] = ctl.fly_ups.copy()
+        cols["fly_up_samples"] = ctl.engaged_periods.copy()
+        cols["min_predicted_clearance_ft"] = ctl.min_predicted_ft.copy()
+    else:
+        cols["fly_ups"] = np.zeros(count, int)
+        cols["fly_up_samples"] = np.zeros(count, int)
+        cols["min_predicted_clearance_ft"] = np.full(count, np.nan)
     return {"columns": cols, "profile": stats.profile}
 
 
@@ -87,6 +126,7 @@ def replay_flight(spec: CampaignSpec, world: World, k: int):
         spec.stop_on_ground_contact,
         spec.max_flight_time_s,
         sensors=setup.sensors,
+        protection=_monitor(spec, world) if spec.fly_up else None,
     )
     stats = FlightStats(1, world.reference, world.terrain, rate, world.aircraft)
     a = log.arrays()
@@ -106,7 +146,13 @@ def replay_flight(spec: CampaignSpec, world: World, k: int):
         )
         stats(idx, s, res, j)
     row = stats.rows([log.ended], [log.ground_contact])
-    return log, {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
+    row = {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
+    rep = log.protection or {}
+    row["fly_ups"] = int(rep.get("fly_ups", 0))
+    row["fly_up_samples"] = int(rep.get("engaged_periods", 0))
+    mp = rep.get("min_predicted_clearance_ft")
+    row["min_predicted_clearance_ft"] = float("nan") if mp is None else float(mp)
+    return log, row
 
 
 def campaign_flight_plant(run_dir: str | Path, k: int, aircraft: Aircraft, reference: ReferenceTable):
@@ -139,10 +185,19 @@ class CampaignRun:
         self.chunk_dir = self.out / "chunks"
 
     @classmethod
-    def prepare(cls, spec_path: Path, out: Path, world_factory) -> tuple[CampaignRun, CampaignSpec, World]:
-        """Create (or reopen, to resume) a run directory for the campaign file."""
+    def prepare(
+        cls,
+        spec_path: Path,
+        out: Path,
+        world_factory,
+        fly_up: bool | None = None,
+        controller: dict | None = None,
+    ) -> tuple[CampaignRun, CampaignSpec, World]:
+        """Create (or reopen, to resume) a run directory for the campaign file, with the run's options
+        (see :func:`with_options`; a resume must give the same)."""
         run = cls(out)
-        spec = load_campaign(spec_path)
+        spec = with_options(load_campaign(spec_path), fly_up, controller)
+        options = {"fly_up": spec.fly_up, "controller_overlay": dict(controller or {})}
         digest = spec_digest(Path(spec_path))
         meta_path = run.out / "run.json"
         if meta_path.is_file():
@@ -153,13 +208,25 @@ class CampaignRun:
                     f"(sha256 {meta.get('campaign_sha256', '?')[:12]}); "
                     "use a new --out directory"
                 )
+            had = meta.get("options", {"fly_up": False, "controller_overlay": {}})
+            if had != options:
+                raise InputError(
+                    f"{out}: holds a run with other options ({json.dumps(had)}; now {json.dumps(options)}); "
+                    "give the same --fly-up and --overlay, or use a new --out directory"
+                )
             world = run.world(spec, world_factory)
             return run, spec, world
         run.chunk_dir.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(spec_path, run.out / "campaign.yaml")
         world = world_factory()
         world.reference.save(run.out / "reference.csv")
-        meta = {"format": FORMAT, "campaign": spec.name, "campaign_sha256": digest, "spec": spec.to_dict()}
+        meta = {
+            "format": FORMAT,
+            "campaign": spec.name,
+            "campaign_sha256": digest,
+            "spec": spec.to_dict(),
+            "options": options,
+        }
         meta_path.write_text(json.dumps(meta, indent=2) + "\n")
         return run, spec, world
 
@@ -176,7 +243,10 @@ class CampaignRun:
         from .spec import campaign_from_section
 
         doc, source = read_yaml(path)
-        return campaign_from_section(Section(doc, source))
+        spec = campaign_from_section(Section(doc, source))
+        meta_path = self.out / "run.json"
+        options = json.loads(meta_path.read_text()).get("options", {}) if meta_path.is_file() else {}
+        return with_options(spec, options.get("fly_up"), options.get("controller_overlay"))
 
     def chunk_path(self, first: int) -> Path:
         return self.chunk_dir / f"flights-{first:09d}.parquet"

@@ -257,6 +257,9 @@ class CampaignSpec:
     distributions: dict = field(default_factory=dict)
     """Parameter key -> Distribution, for every parameter (the scenario's value where not given)."""
     source: str = ""
+    fly_up: bool = False
+    """Fly every flight with the fly-up monitor (tf_core.protection_batch; file field ``fly_up``,
+    default false: the law alone, so a campaign of the paper's gains measures the paper's law)."""
 
     @property
     def dispersed(self) -> list[str]:
@@ -286,6 +289,7 @@ class CampaignSpec:
             "max_flight_time_s": self.max_flight_time_s,
             "ground_contact": "stop" if self.stop_on_ground_contact else "continue",
             "distributions": {k: d.describe() for k, d in self.distributions.items() if d.dispersed},
+            "fly_up": self.fly_up,
         }
 
 
@@ -311,9 +315,20 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
                 continue
             dists[p.key] = _distribution(g, p) if g.has(p.name) else Distribution("fixed", base[p.key])
         g.finish()
+    fly_up = sec.boolean("fly_up", False)
     sec.finish()
     return CampaignSpec(
-        name, description, scenario, flights, seed, batch_size, max_t, gc == "stop", dists, sec.source
+        name,
+        description,
+        scenario,
+        flights,
+        seed,
+        batch_size,
+        max_t,
+        gc == "stop",
+        dists,
+        sec.source,
+        fly_up=fly_up,
     )
 
 

@@ -1,6 +1,7 @@
 """``tf-campaign``: Monte Carlo campaigns of dispersed flights (batched; in-process or on dask).
 
-    tf-campaign run FILE --out DIR [--workers N | --scheduler ADDRESS] [--no-progress] [--json]
+    tf-campaign run FILE --out DIR [--workers N | --scheduler ADDRESS] [--fly-up on|off] [--overlay FILE]
+                    [--no-progress] [--json]
     tf-campaign replay DIR --flight K [--json]
 
 ``run`` flies the campaign file's flights in batches (default: in this process; ``--workers N`` starts a
@@ -8,8 +9,11 @@ local dask cluster of N single-threaded worker processes; ``--scheduler`` uses a
 dask.distributed scheduler) with a progress bar, and writes into DIR the per-flight table
 ``flights.parquet``, ``profiles.npy``, ``summary.json``, ``summary.md`` and the figures ``fan_chart.png``,
 ``min_clearance_hist.png``, ``min_clearance_vs_params.png``. Ctrl-C keeps the finished chunks (and
-writes the summary of those, exit 130); running again on DIR resumes. ``replay`` reruns flight K alone
-on the scalar path and compares it with its row. Exit code 2 on bad input, with one line.
+writes the summary of those, exit 130); running again on DIR resumes. ``--fly-up on`` flies every flight
+with the fly-up monitor (default: the file's ``fly_up`` field, else off) and ``--overlay`` lays an
+overlay's weights (tf-tune's, the entry of the campaign's scenario) over the law's; the table then has
+``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft`` per flight. ``replay`` reruns flight
+K alone on the scalar path and compares it with its row. Exit code 2 on bad input, with one line.
 """
 
 from __future__ import annotations
@@ -68,7 +72,14 @@ def cmd_run(args) -> int:
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise TfCoreError(f"--workers {args.workers}: allowed range [1, 256]")
     path = Path(args.file)
-    run, spec, world = CampaignRun.prepare(path, Path(args.out), _world_factory)
+    controller = None
+    if args.overlay:
+        from ..campaign.spec import load_campaign
+        from ..overlay import load_overlay
+
+        controller = load_overlay(args.overlay, load_campaign(path).scenario.name)
+    fly_up = None if args.fly_up is None else args.fly_up == "on"
+    run, spec, world = CampaignRun.prepare(path, Path(args.out), _world_factory, fly_up, controller)
     status = 0
     # Ctrl-C, and SIGTERM from a supervisor, stop the run the same way, also when started as a
     # background job (which inherits SIGINT ignored): the finished batches are kept.
@@ -90,7 +101,8 @@ def cmd_run(args) -> int:
                 f"{s['p_ground_contact']:.4f} [95 % CI {lo:.4f}, {hi:.4f}]; "
                 f"min clearance p0.1/p1/p5/p50 = "
                 + "/".join(f"{v:.1f}" for v in s["min_clearance_ft"].values())
-                + f" ft; summary: {run.out / 'summary.md'}"
+                + (f"; fly-ups {s['fly_ups']} in {s['flights_with_fly_up']} flights" if spec.fly_up else "")
+                + f"; summary: {run.out / 'summary.md'}"
             )
     return status
 
@@ -170,6 +182,13 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--out", required=True, help="run directory (created; an existing one resumes)")
     r.add_argument("--workers", type=int, help="start a local dask cluster of N worker processes")
     r.add_argument("--scheduler", help="address of a running dask.distributed scheduler")
+    r.add_argument(
+        "--fly-up",
+        choices=("on", "off"),
+        default=None,
+        help="fly-up protection on every flight (default: the campaign file's fly_up, else off)",
+    )
+    r.add_argument("--overlay", help="scenario overlay YAML (tf-tune's tuned.yaml): the law's weights")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p = sub.add_parser("replay", help="rerun one flight of a campaign alone (scalar path)")

@@ -70,8 +70,7 @@ def run(args: argparse.Namespace) -> int:
         from ..overlay import apply_overlay, load_overlay
         from ..scenarios import load_scenario
 
-        controller = load_overlay(args.overlay)
-        scenarios = [apply_overlay(load_scenario(n), controller) for n in names]
+        scenarios = [apply_overlay(load_scenario(n), load_overlay(args.overlay, n)) for n in names]
     runs = run_scenarios(scenarios, aircraft, terrain, reference, _Progress(names))
     print("tf-paper: writing figures and report ...", file=sys.stderr)
     paths = write_outputs(runs, reference, terrain, aircraft, Path(args.out))
@@ -119,7 +118,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--overlay",
-        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): controller weights for every scenario",
+        help="scenario overlay YAML (e.g. tf-tune's tuned.yaml): controller weights for every scenario "
+        "(a scenario named under its scenarios: gets its own)",
     )
     args = parser.parse_args(argv)
     try:
