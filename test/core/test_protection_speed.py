@@ -2,11 +2,15 @@
 
 * one flight's recovery in fewer Python operations (``_path_floats``) gives the generic path's nodes
   bit for bit, over random states, with and without lags, wind and the hand-back's longer hold;
+* the early-out (``need``: a lower bound of the clearance from the recovery's lowest node and the
+  running-max table of the ground) only answers where the bound already reaches ``need``, and the
+  bound is never above the exact clearance; the table bounds the ground over any interval;
 * a batch's recovery ending per flight (``_path_batch``) equals each flight's scalar recovery, and
   never sees less of the ground than before (the generic batch integrated every flight until the last
   one climbed away);
 * a protected flight (case 2: one fly-up and its hand-back) flown with the fast paths equals the flight
-  on the generic path in every sample, and so do a campaign chunk's per-flight rows.
+  on the generic path in every sample (the reported predicted clearance aside, which the early-out may
+  give as its bound, never below the minimum), and so do a campaign chunk's decisions per flight.
 """
 
 from __future__ import annotations
@@ -59,6 +63,37 @@ def test_fast_scalar_recovery_is_the_generic_one_bit_for_bit(kw, wind, aircraft,
             assert fast.min_x_ft == generic.min_x_ft, (s, release)
 
 
+@pytest.mark.parametrize(("kw", "wind"), CONFIGS)
+def test_early_out_decides_as_the_exact_clearance(kw, wind, aircraft, terrain, reference_table):
+    mon = FlyUpMonitor(aircraft, terrain, FlyUpParameters(**kw), wind=wind)
+    bounded = 0
+    for s in _states(reference_table, 60, 7):
+        for need in (50.0, 100.0, 400.0):
+            exact = mon.predict(*s)
+            quick = mon.predict(*s, need=need)
+            assert (quick.min_clearance_ft >= need) == (exact.min_clearance_ft >= need), (s, need)
+            if np.isnan(quick.min_x_ft):
+                bounded += 1
+                assert need <= quick.min_clearance_ft <= exact.min_clearance_ft
+            else:
+                assert quick == exact
+    assert bounded > 0  # the early-out does answer on such states
+
+
+def test_ground_table_bounds_the_ground_on_any_interval(terrain):
+    from tf_core.protection import _RangeMax
+
+    table = _RangeMax(terrain)
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        a = float(rng.uniform(-500.0, terrain.x_final_ft + 500.0))
+        b = a + float(rng.uniform(0.0, 8000.0))
+        top = float(np.max(terrain.ground_ft(np.linspace(a, b, 2001))))
+        assert top <= table(a, b) <= top + 60.0  # a bound, and not a useless one
+    lo = rng.uniform(0.0, terrain.x_final_ft, 20)
+    assert np.array_equal(table(lo, lo + 3000.0), [table(float(x), float(x) + 3000.0) for x in lo])
+
+
 @pytest.mark.parametrize(("kw", "wind"), CONFIGS[:2])
 def test_batch_recovery_ends_per_flight_as_the_scalar_one(kw, wind, aircraft, terrain, reference_table):
     mon = FlyUpMonitor(aircraft, terrain, FlyUpParameters(**kw), wind=wind)
@@ -104,10 +139,18 @@ def test_protected_flight_with_the_fast_path_equals_the_generic_one_in_every_sam
     fast = _fly(aircraft, terrain, reference_table, True)
     generic = _fly(aircraft, terrain, reference_table, False)
     assert fast.protection["fly_ups"] >= 1 and fast.protection["events"][0]["end_x_ft"] is not None
-    assert fast.protection == generic.protection
+    for key in ("fly_ups", "engaged_periods", "periods"):
+        assert fast.protection[key] == generic.protection[key], key
+    for e, g in zip(fast.protection["events"], generic.protection["events"], strict=True):
+        assert (e["start_t_s"], e["end_t_s"]) == (g["start_t_s"], g["end_t_s"])
     a, b = fast.arrays(), generic.arrays()
     for key, column in a.items():
-        assert np.array_equal(column, b[key]), key
+        if key != "predicted_clearance_ft":
+            assert np.array_equal(column, b[key]), key
+    qa, qb = np.asarray(a["predicted_clearance_ft"]), np.asarray(b["predicted_clearance_ft"])
+    differ = qa != qb
+    assert differ.any()  # the early-out answered in some periods ...
+    assert np.all(qa[differ] <= qb[differ]) and np.all(qa[differ] >= FlyUpParameters().min_clearance_ft)
 
 
 @pytest.mark.slow

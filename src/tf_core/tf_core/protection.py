@@ -236,6 +236,53 @@ GROUND_SAMPLES = 4
 _FRACTIONS = np.arange(GROUND_SAMPLES) / GROUND_SAMPLES
 
 
+class _RangeMax:
+    """Upper bound of the ground (ft) over any downrange interval, from a precomputed table.
+
+    The ground (``terrain.ground_ft``, whatever its kind: analytic, sampled, raw samples) is sampled
+    every ``FINE_FT``; a cell of ``CELL_FT`` gets the largest sample on it (both ends included) plus
+    L * FINE_FT / 2, L the largest slope between neighbouring samples (no point between two samples
+    lies higher than that above the nearer one), plus ``SLACK_FT`` for the slope steepening between
+    samples. A sparse table of cell maxima answers any interval in O(1). Outside [0, x_f] the ground
+    is held at its end values, as the terrain does."""
+
+    FINE_FT = 1.0
+    CELL_FT = 50.0
+    SLACK_FT = 1.0
+
+    def __init__(self, terrain: Terrain) -> None:
+        xf = terrain.x_final_ft
+        per = int(round(self.CELL_FT / self.FINE_FT))
+        n = int(math.ceil(xf / self.CELL_FT)) + 1
+        fine = np.minimum(np.arange(n * per + 1) * self.FINE_FT, xf)
+        g = np.asarray(terrain.ground_ft(fine), float)
+        slope = float(np.max(np.abs(np.diff(g)))) / self.FINE_FT
+        ends = np.maximum(g[:-1:per][:n], g[per::per][:n])
+        inner = g[: n * per].reshape(n, per).max(axis=1)
+        cell = np.maximum(ends, inner) + slope * self.FINE_FT / 2.0 + self.SLACK_FT
+        self.table = [cell]
+        while 2 ** len(self.table) <= n:
+            prev, k = self.table[-1], 2 ** (len(self.table) - 1)
+            self.table.append(np.maximum(prev[:-k], prev[k:]))
+        self.n = n
+
+    def __call__(self, lo_ft, hi_ft):
+        """Bound of the ground over [lo_ft, hi_ft] (floats, or arrays elementwise)."""
+        a = np.clip(np.floor(np.asarray(lo_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
+        b = np.clip(np.floor(np.asarray(hi_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
+        b = np.maximum(a, b)
+        level = np.floor(np.log2(b - a + 1)).astype(int)
+        if level.ndim == 0:
+            t = self.table[int(level)]
+            return float(max(t[int(a)], t[int(b) - 2 ** int(level) + 1]))
+        out = np.empty(a.shape)
+        for lv in np.unique(level):
+            m = level == lv
+            t = self.table[lv]
+            out[m] = np.maximum(t[a[m]], t[b[m] - 2**lv + 1])
+        return out
+
+
 def _mix(eta_law, alpha_law, eta_rec, alpha_rec, b):
     """The command with share ``b`` of the recovery's (b = 1: the recovery's itself, exactly)."""
     if isinstance(b, np.ndarray):
@@ -296,6 +343,7 @@ class FlyUpMonitor:
         steepest = math.atan(max(0.0, float(np.max(terrain.profile_ft(grid)[1]))))
         exit_gamma = steepest + math.radians(1.0)
         self._exit_gamma = exit_gamma if wind is None and exit_gamma < self._gamma_c else None
+        self._ground_max = _RangeMax(terrain)
         self.reset()
 
     def _schedule(self, hold_s: float) -> list[tuple[float, bool]]:
@@ -341,21 +389,42 @@ class FlyUpMonitor:
             alpha_hold + self.params.climb_gain * (self._gamma_c - g), ac.alpha_min_rad, ac.alpha_max_rad
         )
 
-    def predict(self, X, h, V, gamma, eta, alpha, release: bool = False) -> Prediction:
+    def predict(
+        self, X, h, V, gamma, eta, alpha, release: bool = False, need: float | None = None
+    ) -> Prediction:
         """The recovery from state (X, h, V, gamma) with the command (eta, alpha) held for the delay
         (``release``: for the hand-back test's hold, release_hold_s).
 
         Floats (one flight) or arrays (a batch, one recovery each). Returns the lowest clearance
         above the ground over the look-ahead. In calm air a recovery that climbs steeper than the
         terrain's steepest upslope (and so can only gain clearance from there on) ends early.
+
+        ``need`` (ft; fast path only): the caller only asks whether the clearance reaches ``need``.
+        Where a lower bound proves it does (the recovery's lowest node against the highest ground under
+        its whole downrange span, from the running-max table), the ground is not evaluated and that
+        bound is returned as the clearance, with ``min_x_ft`` NaN: a lower bound at or above ``need``,
+        so every comparison with ``need`` decides as the exact value would.
         """
         ops = ops_for(X, h, V, gamma, eta, alpha)
         batch = ops is NUMPY_OPS
         steps = self._release_steps if release else self._steps
         if self.fast_path and all(type(v) is float for v in (X, h, V, gamma, eta, alpha)):
             xs, ys = self._path_floats(X, h, V, gamma, eta, alpha, steps)
+            if need is not None:
+                bound = min(ys) * LENGTH_SCALE_FT - self._ground_max(
+                    min(xs) * LENGTH_SCALE_FT, max(xs) * LENGTH_SCALE_FT
+                )
+                if bound >= need:
+                    return Prediction(bound, math.nan)
         elif self.fast_path and batch:
             xs, ys = self._path_batch(X, h, V, gamma, eta, alpha, steps)
+            if need is not None:
+                x_n = np.asarray(xs) * LENGTH_SCALE_FT
+                bound = np.min(ys, axis=0) * LENGTH_SCALE_FT - self._ground_max(
+                    np.min(x_n, axis=0), np.max(x_n, axis=0)
+                )
+                if (bound >= need).all():
+                    return Prediction(bound, np.full(bound.shape, np.nan))
         else:
             xs, ys = self._path(X, h, V, gamma, eta, alpha, steps, ops)
         scale = LENGTH_SCALE_FT
@@ -592,7 +661,7 @@ class FlyUpMonitor:
         f = self._f
         p = self.params
         ac = self.aircraft
-        pred = self.predict(X, h, V, gamma, law.eta, law.alpha)
+        pred = self.predict(X, h, V, gamma, law.eta, law.alpha, need=p.min_clearance_ft)
         clearance = float(pred.min_clearance_ft)
         f.periods += 1
         f.min_predicted_ft = min(f.min_predicted_ft, clearance)
@@ -611,8 +680,11 @@ class FlyUpMonitor:
             a_rec = self.recovery_alpha(h, V, gamma)
             b_next = 0.0 if p.release_time_s <= dt_s else max(0.0, f.blend - dt_s / p.release_time_s)
             eta_n, alpha_n = _mix(law.eta, law.alpha, ac.eta_max, a_rec, b_next)
-            c_next = float(self.predict(X, h, V, gamma, eta_n, alpha_n, release=True).min_clearance_ft)
-            if c_next >= p.min_clearance_ft + p.release_margin_ft:
+            margin = p.min_clearance_ft + p.release_margin_ft
+            c_next = float(
+                self.predict(X, h, V, gamma, eta_n, alpha_n, release=True, need=margin).min_clearance_ft
+            )
+            if c_next >= margin:
                 f.blend = b_next
                 if f.blend == 0.0:
                     ev = f.events[-1]
@@ -620,7 +692,8 @@ class FlyUpMonitor:
                     event = "fly_up_end"
             elif f.blend < 1.0:
                 eta_b, alpha_b = _mix(law.eta, law.alpha, ac.eta_max, a_rec, f.blend)
-                if float(self.predict(X, h, V, gamma, eta_b, alpha_b).min_clearance_ft) < p.min_clearance_ft:
+                c_b = self.predict(X, h, V, gamma, eta_b, alpha_b, need=p.min_clearance_ft).min_clearance_ft
+                if float(c_b) < p.min_clearance_ft:
                     f.blend = 1.0
         if f.events and (f.events[-1].end_x_ft is None or event == "fly_up_end"):
             f.events[-1].min_predicted_clearance_ft = min(f.events[-1].min_predicted_clearance_ft, clearance)

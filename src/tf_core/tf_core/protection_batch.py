@@ -44,7 +44,9 @@ class ProtectedController:
         law = self.core.solve(X, h, V, gamma)
         mon, p = self.monitor, self.monitor.params
         ac = mon.aircraft
-        clearance = np.asarray(mon.predict(X, h, V, gamma, law.eta, law.alpha).min_clearance_ft)
+        clearance = np.asarray(
+            mon.predict(X, h, V, gamma, law.eta, law.alpha, need=p.min_clearance_ft).min_clearance_ft
+        )
         ids = self.ids
         np.minimum.at(self.min_predicted_ft, ids, clearance)
         was = self.blend
@@ -62,14 +64,21 @@ class ProtectedController:
             step = 1.0 if p.release_time_s <= self.dt_s else self.dt_s / p.release_time_s
             b_next = np.maximum(0.0, we - step)
             eta_n, alpha_n = _mix(le, la, ac.eta_max, re, b_next)
-            c_next = np.asarray(mon.predict(Xe, he, Ve, ge, eta_n, alpha_n, release=True).min_clearance_ft)
-            release = c_next >= p.min_clearance_ft + p.release_margin_ft
+            margin = p.min_clearance_ft + p.release_margin_ft
+            c_next = np.asarray(
+                mon.predict(Xe, he, Ve, ge, eta_n, alpha_n, release=True, need=margin).min_clearance_ft
+            )
+            release = c_next >= margin
             new = np.where(release, b_next, we)
             partial = ~release & (we < 1.0)
             if partial.any():
                 q = np.nonzero(partial)[0]
                 eta_b, alpha_b = _mix(le[q], la[q], ac.eta_max, re[q], we[q])
-                c_b = np.asarray(mon.predict(Xe[q], he[q], Ve[q], ge[q], eta_b, alpha_b).min_clearance_ft)
+                c_b = np.asarray(
+                    mon.predict(
+                        Xe[q], he[q], Ve[q], ge[q], eta_b, alpha_b, need=p.min_clearance_ft
+                    ).min_clearance_ft
+                )
                 new[q] = np.where(c_b < p.min_clearance_ft, 1.0, new[q])
             blend = blend.copy()
             blend[e] = new
