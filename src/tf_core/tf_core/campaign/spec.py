@@ -264,6 +264,9 @@ class CampaignSpec:
     """``predictive`` (the paper's law, in batches) or ``nmpc`` (:mod:`tf_core.nmpc`, flight by flight)."""
     nmpc: dict = field(default_factory=dict)
     """Law nmpc: ``rate_hz`` (None: the scenario's), ``clearance``, ``clearance_margin_ft``."""
+    fly_up: bool = False
+    """Fly every flight with the fly-up monitor (tf_core.protection_batch; file field ``fly_up``,
+    default false: the law alone, so a campaign of the paper's gains measures the paper's law)."""
 
     @property
     def dispersed(self) -> list[str]:
@@ -294,6 +297,7 @@ class CampaignSpec:
             "ground_contact": "stop" if self.stop_on_ground_contact else "continue",
             "distributions": {k: d.describe() for k, d in self.distributions.items() if d.dispersed},
             **({"law": self.law, "nmpc": self.nmpc} if self.law != "predictive" else {}),
+            "fly_up": self.fly_up,
         }
 
 
@@ -329,6 +333,9 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
     n.finish()
     if law != "nmpc" and sec.has("nmpc"):
         raise sec.error("nmpc", "only with law: nmpc")
+    fly_up = sec.boolean("fly_up", False)
+    if fly_up and law == "nmpc":
+        raise sec.error("fly_up", "only with law: predictive (the fly-up monitor wraps the paper's law)")
     sec.finish()
     return CampaignSpec(
         name,
@@ -341,8 +348,9 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
         gc == "stop",
         dists,
         sec.source,
-        law,
-        nmpc if law == "nmpc" else {},
+        law=law,
+        nmpc=nmpc if law == "nmpc" else {},
+        fly_up=fly_up,
     )
 
 
