@@ -197,7 +197,8 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
     events = [s["event"] for s in monitor.record.statuses]
     stale = events.index("stale_command")
     assert "flying" in events[stale:], events  # resumed: the restarted controller took over
-    assert monitor.record.final["event"] == "time_limit" and monitor.record.final["level"] == "0"
+    final = monitor.record.final
+    assert final["event"] == "time_limit" and final["level"] == "0", final
     # At least the kill; a loaded machine (CI on 2 shared cores) may add a stall longer than the
     # timeout, which is reported the same way and is not what this test is about.
     assert int(monitor.record.final["stale_events"]) >= 1

@@ -106,3 +106,29 @@ def test_writer_watch_names_each_writer_once_and_ignores_a_restart_under_the_sam
     assert "/tf/command has writers of 2 nodes" in alarm and "/rogue (gid 03)" in alarm
     assert "/tf_controller_node (gid 01)" in alarm
     assert watch.check() == [] and watch.compromised  # reported once
+
+
+def test_writer_watch_counts_a_writer_of_unknown_node_only_after_the_lease_grace(monkeypatch):
+    """A killed node's lingering endpoint, whose node rmw no longer knows, is not a second writer
+    while a DDS lease could still hold it; one that stays longer is reported (measured: the restart
+    test in test_faults.py saw such an endpoint beside the restarted controller)."""
+    import tf_ros.guards as guards
+
+    clock = [100.0]
+    monkeypatch.setattr(guards.time, "monotonic", lambda: clock[0])
+    ghost = SimpleNamespace(
+        node_name="_NODE_NAME_UNKNOWN_",
+        node_namespace="_NODE_NAMESPACE_UNKNOWN_",
+        endpoint_gid=[9] + [0] * 15,
+    )
+    graph = {"/tf/command": [_info("tf_controller_node", 1), ghost]}
+    node = SimpleNamespace(get_publishers_info_by_topic=lambda topic: graph.get(topic, []))
+    watch = WriterWatch(node, topics=["/tf/command"], unknown_grace_s=25.0)
+    assert watch.check() == []
+    clock[0] += 24.9
+    assert watch.check() == [] and not watch.compromised
+    clock[0] += 0.2  # still there after the grace: not a lease ending, a writer of its own
+    (alarm,) = watch.check()
+    assert "/tf/command has writers of 2 nodes" in alarm and "gid 09" in alarm
+    graph["/tf/command"] = [_info("tf_controller_node", 1)]
+    assert watch.check() == [] and watch.compromised

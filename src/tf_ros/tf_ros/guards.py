@@ -199,6 +199,10 @@ class Writer:
         return f"{self.node} (gid {self.gid})"
 
 
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+"""rmw's node name for an endpoint whose participant's node information it does not (or no longer) have."""
+
+
 def writers(node, topic: str) -> list[Writer]:
     """Every publisher on ``topic`` in the graph (node name and endpoint GID)."""
     out = []
@@ -212,9 +216,12 @@ def writers(node, topic: str) -> list[Writer]:
 class WriterWatch:
     """Raises an alarm when a flight topic gains a writer of more nodes than it has (one, mostly).
 
-    A restarted node reappears under the same name (and a killed one may linger in the graph until
-    its DDS lease ends), so writers are told apart by node name; the alarm names every writer with its
-    endpoint GID.
+    A restarted node reappears under the same name, so writers are told apart by node name; the alarm
+    names every writer with its endpoint GID. A killed node's endpoints linger in the graph until its
+    DDS lease ends, and for part of that time rmw no longer knows whose they are (node
+    ``_NODE_NAME_UNKNOWN_``): such a writer counts only once it has been in the graph for
+    ``unknown_grace_s`` (longer than Fast DDS's 20 s participant lease), so a restart is not taken for
+    a second writer, while a writer that is not a ROS node (raw DDS) is still reported, that much later.
 
     Parameters
     ----------
@@ -223,14 +230,20 @@ class WriterWatch:
     topics : iterable of str, or mapping of str to int
         The topics watched, each written by one node, or a mapping of each topic to how many nodes
         may write it; :data:`WRITER_NODES` by default.
+    unknown_grace_s : float
+        How long a writer of unknown node may stand in the graph before it counts, s.
     """
 
-    def __init__(self, node, topics: Iterable[str] | dict[str, int] = WRITER_NODES) -> None:
+    def __init__(
+        self, node, topics: Iterable[str] | dict[str, int] = WRITER_NODES, unknown_grace_s: float = 25.0
+    ) -> None:
         self.node = node
         self.limits = dict(topics) if isinstance(topics, dict) else dict.fromkeys(topics, 1)
         self.topics = tuple(self.limits)
+        self.unknown_grace_s = unknown_grace_s
         self.alarms: list[str] = []
         self._seen: dict[str, frozenset[str]] = {}
+        self._unknown_since: dict[str, float] = {}
 
     def check(self) -> list[str]:
         """Ask the graph once; returns the new alarms (also appended to :attr:`alarms`)."""
@@ -240,7 +253,13 @@ class WriterWatch:
                 found = writers(self.node, topic)
             except Exception:  # noqa: BLE001 - a graph query during shutdown: nothing to judge
                 return new
-            names = frozenset(w.node for w in found)
+            now = time.monotonic()
+            names = frozenset(
+                w.node
+                for w in found
+                if UNKNOWN_NODE not in w.node
+                or now - self._unknown_since.setdefault(w.gid, now) >= self.unknown_grace_s
+            )
             if len(names) > self.limits[topic] and not names <= self._seen.get(topic, frozenset()):
                 self._seen[topic] = names | self._seen.get(topic, frozenset())
                 text = f"{topic} has writers of {len(names)} nodes: " + ", ".join(str(w) for w in found)
