@@ -1,10 +1,10 @@
-"""Fly-up protection over a batch of flights (the campaigns' batch stepper), and a campaign flown with it.
+"""Fly-up protection over a batch of flights (the campaigns' batch stepper).
 
 :class:`ProtectedController` wraps a :class:`~tf_core.simulation.ControllerCore` so that
 :func:`tf_core.stepper.simulate_batch` flies every flight of a batch with the fly-up monitor of
 :mod:`tf_core.protection`: the same recovery prediction (on arrays), the same trigger, hand-back and
-blend as :meth:`FlyUpMonitor.step`, flight by flight. :func:`fly_campaign` flies a campaign spec
-(``config/campaigns/*.yaml``) chunk by chunk as ``tf_core.campaign.run.fly_chunk`` does, with it.
+blend as :meth:`FlyUpMonitor.step`, flight by flight. A campaign flies with it through
+``tf_core.campaign.run.fly_chunk`` (``fly_up: true`` or ``tf-campaign run --fly-up on``).
 """
 
 from __future__ import annotations
@@ -116,69 +116,3 @@ def campaign_fly_up_parameters(spec) -> FlyUpParameters:
     if engine:
         kw["engine_lag_s"] = min(20.0, engine)
     return FlyUpParameters(**kw)
-
-
-def fly_campaign(
-    spec, world, params: FlyUpParameters | None, first: int = 0, count: int | None = None, progress=None
-):
-    """Flights ``first .. first + count - 1`` of a campaign in batches of its batch size, the law with the
-    fly-up (``params``; None: the law alone). Returns per-flight columns: ended, contact depth (ft, 0
-    without), min_dh_ft, min_clearance_ft, fly_ups, engaged_periods, min_predicted_clearance_ft."""
-    from .campaign.metrics import FlightStats
-    from .campaign.spec import BatchSetup
-    from .stepper import simulate_batch
-
-    count = spec.flights - first if count is None else count
-    sc = spec.scenario
-    rate = sc.simulation.rate_hz
-    cols: dict[str, list] = {
-        k: []
-        for k in (
-            "flight",
-            "crashed",
-            "contact_depth_ft",
-            "min_dh_ft",
-            "min_clearance_ft",
-            "fly_ups",
-            "engaged_periods",
-            "min_predicted_clearance_ft",
-        )
-    }
-    for c in range(first, first + count, spec.batch_size):
-        n = min(spec.batch_size, first + count - c)
-        flights = [spec.flight(k) for k in range(c, c + n)]
-        setup = BatchSetup(world.aircraft, world.reference, flights)
-        stats = FlightStats(n, world.reference, world.terrain, rate, world.aircraft)
-        core = ControllerCore(sc.controller_law(world.aircraft), world.reference)
-        ctl = core
-        if params is not None:
-            ctl = ProtectedController(
-                core, FlyUpMonitor(world.aircraft, world.terrain, params), n, 1.0 / rate
-            )
-        out = simulate_batch(
-            setup.plant,
-            ctl,
-            world.terrain,
-            setup.initial,
-            rate,
-            sc.simulation.substeps,
-            spec.stop_on_ground_contact,
-            spec.max_flight_time_s,
-            setup.sensors,
-            stats,
-            progress,
-        )
-        cols["flight"] += list(range(c, c + n))
-        cols["crashed"] += [ct is not None for ct in out.contact]
-        cols["contact_depth_ft"] += [0.0 if ct is None else float(ct["depth_ft"]) for ct in out.contact]
-        cols["min_dh_ft"] += stats.min_dh.tolist()
-        cols["min_clearance_ft"] += stats.min_clr.tolist()
-        if params is not None:
-            cols["fly_ups"] += ctl.fly_ups.tolist()
-            cols["engaged_periods"] += ctl.engaged_periods.tolist()
-            cols["min_predicted_clearance_ft"] += ctl.min_predicted_ft.tolist()
-        else:
-            cols["fly_ups"] += [0] * n
-            cols["engaged_periods"] += [0] * n
-            cols["min_predicted_clearance_ft"] += [None] * n
-    return cols
