@@ -1,7 +1,18 @@
 """rosbag2 ``metadata.yaml``: parse versions 4-9, write version 9 (Jazzy).
 
-The schema is rosbag2's ``BagMetadata`` (``rosbag2_storage/yaml.hpp``). Times are integer
-nanoseconds: ``starting_time.nanoseconds_since_epoch`` and ``duration.nanoseconds``.
+The schema is rosbag2's ``BagMetadata`` (``rosbag2_storage/yaml.hpp``), typed as rosbags types it
+(:class:`rosbags.rosbag2.metadata.Metadata` and its TypedDicts); the QoS lists in it are converted by
+rosbags (:mod:`tf_bag.qos`). Times are integer nanoseconds: ``starting_time.nanoseconds_since_epoch``
+and ``duration.nanoseconds``.
+
+Kept here, because rosbags does not offer it apart from its own reader and writer:
+
+* :func:`parse_metadata`: rosbags' reader checks only the version and reports a missing key as
+  ``A metadata key is missing KeyError(...)``, without the entry; this parser checks every field's
+  presence and type and names the file, the entry (``topics_with_message_count[3]``) and the field;
+* :func:`dump_metadata`: rosbags' ``Writer`` writes the document only when it closes its own bag, with
+  ``ros_distro: rosbags`` and the keys sorted; a bag of ours (and ``tf-bag reindex``) writes the record
+  in rosbag2 Jazzy's key order, with ``ros_distro: jazzy``, also into the MCAP ``rosbag2`` record.
 """
 
 from __future__ import annotations
@@ -11,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from rosbags.rosbag2.metadata import Metadata
 
 from tf_bag.errors import BagError
 from tf_bag.qos import QosProfile, parse_qos_profiles, qos_to_dicts
@@ -149,8 +161,9 @@ def read_metadata(path: Path) -> BagMetadata:
     return parse_metadata(text, str(path))
 
 
-def metadata_dict(meta: BagMetadata) -> dict[str, Any]:
-    """The version-9 mapping (without the top-level key) that rosbag2 Jazzy serialises."""
+def metadata_dict(meta: BagMetadata) -> Metadata:
+    """The version-9 mapping (without the top-level key) that rosbag2 Jazzy serialises, in its key
+    order (rosbags' :class:`~rosbags.rosbag2.metadata.Metadata` schema)."""
     return {
         'version': WRITE_VERSION,
         'storage_identifier': meta.storage_identifier,

@@ -5,6 +5,18 @@ carries the main ``.msg`` text followed by every type it depends on, recursively
 introduced by a line of 80 ``=`` and ``MSG: pkg/Type``. The order is the one rosbag2's
 ``LocalMessageDefinitionSource`` produces: depth first, dependencies of a type in sorted
 order, each type once.
+
+The ``.msg`` (and ``.srv``) text is parsed by rosbags' message parser
+(:func:`rosbags.typesys.get_types_from_msg`), which resolves each field's type (a bare name in the
+owner's package, ``Header``, nested arrays and sequences) and rejects an invalid definition.
+
+Kept here, because rosbags' :meth:`~rosbags.typesys.store.Typestore.generate_msgdef` does another job:
+it *regenerates* a definition from the field list of its own type store (no comments, constants
+rewritten, dependencies in first-use order, only the types bundled with rosbags or registered). rosbag2
+stores the installed files' text, and so does this module, so a schema here is the same bytes rosbag2
+writes for the installed types, for any installed package. The ``RIHS01`` hash is read from the
+``.json`` rosidl generated at build time (the hash rmw announces); ``test/bag/test_rosbags_parity.py``
+checks it against rosbags' own ``hash_rihs01``.
 """
 
 from __future__ import annotations
@@ -15,13 +27,12 @@ import re
 from functools import cache
 from pathlib import Path
 
+from rosbags.interfaces import Nodetype
+from rosbags.typesys import TypesysError, get_types_from_msg
+
 from tf_bag.errors import BagError
 
 DELIMITER = '=' * 80 + '\n'
-PRIMITIVES = frozenset({
-    'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16', 'uint16', 'int32',
-    'uint32', 'int64', 'uint64', 'string', 'wstring',
-})
 _NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/(?:(msg)/)?([A-Za-z][A-Za-z0-9_]*)$')
 # The message types rosidl generates for a service: its request, response and introspection event.
 _SRV_NAME = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/srv/([A-Za-z][A-Za-z0-9_]*)_(Request|Response|Event)$')
@@ -60,27 +71,32 @@ def _find(package: str, name: str, suffix: str, sub: str = 'msg') -> Path | None
     return None
 
 
-def _dependencies(text: str, package: str) -> set[str]:
-    deps = set()
-    for raw in text.splitlines():
-        line = raw.split('#', 1)[0].strip()
-        if not line:
-            continue
-        field_type = line.split()[0]
-        if field_type == '---':  # request / response separator of a .srv
-            continue
-        # Constants ("uint8 DEBUG=10") are primitive; bounded strings ("string<=8") and
-        # arrays ("Point[]", "float64[9]", "int32[<=3]") reduce to their base type.
-        base = re.split(r'[\[<]', field_type, maxsplit=1)[0]
-        if base in PRIMITIVES:
-            continue
-        if base == 'Header':
-            deps.add('std_msgs/Header')
-        elif '/' in base:
-            pkg, _, name = split_type(base)
-            deps.add(f'{pkg}/{name}')
-        else:
-            deps.add(f'{package}/{base}')
+def _referenced(desc: tuple) -> str | None:
+    """The ``pkg/msg/Type`` a rosbags field description refers to (inside arrays too), or None."""
+    kind, arg = desc
+    if kind == Nodetype.NAME:
+        return arg
+    if kind in (Nodetype.ARRAY, Nodetype.SEQUENCE):
+        return _referenced(arg[0])
+    return None
+
+
+def _dependencies(text: str, package: str, name: str, path: Path) -> set[str]:
+    """The ``pkg/Type`` names the fields of ``text`` refer to (a ``.srv``: both of its parts)."""
+    # A .srv is a request and a response separated by '---'; each part is a message of the package.
+    parts = re.split(r'^---[ \t]*$', text, flags=re.MULTILINE)
+    deps: set[str] = set()
+    for i, part in enumerate(parts):
+        owner = f'{package}/msg/{name}' if len(parts) == 1 else f'{package}/msg/{name}_part{i}'
+        try:
+            types = get_types_from_msg(part, owner)
+        except TypesysError as exc:
+            raise BagError(f'{path}: not a valid message definition: {exc}') from None
+        for _consts, fields in types.values():
+            for _field, desc in fields:
+                ref = _referenced(desc)
+                if ref is not None:
+                    deps.add(ref.replace('/msg/', '/', 1))
     return deps
 
 
@@ -96,13 +112,13 @@ def _load(type_name: str) -> tuple[str, tuple[str, ...]]:
             searched = ', '.join(str(s) for s in _share_dirs()) or '(AMENT_PREFIX_PATH is empty)'
             raise BagError(f'no definition {package}/srv/{service}.srv under {searched}')
         text = path.read_text(encoding='utf-8')
-        return text, tuple(sorted(_dependencies(text, package)))
+        return text, tuple(sorted(_dependencies(text, package, service, path)))
     path = _find(package, name, '.msg')
     if path is None:
         searched = ', '.join(str(s) for s in _share_dirs()) or '(AMENT_PREFIX_PATH is empty)'
         raise BagError(f'no definition {package}/msg/{name}.msg under {searched}')
     text = path.read_text(encoding='utf-8')
-    return text, tuple(sorted(_dependencies(text, package)))
+    return text, tuple(sorted(_dependencies(text, package, name, path)))
 
 
 def full_definition(msgtype: str) -> str:

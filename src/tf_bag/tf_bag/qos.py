@@ -1,4 +1,4 @@
-"""QoS profiles as rosbag2 stores them, without importing ROS.
+"""QoS profiles as rosbag2 stores them, on rosbags' QoS model, without importing ROS.
 
 rosbag2 keeps the QoS offered by each publisher of a topic so that a replay can offer the
 same (a latched topic replays latched). Two encodings exist:
@@ -9,124 +9,133 @@ same (a latched topic replays latched). Two encodings exist:
   ``metadata.yaml`` the list is a YAML sequence, in the MCAP channel metadata it is still a
   YAML string (yaml-cpp's dump of the same sequence).
 
-Durations are ``sec``/``nsec`` pairs; ``{9223372036, 854775807}`` is rmw's "infinite", and
-the Foxy-era infinities (``{2147483647, 4294967295}`` and friends) are normalised to it.
+What rosbags provides is used as is: the record and its policy enums
+(:class:`rosbags.interfaces.Qos`, ``QosHistory``, ``QosReliability``, ``QosDurability``,
+``QosLiveliness``, ``QosTime``), the policy conversion of a checked profile
+(:func:`rosbags.rosbag2.metadata.parse_qos`) and the version-9 mapping
+(:func:`rosbags.rosbag2.metadata.dump_qos_v9`). A :class:`QosProfile` *is* a rosbags ``Qos`` (a
+subclass that only adds defaults), so profiles pass to and from rosbags unchanged.
+
+Kept here, because rosbags does not do it:
+
+* strict validation (:func:`parse_qos_profiles`): rosbags turns an unknown policy into ``UNKNOWN``
+  and a missing key into a bare ``KeyError``; a bag of ours names the file, the topic and the field,
+  and the allowed values;
+* the Foxy-era infinities (``{2147483647, 4294967295}`` and friends) normalised to rmw's
+  ``{9223372036, 854775807}`` (rosbags keeps them as stored);
+* the yaml-cpp layout of the channel-metadata string (:func:`qos_to_yaml_string`): rosbags dumps it
+  with ruamel, keys sorted alphabetically, where rosbag2 Jazzy writes them in declaration order;
+* rclpy conversions (:func:`qos_from_rclpy`, :func:`replay_qos`): rosbags has no rclpy.
+
+Durations are ``sec``/``nsec`` pairs (:class:`~rosbags.interfaces.QosTime`); :data:`INFINITE` is rmw's
+"infinite" and ``QosTime(0, 0)`` "unspecified" (rmw's default).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from enum import IntEnum
 from typing import Any
 
 import yaml
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
 from tf_bag.errors import BagError
 
 #: rmw's RMW_DURATION_INFINITE in nanoseconds.
 INFINITE_NS = 0x7FFFFFFFFFFFFFFF
+#: rmw's RMW_DURATION_INFINITE as rosbag2 stores it.
+INFINITE = QosTime(INFINITE_NS // 1_000_000_000, INFINITE_NS % 1_000_000_000)
 _FOXY_INFINITIES = {(0x7FFFFFFF, 0xFFFFFFFF), (0x7FFFFFFF, 0x7FFFFFFF)}
 
-
-class History(IntEnum):
-    """rmw_qos_history_policy_t."""
-
-    SYSTEM_DEFAULT = 0
-    KEEP_LAST = 1
-    KEEP_ALL = 2
-    UNKNOWN = 3
+# The policy enums are rosbags' (rmw's values); the short names are this package's API.
+History = QosHistory
+Reliability = QosReliability
+Durability = QosDurability
+Liveliness = QosLiveliness
 
 
-class Reliability(IntEnum):
-    """rmw_qos_reliability_policy_t."""
+class QosProfile(Qos):
+    """One publisher's offered QoS, as stored in a bag: a rosbags :class:`~rosbags.interfaces.Qos`
+    with rclpy's defaults (keep last 10, reliable, volatile, automatic liveliness, infinite times)."""
 
-    SYSTEM_DEFAULT = 0
-    RELIABLE = 1
-    BEST_EFFORT = 2
-    UNKNOWN = 3
-    BEST_AVAILABLE = 4
+    __slots__ = ()
 
-
-class Durability(IntEnum):
-    """rmw_qos_durability_policy_t."""
-
-    SYSTEM_DEFAULT = 0
-    TRANSIENT_LOCAL = 1
-    VOLATILE = 2
-    UNKNOWN = 3
-    BEST_AVAILABLE = 4
-
-
-class Liveliness(IntEnum):
-    """rmw_qos_liveliness_policy_t."""
-
-    SYSTEM_DEFAULT = 0
-    AUTOMATIC = 1
-    MANUAL_BY_NODE = 2
-    MANUAL_BY_TOPIC = 3
-    UNKNOWN = 4
-    BEST_AVAILABLE = 5
-
-
-@dataclass(frozen=True)
-class QosProfile:
-    """One publisher's offered QoS, as stored in a bag.
-
-    Durations are integer nanoseconds; :data:`INFINITE_NS` means infinite and ``0`` means
-    "unspecified" (rmw's default).
-    """
-
-    history: History = History.KEEP_LAST
-    depth: int = 10
-    reliability: Reliability = Reliability.RELIABLE
-    durability: Durability = Durability.VOLATILE
-    deadline_ns: int = INFINITE_NS
-    lifespan_ns: int = INFINITE_NS
-    liveliness: Liveliness = Liveliness.AUTOMATIC
-    liveliness_lease_duration_ns: int = INFINITE_NS
-    avoid_ros_namespace_conventions: bool = False
+    def __new__(
+        cls,
+        history: QosHistory = QosHistory.KEEP_LAST,
+        depth: int = 10,
+        reliability: QosReliability = QosReliability.RELIABLE,
+        durability: QosDurability = QosDurability.VOLATILE,
+        deadline: QosTime = INFINITE,
+        lifespan: QosTime = INFINITE,
+        liveliness: QosLiveliness = QosLiveliness.AUTOMATIC,
+        liveliness_lease_duration: QosTime = INFINITE,
+        avoid_ros_namespace_conventions: bool = False,
+    ) -> QosProfile:
+        return super().__new__(
+            cls,
+            history,
+            depth,
+            reliability,
+            durability,
+            deadline,
+            lifespan,
+            liveliness,
+            liveliness_lease_duration,
+            avoid_ros_namespace_conventions,
+        )
 
     @property
     def latched(self) -> bool:
         """True when the publisher keeps its last messages for late joiners (transient local)."""
-        return self.durability is Durability.TRANSIENT_LOCAL
+        return self.durability is QosDurability.TRANSIENT_LOCAL
 
 
-_POLICIES: dict[str, type[IntEnum]] = {
-    'history': History,
-    'reliability': Reliability,
-    'durability': Durability,
-    'liveliness': Liveliness,
+def duration_ns(time: QosTime) -> int:
+    """A QoS duration in integer nanoseconds, capped at :data:`INFINITE_NS`."""
+    return min(time.sec * 1_000_000_000 + time.nsec, INFINITE_NS)
+
+
+_POLICIES: dict[str, type] = {
+    'history': QosHistory,
+    'reliability': QosReliability,
+    'durability': QosDurability,
+    'liveliness': QosLiveliness,
 }
+_DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
 
 
-def _duration_ns(item: Any, key: str, where: str) -> int:
+def _qos_time(ns: int) -> QosTime:
+    """Integer nanoseconds (capped at infinite) as the sec/nsec pair rosbag2 stores."""
+    ns = min(int(ns), INFINITE_NS)
+    return QosTime(ns // 1_000_000_000, ns % 1_000_000_000)
+
+
+def _checked_duration(item: dict, key: str, where: str) -> QosTime:
     try:
-        sec = int(item[key]['sec'])
-        nsec = int(item[key]['nsec'])
+        sec, nsec = int(item[key]['sec']), int(item[key]['nsec'])
     except (KeyError, TypeError, ValueError):
         raise BagError(f'{where}: QoS field {key!r} must be a mapping with integer sec and nsec') from None
-    if (sec, nsec) in _FOXY_INFINITIES:
-        return INFINITE_NS
-    return min(sec * 1_000_000_000 + nsec, INFINITE_NS)
+    return INFINITE if (sec, nsec) in _FOXY_INFINITIES else _qos_time(sec * 1_000_000_000 + nsec)
 
 
-def _policy(item: Any, key: str, where: str) -> IntEnum:
+def _checked_policy(item: dict, key: str, where: str) -> int | str:
     enum = _POLICIES[key]
     value = item.get(key)
-    try:
-        if isinstance(value, bool):
-            raise ValueError
-        if isinstance(value, int):
-            return enum(value)
-        return enum[str(value).upper()]
-    except (KeyError, ValueError):
-        allowed = ', '.join(m.name.lower() for m in enum)
-        raise BagError(f'{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)') from None
+    if isinstance(value, int) and not isinstance(value, bool) and value in {m.value for m in enum}:
+        return value
+    if isinstance(value, str) and value.upper() in enum.__members__:
+        return value.upper()
+    allowed = ', '.join(m.name.lower() for m in enum)
+    raise BagError(f'{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)')
 
 
 def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
-    """Parse ``offered_qos_profiles`` in any rosbag2 encoding.
+    """Parse ``offered_qos_profiles`` in any rosbag2 encoding, strictly.
+
+    Each profile is checked field by field (a policy must be one of rmw's names or integers, a
+    duration a mapping of integer ``sec`` and ``nsec``, ``depth`` an integer), the Foxy-era
+    infinities are normalised, and the checked mapping is converted by rosbags' ``parse_qos``.
 
     Parameters
     ----------
@@ -143,7 +152,8 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
     Raises
     ------
     BagError
-        When the YAML is malformed or a policy or duration is invalid.
+        When the YAML is malformed or a policy or duration is invalid; the message names
+        ``where`` and the field.
     """
     if data is None or data == '' or data == []:
         return []
@@ -156,7 +166,7 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
             return []
     if not isinstance(data, list):
         raise BagError(f'{where}: offered_qos_profiles must be a list, got {type(data).__name__}')
-    profiles = []
+    checked = []
     for item in data:
         if not isinstance(item, dict):
             raise BagError(f'{where}: each offered QoS profile must be a mapping')
@@ -164,44 +174,27 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
             depth = int(item.get('depth', 0))
         except (TypeError, ValueError):
             raise BagError(f'{where}: QoS depth {item.get("depth")!r} is not an integer') from None
-        profiles.append(QosProfile(
-            history=_policy(item, 'history', where),
-            depth=depth,
-            reliability=_policy(item, 'reliability', where),
-            durability=_policy(item, 'durability', where),
-            deadline_ns=_duration_ns(item, 'deadline', where),
-            lifespan_ns=_duration_ns(item, 'lifespan', where),
-            liveliness=_policy(item, 'liveliness', where),
-            liveliness_lease_duration_ns=_duration_ns(item, 'liveliness_lease_duration', where),
-            avoid_ros_namespace_conventions=bool(item.get('avoid_ros_namespace_conventions', False)),
-        ))
-    return profiles
+        entry: dict[str, Any] = {key: _checked_policy(item, key, where) for key in _POLICIES}
+        # rosbags' parse_qos reads durations from sec/nsec mappings.
+        entry.update({key: _checked_duration(item, key, where)._asdict() for key in _DURATIONS})
+        entry['depth'] = depth
+        entry['avoid_ros_namespace_conventions'] = bool(item.get('avoid_ros_namespace_conventions', False))
+        checked.append(entry)
+    return [QosProfile._make(q) for q in parse_qos(checked)]
 
 
-def _split(ns: int) -> dict[str, int]:
-    return {'sec': ns // 1_000_000_000, 'nsec': ns % 1_000_000_000}
+def qos_to_dicts(profiles: list[Qos]) -> list[dict[str, Any]]:
+    """Version-9 form: a list of mappings with rmw policy names, as in Jazzy's metadata.yaml
+    (rosbags' ``dump_qos_v9``)."""
+    return [dict(d) for d in dump_qos_v9(list(profiles))]
 
 
-def qos_to_dicts(profiles: list[QosProfile]) -> list[dict[str, Any]]:
-    """Version-9 form: a list of mappings with rmw policy names, as in Jazzy's metadata.yaml."""
-    return [
-        {
-            'history': p.history.name.lower(),
-            'depth': p.depth,
-            'reliability': p.reliability.name.lower(),
-            'durability': p.durability.name.lower(),
-            'deadline': _split(p.deadline_ns),
-            'lifespan': _split(p.lifespan_ns),
-            'liveliness': p.liveliness.name.lower(),
-            'liveliness_lease_duration': _split(p.liveliness_lease_duration_ns),
-            'avoid_ros_namespace_conventions': p.avoid_ros_namespace_conventions,
-        }
-        for p in profiles
-    ]
+def qos_to_yaml_string(profiles: list[Qos]) -> str:
+    """Version-9 string form, laid out as yaml-cpp's ``YAML::Dump`` writes it for MCAP channels.
 
-
-def qos_to_yaml_string(profiles: list[QosProfile]) -> str:
-    """Version-9 string form, laid out as yaml-cpp's ``YAML::Dump`` writes it for MCAP channels."""
+    Kept beside rosbags: its writer dumps this string with ruamel, keys sorted alphabetically; rosbag2
+    Jazzy (yaml-cpp) keeps the declaration order, and so does this.
+    """
     lines: list[str] = []
     for d in qos_to_dicts(profiles):
         first = True
@@ -221,19 +214,19 @@ def qos_to_yaml_string(profiles: list[QosProfile]) -> str:
 def qos_from_rclpy(profile: Any) -> QosProfile:
     """Convert an ``rclpy.qos.QoSProfile`` (e.g. from ``get_publishers_info_by_topic``)."""
     return QosProfile(
-        history=History(int(profile.history)),
+        history=QosHistory(int(profile.history)),
         depth=int(profile.depth),
-        reliability=Reliability(int(profile.reliability)),
-        durability=Durability(int(profile.durability)),
-        deadline_ns=min(int(profile.deadline.nanoseconds), INFINITE_NS),
-        lifespan_ns=min(int(profile.lifespan.nanoseconds), INFINITE_NS),
-        liveliness=Liveliness(int(profile.liveliness)),
-        liveliness_lease_duration_ns=min(int(profile.liveliness_lease_duration.nanoseconds), INFINITE_NS),
+        reliability=QosReliability(int(profile.reliability)),
+        durability=QosDurability(int(profile.durability)),
+        deadline=_qos_time(profile.deadline.nanoseconds),
+        lifespan=_qos_time(profile.lifespan.nanoseconds),
+        liveliness=QosLiveliness(int(profile.liveliness)),
+        liveliness_lease_duration=_qos_time(profile.liveliness_lease_duration.nanoseconds),
         avoid_ros_namespace_conventions=bool(profile.avoid_ros_namespace_conventions),
     )
 
 
-def replay_qos(profiles: list[QosProfile], depth: int = 10) -> Any:
+def replay_qos(profiles: list[Qos], depth: int = 10) -> Any:
     """The rclpy QoS a player offers for a topic recorded with ``profiles``.
 
     Follows rosbag2's ``adapt_offer_to_recorded_offers``: reliability and durability as
@@ -243,17 +236,17 @@ def replay_qos(profiles: list[QosProfile], depth: int = 10) -> Any:
     from rclpy.duration import Duration
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    known = [p for p in profiles if p.reliability in (Reliability.RELIABLE, Reliability.BEST_EFFORT)]
+    known = [p for p in profiles if p.reliability in (QosReliability.RELIABLE, QosReliability.BEST_EFFORT)]
     reliability = ReliabilityPolicy.RELIABLE
     durability = DurabilityPolicy.VOLATILE
     lifespan = None
     keep = depth
     if known:
-        if all(p.reliability is Reliability.BEST_EFFORT for p in known):
+        if all(p.reliability is QosReliability.BEST_EFFORT for p in known):
             reliability = ReliabilityPolicy.BEST_EFFORT
-        if all(p.durability is Durability.TRANSIENT_LOCAL for p in known):
+        if all(p.durability is QosDurability.TRANSIENT_LOCAL for p in known):
             durability = DurabilityPolicy.TRANSIENT_LOCAL
-        spans = {p.lifespan_ns for p in known}
+        spans = {duration_ns(p.lifespan) for p in known}
         if len(spans) == 1 and 0 < next(iter(spans)) < INFINITE_NS:
             lifespan = Duration(nanoseconds=next(iter(spans)))
         keep = max(depth, *(p.depth for p in known))

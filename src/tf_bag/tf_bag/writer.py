@@ -11,6 +11,13 @@ flushed to the operating system when it reaches ``chunk_size`` bytes or when
 ``flush_interval_ns`` has passed since the last flush (checked on every write, and by
 :meth:`Writer.flush`, which a recorder also calls from a timer). Everything flushed is
 readable, and ``tf-bag reindex`` rebuilds ``metadata.yaml``.
+
+The QoS records and their dump, the metadata schema and the message-definition parsing are
+rosbags' (:mod:`tf_bag.qos`, :mod:`tf_bag.metadata`, :mod:`tf_bag.msgdef`). The file itself is
+written with the ``mcap`` library rather than :class:`rosbags.rosbag2.Writer`, which has no timed
+chunk flush (a chunk reaches the file only when it holds 1 MiB or the bag closes), takes one time per
+message (no separate publish time), writes chunks without a CRC and channels without
+``topic_type_hash``, and stamps the bag ``ros_distro: rosbags``.
 """
 
 from __future__ import annotations
