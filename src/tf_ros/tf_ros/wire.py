@@ -21,6 +21,14 @@ type (any frame names, covariances, extra joints), fall back to rclpy for big-en
 apply exactly the checks of :func:`tf_ros.messages.state_from_msg` and
 :func:`~tf_ros.messages.command_from_msg`. ``test/nodes/test_wire.py`` checks both directions
 against rclpy's serializer and rosbags' independent CDR reader.
+
+Kept hand-written for speed over rosbags' serializer (``Typestore.serialize_cdr`` /
+``deserialize_cdr`` of the Jazzy store, which writes the same bytes), measured in one run of
+``benchmarks/bench_wire.py`` on the shared 2-core machine (per message, from the plant state or command
+to bytes and back; the rosbags side builds its message objects, ours includes the decoders' checks):
+encode state 6.7 us against 73 us (11x), decode state 26 us against 49 us (1.9x), encode command
+1.5 us against 42 us (28x), decode command 22 us against 39 us (1.8x). rclpy's ``serialize_message``
+of a built ``Odometry`` took 248 us (37x) in the same run.
 """
 
 from __future__ import annotations
@@ -101,7 +109,14 @@ def _layout(write_fields) -> tuple[bytes, int]:
 _STATE_FRAMES, _STATE_POSE_AT = _layout(lambda w: (w.string(FRAME_TERRAIN), w.string(FRAME_FLIGHT_PATH)))
 # stamp, frames, pose.pose (position, orientation), pose.covariance, twist.twist, twist.covariance.
 _STATE = struct.Struct(f"<4siI{len(_STATE_FRAMES)}s7d{_COVARIANCE}x6d{_COVARIANCE}x")
-assert _STATE.size == _HEADER + _STATE_POSE_AT + 7 * 8 + _COVARIANCE + 6 * 8 + _COVARIANCE
+# The packed layout must put the pose where the CDR alignment rule puts it (a frame name whose length
+# broke the 8-byte alignment would shift every float64); checked at import, also under python -O.
+_STATE_SIZE = _HEADER + _STATE_POSE_AT + 7 * 8 + _COVARIANCE + 6 * 8 + _COVARIANCE
+if _STATE.size != _STATE_SIZE:
+    raise RuntimeError(
+        f"tf_ros.wire: the Odometry layout packs {_STATE.size} bytes, CDR alignment gives {_STATE_SIZE} "
+        f"(frames {FRAME_TERRAIN!r}, {FRAME_FLIGHT_PATH!r})"
+    )
 
 
 def encode_state(state: PlantState) -> bytes:
