@@ -8,6 +8,8 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
@@ -15,19 +17,20 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>tf_core</exec_depend>
   <exec_depend>tf_ros</exec_depend>
-  <exec_depend>tf_controller_node</exec_depend>
+  <!-- No node package: tf-bag regress starts the installed tf_controller_node executable (found
+       through the ament index, as ros2 run finds it) and says so when it is missing. -->
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <!-- mcap (the MCAP reader and writer) has no rosdep key of its own; the pip key of mcap-ros2-support
        installs it as that package's dependency. -->
   <exec_depend>mcap-ros2-support</exec_depend>
-  <!-- rosbags decodes a bag's CDR for tf-bag report (tf_bag.flight) at run time. -->
+  <!-- rosbags at run time: QoS records and dump, metadata schema and message-definition parser
+       (tf_bag.qos, tf_bag.metadata, tf_bag.msgdef), and the CDR decoder of tf-bag report (tf_bag.flight). -->
   <exec_depend>python3-rosbags-pip</exec_depend>
   <!-- pip only (no rosdep key): zstandard, for the zstd chunks of the bags (setup.py install_requires);
        lz4 optional, for lz4 chunks of bags written elsewhere. -->
 
   <test_depend>python3-pytest</test_depend>
-  <test_depend>rcl_interfaces</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -1,12 +1,19 @@
 """``tf-bag regress BAG``: replay a recorded flight's plant states into a fresh controller node.
 
 A regression check of the controller: the recorded ``/tf/reference`` and then every recorded
-``/tf/state`` message, in order, go to a new :class:`tf_controller_node.controller_node.ControllerNode`
-(lock-step, in this process, on a private rclpy context); each state's command is awaited before the
-next state is sent, so the controller sees exactly the recorded sequence and its warm starts evolve as
-they did in flight. Its commands are compared with the recorded ``/tf/command`` stamp by stamp. With the
-same code and parameters they are identical, bit for bit; otherwise the report says where they first
-differ and by how much.
+``/tf/state`` message, in order, go to a new controller node, the installed ``tf_controller_node``
+executable started in lock-step mode in a process of its own, as ``tf-fly`` starts it (found as
+``ros2 run`` finds it: ``lib/tf_controller_node/`` under its ament prefix, else on ``PATH``). Each
+state's command is awaited before the next state is sent, so the controller sees exactly the recorded
+sequence and its warm starts evolve as they did in flight. Its commands are compared with the recorded
+``/tf/command`` stamp by stamp. With the same code and parameters they are identical, bit for bit;
+otherwise the report says where they first differ and by how much.
+
+The controller is a black box here, reached only through its executable, its parameters (a
+``--params-file``) and its topics: tf_bag imports no node package. Parameter names given with ``-p``
+are checked against the ones the started node declares (its ``list_parameters`` service), so a
+misspelt name is refused instead of being silently ignored. Without ``tf_controller_node`` installed
+this subcommand says so (the rest of tf-bag does not need it).
 """
 
 from __future__ import annotations
@@ -14,9 +21,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
+import signal
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
+
+import yaml
 
 from tf_bag.errors import BagError
 from tf_bag.reader import Reader
@@ -41,40 +54,49 @@ def _parse_overrides(items: list[str]) -> dict[str, object]:
     return out
 
 
-def regress(
-    bag: Path, scenario: str, overrides: dict[str, object] | None = None, max_states: int | None = None
-) -> dict:
-    """Replay ``bag``'s states into a fresh controller node and compare the commands (module docstring).
+CONTROLLER_PACKAGE = "tf_controller_node"
+CONTROLLER_EXECUTABLE = "tf_controller_node"
+NODE_NAME = "tf_regress_controller"
+START_TIMEOUT_S = 120.0
+"""Longest wait for the started controller's parameter services, s (imports and a core's build)."""
+STOP_TIMEOUT_S = 10.0
 
-    ``max_states`` replays only the first states of the flight (a quicker check of its start).
 
-    Returns a dict: ``states``, ``compared``, ``identical`` (bool), ``mismatches``,
-    ``max_abs_diff_eta``, ``max_abs_diff_alpha_rad``, ``first_mismatch`` (stamp, x, recorded and
-    replayed commands) and ``wall_time_s``.
+def controller_command() -> list[str]:
+    """The command line that starts the controller node, found as ``ros2 run`` finds an executable.
+
+    Raises
+    ------
+    BagError
+        When ``tf_controller_node`` is not installed.
     """
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
-    from sensor_msgs.msg import JointState
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
 
-    from tf_controller_node.controller_node import ControllerNode, parameter_specs
+    try:
+        prefix = Path(get_package_prefix(CONTROLLER_PACKAGE))
+        exe = prefix / "lib" / CONTROLLER_PACKAGE / CONTROLLER_EXECUTABLE
+        if exe.is_file():
+            return [str(exe)]
+    except PackageNotFoundError:
+        pass
+    # A pip (editable) install puts the console script beside the interpreter, on PATH.
+    beside = Path(sys.executable).parent / CONTROLLER_EXECUTABLE
+    found = str(beside) if beside.is_file() else shutil.which(CONTROLLER_EXECUTABLE)
+    if found is None:
+        raise BagError(
+            f"tf-bag regress replays into the {CONTROLLER_EXECUTABLE} executable, which is not installed "
+            f"(no {CONTROLLER_PACKAGE} in the ament index and none on PATH): install {CONTROLLER_PACKAGE}"
+        )
+    return [found]
+
+
+def _read_flight(bag: Path) -> tuple[list, dict[int, tuple[float, float]], object, int]:
+    """The usable recorded states, the recorded commands by stamp, the reference and the states skipped."""
     from tf_core.errors import TfCoreError
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
-    from tf_ros import qos
     from tf_ros.guards import StampGuard
     from tf_ros.messages import StateError, command_from_msg, state_from_msg
 
-    try:
-        known = {spec.name for spec in parameter_specs(scenario)} | {"scenario", "use_sim_time"}
-    except TfCoreError as exc:
-        raise BagError(f"--scenario {scenario!r}: {exc}") from None
-    unknown = sorted(set(overrides or {}) - known)
-    if unknown:
-        raise BagError(
-            f"-p {', '.join(unknown)}: no such controller parameter (known: {', '.join(sorted(known))})"
-        )
     states, recorded, reference = [], {}, None
     with Reader(bag) as reader:
         # The same recovery as tf-bag report: damaged chunks and undecodable messages are skipped.
@@ -101,57 +123,144 @@ def regress(
             continue
         stamps.accept(ns)
         usable.append(msg)
-    states = usable
-    if max_states is not None:
-        states = states[:max_states]
-    if reference is None or not states:
-        raise BagError(f"{bag}: needs {TOPIC_REFERENCE} and {TOPIC_STATE} messages to replay")
-    params = {"scenario": scenario, "mode": "lockstep", **(overrides or {})}
-    context = Context()
-    rclpy.init(context=context, args=[])
+    return usable, recorded, reference, skipped
+
+
+class _Controller:
+    """The controller node in a process of its own, with its output kept for an error message."""
+
+    def __init__(self, params: dict[str, object], workdir: Path) -> None:
+        params_file = workdir / "regress_params.yaml"
+        # A parameters file keeps each value's type as given (a string "true" stays a string).
+        params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}), encoding="utf-8")
+        self.log_path = workdir / "controller.log"
+        self._log = self.log_path.open("wb")
+        args = ["--ros-args", "-r", f"__node:={NODE_NAME}", "--params-file", str(params_file)]
+        command = [*controller_command(), *args]
+        self.proc = subprocess.Popen(
+            command, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+        )
+
+    def failure(self) -> str | None:
+        """Why the process ended early (its last output line), or None while it runs."""
+        if self.proc.poll() is None:
+            return None
+        self._log.flush()
+        lines = [ln for ln in self.log_path.read_text(encoding="utf-8", errors="replace").splitlines() if ln]
+        return f"exited with status {self.proc.returncode}: {lines[-1] if lines else '(no output)'}"
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=STOP_TIMEOUT_S)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        self._log.close()
+
+
+def regress(
+    bag: Path, scenario: str, overrides: dict[str, object] | None = None, max_states: int | None = None
+) -> dict:
+    """Replay ``bag``'s states into a fresh controller node and compare the commands (module docstring).
+
+    ``max_states`` replays only the first states of the flight (a quicker check of its start).
+
+    Returns a dict: ``states``, ``compared``, ``identical`` (bool), ``mismatches``,
+    ``max_abs_diff_eta``, ``max_abs_diff_alpha_rad``, ``first_mismatch`` (stamp, x, recorded and
+    replayed commands) and ``wall_time_s``.
+
+    Raises
+    ------
+    BagError
+        When the bag has no reference or states, the controller is not installed, refuses its
+        parameters (an unknown name, a bad scenario or value), or does not answer a state.
+    """
+    import rclpy
+    from rcl_interfaces.srv import ListParameters
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
+    from tf_ros import qos
+    from tf_ros.messages import command_from_msg, state_from_msg
+
+    # The controller waits this long for the reference; it starts before the bag is read (its imports
+    # and set-up overlap the reading), so it must not give up while a long bag is decoded.
+    params = {
+        "scenario": scenario,
+        "mode": "lockstep",
+        "reference_timeout_s": START_TIMEOUT_S,
+        **(overrides or {}),
+    }
     t0 = time.monotonic()
     replayed: dict[int, tuple[float, float]] = {}
-    try:
-        controller = ControllerNode(
-            "tf_regress_controller",
-            context=context,
-            parameter_overrides=[Parameter(k, value=v) for k, v in params.items()],
-        )
-        feeder = Node("tf_regress_feeder", context=context)
-        ref_pub = feeder.create_publisher(type(reference), TOPIC_REFERENCE, qos.LATCHED)
-        state_pub = feeder.create_publisher(type(states[0]), TOPIC_STATE, qos.STREAM_PUB)
+    with tempfile.TemporaryDirectory(prefix="tf-regress-") as tmp:
+        controller = _Controller(params, Path(tmp))
+        context = None
+        try:
+            states, recorded, reference, skipped = _read_flight(bag)
+            if max_states is not None:
+                states = states[:max_states]
+            if reference is None or not states:
+                raise BagError(f"{bag}: needs {TOPIC_REFERENCE} and {TOPIC_STATE} messages to replay")
+            context = Context()
+            rclpy.init(context=context, args=[])
+            feeder = Node("tf_regress_feeder", context=context)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(feeder)
 
-        def on_command(msg: JointState) -> None:
-            ns, c = command_from_msg(msg)
-            replayed[ns] = (c.eta, c.alpha_rad)
+            def spin_until(done, timeout_s: float) -> bool:
+                end = time.monotonic() + timeout_s
+                while not done():
+                    if time.monotonic() > end or controller.failure() is not None:
+                        return False
+                    executor.spin_once(timeout_sec=0.01)
+                return True
 
-        feeder.create_subscription(JointState, TOPIC_COMMAND, on_command, qos.STREAM_RECORD_SUB)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(controller)
-        executor.add_node(feeder)
+            lister = feeder.create_client(ListParameters, f"/{NODE_NAME}/list_parameters")
+            if not spin_until(lister.service_is_ready, START_TIMEOUT_S):
+                why = controller.failure() or f"no parameter service after {START_TIMEOUT_S:g} s"
+                raise BagError(f"--scenario {scenario!r}, -p: the fresh controller did not start: {why}")
+            answer = lister.call_async(ListParameters.Request())
+            if not spin_until(answer.done, COMMAND_TIMEOUT_S):
+                raise BagError(f"the fresh controller did not list its parameters: {controller.failure()}")
+            known = set(answer.result().result.names)
+            unknown = sorted(set(overrides or {}) - known)
+            if unknown:
+                listed = ", ".join(sorted(known))
+                raise BagError(f"-p {', '.join(unknown)}: no such controller parameter (known: {listed})")
+            ref_pub = feeder.create_publisher(type(reference), TOPIC_REFERENCE, qos.LATCHED)
+            state_pub = feeder.create_publisher(type(states[0]), TOPIC_STATE, qos.STREAM_PUB)
 
-        def spin_until(done, timeout_s: float) -> bool:
-            end = time.monotonic() + timeout_s
-            while not done():
-                if time.monotonic() > end:
-                    return False
-                executor.spin_once(timeout_sec=0.01)
-            return True
+            def on_command(msg: JointState) -> None:
+                ns, c = command_from_msg(msg)
+                replayed[ns] = (c.eta, c.alpha_rad)
 
-        ref_pub.publish(reference)
-        if not spin_until(lambda: state_pub.get_subscription_count() > 0, COMMAND_TIMEOUT_S):
-            raise BagError("the fresh controller did not subscribe to /tf/state (reference refused?)")
-        for msg in states:
-            ns, _ = state_from_msg(msg)
-            state_pub.publish(msg)
-            if not spin_until(lambda ns=ns: ns in replayed, COMMAND_TIMEOUT_S):
-                raise BagError(f"no command from the fresh controller for the state stamped {ns} ns")
-        executor.remove_node(controller)
-        executor.remove_node(feeder)
-        controller.destroy_node()
-        feeder.destroy_node()
-    finally:
-        rclpy.try_shutdown(context=context)
+            feeder.create_subscription(JointState, TOPIC_COMMAND, on_command, qos.STREAM_RECORD_SUB)
+            ref_pub.publish(reference)
+            if not spin_until(lambda: state_pub.get_subscription_count() > 0, START_TIMEOUT_S):
+                raise BagError(
+                    "the fresh controller did not subscribe to /tf/state (reference refused?): "
+                    f"{controller.failure() or 'still running'}"
+                )
+            for msg in states:
+                ns, _ = state_from_msg(msg)
+                state_pub.publish(msg)
+                if not spin_until(lambda ns=ns: ns in replayed, COMMAND_TIMEOUT_S):
+                    raise BagError(
+                        f"no command from the fresh controller for the state stamped {ns} ns"
+                        + (f" (it {why})" if (why := controller.failure()) else "")
+                    )
+            executor.remove_node(feeder)
+            feeder.destroy_node()
+        finally:
+            controller.stop()
+            if context is not None:
+                rclpy.try_shutdown(context=context)
     compared = sorted(set(recorded) & set(replayed))
     diffs = [
         (ns, abs(recorded[ns][0] - replayed[ns][0]), abs(recorded[ns][1] - replayed[ns][1]))
