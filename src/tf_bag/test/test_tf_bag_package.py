@@ -41,12 +41,17 @@ def test_written_bag_reads_back_with_three_readers(tmp_path):
         ours = [(m.topic, m.message.pose.pose.position.z) for m in reader.decoded(["/tf/state"])]
     assert ours == [("/tf/state", 61.0 + i) for i in range(50)]
     with AnyReader([bag]) as reader:
-        theirs = [reader.deserialize(raw, c.msgtype).pose.pose.position.z
-                  for c, _t, raw in reader.messages() if c.topic == "/tf/state"]
+        theirs = [
+            reader.deserialize(raw, c.msgtype).pose.pose.position.z
+            for c, _t, raw in reader.messages()
+            if c.topic == "/tf/state"
+        ]
     assert theirs == [61.0 + i for i in range(50)]
     with open(next(bag.glob("*.mcap")), "rb") as f:
-        decoded = [(c.topic, m) for _s, c, _r, m in make_reader(f, decoder_factories=[DecoderFactory()])
-                   .iter_decoded_messages()]
+        decoded = [
+            (c.topic, m)
+            for _s, c, _r, m in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages()
+        ]
     assert decoded[0][1].data == "table" and len(decoded) == 51
 
 

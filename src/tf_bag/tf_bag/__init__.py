@@ -9,4 +9,4 @@ from tf_bag.metadata import BagMetadata, FileInfo, TopicInfo
 from tf_bag.qos import QosProfile
 from tf_bag.writer import Writer
 
-__all__ = ['BagError', 'BagMetadata', 'FileInfo', 'QosProfile', 'TopicInfo', 'Writer']
+__all__ = ["BagError", "BagMetadata", "FileInfo", "QosProfile", "TopicInfo", "Writer"]

@@ -28,8 +28,8 @@ from mcap.records import Channel, Chunk, Header, Message, Metadata, Schema
 
 from tf_bag.errors import BagError
 
-MAGIC = b'\x89MCAP0\r\n'
-_RECORD_HEADER = struct.Struct('<BQ')
+MAGIC = b"\x89MCAP0\r\n"
+_RECORD_HEADER = struct.Struct("<BQ")
 
 
 class Damage(NamedTuple):
@@ -41,7 +41,7 @@ class Damage(NamedTuple):
 
     def message(self) -> str:
         """A one-line description naming the file and the byte offset."""
-        return f'{self.path}: damaged at byte offset {self.offset}: {self.reason}'
+        return f"{self.path}: damaged at byte offset {self.offset}: {self.reason}"
 
 
 class RawRecord(NamedTuple):
@@ -58,8 +58,8 @@ class McapContents:
     """What an MCAP file declares: schemas, channels, counts and times (integer ns)."""
 
     path: str
-    profile: str = ''
-    library: str = ''
+    profile: str = ""
+    library: str = ""
     schemas: dict[int, Schema] = field(default_factory=dict)
     channels: dict[int, Channel] = field(default_factory=dict)
     channel_counts: dict[int, int] = field(default_factory=dict)
@@ -85,29 +85,32 @@ class _Damaged(Exception):
 
 
 def _decompress(chunk: Chunk, offset: int) -> bytes:
-    if chunk.compression == '':
+    if chunk.compression == "":
         data = chunk.data
-    elif chunk.compression == 'zstd':
+    elif chunk.compression == "zstd":
         try:
             data = zstandard.ZstdDecompressor().decompress(
-                chunk.data, max_output_size=chunk.uncompressed_size)
+                chunk.data, max_output_size=chunk.uncompressed_size
+            )
         except zstandard.ZstdError as exc:
-            raise _Damaged(offset, f'zstd chunk does not decompress: {exc}') from None
-    elif chunk.compression == 'lz4':
+            raise _Damaged(offset, f"zstd chunk does not decompress: {exc}") from None
+    elif chunk.compression == "lz4":
         try:
             import lz4.frame
+
             data = lz4.frame.decompress(chunk.data)
         except ImportError:
-            raise _Damaged(offset, 'lz4-compressed chunk but the lz4 package is not installed') from None
+            raise _Damaged(offset, "lz4-compressed chunk but the lz4 package is not installed") from None
         except RuntimeError as exc:
-            raise _Damaged(offset, f'lz4 chunk does not decompress: {exc}') from None
+            raise _Damaged(offset, f"lz4 chunk does not decompress: {exc}") from None
     else:
-        raise _Damaged(offset, f'unsupported chunk compression {chunk.compression!r}')
+        raise _Damaged(offset, f"unsupported chunk compression {chunk.compression!r}")
     if len(data) != chunk.uncompressed_size:
-        raise _Damaged(offset, f'chunk decompresses to {len(data)} bytes, '
-                               f'header says {chunk.uncompressed_size}')
+        raise _Damaged(
+            offset, f"chunk decompresses to {len(data)} bytes, header says {chunk.uncompressed_size}"
+        )
     if chunk.uncompressed_crc and zlib.crc32(data) != chunk.uncompressed_crc:
-        raise _Damaged(offset, 'chunk CRC mismatch')
+        raise _Damaged(offset, "chunk CRC mismatch")
     return data
 
 
@@ -127,7 +130,7 @@ def _parse(opcode: int, content: bytes, offset: int):
         if opcode == Opcode.HEADER:
             return Header.read(stream)
     except Exception as exc:  # noqa: BLE001 - any parse failure of a record is damage at its offset
-        raise _Damaged(offset, f'record opcode 0x{opcode:02x} does not parse: {exc!r}') from None
+        raise _Damaged(offset, f"record opcode 0x{opcode:02x} does not parse: {exc!r}") from None
     return None
 
 
@@ -137,13 +140,15 @@ def _walk(buf: bytes, base: int, end_ok: bool) -> Iterator[tuple[int, int, bytes
     size = len(buf)
     while pos < size:
         if size - pos < _RECORD_HEADER.size:
-            raise _Damaged(base + pos, f'record header cut short ({size - pos} of 9 bytes)')
+            raise _Damaged(base + pos, f"record header cut short ({size - pos} of 9 bytes)")
         opcode, length = _RECORD_HEADER.unpack_from(buf, pos)
         start = pos + _RECORD_HEADER.size
         if length > size - start:
-            raise _Damaged(base + pos, f'record opcode 0x{opcode:02x} declares {length} bytes, '
-                                       f'only {size - start} remain')
-        yield base + pos, opcode, buf[start:start + length]
+            raise _Damaged(
+                base + pos,
+                f"record opcode 0x{opcode:02x} declares {length} bytes, only {size - start} remain",
+            )
+        yield base + pos, opcode, buf[start : start + length]
         pos = start + length
         if opcode == Opcode.FOOTER and end_ok:
             return
@@ -165,7 +170,7 @@ class McapScanner:
         try:
             return self.path.read_bytes()
         except OSError as exc:
-            raise BagError(f'{self.path}: cannot read: {exc.strerror}') from None
+            raise BagError(f"{self.path}: cannot read: {exc.strerror}") from None
 
     def contents(self) -> McapContents:
         """Schemas, channels, counts and times: from the summary if intact, else by a scan."""
@@ -187,7 +192,7 @@ class McapScanner:
 
     def _from_summary(self) -> McapContents | None:
         try:
-            with self.path.open('rb') as fh:
+            with self.path.open("rb") as fh:
                 reader = make_reader(fh)
                 header = reader.get_header()
                 summary = reader.get_summary()
@@ -199,36 +204,55 @@ class McapScanner:
         stats = summary.statistics
         empty = stats.message_count == 0
         return McapContents(
-            path=str(self.path), profile=header.profile, library=header.library,
-            schemas=dict(summary.schemas), channels=dict(summary.channels),
+            path=str(self.path),
+            profile=header.profile,
+            library=header.library,
+            schemas=dict(summary.schemas),
+            channels=dict(summary.channels),
             channel_counts={cid: int(stats.channel_message_counts.get(cid, 0)) for cid in summary.channels},
             start_time_ns=None if empty else stats.message_start_time,
             end_time_ns=None if empty else stats.message_end_time,
-            metadata=metadata, from_summary=True,
+            metadata=metadata,
+            from_summary=True,
         )
 
-    def messages(self, contents: McapContents, channel_ids: set[int] | None = None,
-                 start_ns: int | None = None, stop_ns: int | None = None,
-                 skip_bad_chunks: bool = False) -> Iterator[RawRecord]:
+    def messages(
+        self,
+        contents: McapContents,
+        channel_ids: set[int] | None = None,
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+        skip_bad_chunks: bool = False,
+    ) -> Iterator[RawRecord]:
         """Yield messages in log-time order with ``start_ns <= log_time < stop_ns``.
 
         Damage found on the way is stored in ``contents.damage`` after every readable
         message has been yielded; the caller decides whether it is an error. With
         ``skip_bad_chunks`` a damaged chunk is skipped (``contents.skipped``) and reading goes on.
         """
-        yield from self._scan(contents, channel_ids, start_ns, stop_ns, count=False,
-                              skip_bad_chunks=skip_bad_chunks)
+        yield from self._scan(
+            contents, channel_ids, start_ns, stop_ns, count=False, skip_bad_chunks=skip_bad_chunks
+        )
 
-    def _scan(self, contents: McapContents, channel_ids: set[int] | None, start_ns: int | None,
-              stop_ns: int | None, count: bool, skip_bad_chunks: bool = False) -> Iterator[RawRecord]:
+    def _scan(
+        self,
+        contents: McapContents,
+        channel_ids: set[int] | None,
+        start_ns: int | None,
+        stop_ns: int | None,
+        count: bool,
+        skip_bad_chunks: bool = False,
+    ) -> Iterator[RawRecord]:
         buf = self._data()
         heap: list[tuple[int, int, RawRecord]] = []
         serial = 0
 
         def wanted(msg: Message) -> bool:
-            return ((channel_ids is None or msg.channel_id in channel_ids)
-                    and (start_ns is None or msg.log_time >= start_ns)
-                    and (stop_ns is None or msg.log_time < stop_ns))
+            return (
+                (channel_ids is None or msg.channel_id in channel_ids)
+                and (start_ns is None or msg.log_time >= start_ns)
+                and (stop_ns is None or msg.log_time < stop_ns)
+            )
 
         def note(msg: Message) -> None:
             if count:
@@ -242,7 +266,7 @@ class McapScanner:
         data_ended = False
         try:
             if buf[:8] != MAGIC:
-                raise _Damaged(0, 'does not start with the MCAP magic bytes')
+                raise _Damaged(0, "does not start with the MCAP magic bytes")
             for offset, opcode, content in _walk(buf[8:], 8, end_ok=True):
                 if opcode == Opcode.FOOTER:
                     break
@@ -255,20 +279,30 @@ class McapScanner:
                 if opcode == Opcode.CHUNK:
                     try:
                         chunk = _parse(opcode, content, offset)
-                        skip = (not count and contents.from_summary
-                                and ((start_ns is not None and chunk.message_end_time < start_ns)
-                                     or (stop_ns is not None and chunk.message_start_time >= stop_ns)))
+                        skip = (
+                            not count
+                            and contents.from_summary
+                            and (
+                                (start_ns is not None and chunk.message_end_time < start_ns)
+                                or (stop_ns is not None and chunk.message_start_time >= stop_ns)
+                            )
+                        )
                         if skip:
                             continue
                         inner = _decompress(chunk, offset)
-                        records = [_parse(iop, icontent, offset)
-                                   for _, iop, icontent in _walk(inner, offset, end_ok=False)]
+                        records = [
+                            _parse(iop, icontent, offset)
+                            for _, iop, icontent in _walk(inner, offset, end_ok=False)
+                        ]
                     except _Damaged as exc:
                         if not skip_bad_chunks:
                             raise
                         # The record's own length frames it, so the next record is still found.
-                        contents.skipped.append(Damage(str(self.path), exc.offset,
-                                                       f'{exc.reason}; chunk skipped, reading went on'))
+                        contents.skipped.append(
+                            Damage(
+                                str(self.path), exc.offset, f"{exc.reason}; chunk skipped, reading went on"
+                            )
+                        )
                         continue
                     batch = []
                     for record in records:
@@ -294,8 +328,16 @@ class McapScanner:
                         note(record)
                         if wanted(record):
                             serial += 1
-                            heapq.heappush(heap, (record.log_time, serial, RawRecord(
-                                record.channel_id, record.log_time, record.publish_time, record.data)))
+                            heapq.heappush(
+                                heap,
+                                (
+                                    record.log_time,
+                                    serial,
+                                    RawRecord(
+                                        record.channel_id, record.log_time, record.publish_time, record.data
+                                    ),
+                                ),
+                            )
                     elif isinstance(record, Header):
                         contents.profile, contents.library = record.profile, record.library
                     elif isinstance(record, Metadata):
@@ -305,14 +347,19 @@ class McapScanner:
                         self._declare(contents, record)
             else:
                 if data_ended:
-                    raise _Damaged(len(buf), 'file ends inside the summary section (no Footer record); '
-                                             'all messages were read')
-                raise _Damaged(len(buf), 'file ends before the data section is closed (no DataEnd record); '
-                                         'the writer was probably interrupted')
+                    raise _Damaged(
+                        len(buf),
+                        "file ends inside the summary section (no Footer record); all messages were read",
+                    )
+                raise _Damaged(
+                    len(buf),
+                    "file ends before the data section is closed (no DataEnd record); "
+                    "the writer was probably interrupted",
+                )
         except _Damaged as exc:
             reason = exc.reason
-            if data_ended and 'summary section' not in reason:
-                reason = f'in the summary section (all messages were read): {reason}'
+            if data_ended and "summary section" not in reason:
+                reason = f"in the summary section (all messages were read): {reason}"
             contents.damage = Damage(str(self.path), exc.offset, reason)
         while heap:
             yield heapq.heappop(heap)[2]

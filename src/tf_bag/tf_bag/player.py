@@ -29,7 +29,7 @@ from tf_bag.qos import replay_qos
 from tf_bag.reader import Reader, message_class
 from tf_bag.services import event_class, install_hint, is_service_event_topic, service_event_topic
 
-CDR = 'cdr'
+CDR = "cdr"
 """The serialization format of the rmw (Fast DDS, Cyclone DDS), the only one tf-bag plays."""
 
 
@@ -49,13 +49,17 @@ def check_serialization(reader: Reader) -> None:
     for t in reader.topics.values():
         formats.setdefault(t.serialization_format, []).append(t.name)
     if len(formats) > 1:
-        listed = '; '.join(f'{f}: {", ".join(sorted(n))}' for f, n in sorted(formats.items()))
-        raise BagError(f'{reader.path}: topics with different serialization formats ({listed}); '
-                       'all topics must have the same serialization format (as rosbag2 requires)')
+        listed = "; ".join(f"{f}: {', '.join(sorted(n))}" for f, n in sorted(formats.items()))
+        raise BagError(
+            f"{reader.path}: topics with different serialization formats ({listed}); "
+            "all topics must have the same serialization format (as rosbag2 requires)"
+        )
     for fmt, names in formats.items():
         if fmt != CDR:
-            raise BagError(f'{reader.path}: Could not find converter for format {fmt} (topics '
-                           f'{", ".join(sorted(names))}); tf-bag plays {CDR} only and has no converter')
+            raise BagError(
+                f"{reader.path}: Could not find converter for format {fmt} (topics "
+                f"{', '.join(sorted(names))}); tf-bag plays {CDR} only and has no converter"
+            )
 
 
 def playable_class(topic: str, msgtype: str) -> type | None:
@@ -76,17 +80,17 @@ def check_topic_name(name: str, what: str) -> None:
         validate_full_topic_name(expand_topic_name(name, "tf_bag", "/"))
     except (InvalidTopicNameException, ValueError) as exc:
         why = str(exc).splitlines()[0]
-        raise BagError(f'{what} {name!r} is not a valid ROS topic name ({why})') from None
+        raise BagError(f"{what} {name!r} is not a valid ROS topic name ({why})") from None
 
 
 def parse_remaps(items: Iterable[str]) -> dict[str, str]:
     """``['/a:=/b', ...]`` -> ``{'/a': '/b'}``; a malformed item raises BagError naming it."""
     out = {}
     for item in items:
-        src, sep, dst = item.partition(':=')
+        src, sep, dst = item.partition(":=")
         if not sep or not src or not dst:
-            raise BagError(f'remap {item!r} is not of the form from:=to')
-        check_topic_name(dst, f'remap {item!r}: target')
+            raise BagError(f"remap {item!r} is not of the form from:=to")
+        check_topic_name(dst, f"remap {item!r}: target")
         out[src] = dst
     return out
 
@@ -98,9 +102,9 @@ def wall_offset_ns(log_time_ns: int, start_ns: int, rate: float) -> int:
     never publishes a message before this; a busy machine can only make it later.
     """
     if not rate > 0:
-        raise BagError(f'play: rate must be > 0, got {rate}')
+        raise BagError(f"play: rate must be > 0, got {rate}")
     if log_time_ns < start_ns:
-        raise BagError(f'play: log time {log_time_ns} ns precedes the start {start_ns} ns')
+        raise BagError(f"play: log time {log_time_ns} ns precedes the start {start_ns} ns")
     return int((log_time_ns - start_ns) / rate)
 
 
@@ -137,24 +141,36 @@ class Player(Node):
         The rclpy context (default: the global one).
     """
 
-    def __init__(self, reader: Reader, *, rate: float = 1.0, start_offset_ns: int = 0,
-                 topics: Iterable[str] | None = None, remaps: dict[str, str] | None = None,
-                 loop: bool = False, clock_hz: float | None = None, node_name: str = 'tf_bag_player',
-                 context=None, services: Iterable[str] | None = None, delay_s: float = 0.0,
-                 wait_for_subscribers: int = 0, wait_timeout_s: float = 60.0) -> None:
+    def __init__(
+        self,
+        reader: Reader,
+        *,
+        rate: float = 1.0,
+        start_offset_ns: int = 0,
+        topics: Iterable[str] | None = None,
+        remaps: dict[str, str] | None = None,
+        loop: bool = False,
+        clock_hz: float | None = None,
+        node_name: str = "tf_bag_player",
+        context=None,
+        services: Iterable[str] | None = None,
+        delay_s: float = 0.0,
+        wait_for_subscribers: int = 0,
+        wait_timeout_s: float = 60.0,
+    ) -> None:
         if not rate > 0:
-            raise BagError(f'play: rate must be > 0, got {rate}')
+            raise BagError(f"play: rate must be > 0, got {rate}")
         if not delay_s >= 0:
-            raise BagError(f'play: delay must be >= 0 s, got {delay_s}')
+            raise BagError(f"play: delay must be >= 0 s, got {delay_s}")
         if wait_for_subscribers < 0:
-            raise BagError(f'play: subscribers to wait for must be >= 0, got {wait_for_subscribers}')
+            raise BagError(f"play: subscribers to wait for must be >= 0, got {wait_for_subscribers}")
         if not wait_timeout_s > 0:
-            raise BagError(f'play: wait timeout must be > 0 s, got {wait_timeout_s}')
+            raise BagError(f"play: wait timeout must be > 0 s, got {wait_timeout_s}")
         check_serialization(reader)
         if start_offset_ns < 0:
-            raise BagError(f'play: start offset must be >= 0 ns, got {start_offset_ns}')
+            raise BagError(f"play: start offset must be >= 0 ns, got {start_offset_ns}")
         if clock_hz is not None and not clock_hz > 0:
-            raise BagError(f'play: clock rate must be > 0 Hz, got {clock_hz}')
+            raise BagError(f"play: clock rate must be > 0 Hz, got {clock_hz}")
         super().__init__(node_name, context=context)
         self.reader = reader
         self.rate = rate
@@ -171,11 +187,11 @@ class Player(Node):
         wanted = plain if topics is None else set(topics)
         missing = wanted - set(bag_topics)
         if missing:
-            raise BagError(f'{reader.path}: no topic(s) {", ".join(sorted(missing))} in bag')
+            raise BagError(f"{reader.path}: no topic(s) {', '.join(sorted(missing))} in bag")
         chosen = events if services is None else {service_event_topic(s) for s in services}
         missing = chosen - events
         if missing:
-            raise BagError(f'{reader.path}: no service(s) {", ".join(sorted(missing))} in bag')
+            raise BagError(f"{reader.path}: no service(s) {', '.join(sorted(missing))} in bag")
         wanted |= chosen
         self.service_event_topics = sorted(wanted & events)
         """The service-event topics this player publishes (or would, with their types installed)."""
@@ -186,10 +202,11 @@ class Player(Node):
             info = bag_topics[name]
             cls = playable_class(name, info.type)
             if cls is None:
-                what = 'service event type' if name in events else 'message type'
-                self.skipped[name] = f'{what} {info.type} is not installed: {install_hint(info.type)}'
-                warnings.warn(f'{reader.path}: topic {name}: {self.skipped[name]}; not playing it',
-                              stacklevel=2)
+                what = "service event type" if name in events else "message type"
+                self.skipped[name] = f"{what} {info.type} is not installed: {install_hint(info.type)}"
+                warnings.warn(
+                    f"{reader.path}: topic {name}: {self.skipped[name]}; not playing it", stacklevel=2
+                )
                 continue
             qos: QoSProfile = replay_qos(list(info.offered_qos_profiles))
             self._pubs[name] = self.create_publisher(cls, self.remaps.get(name, name), qos)
@@ -199,8 +216,9 @@ class Player(Node):
         self._clock_pub = None
         if clock_hz is not None:
             from rosgraph_msgs.msg import Clock
+
             self._clock_msg = Clock
-            self._clock_pub = self.create_publisher(Clock, '/clock', 10)
+            self._clock_pub = self.create_publisher(Clock, "/clock", 10)
             self.create_timer(1.0 / clock_hz, self._publish_clock)
 
     def _publish_clock(self) -> None:
@@ -258,7 +276,9 @@ class Player(Node):
         deadline = time.monotonic() + self.wait_timeout_s
         while (short := self.unmatched()) and not self._stop.is_set():
             if time.monotonic() > deadline:
-                listed = ', '.join(f'{name} ({n})' for name, n in sorted(short.items()))
-                raise BagError(f'play: after {self.wait_timeout_s:g} s fewer than '
-                               f'{self.wait_for_subscribers} subscriber(s) on {listed}; nothing published')
+                listed = ", ".join(f"{name} ({n})" for name, n in sorted(short.items()))
+                raise BagError(
+                    f"play: after {self.wait_timeout_s:g} s fewer than "
+                    f"{self.wait_for_subscribers} subscriber(s) on {listed}; nothing published"
+                )
             self._stop.wait(0.02)

@@ -97,12 +97,12 @@ def duration_ns(time: QosTime) -> int:
 
 
 _POLICIES: dict[str, type] = {
-    'history': QosHistory,
-    'reliability': QosReliability,
-    'durability': QosDurability,
-    'liveliness': QosLiveliness,
+    "history": QosHistory,
+    "reliability": QosReliability,
+    "durability": QosDurability,
+    "liveliness": QosLiveliness,
 }
-_DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
+_DURATIONS = ("deadline", "lifespan", "liveliness_lease_duration")
 
 
 def _qos_time(ns: int) -> QosTime:
@@ -113,9 +113,9 @@ def _qos_time(ns: int) -> QosTime:
 
 def _checked_duration(item: dict, key: str, where: str) -> QosTime:
     try:
-        sec, nsec = int(item[key]['sec']), int(item[key]['nsec'])
+        sec, nsec = int(item[key]["sec"]), int(item[key]["nsec"])
     except (KeyError, TypeError, ValueError):
-        raise BagError(f'{where}: QoS field {key!r} must be a mapping with integer sec and nsec') from None
+        raise BagError(f"{where}: QoS field {key!r} must be a mapping with integer sec and nsec") from None
     return INFINITE if (sec, nsec) in _FOXY_INFINITIES else _qos_time(sec * 1_000_000_000 + nsec)
 
 
@@ -126,8 +126,8 @@ def _checked_policy(item: dict, key: str, where: str) -> int | str:
         return value
     if isinstance(value, str) and value.upper() in enum.__members__:
         return value.upper()
-    allowed = ', '.join(m.name.lower() for m in enum)
-    raise BagError(f'{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)')
+    allowed = ", ".join(m.name.lower() for m in enum)
+    raise BagError(f"{where}: QoS {key} {value!r} is not one of {allowed} (or their integers)")
 
 
 def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
@@ -155,30 +155,30 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
         When the YAML is malformed or a policy or duration is invalid; the message names
         ``where`` and the field.
     """
-    if data is None or data == '' or data == []:
+    if data is None or data == "" or data == []:
         return []
     if isinstance(data, str):
         try:
             data = yaml.safe_load(data)
         except yaml.YAMLError as exc:
-            raise BagError(f'{where}: offered_qos_profiles is not valid YAML: {exc}') from None
+            raise BagError(f"{where}: offered_qos_profiles is not valid YAML: {exc}") from None
         if data is None:
             return []
     if not isinstance(data, list):
-        raise BagError(f'{where}: offered_qos_profiles must be a list, got {type(data).__name__}')
+        raise BagError(f"{where}: offered_qos_profiles must be a list, got {type(data).__name__}")
     checked = []
     for item in data:
         if not isinstance(item, dict):
-            raise BagError(f'{where}: each offered QoS profile must be a mapping')
+            raise BagError(f"{where}: each offered QoS profile must be a mapping")
         try:
-            depth = int(item.get('depth', 0))
+            depth = int(item.get("depth", 0))
         except (TypeError, ValueError):
-            raise BagError(f'{where}: QoS depth {item.get("depth")!r} is not an integer') from None
+            raise BagError(f"{where}: QoS depth {item.get('depth')!r} is not an integer") from None
         entry: dict[str, Any] = {key: _checked_policy(item, key, where) for key in _POLICIES}
         # rosbags' parse_qos reads durations from sec/nsec mappings.
         entry.update({key: _checked_duration(item, key, where)._asdict() for key in _DURATIONS})
-        entry['depth'] = depth
-        entry['avoid_ros_namespace_conventions'] = bool(item.get('avoid_ros_namespace_conventions', False))
+        entry["depth"] = depth
+        entry["avoid_ros_namespace_conventions"] = bool(item.get("avoid_ros_namespace_conventions", False))
         checked.append(entry)
     return [QosProfile._make(q) for q in parse_qos(checked)]
 
@@ -199,16 +199,16 @@ def qos_to_yaml_string(profiles: list[Qos]) -> str:
     for d in qos_to_dicts(profiles):
         first = True
         for key, value in d.items():
-            prefix = '- ' if first else '  '
+            prefix = "- " if first else "  "
             first = False
             if isinstance(value, dict):
-                lines.append(f'{prefix}{key}:')
-                lines.extend(f'    {k}: {v}' for k, v in value.items())
+                lines.append(f"{prefix}{key}:")
+                lines.extend(f"    {k}: {v}" for k, v in value.items())
             elif isinstance(value, bool):
-                lines.append(f'{prefix}{key}: {"true" if value else "false"}')
+                lines.append(f"{prefix}{key}: {'true' if value else 'false'}")
             else:
-                lines.append(f'{prefix}{key}: {value}')
-    return '\n'.join(lines)
+                lines.append(f"{prefix}{key}: {value}")
+    return "\n".join(lines)
 
 
 def qos_from_rclpy(profile: Any) -> QosProfile:
@@ -250,8 +250,9 @@ def replay_qos(profiles: list[Qos], depth: int = 10) -> Any:
         if len(spans) == 1 and 0 < next(iter(spans)) < INFINITE_NS:
             lifespan = Duration(nanoseconds=next(iter(spans)))
         keep = max(depth, *(p.depth for p in known))
-    qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=keep, reliability=reliability,
-                     durability=durability)
+    qos = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=keep, reliability=reliability, durability=durability
+    )
     if lifespan is not None:
         qos.lifespan = lifespan
     return qos

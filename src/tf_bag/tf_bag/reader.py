@@ -59,7 +59,7 @@ def message_class(msgtype: str) -> type | None:
     """The generated rclpy class for ``pkg/msg/Type`` (or ``pkg/Type``), or None if not installed."""
     try:
         package, sub, name = split_type(msgtype)
-        module = importlib.import_module(f'{package}.{sub}')
+        module = importlib.import_module(f"{package}.{sub}")
         return getattr(module, name)
     except (BagError, ImportError, AttributeError):
         return None
@@ -82,9 +82,9 @@ class Reader:
     def __init__(self, path: Path | str) -> None:
         self.path = Path(path)
         if not self.path.exists():
-            raise BagError(f'{self.path}: no such bag directory or file')
-        if not self.path.is_dir() and self.path.suffix != '.mcap':
-            raise BagError(f'{self.path}: not a bag directory or an .mcap file')
+            raise BagError(f"{self.path}: no such bag directory or file")
+        if not self.path.is_dir() and self.path.suffix != ".mcap":
+            raise BagError(f"{self.path}: not a bag directory or an .mcap file")
         self._metadata: BagMetadata | None = None
         self._sources: list[_Source] | None = None
         self._topics: dict[str, TopicInfo] = {}
@@ -102,16 +102,16 @@ class Reader:
             meta_path = self.path / METADATA_FILE
             if meta_path.is_file():
                 self._metadata = read_metadata(meta_path)
-                if self._metadata.storage_identifier != 'mcap':
+                if self._metadata.storage_identifier != "mcap":
                     raise BagError(_not_mcap(self.path, self._metadata.storage_identifier))
                 files = [self.path / name for name in self._metadata.relative_file_paths]
                 missing = [str(f) for f in files if not f.is_file()]
                 if missing:
-                    raise BagError(f'{meta_path}: listed storage files missing: {", ".join(missing)}')
+                    raise BagError(f"{meta_path}: listed storage files missing: {', '.join(missing)}")
             else:
-                files = sorted(self.path.glob('*.mcap'))
+                files = sorted(self.path.glob("*.mcap"))
                 if not files:
-                    raise BagError(f'{self.path}: no {METADATA_FILE} and no .mcap file')
+                    raise BagError(f"{self.path}: no {METADATA_FILE} and no .mcap file")
         else:
             files = [self.path]
         self._sources = [_Source(f, McapScanner(f).contents()) for f in files]
@@ -119,7 +119,7 @@ class Reader:
             d = src.contents.damage
             if d is not None and d.offset == 0:
                 size = src.path.stat().st_size
-                raise BagError(f'{src.path}: not an MCAP file ({size} bytes, {d.reason})')
+                raise BagError(f"{src.path}: not an MCAP file ({size} bytes, {d.reason})")
             if d is not None:
                 self.damage.append(d)
         self._topics = self._collect_topics()
@@ -137,7 +137,7 @@ class Reader:
 
     def _require_open(self) -> list[_Source]:
         if self._sources is None:
-            raise BagError(f'{self.path}: reader is not open (call open() or use it as a context manager)')
+            raise BagError(f"{self.path}: reader is not open (call open() or use it as a context manager)")
         return self._sources
 
     # -- facts ------------------------------------------------------------------------------------
@@ -148,14 +148,21 @@ class Reader:
             c = src.contents
             for cid, ch in c.channels.items():
                 schema = c.schemas.get(ch.schema_id)
-                msgtype = _normal_type(schema.name) if schema else ''
+                msgtype = _normal_type(schema.name) if schema else ""
                 counts[ch.topic] = counts.get(ch.topic, 0) + c.channel_counts.get(cid, 0)
                 if ch.topic not in from_mcap:
                     from_mcap[ch.topic] = TopicInfo(
-                        name=ch.topic, type=msgtype, serialization_format=ch.message_encoding,
-                        offered_qos_profiles=tuple(parse_qos_profiles(
-                            ch.metadata.get('offered_qos_profiles'), f'{src.path}: channel {ch.topic}')),
-                        type_description_hash=ch.metadata.get('topic_type_hash', ''), message_count=0)
+                        name=ch.topic,
+                        type=msgtype,
+                        serialization_format=ch.message_encoding,
+                        offered_qos_profiles=tuple(
+                            parse_qos_profiles(
+                                ch.metadata.get("offered_qos_profiles"), f"{src.path}: channel {ch.topic}"
+                            )
+                        ),
+                        type_description_hash=ch.metadata.get("topic_type_hash", ""),
+                        message_count=0,
+                    )
         topics: dict[str, TopicInfo] = {}
         if self._metadata is not None:
             complete = all(s.contents.from_summary for s in self._sources or [])
@@ -164,30 +171,53 @@ class Reader:
                 if mc is None:
                     if complete:
                         self.disagreements.append(
-                            f'metadata.yaml lists topic {t.name}, the MCAP has no channel')
+                            f"metadata.yaml lists topic {t.name}, the MCAP has no channel"
+                        )
                     topics[t.name] = t
                     continue
                 if mc.type and _normal_type(t.type) != mc.type:
-                    self.disagreements.append(f'topic {t.name}: metadata.yaml says type {t.type}, the MCAP '
-                                              f'schema says {mc.type} (used)')
-                    t = TopicInfo(t.name, mc.type, t.serialization_format, t.offered_qos_profiles,
-                                  t.type_description_hash, t.message_count)
+                    self.disagreements.append(
+                        f"topic {t.name}: metadata.yaml says type {t.type}, the MCAP "
+                        f"schema says {mc.type} (used)"
+                    )
+                    t = TopicInfo(
+                        t.name,
+                        mc.type,
+                        t.serialization_format,
+                        t.offered_qos_profiles,
+                        t.type_description_hash,
+                        t.message_count,
+                    )
                 if complete and t.message_count != counts.get(t.name, 0):
                     self.disagreements.append(
-                        f'topic {t.name}: metadata.yaml says {t.message_count} messages, '
-                        f'the MCAP statistics say {counts.get(t.name, 0)} (used)')
-                    t = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
-                                  t.type_description_hash, counts.get(t.name, 0))
+                        f"topic {t.name}: metadata.yaml says {t.message_count} messages, "
+                        f"the MCAP statistics say {counts.get(t.name, 0)} (used)"
+                    )
+                    t = TopicInfo(
+                        t.name,
+                        t.type,
+                        t.serialization_format,
+                        t.offered_qos_profiles,
+                        t.type_description_hash,
+                        counts.get(t.name, 0),
+                    )
                 topics[t.name] = t
             listed = sum(t.message_count for t in self._metadata.topics)
             if listed != self._metadata.message_count:
                 self.disagreements.append(
-                    f'metadata.yaml: message_count {self._metadata.message_count} is not '
-                    f'the sum of its topics\' counts ({listed})')
+                    f"metadata.yaml: message_count {self._metadata.message_count} is not "
+                    f"the sum of its topics' counts ({listed})"
+                )
         for name, t in from_mcap.items():
             if name not in topics:
-                topics[name] = TopicInfo(t.name, t.type, t.serialization_format, t.offered_qos_profiles,
-                                         t.type_description_hash, counts.get(name, 0))
+                topics[name] = TopicInfo(
+                    t.name,
+                    t.type,
+                    t.serialization_format,
+                    t.offered_qos_profiles,
+                    t.type_description_hash,
+                    counts.get(name, 0),
+                )
         return topics
 
     @property
@@ -248,12 +278,18 @@ class Reader:
                 if ch.topic == topic:
                     schema = src.contents.schemas.get(ch.schema_id)
                     if schema is not None:
-                        return schema.encoding, schema.data.decode('utf-8', errors='replace')
-        raise BagError(f'{self.path}: no schema stored for topic {topic}')
+                        return schema.encoding, schema.data.decode("utf-8", errors="replace")
+        raise BagError(f"{self.path}: no schema stored for topic {topic}")
 
     # -- messages ---------------------------------------------------------------------------------
-    def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                 stop_ns: int | None = None, *, recover: bool = False) -> Iterator[BagMessage]:
+    def messages(
+        self,
+        topics: Iterable[str] | None = None,
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+        *,
+        recover: bool = False,
+    ) -> Iterator[BagMessage]:
         """Iterate stored messages in log-time order.
 
         Parameters
@@ -277,22 +313,30 @@ class Reader:
         if wanted is not None:
             unknown = wanted - set(self._topics)
             if unknown:
-                raise BagError(f'{self.path}: no topic(s) {", ".join(sorted(unknown))} in bag')
+                raise BagError(f"{self.path}: no topic(s) {', '.join(sorted(unknown))} in bag")
         for src in sources:
             c = src.contents
             ids = None if wanted is None else {cid for cid, ch in c.channels.items() if ch.topic in wanted}
-            fresh = McapContents(path=c.path, schemas=dict(c.schemas), channels=dict(c.channels),
-                                 from_summary=c.from_summary)
+            fresh = McapContents(
+                path=c.path, schemas=dict(c.schemas), channels=dict(c.channels), from_summary=c.from_summary
+            )
             scanner = McapScanner(src.path)
             for raw in scanner.messages(fresh, ids, start_ns, stop_ns, skip_bad_chunks=recover):
                 ch = fresh.channels.get(raw.channel_id)
                 if ch is None:
-                    raise BagError(f'{src.path}: message at log time {raw.log_time_ns} ns refers to '
-                                   f'undeclared channel {raw.channel_id}')
+                    raise BagError(
+                        f"{src.path}: message at log time {raw.log_time_ns} ns refers to "
+                        f"undeclared channel {raw.channel_id}"
+                    )
                 if wanted is not None and ch.topic not in wanted:
                     continue
-                yield BagMessage(ch.topic, self._topics[ch.topic].type if ch.topic in self._topics else '',
-                                 raw.log_time_ns, raw.publish_time_ns, raw.data)
+                yield BagMessage(
+                    ch.topic,
+                    self._topics[ch.topic].type if ch.topic in self._topics else "",
+                    raw.log_time_ns,
+                    raw.publish_time_ns,
+                    raw.data,
+                )
             for d in fresh.skipped:
                 if d not in self.damage:
                     self.damage.append(d)
@@ -302,12 +346,21 @@ class Reader:
                     self.damage.append(fresh.damage)
                 if not recover:
                     raise BagError(fresh.damage.message())
-                warnings.warn(f'{fresh.damage.message()}; stopped reading this file there', BagDamageWarning,
-                              stacklevel=2)
+                warnings.warn(
+                    f"{fresh.damage.message()}; stopped reading this file there",
+                    BagDamageWarning,
+                    stacklevel=2,
+                )
 
-    def decoded(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
-                stop_ns: int | None = None, *, unknown: str = 'skip',
-                recover: bool = False) -> Iterator[DecodedMessage]:
+    def decoded(
+        self,
+        topics: Iterable[str] | None = None,
+        start_ns: int | None = None,
+        stop_ns: int | None = None,
+        *,
+        unknown: str = "skip",
+        recover: bool = False,
+    ) -> Iterator[DecodedMessage]:
         """Like :meth:`messages`, deserialised with ``rclpy.serialization.deserialize_message``.
 
         Parameters
@@ -316,7 +369,7 @@ class Reader:
             For a type with no installed rclpy class: ``'skip'`` (default; one warning per
             topic) or ``'raw'`` (yield the CDR bytes as the message).
         """
-        if unknown not in ('skip', 'raw'):
+        if unknown not in ("skip", "raw"):
             raise BagError(f"unknown must be 'skip' or 'raw', got {unknown!r}")
         from rclpy.serialization import deserialize_message
 
@@ -324,33 +377,40 @@ class Reader:
         for msg in self.messages(topics, start_ns, stop_ns, recover=recover):
             if msg.type not in classes:
                 classes[msg.type] = message_class(msg.type)
-                if classes[msg.type] is None and unknown == 'skip':
-                    warnings.warn(f'{self.path}: message type {msg.type} (topic {msg.topic}) is not '
-                                  'installed; skipping its messages', stacklevel=2)
+                if classes[msg.type] is None and unknown == "skip":
+                    warnings.warn(
+                        f"{self.path}: message type {msg.type} (topic {msg.topic}) is not "
+                        "installed; skipping its messages",
+                        stacklevel=2,
+                    )
             cls = classes[msg.type]
             if cls is None:
-                if unknown == 'raw':
+                if unknown == "raw":
                     yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, msg.data)
                 continue
             try:
                 obj = deserialize_message(msg.data, cls)
             except Exception as exc:  # noqa: BLE001 - rclpy raises bare exceptions on bad CDR
-                text = (f'{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: '
-                        f'CDR does not deserialise as {msg.type}: {exc}')
+                text = (
+                    f"{self.path}: topic {msg.topic} at log time {msg.log_time_ns} ns: "
+                    f"CDR does not deserialise as {msg.type}: {exc}"
+                )
                 if not recover:
                     raise BagError(text) from None
                 self.unusable.append(text)
-                warnings.warn(f'{text}; message skipped', BagDamageWarning, stacklevel=2)
+                warnings.warn(f"{text}; message skipped", BagDamageWarning, stacklevel=2)
                 continue
             yield DecodedMessage(msg.topic, msg.type, msg.log_time_ns, msg.publish_time_ns, obj)
 
 
 def _not_mcap(bag: Path, storage: str) -> str:
     """Why a bag of another storage is not read, and how to convert it (rosbags-convert, in the venv)."""
-    what = 'a sqlite3 bag (.db3)' if storage == 'sqlite3' else f'a bag in storage {storage!r}'
-    return (f'{bag}: {what}, not read: tf-bag reads MCAP bags only. Convert it to MCAP with '
-            f'rosbags-convert --src {bag} --dst {bag}-mcap --dst-storage mcap (or with rosbag2: '
-            'ros2 bag convert -i BAG -o OPTIONS.yaml, storage_id: mcap)')
+    what = "a sqlite3 bag (.db3)" if storage == "sqlite3" else f"a bag in storage {storage!r}"
+    return (
+        f"{bag}: {what}, not read: tf-bag reads MCAP bags only. Convert it to MCAP with "
+        f"rosbags-convert --src {bag} --dst {bag}-mcap --dst-storage mcap (or with rosbag2: "
+        "ros2 bag convert -i BAG -o OPTIONS.yaml, storage_id: mcap)"
+    )
 
 
 def _normal_type(name: str) -> str:
@@ -359,7 +419,7 @@ def _normal_type(name: str) -> str:
         package, sub, type_name = split_type(name)
     except BagError:
         return name
-    return f'{package}/{sub}/{type_name}'
+    return f"{package}/{sub}/{type_name}"
 
 
-__all__ = ['BagMessage', 'DecodedMessage', 'Reader', 'message_class', 'parse_metadata']
+__all__ = ["BagMessage", "DecodedMessage", "Reader", "message_class", "parse_metadata"]

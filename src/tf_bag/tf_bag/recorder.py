@@ -31,7 +31,7 @@ from tf_ros.polling import PolledGroup, take_all
 
 # Topics every node publishes; --all skips them as `ros2 bag record -a` does not (ours
 # would only add noise to flight bags).
-_SKIP_ALL = frozenset({'/rosout', '/parameter_events'})
+_SKIP_ALL = frozenset({"/rosout", "/parameter_events"})
 
 
 class Recorder(Node):
@@ -58,16 +58,26 @@ class Recorder(Node):
         The rclpy context (default: the global one).
     """
 
-    def __init__(self, writer: Writer, topics: Sequence[str] = (), *, all_topics: bool = False,
-                 depth: int = 10_000, discovery_period_s: float = 0.1, flush_period_s: float = 0.5,
-                 poll_period_s: float = 0.05, node_name: str = 'tf_bag_recorder', context=None) -> None:
+    def __init__(
+        self,
+        writer: Writer,
+        topics: Sequence[str] = (),
+        *,
+        all_topics: bool = False,
+        depth: int = 10_000,
+        discovery_period_s: float = 0.1,
+        flush_period_s: float = 0.5,
+        poll_period_s: float = 0.05,
+        node_name: str = "tf_bag_recorder",
+        context=None,
+    ) -> None:
         super().__init__(node_name, context=context)
         if not topics and not all_topics:
-            raise BagError('recorder: give topics to record or all_topics=True')
+            raise BagError("recorder: give topics to record or all_topics=True")
         if depth <= 0:
-            raise BagError(f'recorder: depth must be > 0, got {depth}')
+            raise BagError(f"recorder: depth must be > 0, got {depth}")
         self.writer = writer
-        self.wanted = {t if t.startswith('/') else '/' + t for t in topics}
+        self.wanted = {t if t.startswith("/") else "/" + t for t in topics}
         self.all_topics = all_topics
         self.depth = depth
         self.received = 0
@@ -91,23 +101,29 @@ class Recorder(Node):
             msgtype = types[0]
             cls = message_class(msgtype)
             if cls is None:
-                self.get_logger().warning(f'{name}: type {msgtype} is not installed; not recording it')
+                self.get_logger().warning(f"{name}: type {msgtype} is not installed; not recording it")
                 self._subs[name] = None
                 continue
             offers = [qos_from_rclpy(i.qos_profile) for i in infos]
             request = QoSProfile(
-                history=HistoryPolicy.KEEP_LAST, depth=self.depth,
-                reliability=(ReliabilityPolicy.RELIABLE if all(o.reliability is Reliability.RELIABLE
-                                                                for o in offers)
-                             else ReliabilityPolicy.BEST_EFFORT),
-                durability=(DurabilityPolicy.TRANSIENT_LOCAL if all(o.durability is Durability.TRANSIENT_LOCAL
-                                                                     for o in offers)
-                            else DurabilityPolicy.VOLATILE),
+                history=HistoryPolicy.KEEP_LAST,
+                depth=self.depth,
+                reliability=(
+                    ReliabilityPolicy.RELIABLE
+                    if all(o.reliability is Reliability.RELIABLE for o in offers)
+                    else ReliabilityPolicy.BEST_EFFORT
+                ),
+                durability=(
+                    DurabilityPolicy.TRANSIENT_LOCAL
+                    if all(o.durability is Durability.TRANSIENT_LOCAL for o in offers)
+                    else DurabilityPolicy.VOLATILE
+                ),
             )
             self.writer.add_topic(name, msgtype, offers)
             self._subs[name] = self.create_subscription(
-                cls, name, _never_called, request, raw=True, callback_group=self._polled)
-            self.get_logger().info(f'recording {name} [{msgtype}]')
+                cls, name, _never_called, request, raw=True, callback_group=self._polled
+            )
+            self.get_logger().info(f"recording {name} [{msgtype}]")
 
     def poll(self, final: bool = False) -> int:
         """Write the messages received so far, in reception order; returns how many were written.
@@ -122,9 +138,9 @@ class Recorder(Node):
                 continue
             for data, info in take_all(sub):
                 # rmw gives 0 for a time it does not know; the poll time is the next best log time.
-                log_ns = int(info.get('received_timestamp') or 0) or cutoff_ns
+                log_ns = int(info.get("received_timestamp") or 0) or cutoff_ns
                 # The source timestamp is the publisher's send time.
-                publish_ns = int(info.get('source_timestamp') or 0) or log_ns
+                publish_ns = int(info.get("source_timestamp") or 0) or log_ns
                 taken.append((log_ns, publish_ns, topic, data))
         taken.sort(key=lambda m: m[0])  # stable: a topic's messages keep their order on equal times
         if final:

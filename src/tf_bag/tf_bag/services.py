@@ -14,14 +14,17 @@ from __future__ import annotations
 import importlib
 import re
 
-SERVICE_EVENT_SUFFIX = '/_service_event'
-EVENT_TYPE = re.compile(r'^([A-Za-z][A-Za-z0-9_]*)/srv/([A-Za-z][A-Za-z0-9_]*)_Event$')
+SERVICE_EVENT_SUFFIX = "/_service_event"
+EVENT_TYPE = re.compile(r"^([A-Za-z][A-Za-z0-9_]*)/srv/([A-Za-z][A-Za-z0-9_]*)_Event$")
 
 
 def is_service_event_topic(topic: str, msgtype: str) -> bool:
     """rosbag2's test: the name ends in ``/_service_event`` and the type is ``pkg/srv/X_Event``."""
-    return (len(topic) > len(SERVICE_EVENT_SUFFIX) and topic.endswith(SERVICE_EVENT_SUFFIX)
-            and EVENT_TYPE.match(msgtype) is not None)
+    return (
+        len(topic) > len(SERVICE_EVENT_SUFFIX)
+        and topic.endswith(SERVICE_EVENT_SUFFIX)
+        and EVENT_TYPE.match(msgtype) is not None
+    )
 
 
 def service_name(topic: str) -> str:
@@ -37,7 +40,7 @@ def service_event_topic(service: str) -> str:
 def service_type(event_type: str) -> str:
     """``pkg/srv/X_Event`` -> ``pkg/srv/X``; '' for a type that is not a service event."""
     match = EVENT_TYPE.match(event_type)
-    return f'{match.group(1)}/srv/{match.group(2)}' if match else ''
+    return f"{match.group(1)}/srv/{match.group(2)}" if match else ""
 
 
 def event_class(event_type: str) -> type | None:
@@ -50,15 +53,15 @@ def event_class(event_type: str) -> type | None:
     if match is None:
         return None
     try:
-        module = importlib.import_module(f'{match.group(1)}.srv')
+        module = importlib.import_module(f"{match.group(1)}.srv")
     except ImportError:
         return None
     service = getattr(module, match.group(2), None)
-    cls = getattr(service, 'Event', None)
-    return cls if isinstance(cls, type) else getattr(module, f'{match.group(2)}_Event', None)
+    cls = getattr(service, "Event", None)
+    return cls if isinstance(cls, type) else getattr(module, f"{match.group(2)}_Event", None)
 
 
 def install_hint(msgtype: str) -> str:
     """What to install for a ROS type: its package, ``ros-jazzy-<pkg>`` in apt and on PyPI."""
-    package = msgtype.split('/', 1)[0]
-    return f'install {package} (ros-jazzy-{package.replace("_", "-")})'
+    package = msgtype.split("/", 1)[0]
+    return f"install {package} (ros-jazzy-{package.replace('_', '-')})"

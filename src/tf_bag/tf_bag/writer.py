@@ -36,17 +36,17 @@ from tf_bag.metadata import ROS_DISTRO, BagMetadata, FileInfo, TopicInfo, dump_m
 from tf_bag.msgdef import full_definition, split_type, type_description_hash
 from tf_bag.qos import QosProfile, qos_to_yaml_string
 
-LIBRARY = 'tf_bag (rosbag2-compatible, mcap python)'
+LIBRARY = "tf_bag (rosbag2-compatible, mcap python)"
 
 
 def message_type_name(msg: Any) -> str:
     """``pkg/msg/Type`` of an rclpy message object (from its generated module path), or
     ``pkg/srv/X_Event`` (``_Request``, ``_Response``) for a service's message."""
     cls = type(msg)
-    parts = cls.__module__.split('.')
-    if len(parts) < 2 or parts[1] not in ('msg', 'srv'):
-        raise BagError(f'{cls.__module__}.{cls.__name__} is not a generated ROS message class')
-    return f'{parts[0]}/{parts[1]}/{cls.__name__}'
+    parts = cls.__module__.split(".")
+    if len(parts) < 2 or parts[1] not in ("msg", "srv"):
+        raise BagError(f"{cls.__module__}.{cls.__name__} is not a generated ROS message class")
+    return f"{parts[0]}/{parts[1]}/{cls.__name__}"
 
 
 @dataclass
@@ -85,23 +85,29 @@ class Writer:
     ...     bag.write('/chatter', String(data='hi'), log_time_ns=1_000)
     """
 
-    def __init__(self, path: Path | str, *, chunk_size: int = 256 * 1024,
-                 flush_interval_ns: int = 500_000_000, compression: str = 'zstd',
-                 custom_data: dict[str, str] | None = None) -> None:
+    def __init__(
+        self,
+        path: Path | str,
+        *,
+        chunk_size: int = 256 * 1024,
+        flush_interval_ns: int = 500_000_000,
+        compression: str = "zstd",
+        custom_data: dict[str, str] | None = None,
+    ) -> None:
         self.path = Path(path)
         if self.path.exists():
-            raise BagError(f'{self.path}: refusing to overwrite an existing path')
+            raise BagError(f"{self.path}: refusing to overwrite an existing path")
         if chunk_size <= 0:
-            raise BagError(f'chunk_size must be > 0 bytes, got {chunk_size}')
+            raise BagError(f"chunk_size must be > 0 bytes, got {chunk_size}")
         if flush_interval_ns <= 0:
-            raise BagError(f'flush_interval_ns must be > 0, got {flush_interval_ns}')
-        if compression not in ('zstd', ''):
+            raise BagError(f"flush_interval_ns must be > 0, got {flush_interval_ns}")
+        if compression not in ("zstd", ""):
             raise BagError(f"compression must be 'zstd' or '', got {compression!r}")
         self.chunk_size = chunk_size
         self.flush_interval_ns = flush_interval_ns
         self.compression = compression
         self.custom_data = {str(k): str(v) for k, v in (custom_data or {}).items()}
-        self.mcap_name = f'{self.path.name}_0.mcap'
+        self.mcap_name = f"{self.path.name}_0.mcap"
         self._mcap: McapWriter | None = None
         self._stream = None
         self._topics: dict[str, _Topic] = {}
@@ -115,17 +121,18 @@ class Writer:
     def open(self) -> None:
         """Create the directory and start the MCAP file."""
         if self._mcap is not None or self._closed:
-            raise BagError(f'{self.path}: writer already opened')
+            raise BagError(f"{self.path}: writer already opened")
         try:
             self.path.mkdir(parents=True)
-            self._stream = (self.path / self.mcap_name).open('xb')
+            self._stream = (self.path / self.mcap_name).open("xb")
         except OSError as exc:
-            raise BagError(f'{self.path}: cannot create bag: {exc.strerror}') from None
+            raise BagError(f"{self.path}: cannot create bag: {exc.strerror}") from None
         self._mcap = McapWriter(
-            self._stream, chunk_size=self.chunk_size,
-            compression=CompressionType.ZSTD if self.compression == 'zstd' else CompressionType.NONE,
+            self._stream,
+            chunk_size=self.chunk_size,
+            compression=CompressionType.ZSTD if self.compression == "zstd" else CompressionType.NONE,
         )
-        self._mcap.start(profile='ros2', library=LIBRARY)
+        self._mcap.start(profile="ros2", library=LIBRARY)
         self._last_flush = time.monotonic_ns()
 
     def close(self) -> None:
@@ -134,11 +141,11 @@ class Writer:
             return
         meta = self.metadata()
         try:
-            self._mcap.add_metadata('rosbag2', {'serialized_metadata': dump_metadata(meta, top_level=False)})
+            self._mcap.add_metadata("rosbag2", {"serialized_metadata": dump_metadata(meta, top_level=False)})
             self._mcap.finish()
             self._stream.close()
         except OSError as exc:
-            raise BagError(f'{self.path / self.mcap_name}: cannot finish: {exc.strerror}') from None
+            raise BagError(f"{self.path / self.mcap_name}: cannot finish: {exc.strerror}") from None
         finally:
             self._mcap = None
             self._closed = True
@@ -153,12 +160,18 @@ class Writer:
 
     def _require_open(self) -> McapWriter:
         if self._mcap is None:
-            raise BagError(f'{self.path}: writer is not open (call open() or use it as a context manager)')
+            raise BagError(f"{self.path}: writer is not open (call open() or use it as a context manager)")
         return self._mcap
 
     # -- topics and messages ------------------------------------------------------------------
-    def add_topic(self, name: str, msgtype: str, qos_profiles: Sequence[QosProfile] = (),
-                  serialization_format: str = 'cdr', msgdef: str | None = None) -> None:
+    def add_topic(
+        self,
+        name: str,
+        msgtype: str,
+        qos_profiles: Sequence[QosProfile] = (),
+        serialization_format: str = "cdr",
+        msgdef: str | None = None,
+    ) -> None:
         """Declare a topic before writing to it.
 
         Parameters
@@ -181,25 +194,28 @@ class Writer:
             When the topic exists with another type, or the definition cannot be found.
         """
         mcap = self._require_open()
-        if serialization_format != 'cdr':
-            raise BagError(f'topic {name}: serialization format {serialization_format!r} is not cdr')
+        if serialization_format != "cdr":
+            raise BagError(f"topic {name}: serialization format {serialization_format!r} is not cdr")
         package, sub, type_name = split_type(msgtype)
-        msgtype = f'{package}/{sub}/{type_name}'
+        msgtype = f"{package}/{sub}/{type_name}"
         if name in self._topics:
             if self._topics[name].info.type != msgtype:
-                raise BagError(f'topic {name}: already added with type {self._topics[name].info.type}, '
-                               f'not {msgtype}')
+                raise BagError(
+                    f"topic {name}: already added with type {self._topics[name].info.type}, not {msgtype}"
+                )
             return
         if msgtype not in self._schemas:
             text = full_definition(msgtype) if msgdef is None else msgdef
-            self._schemas[msgtype] = mcap.register_schema(msgtype, 'ros2msg', text.encode('utf-8'))
+            self._schemas[msgtype] = mcap.register_schema(msgtype, "ros2msg", text.encode("utf-8"))
         type_hash = type_description_hash(msgtype)
         profiles = tuple(qos_profiles)
         channel_id = mcap.register_channel(
-            name, 'cdr', self._schemas[msgtype],
-            {'offered_qos_profiles': qos_to_yaml_string(list(profiles)), 'topic_type_hash': type_hash},
+            name,
+            "cdr",
+            self._schemas[msgtype],
+            {"offered_qos_profiles": qos_to_yaml_string(list(profiles)), "topic_type_hash": type_hash},
         )
-        self._topics[name] = _Topic(TopicInfo(name, msgtype, 'cdr', profiles, type_hash, 0), channel_id)
+        self._topics[name] = _Topic(TopicInfo(name, msgtype, "cdr", profiles, type_hash, 0), channel_id)
 
     def write(self, topic: str, message: Any, log_time_ns: int, publish_time_ns: int | None = None) -> None:
         """Write one message.
@@ -219,20 +235,22 @@ class Writer:
         mcap = self._require_open()
         entry = self._topics.get(topic)
         if entry is None:
-            raise BagError(f'{self.path}: topic {topic} was not added; call add_topic() first')
+            raise BagError(f"{self.path}: topic {topic} was not added; call add_topic() first")
         if isinstance(message, (bytes, bytearray, memoryview)):
             data = bytes(message)
         else:
             actual = message_type_name(message)
             if actual != entry.info.type:
-                raise BagError(f'topic {topic}: message of type {actual}, topic has {entry.info.type}')
+                raise BagError(f"topic {topic}: message of type {actual}, topic has {entry.info.type}")
             from rclpy.serialization import serialize_message
+
             data = serialize_message(message)
         if not isinstance(log_time_ns, int) or log_time_ns < 0:
-            raise BagError(f'topic {topic}: log_time_ns must be a non-negative integer, got {log_time_ns!r}')
+            raise BagError(f"topic {topic}: log_time_ns must be a non-negative integer, got {log_time_ns!r}")
         publish = log_time_ns if publish_time_ns is None else int(publish_time_ns)
-        mcap.add_message(entry.channel_id, log_time=log_time_ns, data=data, publish_time=publish,
-                         sequence=entry.count)
+        mcap.add_message(
+            entry.channel_id, log_time=log_time_ns, data=data, publish_time=publish, sequence=entry.count
+        )
         entry.count += 1
         self._start = log_time_ns if self._start is None else min(self._start, log_time_ns)
         self._end = log_time_ns if self._end is None else max(self._end, log_time_ns)
@@ -245,7 +263,7 @@ class Writer:
         try:
             mcap.flush()
         except OSError as exc:
-            raise BagError(f'{self.path / self.mcap_name}: cannot flush: {exc.strerror}') from None
+            raise BagError(f"{self.path / self.mcap_name}: cannot flush: {exc.strerror}") from None
         self._last_flush = time.monotonic_ns()
 
     @property
@@ -259,10 +277,24 @@ class Writer:
         duration = 0 if self._start is None else self._end - self._start
         count = self.message_count
         return BagMetadata(
-            version=9, storage_identifier='mcap', relative_file_paths=(self.mcap_name,),
-            starting_time_ns=start, duration_ns=duration, message_count=count,
-            topics=tuple(TopicInfo(t.info.name, t.info.type, 'cdr', t.info.offered_qos_profiles,
-                                   t.info.type_description_hash, t.count) for t in self._topics.values()),
+            version=9,
+            storage_identifier="mcap",
+            relative_file_paths=(self.mcap_name,),
+            starting_time_ns=start,
+            duration_ns=duration,
+            message_count=count,
+            topics=tuple(
+                TopicInfo(
+                    t.info.name,
+                    t.info.type,
+                    "cdr",
+                    t.info.offered_qos_profiles,
+                    t.info.type_description_hash,
+                    t.count,
+                )
+                for t in self._topics.values()
+            ),
             files=(FileInfo(self.mcap_name, start, duration, count),),
-            custom_data=self.custom_data, ros_distro=ROS_DISTRO,
+            custom_data=self.custom_data,
+            ros_distro=ROS_DISTRO,
         )
