@@ -24,6 +24,7 @@ from typing import Any
 import yaml
 from rosbags.rosbag2.metadata import Metadata
 
+from tf_bag._yaml import safe_load
 from tf_bag.errors import BagError
 from tf_bag.qos import QosProfile, parse_qos_profiles, qos_to_dicts
 
@@ -100,7 +101,7 @@ def parse_metadata(text: str, where: str) -> BagMetadata:
         message names the file and the field.
     """
     try:
-        doc = yaml.safe_load(text)
+        doc = safe_load(text)
     except yaml.YAMLError as exc:
         raise BagError(f"{where}: not valid YAML: {exc}") from None
     info = _get(doc, "rosbag2_bagfile_information", dict, where)

@@ -8,7 +8,10 @@ order, each type once.
 
 The ``.msg`` (and ``.srv``) text is parsed by rosbags' message parser
 (:func:`rosbags.typesys.get_types_from_msg`), which resolves each field's type (a bare name in the
-owner's package, ``Header``, nested arrays and sequences) and rejects an invalid definition.
+owner's package, ``Header``, nested arrays and sequences) and rejects an invalid definition. It
+replaced a hand-written regular-expression scan that was faster (timeit, the five node-suite types and
+their dependencies uncached: about 5 ms against 60-95 ms with rosbags' parser, 15x); the cost is paid
+once per type and process (the result is cached), next to a process start of a second or more.
 
 Kept here, because rosbags' :meth:`~rosbags.typesys.store.Typestore.generate_msgdef` does another job:
 it *regenerates* a definition from the field list of its own type store (no comments, constants

@@ -39,6 +39,7 @@ import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2.metadata import dump_qos_v9, parse_qos
 
+from tf_bag._yaml import safe_load
 from tf_bag.errors import BagError
 
 #: rmw's RMW_DURATION_INFINITE in nanoseconds.
@@ -159,7 +160,7 @@ def parse_qos_profiles(data: str | list | None, where: str) -> list[QosProfile]:
         return []
     if isinstance(data, str):
         try:
-            data = yaml.safe_load(data)
+            data = safe_load(data)
         except yaml.YAMLError as exc:
             raise BagError(f"{where}: offered_qos_profiles is not valid YAML: {exc}") from None
         if data is None:
