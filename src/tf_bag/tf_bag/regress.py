@@ -126,6 +126,13 @@ def _read_flight(bag: Path) -> tuple[list, dict[int, tuple[float, float]], objec
     return usable, recorded, reference, skipped
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when tf-bag dies, even by SIGKILL (Linux prctl PDEATHSIG)."""
+    import ctypes
+
+    ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # 1: PR_SET_PDEATHSIG
+
+
 class _Controller:
     """The controller node in a process of its own, with its output kept for an error message."""
 
@@ -133,12 +140,16 @@ class _Controller:
         params_file = workdir / "regress_params.yaml"
         # A parameters file keeps each value's type as given (a string "true" stays a string).
         params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": params}}), encoding="utf-8")
-        self.log_path = workdir / "controller.log"
-        self._log = self.log_path.open("wb")
         args = ["--ros-args", "-r", f"__node:={NODE_NAME}", "--params-file", str(params_file)]
         command = [*controller_command(), *args]
+        self.log_path = workdir / "controller.log"
+        self._log = self.log_path.open("wb")
         self.proc = subprocess.Popen(
-            command, stdout=self._log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL
+            command,
+            stdout=self._log,
+            stderr=subprocess.STDOUT,
+            stdin=subprocess.DEVNULL,
+            preexec_fn=_die_with_parent if sys.platform == "linux" else None,
         )
 
     def failure(self) -> str | None:
