@@ -46,11 +46,12 @@ import numpy as np
 from .aircraft import Aircraft
 from .dynamics import downrange_rates
 from .errors import InputError
+from .parameters import NMPC, NMPC_SOLVERS, check_all
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT
 
-SOLVERS = ("sqp", "ipopt")
+SOLVERS = NMPC_SOLVERS
 """``sqp``: CasADi's sqpmethod with its qrqp active-set QP solver (exact Hessian); ``ipopt``: IPOPT."""
 
 JIT_FLAGS = ["-O0"]
@@ -104,54 +105,25 @@ class NmpcParameters:
         says why (reported once per process).
     """
 
-    horizon_steps: int = 10
-    step: float = 0.01
-    substeps: int = 1
-    q_h: float = 30_000.0
-    q_v: float = 1.0
-    q_gamma: float = 1.0
-    r_eta: float = 0.001
-    r_alpha: float = 0.2
-    clearance: bool = False
-    clearance_margin_ft: float = 100.0
-    clearance_backoff_ft: float = 3.0
-    slack_weight: float = 1e4
-    solver: str = "sqp"
-    max_iterations: int = 50
-    tolerance: float = 1e-4
-    jit: bool = False
+    horizon_steps: int = NMPC["horizon_steps"].default
+    step: float = NMPC["step"].default
+    substeps: int = NMPC["substeps"].default
+    q_h: float = NMPC["q_h"].default
+    q_v: float = NMPC["q_v"].default
+    q_gamma: float = NMPC["q_gamma"].default
+    r_eta: float = NMPC["r_eta"].default
+    r_alpha: float = NMPC["r_alpha"].default
+    clearance: bool = NMPC["clearance"].default
+    clearance_margin_ft: float = NMPC["clearance_margin_ft"].default
+    clearance_backoff_ft: float = NMPC["clearance_backoff_ft"].default
+    slack_weight: float = NMPC["slack_weight"].default
+    solver: str = NMPC["solver"].default
+    max_iterations: int = NMPC["max_iterations"].default
+    tolerance: float = NMPC["tolerance"].default
+    jit: bool = NMPC["jit"].default
 
     def __post_init__(self) -> None:
-        ints = {"horizon_steps": (1, 500), "substeps": (1, 20), "max_iterations": (1, 10_000)}
-        for name, (lo, hi) in ints.items():
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
-                raise InputError(f"nmpc {name} = {value!r}: allowed range [{lo}, {hi}]")
-        floats = {
-            "step": (0.0, 0.1, True),
-            "q_h": (0.0, 1e12, False),
-            "q_v": (0.0, 1e12, False),
-            "q_gamma": (0.0, 1e12, False),
-            "r_eta": (0.0, 1e12, True),
-            "r_alpha": (0.0, 1e12, True),
-            "clearance_margin_ft": (0.0, 1e4, False),
-            "clearance_backoff_ft": (0.0, 1e3, False),
-            "slack_weight": (0.0, 1e12, True),
-            "tolerance": (0.0, 1.0, True),
-        }
-        for name, (lo, hi, lo_open) in floats.items():
-            value = getattr(self, name)
-            ok = isinstance(value, int | float) and math.isfinite(value)
-            ok = ok and (value > lo if lo_open else value >= lo) and value <= hi
-            if not ok:
-                raise InputError(
-                    f"nmpc {name} = {value!r}: allowed range {'(' if lo_open else '['}{lo:g}, {hi:g}]"
-                )
-        for name in ("clearance", "jit"):
-            if not isinstance(getattr(self, name), bool):
-                raise InputError(f"nmpc {name} = {getattr(self, name)!r}: allowed true or false")
-        if self.solver not in SOLVERS:
-            raise InputError(f"nmpc solver = {self.solver!r}: allowed one of {', '.join(SOLVERS)}")
+        check_all(self, NMPC, "nmpc")  # defaults and ranges: tf_core.parameters.NMPC
 
     @property
     def horizon(self) -> float:

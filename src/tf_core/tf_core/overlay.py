@@ -25,29 +25,16 @@ from pathlib import Path
 
 from .config import read_yaml
 from .errors import ConfigError, InputError
+from .parameters import LAW
 from .scenarios import Scenario
 from .schema import Section
 from .tf_law import LawParameters
 
 FORMAT = "tf-overlay/1"
-_FLOAT_LIMITS = {
-    "delta": (0.0, 1.0, True),
-    "q_h": (0.0, 1e12, False),
-    "q_v": (0.0, 1e12, False),
-    "q_gamma": (0.0, 1e12, False),
-    "r_eta": (0.0, 1e12, True),
-    "r_alpha": (0.0, 1e12, True),
-    "tolerance": (0.0, 1.0, True),
-}
 
 
 def _weights(c: Section) -> dict:
-    out = {}
-    for name, (lo, hi, lo_open) in _FLOAT_LIMITS.items():
-        if c.has(name):
-            out[name] = c.number(name, lo=lo, lo_open=lo_open, hi=hi)
-    if c.has("max_iterations"):
-        out["max_iterations"] = c.integer("max_iterations", lo=1, hi=10_000)
+    out = {name: f.read(c) for name, f in LAW.items() if c.has(name)}  # ranges: tf_core.parameters.LAW
     c.finish()
     return out
 

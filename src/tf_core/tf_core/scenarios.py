@@ -4,16 +4,17 @@ A scenario fixes everything a flight needs beyond the aircraft, terrain and refe
 dispersion (Eqs. 53-54), the plant's model error (Eq. 55), the wind (Eqs. 56-59), the controller
 parameters (Eq. 52 and its variants), the simulation settings and the paper's reported numbers.
 
-Schema (every key validated; unknown keys rejected)::
+Schema (every key validated; unknown keys rejected; defaults, units and ranges of the numbers are
+declared once in :mod:`tf_core.parameters`)::
 
     name: str                          # must equal the file stem
     description: str
     initial_dispersion: {altitude_ft, speed_fps, gamma_deg}     # actual - reference at x = 0
-    plant: {cl_alpha_factor: (0, 10], cd0_factor: [0, 10]}       # Eq. 55 (plant only)
+    plant: {cl_alpha_factor, cd0_factor}                         # Eq. 55 (plant only)
     wind: {kind: none} | {kind: sinusoidal, amplitude_fps, wavelength_ft}   # Eq. 59
     controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, tolerance, max_iterations}
     simulation: {step, rate_hz, substeps, ground_contact: stop | continue}
-    paper: {dy_f_ft, dv_f_fps, dgamma_f_deg, figures, notes}   # optional, for reports
+    paper: {dy_f_ft, dv_f_fps, dgamma_f_deg, notes}            # optional, for reports
     flight: {aircraft, terrain, reference} | flight-file.yaml  # optional (tf_core.flight_files)
 """
 
@@ -26,13 +27,14 @@ from .aircraft import Aircraft
 from .config import config_dir, read_yaml
 from .errors import ConfigError, InputError
 from .flight_files import FlightFiles, flight_files_from_value
+from .parameters import DISPERSION, LAW, PLANT_ERROR, SIMULATION, WIND
 from .reference import ReferenceTable
 from .schema import Section
 from .simulation import ControllerCore, Dispersion, Plant, PlantState
 from .tf_law import LawParameters, TerrainFollowingLaw
 from .wind import SinusoidalVerticalWind
 
-GROUND_CONTACT_MODES = ("stop", "continue")
+GROUND_CONTACT_MODES = SIMULATION["ground_contact"].choices
 
 
 @dataclass(frozen=True)
@@ -51,20 +53,20 @@ class SimulationSettings:
         "stop" ends the run at the first ground contact; "continue" flies on to x_f (the paper).
     """
 
-    step: float = 1e-4
-    rate_hz: float = 100.0
-    substeps: int = 10
-    ground_contact: str = "stop"
+    step: float = SIMULATION["step"].default
+    rate_hz: float = SIMULATION["rate_hz"].default
+    substeps: int = SIMULATION["substeps"].default
+    ground_contact: str = SIMULATION["ground_contact"].default
 
 
 @dataclass(frozen=True)
 class PaperResult:
-    """What the paper reports for a scenario (Sec. IV), for side-by-side tables."""
+    """What the paper reports for a scenario (Sec. IV), for side-by-side tables (which figures show a
+    scenario is :data:`tf_core.paper.FIGURES`)."""
 
     dy_f_ft: float | None = None
     dv_f_fps: float | None = None
     dgamma_f_deg: float | None = None
-    figures: tuple[int, ...] = ()
     notes: str = ""
 
 
@@ -109,61 +111,34 @@ class Scenario:
 
 
 def scenario_from_section(sec: Section) -> Scenario:
-    """Validate a scenario mapping (see the module docstring for the schema)."""
+    """Validate a scenario mapping (see the module docstring for the schema; defaults and ranges are
+    those of :mod:`tf_core.parameters`)."""
     name = sec.string("name")
     description = sec.string("description", "")
     d = sec.section("initial_dispersion", {})
-    dispersion = Dispersion(
-        d.number("altitude_ft", 0.0, lo=-1e4, hi=1e5),
-        d.number("speed_fps", 0.0, lo=-1e4, hi=1e4),
-        d.number("gamma_deg", 0.0, lo=-89.0, hi=89.0),
-    )
+    dispersion = Dispersion(*(f.read(d) for f in DISPERSION.values()))
     d.finish()
     p = sec.section("plant", {})
-    cla = p.number("cl_alpha_factor", 1.0, lo=0.0, lo_open=True, hi=10.0)
-    cd0 = p.number("cd0_factor", 1.0, lo=0.0, hi=10.0)
+    cla, cd0 = (f.read(p) for f in PLANT_ERROR.values())
     p.finish()
     w = sec.section("wind", {"kind": "none"})
     kind = w.string("kind", choices=("none", "sinusoidal"))
     wind = None
     if kind == "sinusoidal":
-        wind = SinusoidalVerticalWind(
-            w.number("amplitude_fps", lo=-1000.0, hi=1000.0),
-            w.number("wavelength_ft", lo=0.0, lo_open=True, hi=1e7),
-        )
+        wind = SinusoidalVerticalWind(WIND["amplitude_fps"].read(w), WIND["wavelength_ft"].read(w, ...))
     w.finish()
     c = sec.section("controller", {})
-    defaults = LawParameters()
-    law = LawParameters(
-        delta=c.number("delta", defaults.delta, lo=0.0, lo_open=True, hi=1.0),
-        q_h=c.number("q_h", defaults.q_h, lo=0.0, hi=1e12),
-        q_v=c.number("q_v", defaults.q_v, lo=0.0, hi=1e12),
-        q_gamma=c.number("q_gamma", defaults.q_gamma, lo=0.0, hi=1e12),
-        r_eta=c.number("r_eta", defaults.r_eta, lo=0.0, lo_open=True, hi=1e12),
-        r_alpha=c.number("r_alpha", defaults.r_alpha, lo=0.0, lo_open=True, hi=1e12),
-        tolerance=c.number("tolerance", defaults.tolerance, lo=0.0, lo_open=True, hi=1.0),
-        max_iterations=c.integer("max_iterations", defaults.max_iterations, lo=1, hi=10_000),
-    )
+    law = LawParameters(**{k: f.read(c) for k, f in LAW.items()})
     c.finish()
     s = sec.section("simulation", {})
-    sim = SimulationSettings(
-        step=s.number("step", 1e-4, lo=0.0, lo_open=True, hi=0.01),
-        rate_hz=s.number("rate_hz", 100.0, lo=0.0, lo_open=True, hi=10_000.0),
-        substeps=s.integer("substeps", 10, lo=1, hi=1000),
-        ground_contact=s.string("ground_contact", "stop", choices=GROUND_CONTACT_MODES),
-    )
+    sim = SimulationSettings(**{k: f.read(s) for k, f in SIMULATION.items()})
     s.finish()
     pp = sec.section("paper", {})
 
     def opt(key):
         return pp.number(key, lo=-1e9, hi=1e9) if pp.has(key) else None
 
-    figures = pp.raw("figures", [])
-    if not isinstance(figures, list) or not all(isinstance(f, int) and 1 <= f <= 9 for f in figures):
-        raise pp.error("figures", "a list of the paper's figure numbers, integers in [1, 9]")
-    paper = PaperResult(
-        opt("dy_f_ft"), opt("dv_f_fps"), opt("dgamma_f_deg"), tuple(figures), pp.string("notes", "")
-    )
+    paper = PaperResult(opt("dy_f_ft"), opt("dv_f_fps"), opt("dgamma_f_deg"), pp.string("notes", ""))
     pp.finish()
     files = flight_files_from_value(sec.raw("flight", None), sec.source, "flight", Path(sec.source).parent)
     sec.finish()

@@ -57,6 +57,7 @@ from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
 from .errors import InputError
 from .held_ops import HeldOps
+from .parameters import SIMULATION
 from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
@@ -445,10 +446,8 @@ class SampledFlight:
 
 
 def check_rate(rate_hz: float, substeps: int) -> None:
-    if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
-        raise InputError(f"rate_hz = {rate_hz!r}: allowed range (0, 10000] Hz")
-    if not (isinstance(substeps, int) and 1 <= substeps <= 1000):
-        raise InputError(f"substeps = {substeps!r}: allowed range [1, 1000]")
+    SIMULATION["rate_hz"].check(rate_hz, unit=True)  # ranges: tf_core.parameters.SIMULATION
+    SIMULATION["substeps"].check(substeps)
 
 
 def _take_state(s: PlantState, keep) -> PlantState:

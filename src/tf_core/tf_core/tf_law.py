@@ -32,6 +32,7 @@ from .aircraft import Aircraft, StateTerms
 from .dynamics import MATH_OPS, forces, ops_for
 from .errors import InputError
 from .held_ops import HeldOps
+from .parameters import LAW, check_all
 from .reference import ReferencePoint
 
 
@@ -58,37 +59,17 @@ class LawParameters:
         Iteration cap; a solve that reaches it returns its last iterate flagged not converged.
     """
 
-    delta: float = 0.005
-    q_h: float = 30_000.0
-    q_v: float = 1.0
-    q_gamma: float = 1.0
-    r_eta: float = 0.001
-    r_alpha: float = 0.2
-    tolerance: float = 1e-4
-    max_iterations: int = 50
+    delta: float = LAW["delta"].default
+    q_h: float = LAW["q_h"].default
+    q_v: float = LAW["q_v"].default
+    q_gamma: float = LAW["q_gamma"].default
+    r_eta: float = LAW["r_eta"].default
+    r_alpha: float = LAW["r_alpha"].default
+    tolerance: float = LAW["tolerance"].default
+    max_iterations: int = LAW["max_iterations"].default
 
     def __post_init__(self) -> None:
-        limits = {
-            "delta": (0.0, 1.0),
-            "q_h": (0.0, 1e12),
-            "q_v": (0.0, 1e12),
-            "q_gamma": (0.0, 1e12),
-            "r_eta": (0.0, 1e12),
-            "r_alpha": (0.0, 1e12),
-            "tolerance": (0.0, 1.0),
-        }
-        for name, (lo, hi) in limits.items():
-            value = getattr(self, name)
-            strict = name in ("delta", "r_eta", "r_alpha", "tolerance")
-            if not (math.isfinite(value) and (value > lo if strict else value >= lo) and value <= hi):
-                bracket = "(" if strict else "["
-                raise InputError(f"controller {name} = {value!r}: allowed range {bracket}{lo:g}, {hi:g}]")
-        if (
-            isinstance(self.max_iterations, bool)
-            or not isinstance(self.max_iterations, int)
-            or not (1 <= self.max_iterations <= 10_000)
-        ):
-            raise InputError(f"controller max_iterations = {self.max_iterations!r}: allowed range [1, 10000]")
+        check_all(self, LAW, "controller")  # defaults and ranges: tf_core.parameters.LAW
 
     def as_dict(self) -> dict:
         return asdict(self)

@@ -21,6 +21,11 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from tf_core.parameters import Field
+
+_FIELD = object()
+"""Default of :meth:`ParamSpec.from_field`'s ``value``: the field's own default."""
+
 
 class ParameterError(ValueError):
     """A parameter value was refused at start (the message names the parameter and the allowed values)."""
@@ -54,6 +59,54 @@ class ParamSpec:
     hi_open: bool = False
     choices: tuple[str, ...] = ()
     read_only: bool = False
+
+    @classmethod
+    def from_field(
+        cls,
+        field: Field,
+        *,
+        name: str | None = None,
+        value=_FIELD,
+        description: str | None = None,
+        prefix: str = "",
+        read_only: bool = False,
+    ) -> ParamSpec:
+        """The node parameter of a core field (:mod:`tf_core.parameters`), in SI (REP 103).
+
+        The unit conversion is :meth:`tf_core.parameters.Field.si`'s, for the name suffix, the range
+        and the default alike, so a node's range is the core's range converted and never a second copy.
+
+        Parameters
+        ----------
+        field : Field
+            The core's declaration (core units: ft, ft/s, deg, ...).
+        name : str, optional
+            Node parameter name (default: the field's SI name, e.g. ``altitude_ft`` -> ``altitude_m``,
+            after ``prefix``).
+        value : optional
+            Default in the field's (core) unit, e.g. a scenario's value; default: the field's default.
+        description : str, optional
+            Node-specific wording (``{unit}``: the SI unit); default: the field's description.
+        prefix : str
+            Put before the name (when ``name`` is not given), and as ``nmpc: `` before the description,
+            e.g. ``nmpc_``.
+        """
+        si = field.si()
+        default = si.default if value is _FIELD else field.to_si(value)
+        if si.kind == "float":
+            default = float(default)
+        text = (description if description is not None else field.description).format(unit=si.unit)
+        return cls(
+            name if name is not None else prefix + si.name,
+            default,
+            (f"{prefix.rstrip('_')}: " if prefix else "") + text,
+            lo=si.lo,
+            hi=si.hi,
+            lo_open=si.lo_open,
+            hi_open=si.hi_open,
+            choices=si.choices,
+            read_only=read_only,
+        )
 
     def allowed(self) -> str:
         """Human-readable allowed values, e.g. ``(0, 1000]`` or ``one of lockstep, realtime``."""

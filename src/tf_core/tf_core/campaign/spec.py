@@ -10,7 +10,7 @@ allowed range)::
     flights: 1000                           # N, [1, 10_000_000]
     seed: 20261216                          # root seed, [0, 2**63)
     batch_size: 250                         # flights per batch (results never depend on it)
-    max_flight_time_s: 600                  # (0, 3600]
+    max_flight_time_s: 600                  # tf_core.parameters.FLIGHT
     ground_contact: stop | continue         # default: the scenario's
     law: predictive | nmpc                  # default predictive (batched); nmpc: the NMPC peer, each
                                             # flight on the scalar path (it cannot batch)
@@ -43,7 +43,7 @@ seed and k only (never on batch size, chunking or the number of workers).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +51,7 @@ import numpy as np
 from ..aircraft import Aircraft
 from ..config import config_dir, read_yaml
 from ..errors import ConfigError, InputError
+from ..parameters import DISPERSION, FLIGHT, NMPC, PLANT_ERROR, SIMULATION, WIND, Field
 from ..reference import ReferenceTable
 from ..scenarios import GROUND_CONTACT_MODES, Scenario, load_scenario
 from ..schema import Section
@@ -64,14 +65,32 @@ DISTRIBUTIONS = ("fixed", "normal", "uniform", "truncated_normal")
 
 @dataclass(frozen=True)
 class Param:
-    """One dispersible parameter: its group, name, unit, allowed range, and the scenario's value."""
+    """One dispersible parameter: its group and its :class:`tf_core.parameters.Field` (name, unit,
+    allowed range, description, and the value a campaign that leaves it out keeps where the base
+    scenario has none)."""
 
     group: str
-    name: str
-    lo: float
-    hi: float
-    lo_open: bool = False
-    doc: str = ""
+    field: Field
+
+    @property
+    def name(self) -> str:
+        return self.field.name
+
+    @property
+    def lo(self) -> float:
+        return self.field.lo
+
+    @property
+    def hi(self) -> float:
+        return self.field.hi
+
+    @property
+    def lo_open(self) -> bool:
+        return self.field.lo_open
+
+    @property
+    def doc(self) -> str:
+        return self.field.text
 
     @property
     def key(self) -> str:
@@ -82,71 +101,65 @@ class Param:
         return f"{self.group}_{self.name}"
 
 
+def _params(group: str, *fields: Field) -> tuple[Param, ...]:
+    return tuple(Param(group, f) for f in fields)
+
+
 PARAMS: tuple[Param, ...] = (
-    Param("initial", "altitude_ft", -1e4, 1e5, doc="initial altitude minus reference, ft"),
-    Param("initial", "speed_fps", -1e4, 1e4, doc="initial speed minus reference, ft/s"),
-    Param("initial", "gamma_deg", -89.0, 89.0, doc="initial flight-path angle minus reference, deg"),
-    Param("plant", "cl_alpha_factor", 0.0, 10.0, lo_open=True, doc="C_Lalpha factor (Eq. 55)"),
-    Param("plant", "cd0_factor", 0.0, 10.0, doc="C_D0 factor (Eq. 55)"),
-    Param("plant", "thrust_factor", 0.0, 10.0, lo_open=True, doc="maximum-thrust factor"),
-    Param("plant", "weight_factor", 0.0, 10.0, lo_open=True, doc="weight factor"),
-    Param("wind", "amplitude_fps", -1000.0, 1000.0, doc="Eq. 59 amplitude, ft/s"),
-    Param("wind", "wavelength_ft", 0.0, 1e7, lo_open=True, doc="Eq. 59 wavelength, ft"),
-    Param("wind", "phase_deg", -360.0, 360.0, doc="Eq. 59 phase, deg"),
-    Param("turbulence", "sigma_fps", 0.0, 100.0, doc="vertical gust RMS (Dryden), ft/s"),
-    Param("turbulence", "length_ft", 0.0, 1e5, lo_open=True, doc="Dryden scale length, ft"),
-    Param("sensors", "altitude_bias_ft", -1000.0, 1000.0, doc="altitude bias, ft"),
-    Param("sensors", "altitude_noise_ft", 0.0, 1000.0, doc="altitude noise (1 sigma per sample), ft"),
-    Param("sensors", "speed_bias_fps", -500.0, 500.0, doc="speed bias, ft/s"),
-    Param("sensors", "speed_noise_fps", 0.0, 500.0, doc="speed noise, ft/s"),
-    Param("sensors", "gamma_bias_deg", -10.0, 10.0, doc="flight-path angle bias, deg"),
-    Param("sensors", "gamma_noise_deg", 0.0, 10.0, doc="flight-path angle noise, deg"),
-    Param(
-        "actuators",
-        "alpha_frequency_rad_s",
-        0.0,
-        1000.0,
-        doc="alpha inner-loop natural frequency, rad/s (0: off)",
+    *_params("initial", *DISPERSION.values()),
+    *_params("plant", *PLANT_ERROR.values()),
+    *_params(
+        "plant",
+        Field("thrust_factor", 1.0, description="maximum-thrust factor", lo=0.0, lo_open=True, hi=10.0),
+        Field("weight_factor", 1.0, description="weight factor", lo=0.0, lo_open=True, hi=10.0),
     ),
-    Param("actuators", "alpha_damping", 0.0, 10.0, lo_open=True, doc="alpha inner-loop damping ratio"),
-    Param("actuators", "engine_lag_s", 0.0, 100.0, doc="engine thrust time constant, s (0: off)"),
-    Param("actuators", "alpha_rate_limit_deg_s", 0.0, 1000.0, doc="alpha command rate limit, deg/s (0: off)"),
-    Param(
-        "actuators", "throttle_rate_limit_per_s", 0.0, 100.0, doc="throttle command rate limit, 1/s (0: off)"
+    *_params(
+        "wind",
+        replace(WIND["amplitude_fps"], default=0.0),
+        WIND["wavelength_ft"],
+        Field("phase_deg", 0.0, "deg", "Eq. 59 phase, {unit}", lo=-360.0, hi=360.0),
+    ),
+    *_params(
+        "turbulence",
+        Field("sigma_fps", 0.0, "ft/s", "vertical gust RMS (Dryden), {unit}", lo=0.0, hi=100.0),
+        Field("length_ft", 1750.0, "ft", "Dryden scale length, {unit}", lo=0.0, lo_open=True, hi=1e5),
+    ),
+    *_params(
+        "sensors",
+        Field("altitude_bias_ft", 0.0, "ft", "altitude bias, {unit}", lo=-1000.0, hi=1000.0),
+        Field("altitude_noise_ft", 0.0, "ft", "altitude noise (1 sigma per sample), {unit}", lo=0.0, hi=1000.0),
+        Field("speed_bias_fps", 0.0, "ft/s", "speed bias, {unit}", lo=-500.0, hi=500.0),
+        Field("speed_noise_fps", 0.0, "ft/s", "speed noise, {unit}", lo=0.0, hi=500.0),
+        Field("gamma_bias_deg", 0.0, "deg", "flight-path angle bias, {unit}", lo=-10.0, hi=10.0),
+        Field("gamma_noise_deg", 0.0, "deg", "flight-path angle noise, {unit}", lo=0.0, hi=10.0),
+    ),
+    *_params(
+        "actuators",
+        Field("alpha_frequency_rad_s", 0.0, "rad/s", "alpha inner-loop natural frequency, {unit} (0: off)",
+              lo=0.0, hi=1000.0),
+        Field("alpha_damping", 0.7, description="alpha inner-loop damping ratio", lo=0.0, lo_open=True, hi=10.0),
+        Field("engine_lag_s", 0.0, "s", "engine thrust time constant, {unit} (0: off)", lo=0.0, hi=100.0),
+        Field("alpha_rate_limit_deg_s", 0.0, "deg/s", "alpha command rate limit, {unit} (0: off)",
+              lo=0.0, hi=1000.0),
+        Field("throttle_rate_limit_per_s", 0.0, "1/s", "throttle command rate limit, {unit} (0: off)",
+              lo=0.0, hi=100.0),
     ),
 )
+"""Every dispersible parameter; those a scenario also has (initial state, Eq. 55 and Eq. 59's wind) are
+the scenario's fields of :mod:`tf_core.parameters`, the rest are declared here once."""
 PARAM_BY_KEY = {p.key: p for p in PARAMS}
 GROUPS = tuple(dict.fromkeys(p.group for p in PARAMS))
 
 
 def scenario_values(sc: Scenario) -> dict[str, float]:
-    """Every parameter's value in the base scenario (what a parameter left out of a campaign keeps)."""
-    w = sc.wind
-    return {
-        "initial.altitude_ft": sc.dispersion.altitude_ft,
-        "initial.speed_fps": sc.dispersion.speed_fps,
-        "initial.gamma_deg": sc.dispersion.gamma_deg,
-        "plant.cl_alpha_factor": sc.cl_alpha_factor,
-        "plant.cd0_factor": sc.cd0_factor,
-        "plant.thrust_factor": 1.0,
-        "plant.weight_factor": 1.0,
-        "wind.amplitude_fps": w.amplitude_fps if w is not None else 0.0,
-        "wind.wavelength_ft": w.wavelength_ft if w is not None else 3500.0,
-        "wind.phase_deg": 0.0,
-        "turbulence.sigma_fps": 0.0,
-        "turbulence.length_ft": 1750.0,
-        "sensors.altitude_bias_ft": 0.0,
-        "sensors.altitude_noise_ft": 0.0,
-        "sensors.speed_bias_fps": 0.0,
-        "sensors.speed_noise_fps": 0.0,
-        "sensors.gamma_bias_deg": 0.0,
-        "sensors.gamma_noise_deg": 0.0,
-        "actuators.alpha_frequency_rad_s": 0.0,
-        "actuators.alpha_damping": 0.7,
-        "actuators.engine_lag_s": 0.0,
-        "actuators.alpha_rate_limit_deg_s": 0.0,
-        "actuators.throttle_rate_limit_per_s": 0.0,
-    }
+    """Every parameter's value in the base scenario (what a parameter left out of a campaign keeps):
+    the scenario's dispersion, model error and wind, else the parameter's default."""
+    out = {p.key: p.field.default for p in PARAMS}
+    out.update({f"initial.{k}": getattr(sc.dispersion, k) for k in DISPERSION})
+    out.update({"plant.cl_alpha_factor": sc.cl_alpha_factor, "plant.cd0_factor": sc.cd0_factor})
+    if sc.wind is not None:
+        out.update({"wind.amplitude_fps": sc.wind.amplitude_fps, "wind.wavelength_ft": sc.wind.wavelength_ft})
+    return out
 
 
 @dataclass(frozen=True)
@@ -312,7 +325,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
     flights = sec.integer("flights", lo=1, hi=10_000_000)
     seed = sec.integer("seed", lo=0, hi=2**63 - 1)
     batch_size = sec.integer("batch_size", 250, lo=1, hi=100_000)
-    max_t = sec.number("max_flight_time_s", 600.0, lo=0.0, lo_open=True, hi=3600.0)
+    max_t = FLIGHT["max_flight_time_s"].read(sec)
     gc = sec.string("ground_contact", scenario.simulation.ground_contact, choices=GROUND_CONTACT_MODES)
     base = scenario_values(scenario)
     dists = {}
@@ -326,9 +339,9 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
     law = sec.string("law", "predictive", choices=("predictive", "nmpc"))
     n = sec.section("nmpc", {})
     nmpc = {
-        "rate_hz": n.number("rate_hz", None, lo=0.0, lo_open=True, hi=10_000.0) if n.has("rate_hz") else None,
-        "clearance": n.boolean("clearance", False),
-        "clearance_margin_ft": n.number("clearance_margin_ft", 100.0, lo=0.0, hi=10_000.0),
+        "rate_hz": SIMULATION["rate_hz"].read(n) if n.has("rate_hz") else None,
+        "clearance": NMPC["clearance"].read(n),
+        "clearance_margin_ft": NMPC["clearance_margin_ft"].read(n),
     }
     n.finish()
     if law != "nmpc" and sec.has("nmpc"):

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -23,8 +22,12 @@ from pathlib import Path
 from ..errors import TfCoreError
 from ..flight_files import resolve
 from ..paper import PAPER_SCENARIOS, run_scenarios, summary, write_outputs
+from ..parameters import NMPC, SIMULATION
 from ..reference import ReferenceGenerator
 from ..scenarios import list_scenarios
+
+RATE = SIMULATION["rate_hz"]
+MARGIN = NMPC["clearance_margin_ft"]
 
 
 class _Progress:
@@ -62,10 +65,8 @@ def run(args: argparse.Namespace) -> int:
 
         if args.overlay:
             raise TfCoreError("--overlay: sets the paper's law's weights; not with --law nmpc")
-        if args.nmpc_rate is not None and not (
-            math.isfinite(args.nmpc_rate) and 0.0 < args.nmpc_rate <= 10_000.0
-        ):
-            raise TfCoreError(f"--nmpc-rate {args.nmpc_rate!r}: allowed range (0, 10000] Hz")
+        if args.nmpc_rate is not None:
+            SIMULATION["rate_hz"].check_option("--nmpc-rate", args.nmpc_rate)
         nmpc = NmpcParameters(clearance=args.nmpc_clearance)
         law = {"law": "nmpc", "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
     elif args.nmpc_clearance or args.nmpc_rate is not None:
@@ -150,12 +151,13 @@ def main(argv: list[str] | None = None) -> int:
         type=float,
         default=None,
         metavar="HZ",
-        help="--law nmpc: control rate, (0, 10000] Hz (default the scenario's, 100; the plant step stays)",
+        help=f"--law nmpc: control rate, {RATE.range()} {RATE.unit} (default the scenario's, "
+        f"{RATE.default:g}; the plant step stays)",
     )
     parser.add_argument(
         "--nmpc-clearance",
         action="store_true",
-        help="--law nmpc: impose h >= ground + 100 ft over the horizon",
+        help=f"--law nmpc: impose h >= ground + {MARGIN.default:g} {MARGIN.unit} over the horizon",
     )
     args = parser.parse_args(argv)
     try:

@@ -1,0 +1,313 @@
+"""Every shared parameter declared once: default, unit, allowed range and description.
+
+The scenario reader (:mod:`tf_core.scenarios`), the campaign reader (:mod:`tf_core.campaign.spec`), the
+overlay reader, the config dataclasses' validation (:class:`tf_core.tf_law.LawParameters`,
+:class:`tf_core.nmpc.NmpcParameters`, the sampled loop's rate check), the nodes' parameter
+descriptors (:meth:`tf_ros.params.ParamSpec.from_field`) and the CLIs' option checks all read the
+fields below, so a range is changed in one line and every reader follows.
+
+Units are the core's (imperial or the paper's dimensionless, :mod:`tf_core.units`); :meth:`Field.si`
+is the one conversion to the SI units of the ROS parameters (REP 103): ft -> m, ft/s -> m/s, deg -> rad,
+with the range, default and name suffix (``_ft`` -> ``_m``, ``_fps`` -> ``_mps``, ``_deg`` -> ``_rad``)
+converted together. A description may hold ``{unit}``, filled with the unit of the side that shows it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from .errors import InputError
+from .units import FT_TO_M
+
+DIMENSIONLESS = "1"
+_OWN = object()
+"""Default of :meth:`Field.read`'s ``default``: the field's own."""
+
+SI_UNITS: dict[str, tuple[str, float, str, str]] = {
+    "ft": ("m", FT_TO_M, "_ft", "_m"),
+    "ft/s": ("m/s", FT_TO_M, "_fps", "_mps"),
+    "deg": ("rad", math.pi / 180.0, "_deg", "_rad"),
+}
+"""Core unit -> (SI unit, factor to SI, name suffix in the core, name suffix in SI). Units not listed
+(s, Hz, dimensionless) are SI already."""
+
+
+def range_text(lo, hi, lo_open: bool = False, hi_open: bool = False) -> str:
+    """``(0, 10000]``-style text of an interval (``-inf``/``inf`` for a missing end)."""
+    lo_text = "-inf" if lo is None else f"{lo:g}"
+    hi_text = "inf" if hi is None else f"{hi:g}"
+    return f"{'(' if lo_open else '['}{lo_text}, {hi_text}{')' if hi_open else ']'}"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One parameter: name, default, unit, allowed values, description.
+
+    Parameters
+    ----------
+    name : str
+        Key in files and dataclasses (with its unit suffix, e.g. ``altitude_ft``).
+    default : float, int, str, bool or None
+        Default value; None where the value is required. Its Python type gives the kind of a number
+        field unless ``kind`` is set.
+    unit : str
+        The core's unit (``1`` for dimensionless; keys of :data:`SI_UNITS` convert to SI).
+    description : str
+        What it is; ``{unit}`` is replaced by the unit of the side that shows it.
+    lo, hi, lo_open, hi_open
+        Allowed range of a number (closed ends unless open).
+    choices : tuple of str
+        Allowed values of a string.
+    kind : str
+        ``float``, ``int``, ``str`` or ``bool`` (default: from ``default``; ``float`` if it is None).
+    """
+
+    name: str
+    default: Any
+    unit: str = DIMENSIONLESS
+    description: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    kind: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.kind:
+            kind = "float" if self.default is None else type(self.default).__name__
+            object.__setattr__(self, "kind", kind)
+        if self.kind not in ("float", "int", "str", "bool"):
+            raise TypeError(f"parameter {self.name}: kind {self.kind!r}")
+        if self.default is not None and self.problem(self.default) is not None:
+            raise ValueError(f"parameter {self.name}: default {self.default!r} is not {self.allowed()}")
+
+    # -- text --------------------------------------------------------------------------------------
+    @property
+    def text(self) -> str:
+        """The description with this field's unit."""
+        return self.description.format(unit=self.unit)
+
+    def range(self) -> str:
+        """``(0, 10000]``-style text of the allowed range (numbers only)."""
+        return range_text(self.lo, self.hi, self.lo_open, self.hi_open)
+
+    def allowed(self) -> str:
+        """``range (0, 1]``, ``one of sqp, ipopt`` or ``true or false``."""
+        if self.kind == "bool":
+            return "true or false"
+        if self.choices:
+            return "one of " + ", ".join(self.choices)
+        if self.kind == "str":
+            return "a string"
+        return f"range {self.range()}"
+
+    # -- checks ------------------------------------------------------------------------------------
+    def problem(self, value) -> str | None:
+        """None if ``value`` is allowed, else ``allowed ...`` (the text of the refusal)."""
+        if self.kind == "bool":
+            ok = isinstance(value, bool)
+        elif self.kind == "str":
+            ok = isinstance(value, str) and (not self.choices or value in self.choices)
+        elif self.kind == "int":
+            ok = isinstance(value, int) and not isinstance(value, bool) and self._in_range(value)
+        else:
+            ok = (
+                isinstance(value, int | float)
+                and not isinstance(value, bool)
+                and math.isfinite(value)
+                and self._in_range(value)
+            )
+        return None if ok else f"allowed {self.allowed()}"
+
+    def _in_range(self, v) -> bool:
+        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
+            return False
+        return not (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi)))
+
+    def check(self, value, label: str = "", *, unit: bool = False):
+        """``value`` if allowed, else InputError ``<label> <name> = <value>: allowed ...`` (with the
+        unit after the range where ``unit``)."""
+        reason = self.problem(value)
+        if reason is not None:
+            raise InputError(f"{label + ' ' if label else ''}{self.name} = {value!r}: {reason}{self._unit(unit)}")
+        return value
+
+    def check_option(self, option: str, value):
+        """A CLI option's value, else InputError ``--option <value>: allowed range ... <unit>``."""
+        reason = self.problem(value)
+        if reason is not None:
+            raise InputError(f"{option} {value!r}: {reason}{self._unit(True)}")
+        return value
+
+    def _unit(self, show: bool) -> str:
+        return f" {self.unit}" if show and self.unit != DIMENSIONLESS else ""
+
+    def read(self, sec, default: Any = _OWN):
+        """This field from a :class:`tf_core.schema.Section` (error: file, dotted field, range).
+
+        ``default`` overrides the field's default (e.g. a base scenario's value; ``...``: required);
+        without one a field of default None is required.
+        """
+        if default is _OWN:
+            default = ... if self.default is None else self.default
+        if self.kind == "bool":
+            return sec.boolean(self.name, default)
+        if self.kind == "str":
+            return sec.string(self.name, default, choices=self.choices or None)
+        if self.kind == "int":
+            return sec.integer(self.name, default, lo=self.lo, hi=self.hi)
+        return sec.number(
+            self.name, default, lo=self.lo, hi=self.hi, lo_open=self.lo_open, hi_open=self.hi_open
+        )
+
+    # -- SI ----------------------------------------------------------------------------------------
+    @property
+    def si_factor(self) -> float:
+        """Factor from this field's unit to its SI unit (1 where it is SI already)."""
+        return SI_UNITS[self.unit][1] if self.unit in SI_UNITS else 1.0
+
+    def to_si(self, value):
+        return value * self.si_factor if self.unit in SI_UNITS else value
+
+    def from_si(self, value):
+        return value / self.si_factor if self.unit in SI_UNITS else value
+
+    def si(self) -> Field:
+        """The same parameter in SI units: name suffix, unit, range and default converted."""
+        if self.unit not in SI_UNITS:
+            return self
+        unit, factor, core_suffix, si_suffix = SI_UNITS[self.unit]
+        name = self.name
+        if name.endswith(core_suffix):
+            name = name[: -len(core_suffix)] + si_suffix
+        return dataclasses.replace(
+            self,
+            name=name,
+            unit=unit,
+            default=None if self.default is None else self.default * factor,
+            lo=None if self.lo is None else self.lo * factor,
+            hi=None if self.hi is None else self.hi * factor,
+        )
+
+
+def group(*fields: Field) -> dict[str, Field]:
+    """Fields by name (in declaration order)."""
+    return {f.name: f for f in fields}
+
+
+def defaults(fields: Mapping[str, Field]) -> dict[str, Any]:
+    return {name: f.default for name, f in fields.items()}
+
+
+def check_all(obj, fields: Mapping[str, Field], label: str) -> None:
+    """Check every field of a dataclass instance (the config dataclasses' ``__post_init__``)."""
+    for name, f in fields.items():
+        f.check(getattr(obj, name), label)
+
+
+# --- the paper's law (Eqs. 9, 15-16, 52) ------------------------------------------------------------
+LAW = group(
+    Field("delta", 0.005, description="prediction horizon in dimensionless downrange X (Eq. 52)",
+          lo=0.0, lo_open=True, hi=1.0),
+    Field("q_h", 30_000.0, description="altitude error weight Q_h (Eq. 9), dimensionless", lo=0.0, hi=1e12),
+    Field("q_v", 1.0, description="speed error weight Q_V (Eq. 9), dimensionless", lo=0.0, hi=1e12),
+    Field("q_gamma", 1.0, description="flight-path error weight Q_gamma (Eq. 9), dimensionless",
+          lo=0.0, hi=1e12),
+    Field("r_eta", 0.001, description="throttle weight R1 (Eq. 9), dimensionless",
+          lo=0.0, lo_open=True, hi=1e12),
+    Field("r_alpha", 0.2, description="angle-of-attack weight R2 (Eq. 9), dimensionless",
+          lo=0.0, lo_open=True, hi=1e12),
+    Field("tolerance", 1e-4, description="fixed-point tolerance on eta [1] and alpha [rad] (Eq. 16)",
+          lo=0.0, lo_open=True, hi=1.0),
+    Field("max_iterations", 50, description="fixed-point iteration cap (Eqs. 15-16)", lo=1, hi=10_000),
+)
+"""The law's horizon and weights (:class:`tf_core.tf_law.LawParameters`, a scenario's ``controller``,
+an overlay, the controller node)."""
+
+# --- a scenario's initial dispersion, plant error and wind (Eqs. 53-55, 59) --------------------------
+DISPERSION = group(
+    Field("altitude_ft", 0.0, "ft", "initial altitude minus reference at x = 0, {unit} (Eqs. 53-54)",
+          lo=-1e4, hi=1e5),
+    Field("speed_fps", 0.0, "ft/s", "initial speed minus reference at x = 0, {unit}", lo=-1e4, hi=1e4),
+    Field("gamma_deg", 0.0, "deg", "initial flight-path angle minus reference at x = 0, {unit}",
+          lo=-89.0, hi=89.0),
+)
+"""Initial state minus the reference at x = 0 (a scenario's ``initial_dispersion``, a campaign's
+``initial``, the sim node's ``dispersion_*``)."""
+
+PLANT_ERROR = group(
+    Field("cl_alpha_factor", 1.0, description="plant lift-slope factor (Eq. 55), 1 = nominal",
+          lo=0.0, lo_open=True, hi=10.0),
+    Field("cd0_factor", 1.0, description="plant zero-lift drag factor (Eq. 55), 1 = nominal", lo=0.0, hi=10.0),
+)
+"""The plant's model error (Eq. 55; the controller keeps the nominal model)."""
+
+WIND = group(
+    Field("amplitude_fps", None, "ft/s", "vertical wind amplitude w0 of Eq. 59, {unit} (0 = no wind)",
+          lo=-1000.0, hi=1000.0),
+    Field("wavelength_ft", 3500.0, "ft", "vertical wind wavelength of Eq. 59, {unit}",
+          lo=0.0, lo_open=True, hi=1e7),
+)
+"""Eq. 59's sinusoidal vertical wind (a scenario's ``wind`` of kind sinusoidal requires the amplitude;
+3500 ft is the paper's wavelength)."""
+
+GROUND_CONTACT_MODES = ("stop", "continue")
+
+SIMULATION = group(
+    Field("step", 1e-4, description="paper mode: RK4 step in dimensionless X (paper: 1e-4)",
+          lo=0.0, lo_open=True, hi=0.01),
+    Field("rate_hz", 100.0, "Hz", "control rate, {unit}", lo=0.0, lo_open=True, hi=10_000.0),
+    Field("substeps", 10, description="RK4 sub-steps of the plant per control period", lo=1, hi=1000),
+    Field("ground_contact", "stop",
+          description="at ground contact: stop the flight, or continue to x_f (the paper)",
+          choices=GROUND_CONTACT_MODES),
+)
+"""How a scenario is flown (a scenario's ``simulation``; ``rate_hz`` and ``substeps`` also the sampled
+loop's check, the sim and controller nodes and ``tf-fly --rate``)."""
+
+FLIGHT = group(
+    Field("max_flight_time_s", 600.0, "s", "simulated time after which the flight ends (time_limit), {unit}",
+          lo=0.0, lo_open=True, hi=3600.0),
+    Field("reference_timeout_s", 30.0, "s", "longest wait for /tf/reference at start, {unit}",
+          lo=0.1, hi=3600.0),
+)
+"""Limits of one flight (the sim node, a campaign, ``tf-fly --max-flight-time``; the nodes' wait for
+the reference)."""
+
+# --- the NMPC peer (tf_core.nmpc) -------------------------------------------------------------------
+NMPC_SOLVERS = ("sqp", "ipopt")
+
+NMPC = group(
+    Field("horizon_steps", 10, description="shooting intervals N", lo=1, hi=500),
+    Field("step", 0.01, description="interval length in dimensionless downrange X (0.01: about 386 ft)",
+          lo=0.0, lo_open=True, hi=0.1),
+    Field("substeps", 1, description="RK4 steps per interval in the shooting constraints", lo=1, hi=20),
+    Field("q_h", LAW["q_h"].default, description="altitude error weight at every node, dimensionless",
+          lo=0.0, hi=1e12),
+    Field("q_v", LAW["q_v"].default, description="speed error weight at every node, dimensionless",
+          lo=0.0, hi=1e12),
+    Field("q_gamma", LAW["q_gamma"].default,
+          description="flight-path error weight at every node, dimensionless", lo=0.0, hi=1e12),
+    Field("r_eta", LAW["r_eta"].default, description="throttle weight (departure from eta*), dimensionless",
+          lo=0.0, lo_open=True, hi=1e12),
+    Field("r_alpha", LAW["r_alpha"].default,
+          description="angle-of-attack weight (departure from alpha*), dimensionless",
+          lo=0.0, lo_open=True, hi=1e12),
+    Field("clearance", False, description="hold h >= ground + margin over the horizon"),
+    Field("clearance_margin_ft", 100.0, "ft",
+          "margin over the ground (terrain without its set clearance), {unit}", lo=0.0, hi=1e4),
+    Field("clearance_backoff_ft", 3.0, "ft", "tightening of the planned floor, {unit}", lo=0.0, hi=1e3),
+    Field("slack_weight", 1e4, description="exact-penalty weight on the clearance slack",
+          lo=0.0, lo_open=True, hi=1e12),
+    Field("solver", "sqp", description="NLP solver", choices=NMPC_SOLVERS),
+    Field("max_iterations", 50, description="solver iteration cap", lo=1, hi=10_000),
+    Field("tolerance", 1e-4, description="solver tolerance", lo=0.0, lo_open=True, hi=1.0),
+    Field("jit", False, description="compile the NLP's functions with CasADi's JIT"),
+)
+"""NMPC settings (:class:`tf_core.nmpc.NmpcParameters`, the controller node's ``nmpc_*``, a
+campaign's ``nmpc``)."""
