@@ -5,7 +5,8 @@ from __future__ import annotations
 import pytest
 from rclpy.parameter import Parameter
 
-from tf_controller_node.controller_node import ControllerNode, fly_up_specs
+from tf_controller_node.controller_node import ControllerNode
+from tf_controller_node.parameters import fly_up_specs
 from tf_core.protection import FlyUpParameters, parameters_from_si
 from tf_ros.params import ParameterError
 

@@ -30,31 +30,13 @@ from tf_core.reference import ReferenceGenerator, ReferenceTable
 from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
 from tf_ros import qos
 from tf_ros.messages import path_msg, reference_msg
-from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.params import ParameterError, declare
 from tf_ros.runner import run
+
+from . import parameters
 
 NODE_NAME = "tf_reference_node"
 """Default node name, also the executable name."""
-
-PARAMETERS = [
-    ParamSpec(
-        "reference_file",
-        "",
-        "reference table CSV (tf-reference format); empty: generate from the configuration files",
-        read_only=True,
-    ),
-    ParamSpec(
-        "aircraft_file", "", "aircraft YAML for generation (empty: config/aircraft.yaml)", read_only=True
-    ),
-    ParamSpec("terrain_file", "", "terrain YAML (empty: config/terrain.yaml)", read_only=True),
-    ParamSpec(
-        "reference_problem_file", "", "reference problem YAML (empty: config/reference.yaml)", read_only=True
-    ),
-    ParamSpec(
-        "path_poses", 500, "poses in each of the two visualisation paths", lo=2, hi=100_000, read_only=True
-    ),
-]
-
 
 class ReferenceNode(Node):
     """Reference trajectory node (see the module docstring).
@@ -70,7 +52,7 @@ class ReferenceNode(Node):
     def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
         super().__init__(node_name, context=context, **kwargs)
         self.done = Future()
-        p = declare(self, PARAMETERS)
+        p = declare(self, parameters.specs())
         try:
             terrain = load_terrain(p["terrain_file"] or None)
             aircraft = load_aircraft(p["aircraft_file"] or None)

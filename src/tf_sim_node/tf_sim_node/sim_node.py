@@ -58,7 +58,7 @@ from tf_core.interface import (
     TOPIC_REFERENCE,
     TOPIC_STATE,
 )
-from tf_core.scenarios import GROUND_CONTACT_MODES, load_scenario
+from tf_core.scenarios import load_scenario
 from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.guards import COMMAND_REJECT_KINDS, CommandEnvelope, WriterWatch, same_reference
@@ -72,18 +72,18 @@ from tf_ros.messages import (
     stamp_ns,
     status_msg,
 )
-from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.params import ParameterError, declare
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
-from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os, loop_specs
+from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
 from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_command, encode_clock, encode_state
 
+from . import parameters
 from .flight import Flight, PlantSettings
 
 NODE_NAME = "tf_sim_node"
 """Default node name, also the executable name."""
-MODES = ("lockstep", "realtime")
 SUPERVISOR_PERIOD_S = 0.05
 """Period of the wall-clock check for timeouts and for the subscribers to start, s."""
 LINGER_S = 0.5
@@ -91,162 +91,6 @@ LINGER_S = 0.5
 FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
 WRITER_CHECK_EVERY = 10
 """The graph is asked for the flight topics' writers every this many supervisor periods (0.5 s)."""
-
-
-def parameter_specs(scenario_name: str) -> list[ParamSpec]:
-    """The sim node's parameters, with defaults from the scenario (SI units)."""
-    sc = load_scenario(scenario_name)
-    ps = PlantSettings.from_scenario(sc)
-    ro = True  # plant and timing settings are fixed for a flight
-    return [
-        ParamSpec(
-            "mode",
-            "lockstep",
-            "time mode: lockstep (simulated time, /clock) or realtime (wall clock)",
-            choices=MODES,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "rate_hz",
-            sc.simulation.rate_hz,
-            "control rate, Hz (plant advances 1/rate_hz s per command)",
-            lo=0.0,
-            hi=10_000.0,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "substeps",
-            sc.simulation.substeps,
-            "RK4 sub-steps of the plant per control period",
-            lo=1,
-            hi=1000,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "dispersion_altitude_m",
-            ps.dispersion_altitude_m,
-            "initial altitude minus reference at x = 0, m (Eqs. 53-54)",
-            lo=-3048.0,
-            hi=30480.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "dispersion_speed_mps",
-            ps.dispersion_speed_mps,
-            "initial speed minus reference at x = 0, m/s",
-            lo=-3048.0,
-            hi=3048.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "dispersion_gamma_rad",
-            ps.dispersion_gamma_rad,
-            "initial flight-path angle minus reference at x = 0, rad",
-            lo=-1.55,
-            hi=1.55,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "cl_alpha_factor",
-            ps.cl_alpha_factor,
-            "plant lift-slope factor (Eq. 55), 1 = nominal",
-            lo=0.0,
-            hi=10.0,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "cd0_factor",
-            ps.cd0_factor,
-            "plant zero-lift drag factor (Eq. 55), 1 = nominal",
-            lo=0.0,
-            hi=10.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "wind_amplitude_mps",
-            ps.wind_amplitude_mps,
-            "vertical wind amplitude w0 of Eq. 59, m/s (0 = no wind)",
-            lo=-304.8,
-            hi=304.8,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "wind_wavelength_m",
-            ps.wind_wavelength_m,
-            "vertical wind wavelength of Eq. 59, m",
-            lo=0.0,
-            hi=3.048e6,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "ground_contact",
-            sc.simulation.ground_contact,
-            "at ground contact: stop the flight, or continue to x_f (the paper)",
-            choices=GROUND_CONTACT_MODES,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "clock_period_s",
-            0.1,
-            "lock-step: simulated time between /clock messages, s (0: at every control step); "
-            "every message carries its own stamp, so only the nodes' ROS time is this coarse",
-            lo=0.0,
-            hi=3600.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "max_flight_time_s",
-            600.0,
-            "simulated time after which the flight ends (time_limit), s",
-            lo=0.0,
-            hi=3600.0,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "controller_timeout_s",
-            10.0,
-            "longest wait for a command (lock-step: for the command of a state; real time: "
-            "since the last command) before the flight ends with controller_timeout, s",
-            lo=0.05,
-            hi=3600.0,
-        ),
-        ParamSpec(
-            "stale_command_timeout_s",
-            0.1,
-            "real time: a command older than this is reported stale (controller lost), s",
-            lo=0.001,
-            hi=60.0,
-        ),
-        ParamSpec(
-            "reference_timeout_s", 30.0, "longest wait for /tf/reference at start, s", lo=0.1, hi=3600.0
-        ),
-        ParamSpec(
-            "wait_for_subscribers",
-            1,
-            "the flight starts once /tf/state has this many subscriptions (controller, monitors)",
-            lo=0,
-            hi=100,
-            read_only=ro,
-        ),
-        ParamSpec("exit_on_end", False, "exit the process after the final status", read_only=ro),
-        ParamSpec("aircraft_file", "", "aircraft YAML (empty: config/aircraft.yaml)", read_only=ro),
-        ParamSpec("terrain_file", "", "terrain YAML (empty: config/terrain.yaml)", read_only=ro),
-        ParamSpec(
-            "campaign_dir",
-            "",
-            "fly one flight of this tf-campaign run directory instead of the scenario's plant "
-            "(its drawn dispersions, plant errors, wind and actuators; empty: off)",
-            read_only=ro,
-        ),
-        ParamSpec(
-            "campaign_flight", 0, "the flight index K in campaign_dir", lo=0, hi=10_000_000, read_only=ro
-        ),
-        *loop_specs(),
-    ]
 
 
 class SimNode(Node):
@@ -263,11 +107,9 @@ class SimNode(Node):
     def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
         super().__init__(node_name, context=context, **kwargs)
         self.done = Future()
-        scenario_name = declare(
-            self, [ParamSpec("scenario", "case1", "scenario under config/scenarios/", read_only=True)]
-        )["scenario"]
+        scenario_name = declare(self, [parameters.SCENARIO])["scenario"]
         try:
-            specs = parameter_specs(scenario_name)
+            specs = parameters.specs(scenario_name)
         except TfCoreError as exc:
             raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
         p = declare(self, specs, on_change=self.on_change)
