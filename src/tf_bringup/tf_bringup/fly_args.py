@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import math
+
+from tf_core.parameters import FLIGHT, SIMULATION, Field
 
 LIVE_VIEW_PORT = 8765
 
@@ -17,7 +18,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--scenario", default="case1", help="scenario name under config/scenarios/ or a path")
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="time mode")
-    parser.add_argument("--rate", type=float, default=100.0, help="control rate, Hz (default 100)")
+    parser.add_argument(
+        "--rate",
+        type=float,
+        default=RATE.default,
+        help=f"control rate, {RATE.unit} (default {RATE.default:g})",
+    )
     parser.add_argument(
         "--out",
         default=None,
@@ -25,9 +31,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-record", action="store_true", help="with --out, do not record the bag")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    parser.add_argument("--timeout", type=float, default=600.0, help="wall-clock limit of the flight, s")
+    parser.add_argument("--timeout", type=float, default=TIMEOUT.default, help=TIMEOUT.text)
     parser.add_argument(
-        "--max-flight-time", type=float, default=600.0, help="simulated time after which the flight ends, s"
+        "--max-flight-time", type=float, default=MAX_FLIGHT_TIME.default, help=MAX_FLIGHT_TIME.text
     )
     parser.add_argument(
         "--log-level",
@@ -96,10 +102,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
 DDS_TRANSPORTS = ("default", "shm", "udp")
-TIMEOUT_RANGE_S = (1.0, 86_400.0)
-"""--timeout: at least the nodes' start-up (imports alone take 1-8 s), at most a day, s."""
-MAX_FLIGHT_TIME_RANGE_S = (0.0, 3600.0)
-"""--max-flight-time: the sim's max_flight_time_s range, (0, 3600] s."""
+RATE = SIMULATION["rate_hz"]
+"""--rate: the nodes' rate_hz (tf_core.parameters)."""
+MAX_FLIGHT_TIME = FLIGHT["max_flight_time_s"]
+"""--max-flight-time: the sim's max_flight_time_s (tf_core.parameters)."""
+TIMEOUT = Field("timeout_s", 600.0, "s", "wall-clock limit of the flight, {unit}", lo=1.0, hi=86_400.0)
+"""--timeout: at least the nodes' start-up (imports alone take 1-8 s), at most a day."""
 OUT_FILES = ("summary.json", "flight.csv", "flight.png", "bag")
 """What a flight writes into --out: an --out that holds any of them is another flight's."""
 
@@ -109,14 +117,9 @@ def check_arguments(args: argparse.Namespace) -> None:
     from tf_core.errors import InputError
     from tf_core.outdir import prepare_out_dir
 
-    if not (math.isfinite(args.rate) and 0.0 < args.rate <= 10_000.0):
-        raise InputError(f"--rate {args.rate!r}: allowed range (0, 10000] Hz")
-    lo, hi = TIMEOUT_RANGE_S
-    if not (math.isfinite(args.timeout) and lo <= args.timeout <= hi):
-        raise InputError(f"--timeout {args.timeout!r}: allowed range [{lo:g}, {hi:g}] s")
-    lo, hi = MAX_FLIGHT_TIME_RANGE_S
-    if not (math.isfinite(args.max_flight_time) and lo < args.max_flight_time <= hi):
-        raise InputError(f"--max-flight-time {args.max_flight_time!r}: allowed range ({lo:g}, {hi:g}] s")
+    RATE.check_option("--rate", args.rate)
+    TIMEOUT.check_option("--timeout", args.timeout)
+    MAX_FLIGHT_TIME.check_option("--max-flight-time", args.max_flight_time)
     if args.foxglove is not None and not 1 <= args.foxglove <= 65535:
         raise InputError(f"--foxglove {args.foxglove}: allowed range [1, 65535]")
     if args.out:

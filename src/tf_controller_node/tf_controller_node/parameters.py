@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from tf_core.interface import TOPIC_REFERENCE
-from tf_core.nmpc import SOLVERS, NmpcParameters
+from tf_core.parameters import FLIGHT, LAW, NMPC, SIMULATION
 from tf_core.protection import SI_FIELDS, FlyUpParameters
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
@@ -15,6 +15,8 @@ from tf_ros.realtime import loop_specs
 
 MODES = ("lockstep", "realtime")
 LAWS = ("predictive", "nmpc")
+NMPC_NODE_FIELDS = ("horizon_steps", "step", "solver", "max_iterations", "clearance", "clearance_margin_ft")
+"""The NmpcParameters fields the node sets (``nmpc_<name>``, in SI); the others keep their defaults."""
 
 SCENARIO = ParamSpec(
     "scenario",
@@ -25,10 +27,8 @@ SCENARIO = ParamSpec(
 
 
 def specs(scenario_name: str) -> list[ParamSpec]:
-    """The controller's parameters; weights default to the scenario's (ranges as LawParameters)."""
+    """The controller's parameters; weights default to the scenario's (ranges: tf_core.parameters)."""
     sc = load_scenario(scenario_name)
-    law = sc.law
-    nm = NmpcParameters()
     return [
         ParamSpec(
             "law",
@@ -37,37 +37,9 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             choices=LAWS,
             read_only=True,
         ),
-        ParamSpec(
-            "nmpc_horizon_steps", nm.horizon_steps, "nmpc: shooting intervals N", lo=1, hi=500, read_only=True
-        ),
-        ParamSpec(
-            "nmpc_step",
-            nm.step,
-            "nmpc: interval length in dimensionless downrange X (0.01: about 386 ft)",
-            lo=0.0,
-            hi=0.1,
-            lo_open=True,
-            read_only=True,
-        ),
-        ParamSpec("nmpc_solver", nm.solver, "nmpc: NLP solver", choices=SOLVERS, read_only=True),
-        ParamSpec(
-            "nmpc_max_iterations",
-            nm.max_iterations,
-            "nmpc: solver iteration cap",
-            lo=1,
-            hi=10_000,
-            read_only=True,
-        ),
-        ParamSpec(
-            "nmpc_clearance", nm.clearance, "nmpc: hold h >= ground + margin over the horizon", read_only=True
-        ),
-        ParamSpec(
-            "nmpc_clearance_margin_m",
-            nm.clearance_margin_ft * 0.3048,
-            "nmpc: margin over the ground (terrain without its set clearance), m",
-            lo=0.0,
-            hi=3048.0,
-            read_only=True,
+        *(
+            ParamSpec.from_field(NMPC[k], prefix="nmpc_", context="nmpc: ", read_only=True)
+            for k in NMPC_NODE_FIELDS
         ),
         ParamSpec(
             "mode",
@@ -76,56 +48,16 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             choices=MODES,
             read_only=True,
         ),
-        ParamSpec(
-            "rate_hz",
-            sc.simulation.rate_hz,
-            "control rate, Hz (realtime: timer rate; both: the deadline is 1/rate_hz)",
-            lo=0.0,
-            hi=10_000.0,
-            lo_open=True,
+        ParamSpec.from_field(
+            SIMULATION["rate_hz"],
+            value=sc.simulation.rate_hz,
+            description="control rate, {unit} (realtime: timer rate; both: the deadline is 1/rate_hz)",
             read_only=True,
         ),
-        ParamSpec(
-            "delta",
-            law.delta,
-            "prediction horizon in dimensionless downrange X (Eq. 52)",
-            lo=0.0,
-            hi=1.0,
-            lo_open=True,
-        ),
-        ParamSpec("q_h", law.q_h, "altitude error weight Q_h (Eq. 9), dimensionless", lo=0.0, hi=1e12),
-        ParamSpec("q_v", law.q_v, "speed error weight Q_V (Eq. 9), dimensionless", lo=0.0, hi=1e12),
-        ParamSpec(
-            "q_gamma", law.q_gamma, "flight-path error weight Q_gamma (Eq. 9), dimensionless", lo=0.0, hi=1e12
-        ),
-        ParamSpec(
-            "r_eta", law.r_eta, "throttle weight R1 (Eq. 9), dimensionless", lo=0.0, hi=1e12, lo_open=True
-        ),
-        ParamSpec(
-            "r_alpha",
-            law.r_alpha,
-            "angle-of-attack weight R2 (Eq. 9), dimensionless",
-            lo=0.0,
-            hi=1e12,
-            lo_open=True,
-        ),
-        ParamSpec(
-            "tolerance",
-            law.tolerance,
-            "fixed-point tolerance on eta [1] and alpha [rad] (Eq. 16)",
-            lo=0.0,
-            hi=1.0,
-            lo_open=True,
-        ),
-        ParamSpec(
-            "max_iterations", law.max_iterations, "fixed-point iteration cap (Eqs. 15-16)", lo=1, hi=10_000
-        ),
-        ParamSpec(
-            "reference_timeout_s",
-            30.0,
-            f"longest wait for {TOPIC_REFERENCE} at start before exiting with status 1, s",
-            lo=0.1,
-            hi=3600.0,
+        *(ParamSpec.from_field(f, value=getattr(sc.law, k)) for k, f in LAW.items()),
+        ParamSpec.from_field(
+            FLIGHT["reference_timeout_s"],
+            description=f"longest wait for {TOPIC_REFERENCE} at start before exiting with status 1, {{unit}}",
             read_only=True,  # the wait is armed once, at start
         ),
         ParamSpec(

@@ -134,7 +134,9 @@ class Field:
         unit after the range where ``unit``)."""
         reason = self.problem(value)
         if reason is not None:
-            raise InputError(f"{label + ' ' if label else ''}{self.name} = {value!r}: {reason}{self._unit(unit)}")
+            raise InputError(
+                f"{label + ' ' if label else ''}{self.name} = {value!r}: {reason}{self._unit(unit)}"
+            )
         return value
 
     def check_option(self, option: str, value):
@@ -212,18 +214,38 @@ def check_all(obj, fields: Mapping[str, Field], label: str) -> None:
 
 # --- the paper's law (Eqs. 9, 15-16, 52) ------------------------------------------------------------
 LAW = group(
-    Field("delta", 0.005, description="prediction horizon in dimensionless downrange X (Eq. 52)",
-          lo=0.0, lo_open=True, hi=1.0),
+    Field(
+        "delta",
+        0.005,
+        description="prediction horizon in dimensionless downrange X (Eq. 52)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0,
+    ),
     Field("q_h", 30_000.0, description="altitude error weight Q_h (Eq. 9), dimensionless", lo=0.0, hi=1e12),
     Field("q_v", 1.0, description="speed error weight Q_V (Eq. 9), dimensionless", lo=0.0, hi=1e12),
-    Field("q_gamma", 1.0, description="flight-path error weight Q_gamma (Eq. 9), dimensionless",
-          lo=0.0, hi=1e12),
-    Field("r_eta", 0.001, description="throttle weight R1 (Eq. 9), dimensionless",
-          lo=0.0, lo_open=True, hi=1e12),
-    Field("r_alpha", 0.2, description="angle-of-attack weight R2 (Eq. 9), dimensionless",
-          lo=0.0, lo_open=True, hi=1e12),
-    Field("tolerance", 1e-4, description="fixed-point tolerance on eta [1] and alpha [rad] (Eq. 16)",
-          lo=0.0, lo_open=True, hi=1.0),
+    Field(
+        "q_gamma", 1.0, description="flight-path error weight Q_gamma (Eq. 9), dimensionless", lo=0.0, hi=1e12
+    ),
+    Field(
+        "r_eta", 0.001, description="throttle weight R1 (Eq. 9), dimensionless", lo=0.0, lo_open=True, hi=1e12
+    ),
+    Field(
+        "r_alpha",
+        0.2,
+        description="angle-of-attack weight R2 (Eq. 9), dimensionless",
+        lo=0.0,
+        lo_open=True,
+        hi=1e12,
+    ),
+    Field(
+        "tolerance",
+        1e-4,
+        description="fixed-point tolerance on eta [1] and alpha [rad] (Eq. 16)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0,
+    ),
     Field("max_iterations", 50, description="fixed-point iteration cap (Eqs. 15-16)", lo=1, hi=10_000),
 )
 """The law's horizon and weights (:class:`tf_core.tf_law.LawParameters`, a scenario's ``controller``,
@@ -231,27 +253,60 @@ an overlay, the controller node)."""
 
 # --- a scenario's initial dispersion, plant error and wind (Eqs. 53-55, 59) --------------------------
 DISPERSION = group(
-    Field("altitude_ft", 0.0, "ft", "initial altitude minus reference at x = 0, {unit} (Eqs. 53-54)",
-          lo=-1e4, hi=1e5),
+    Field(
+        "altitude_ft",
+        0.0,
+        "ft",
+        "initial altitude minus reference at x = 0, {unit} (Eqs. 53-54)",
+        lo=-1e4,
+        hi=1e5,
+    ),
     Field("speed_fps", 0.0, "ft/s", "initial speed minus reference at x = 0, {unit}", lo=-1e4, hi=1e4),
-    Field("gamma_deg", 0.0, "deg", "initial flight-path angle minus reference at x = 0, {unit}",
-          lo=-89.0, hi=89.0),
+    Field(
+        "gamma_deg",
+        0.0,
+        "deg",
+        "initial flight-path angle minus reference at x = 0, {unit}",
+        lo=-89.0,
+        hi=89.0,
+    ),
 )
 """Initial state minus the reference at x = 0 (a scenario's ``initial_dispersion``, a campaign's
 ``initial``, the sim node's ``dispersion_*``)."""
 
 PLANT_ERROR = group(
-    Field("cl_alpha_factor", 1.0, description="plant lift-slope factor (Eq. 55), 1 = nominal",
-          lo=0.0, lo_open=True, hi=10.0),
-    Field("cd0_factor", 1.0, description="plant zero-lift drag factor (Eq. 55), 1 = nominal", lo=0.0, hi=10.0),
+    Field(
+        "cl_alpha_factor",
+        1.0,
+        description="plant lift-slope factor (Eq. 55), 1 = nominal",
+        lo=0.0,
+        lo_open=True,
+        hi=10.0,
+    ),
+    Field(
+        "cd0_factor", 1.0, description="plant zero-lift drag factor (Eq. 55), 1 = nominal", lo=0.0, hi=10.0
+    ),
 )
 """The plant's model error (Eq. 55; the controller keeps the nominal model)."""
 
 WIND = group(
-    Field("amplitude_fps", None, "ft/s", "vertical wind amplitude w0 of Eq. 59, {unit} (0 = no wind)",
-          lo=-1000.0, hi=1000.0),
-    Field("wavelength_ft", 3500.0, "ft", "vertical wind wavelength of Eq. 59, {unit}",
-          lo=0.0, lo_open=True, hi=1e7),
+    Field(
+        "amplitude_fps",
+        None,
+        "ft/s",
+        "vertical wind amplitude w0 of Eq. 59, {unit} (0 = no wind)",
+        lo=-1000.0,
+        hi=1000.0,
+    ),
+    Field(
+        "wavelength_ft",
+        3500.0,
+        "ft",
+        "vertical wind wavelength of Eq. 59, {unit}",
+        lo=0.0,
+        lo_open=True,
+        hi=1e7,
+    ),
 )
 """Eq. 59's sinusoidal vertical wind (a scenario's ``wind`` of kind sinusoidal requires the amplitude;
 3500 ft is the paper's wavelength)."""
@@ -259,22 +314,39 @@ WIND = group(
 GROUND_CONTACT_MODES = ("stop", "continue")
 
 SIMULATION = group(
-    Field("step", 1e-4, description="paper mode: RK4 step in dimensionless X (paper: 1e-4)",
-          lo=0.0, lo_open=True, hi=0.01),
+    Field(
+        "step",
+        1e-4,
+        description="paper mode: RK4 step in dimensionless X (paper: 1e-4)",
+        lo=0.0,
+        lo_open=True,
+        hi=0.01,
+    ),
     Field("rate_hz", 100.0, "Hz", "control rate, {unit}", lo=0.0, lo_open=True, hi=10_000.0),
     Field("substeps", 10, description="RK4 sub-steps of the plant per control period", lo=1, hi=1000),
-    Field("ground_contact", "stop",
-          description="at ground contact: stop the flight, or continue to x_f (the paper)",
-          choices=GROUND_CONTACT_MODES),
+    Field(
+        "ground_contact",
+        "stop",
+        description="at ground contact: stop the flight, or continue to x_f (the paper)",
+        choices=GROUND_CONTACT_MODES,
+    ),
 )
 """How a scenario is flown (a scenario's ``simulation``; ``rate_hz`` and ``substeps`` also the sampled
 loop's check, the sim and controller nodes and ``tf-fly --rate``)."""
 
 FLIGHT = group(
-    Field("max_flight_time_s", 600.0, "s", "simulated time after which the flight ends (time_limit), {unit}",
-          lo=0.0, lo_open=True, hi=3600.0),
-    Field("reference_timeout_s", 30.0, "s", "longest wait for /tf/reference at start, {unit}",
-          lo=0.1, hi=3600.0),
+    Field(
+        "max_flight_time_s",
+        600.0,
+        "s",
+        "simulated time after which the flight ends (time_limit), {unit}",
+        lo=0.0,
+        lo_open=True,
+        hi=3600.0,
+    ),
+    Field(
+        "reference_timeout_s", 30.0, "s", "longest wait for /tf/reference at start, {unit}", lo=0.1, hi=3600.0
+    ),
 )
 """Limits of one flight (the sim node, a campaign, ``tf-fly --max-flight-time``; the nodes' wait for
 the reference)."""
@@ -284,26 +356,70 @@ NMPC_SOLVERS = ("sqp", "ipopt")
 
 NMPC = group(
     Field("horizon_steps", 10, description="shooting intervals N", lo=1, hi=500),
-    Field("step", 0.01, description="interval length in dimensionless downrange X (0.01: about 386 ft)",
-          lo=0.0, lo_open=True, hi=0.1),
+    Field(
+        "step",
+        0.01,
+        description="interval length in dimensionless downrange X (0.01: about 386 ft)",
+        lo=0.0,
+        lo_open=True,
+        hi=0.1,
+    ),
     Field("substeps", 1, description="RK4 steps per interval in the shooting constraints", lo=1, hi=20),
-    Field("q_h", LAW["q_h"].default, description="altitude error weight at every node, dimensionless",
-          lo=0.0, hi=1e12),
-    Field("q_v", LAW["q_v"].default, description="speed error weight at every node, dimensionless",
-          lo=0.0, hi=1e12),
-    Field("q_gamma", LAW["q_gamma"].default,
-          description="flight-path error weight at every node, dimensionless", lo=0.0, hi=1e12),
-    Field("r_eta", LAW["r_eta"].default, description="throttle weight (departure from eta*), dimensionless",
-          lo=0.0, lo_open=True, hi=1e12),
-    Field("r_alpha", LAW["r_alpha"].default,
-          description="angle-of-attack weight (departure from alpha*), dimensionless",
-          lo=0.0, lo_open=True, hi=1e12),
+    Field(
+        "q_h",
+        LAW["q_h"].default,
+        description="altitude error weight at every node, dimensionless",
+        lo=0.0,
+        hi=1e12,
+    ),
+    Field(
+        "q_v",
+        LAW["q_v"].default,
+        description="speed error weight at every node, dimensionless",
+        lo=0.0,
+        hi=1e12,
+    ),
+    Field(
+        "q_gamma",
+        LAW["q_gamma"].default,
+        description="flight-path error weight at every node, dimensionless",
+        lo=0.0,
+        hi=1e12,
+    ),
+    Field(
+        "r_eta",
+        LAW["r_eta"].default,
+        description="throttle weight (departure from eta*), dimensionless",
+        lo=0.0,
+        lo_open=True,
+        hi=1e12,
+    ),
+    Field(
+        "r_alpha",
+        LAW["r_alpha"].default,
+        description="angle-of-attack weight (departure from alpha*), dimensionless",
+        lo=0.0,
+        lo_open=True,
+        hi=1e12,
+    ),
     Field("clearance", False, description="hold h >= ground + margin over the horizon"),
-    Field("clearance_margin_ft", 100.0, "ft",
-          "margin over the ground (terrain without its set clearance), {unit}", lo=0.0, hi=1e4),
+    Field(
+        "clearance_margin_ft",
+        100.0,
+        "ft",
+        "margin over the ground (terrain without its set clearance), {unit}",
+        lo=0.0,
+        hi=1e4,
+    ),
     Field("clearance_backoff_ft", 3.0, "ft", "tightening of the planned floor, {unit}", lo=0.0, hi=1e3),
-    Field("slack_weight", 1e4, description="exact-penalty weight on the clearance slack",
-          lo=0.0, lo_open=True, hi=1e12),
+    Field(
+        "slack_weight",
+        1e4,
+        description="exact-penalty weight on the clearance slack",
+        lo=0.0,
+        lo_open=True,
+        hi=1e12,
+    ),
     Field("solver", "sqp", description="NLP solver", choices=NMPC_SOLVERS),
     Field("max_iterations", 50, description="solver iteration cap", lo=1, hi=10_000),
     Field("tolerance", 1e-4, description="solver tolerance", lo=0.0, lo_open=True, hi=1.0),

@@ -30,7 +30,6 @@ import numpy as np
 
 from .aircraft import Aircraft, StateTerms
 from .dynamics import MATH_OPS, forces, ops_for
-from .errors import InputError
 from .held_ops import HeldOps
 from .parameters import LAW, check_all
 from .reference import ReferencePoint

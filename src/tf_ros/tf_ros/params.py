@@ -69,6 +69,7 @@ class ParamSpec:
         value=_FIELD,
         description: str | None = None,
         prefix: str = "",
+        context: str = "",
         read_only: bool = False,
     ) -> ParamSpec:
         """The node parameter of a core field (:mod:`tf_core.parameters`), in SI (REP 103).
@@ -88,8 +89,9 @@ class ParamSpec:
         description : str, optional
             Node-specific wording (``{unit}``: the SI unit); default: the field's description.
         prefix : str
-            Put before the name (when ``name`` is not given), and as ``nmpc: `` before the description,
-            e.g. ``nmpc_``.
+            Put before the SI name when ``name`` is not given, e.g. ``dispersion_``.
+        context : str
+            Put before the description, e.g. ``nmpc: ``.
         """
         si = field.si()
         default = si.default if value is _FIELD else field.to_si(value)
@@ -99,7 +101,7 @@ class ParamSpec:
         return cls(
             name if name is not None else prefix + si.name,
             default,
-            (f"{prefix.rstrip('_')}: " if prefix else "") + text,
+            context + text,
             lo=si.lo,
             hi=si.hi,
             lo_open=si.lo_open,

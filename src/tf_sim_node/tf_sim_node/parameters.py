@@ -6,11 +6,10 @@
 
 from __future__ import annotations
 
-from tf_core.scenarios import GROUND_CONTACT_MODES, load_scenario
+from tf_core.parameters import DISPERSION, FLIGHT, PLANT_ERROR, SIMULATION, WIND
+from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
 from tf_ros.realtime import loop_specs
-
-from .flight import PlantSettings
 
 MODES = ("lockstep", "realtime")
 
@@ -20,7 +19,6 @@ SCENARIO = ParamSpec("scenario", "case1", "scenario under config/scenarios/", re
 def specs(scenario_name: str) -> list[ParamSpec]:
     """The sim node's parameters, with defaults from the scenario (SI units)."""
     sc = load_scenario(scenario_name)
-    ps = PlantSettings.from_scenario(sc)
     ro = True  # plant and timing settings are fixed for a flight
     return [
         ParamSpec(
@@ -30,88 +28,32 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             choices=MODES,
             read_only=ro,
         ),
-        ParamSpec(
-            "rate_hz",
-            sc.simulation.rate_hz,
-            "control rate, Hz (plant advances 1/rate_hz s per command)",
-            lo=0.0,
-            hi=10_000.0,
-            lo_open=True,
+        ParamSpec.from_field(
+            SIMULATION["rate_hz"],
+            value=sc.simulation.rate_hz,
+            description="control rate, {unit} (plant advances 1/rate_hz s per command)",
             read_only=ro,
         ),
-        ParamSpec(
-            "substeps",
-            sc.simulation.substeps,
-            "RK4 sub-steps of the plant per control period",
-            lo=1,
-            hi=1000,
+        ParamSpec.from_field(SIMULATION["substeps"], value=sc.simulation.substeps, read_only=ro),
+        *(
+            ParamSpec.from_field(f, prefix="dispersion_", value=getattr(sc.dispersion, k), read_only=ro)
+            for k, f in DISPERSION.items()
+        ),
+        ParamSpec.from_field(PLANT_ERROR["cl_alpha_factor"], value=sc.cl_alpha_factor, read_only=ro),
+        ParamSpec.from_field(PLANT_ERROR["cd0_factor"], value=sc.cd0_factor, read_only=ro),
+        ParamSpec.from_field(
+            WIND["amplitude_fps"],
+            prefix="wind_",
+            value=sc.wind.amplitude_fps if sc.wind else 0.0,
             read_only=ro,
         ),
-        ParamSpec(
-            "dispersion_altitude_m",
-            ps.dispersion_altitude_m,
-            "initial altitude minus reference at x = 0, m (Eqs. 53-54)",
-            lo=-3048.0,
-            hi=30480.0,
+        ParamSpec.from_field(
+            WIND["wavelength_ft"],
+            prefix="wind_",
+            value=sc.wind.wavelength_ft if sc.wind else WIND["wavelength_ft"].default,
             read_only=ro,
         ),
-        ParamSpec(
-            "dispersion_speed_mps",
-            ps.dispersion_speed_mps,
-            "initial speed minus reference at x = 0, m/s",
-            lo=-3048.0,
-            hi=3048.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "dispersion_gamma_rad",
-            ps.dispersion_gamma_rad,
-            "initial flight-path angle minus reference at x = 0, rad",
-            lo=-1.55,
-            hi=1.55,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "cl_alpha_factor",
-            ps.cl_alpha_factor,
-            "plant lift-slope factor (Eq. 55), 1 = nominal",
-            lo=0.0,
-            hi=10.0,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "cd0_factor",
-            ps.cd0_factor,
-            "plant zero-lift drag factor (Eq. 55), 1 = nominal",
-            lo=0.0,
-            hi=10.0,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "wind_amplitude_mps",
-            ps.wind_amplitude_mps,
-            "vertical wind amplitude w0 of Eq. 59, m/s (0 = no wind)",
-            lo=-304.8,
-            hi=304.8,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "wind_wavelength_m",
-            ps.wind_wavelength_m,
-            "vertical wind wavelength of Eq. 59, m",
-            lo=0.0,
-            hi=3.048e6,
-            lo_open=True,
-            read_only=ro,
-        ),
-        ParamSpec(
-            "ground_contact",
-            sc.simulation.ground_contact,
-            "at ground contact: stop the flight, or continue to x_f (the paper)",
-            choices=GROUND_CONTACT_MODES,
-            read_only=ro,
-        ),
+        ParamSpec.from_field(SIMULATION["ground_contact"], value=sc.simulation.ground_contact, read_only=ro),
         ParamSpec(
             "clock_period_s",
             0.1,
@@ -121,15 +63,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             hi=3600.0,
             read_only=ro,
         ),
-        ParamSpec(
-            "max_flight_time_s",
-            600.0,
-            "simulated time after which the flight ends (time_limit), s",
-            lo=0.0,
-            hi=3600.0,
-            lo_open=True,
-            read_only=ro,
-        ),
+        ParamSpec.from_field(FLIGHT["max_flight_time_s"], read_only=ro),
         ParamSpec(
             "controller_timeout_s",
             10.0,
@@ -145,9 +79,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             lo=0.001,
             hi=60.0,
         ),
-        ParamSpec(
-            "reference_timeout_s", 30.0, "longest wait for /tf/reference at start, s", lo=0.1, hi=3600.0
-        ),
+        ParamSpec.from_field(FLIGHT["reference_timeout_s"]),
         ParamSpec(
             "wait_for_subscribers",
             1,

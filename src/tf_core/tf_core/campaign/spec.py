@@ -127,7 +127,9 @@ PARAMS: tuple[Param, ...] = (
     *_params(
         "sensors",
         Field("altitude_bias_ft", 0.0, "ft", "altitude bias, {unit}", lo=-1000.0, hi=1000.0),
-        Field("altitude_noise_ft", 0.0, "ft", "altitude noise (1 sigma per sample), {unit}", lo=0.0, hi=1000.0),
+        Field(
+            "altitude_noise_ft", 0.0, "ft", "altitude noise (1 sigma per sample), {unit}", lo=0.0, hi=1000.0
+        ),
         Field("speed_bias_fps", 0.0, "ft/s", "speed bias, {unit}", lo=-500.0, hi=500.0),
         Field("speed_noise_fps", 0.0, "ft/s", "speed noise, {unit}", lo=0.0, hi=500.0),
         Field("gamma_bias_deg", 0.0, "deg", "flight-path angle bias, {unit}", lo=-10.0, hi=10.0),
@@ -135,14 +137,34 @@ PARAMS: tuple[Param, ...] = (
     ),
     *_params(
         "actuators",
-        Field("alpha_frequency_rad_s", 0.0, "rad/s", "alpha inner-loop natural frequency, {unit} (0: off)",
-              lo=0.0, hi=1000.0),
-        Field("alpha_damping", 0.7, description="alpha inner-loop damping ratio", lo=0.0, lo_open=True, hi=10.0),
+        Field(
+            "alpha_frequency_rad_s",
+            0.0,
+            "rad/s",
+            "alpha inner-loop natural frequency, {unit} (0: off)",
+            lo=0.0,
+            hi=1000.0,
+        ),
+        Field(
+            "alpha_damping", 0.7, description="alpha inner-loop damping ratio", lo=0.0, lo_open=True, hi=10.0
+        ),
         Field("engine_lag_s", 0.0, "s", "engine thrust time constant, {unit} (0: off)", lo=0.0, hi=100.0),
-        Field("alpha_rate_limit_deg_s", 0.0, "deg/s", "alpha command rate limit, {unit} (0: off)",
-              lo=0.0, hi=1000.0),
-        Field("throttle_rate_limit_per_s", 0.0, "1/s", "throttle command rate limit, {unit} (0: off)",
-              lo=0.0, hi=100.0),
+        Field(
+            "alpha_rate_limit_deg_s",
+            0.0,
+            "deg/s",
+            "alpha command rate limit, {unit} (0: off)",
+            lo=0.0,
+            hi=1000.0,
+        ),
+        Field(
+            "throttle_rate_limit_per_s",
+            0.0,
+            "1/s",
+            "throttle command rate limit, {unit} (0: off)",
+            lo=0.0,
+            hi=100.0,
+        ),
     ),
 )
 """Every dispersible parameter; those a scenario also has (initial state, Eq. 55 and Eq. 59's wind) are

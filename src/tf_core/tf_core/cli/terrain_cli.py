@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import TfCoreError
 from ..terrain import EnvelopeTerrain, ProfileLimits, RawGround, lp_optimum, read_profile_csv
 from ..terrain.profile import _FieldError
-from ..units import FT_TO_M
+from ..units import FT_TO_M, SPEED_OF_SOUND_FTPS
 
 
 def _lonlat(text: str) -> tuple[float, float]:
@@ -78,7 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--clearance-ft", type=float, default=200.0, help="set clearance, ft (200)")
     p.add_argument("--max-slope-deg", type=float, default=8.0, help="slope limit, deg (8)")
     p.add_argument(
-        "--speed-fps", type=float, default=1114.9, help="flight speed for load factors, ft/s (1114.9)"
+        "--speed-fps",
+        type=float,
+        default=SPEED_OF_SOUND_FTPS,
+        help=f"flight speed for load factors, ft/s ({SPEED_OF_SOUND_FTPS:g}: M 1)",
     )
     p.add_argument("--pull-up-g", type=float, default=3.0, help="pull-up load factor limit, g (3)")
     p.add_argument("--push-over-g", type=float, default=0.0, help="push-over load factor limit, g (0)")

@@ -31,6 +31,7 @@ import time
 from pathlib import Path
 
 from ..errors import TfCoreError
+from ..parameters import SIMULATION
 
 PROTECTION_LABELS = ("without protection", "with protection")
 
@@ -77,12 +78,15 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+SUBSTEPS = SIMULATION["substeps"]
+
+
 def _check(args: argparse.Namespace) -> None:
     for name, lo, hi in (
         ("trials", 1, 100_000),
         ("workers", 1, 64),
         ("dispersed", 0, 10_000),
-        ("substeps", 1, 1000),
+        ("substeps", SUBSTEPS.lo, SUBSTEPS.hi),  # the scenarios' range (tf_core.parameters)
         ("report_flights", 0, 10_000),
     ):
         v = getattr(args, name)
