@@ -11,6 +11,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from .errors import ConfigError
+from .parameters import range_text
 
 
 class Section:
@@ -145,12 +146,7 @@ class Section:
             )
 
 
-def _range_text(lo, hi, lo_open, hi_open) -> str:
-    left = "(" if lo_open else "["
-    right = ")" if hi_open else "]"
-    lo_text = "-inf" if lo is None else f"{lo:g}"
-    hi_text = "inf" if hi is None else f"{hi:g}"
-    return f"{left}{lo_text}, {hi_text}{right}"
+_range_text = range_text  # one interval notation for files, dataclasses, nodes and CLIs
 
 
 def check_number(

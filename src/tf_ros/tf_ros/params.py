@@ -21,7 +21,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from tf_core.parameters import Field
+from tf_core.parameters import Field, range_text
 
 _FIELD = object()
 """Default of :meth:`ParamSpec.from_field`'s ``value``: the field's own default."""
@@ -118,9 +118,7 @@ class ParamSpec:
             return (
                 "any finite value" if isinstance(self.default, float) else f"a {type(self.default).__name__}"
             )
-        lo = "-inf" if self.lo is None else f"{self.lo:g}"
-        hi = "inf" if self.hi is None else f"{self.hi:g}"
-        return f"{'(' if self.lo_open else '['}{lo}, {hi}{')' if self.hi_open else ']'}"
+        return range_text(self.lo, self.hi, self.lo_open, self.hi_open)
 
     def check(self, value) -> str | None:
         """Reason the value is refused, or None if it is allowed."""
