@@ -43,15 +43,15 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft
 from .dynamics import downrange_rates
 from .errors import InputError
-from .parameters import NMPC, NMPC_SOLVERS, check_all
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT
 
-SOLVERS = NMPC_SOLVERS
+SOLVERS = parameters.NMPC_SOLVERS
 """``sqp``: CasADi's sqpmethod with its qrqp active-set QP solver (exact Hessian); ``ipopt``: IPOPT."""
 
 JIT_FLAGS = ["-O0"]
@@ -105,25 +105,25 @@ class NmpcParameters:
         says why (reported once per process).
     """
 
-    horizon_steps: int = NMPC["horizon_steps"].default
-    step: float = NMPC["step"].default
-    substeps: int = NMPC["substeps"].default
-    q_h: float = NMPC["q_h"].default
-    q_v: float = NMPC["q_v"].default
-    q_gamma: float = NMPC["q_gamma"].default
-    r_eta: float = NMPC["r_eta"].default
-    r_alpha: float = NMPC["r_alpha"].default
-    clearance: bool = NMPC["clearance"].default
-    clearance_margin_ft: float = NMPC["clearance_margin_ft"].default
-    clearance_backoff_ft: float = NMPC["clearance_backoff_ft"].default
-    slack_weight: float = NMPC["slack_weight"].default
-    solver: str = NMPC["solver"].default
-    max_iterations: int = NMPC["max_iterations"].default
-    tolerance: float = NMPC["tolerance"].default
-    jit: bool = NMPC["jit"].default
+    horizon_steps: int = parameters.NMPC["horizon_steps"].default
+    step: float = parameters.NMPC["step"].default
+    substeps: int = parameters.NMPC["substeps"].default
+    q_h: float = parameters.NMPC["q_h"].default
+    q_v: float = parameters.NMPC["q_v"].default
+    q_gamma: float = parameters.NMPC["q_gamma"].default
+    r_eta: float = parameters.NMPC["r_eta"].default
+    r_alpha: float = parameters.NMPC["r_alpha"].default
+    clearance: bool = parameters.NMPC["clearance"].default
+    clearance_margin_ft: float = parameters.NMPC["clearance_margin_ft"].default
+    clearance_backoff_ft: float = parameters.NMPC["clearance_backoff_ft"].default
+    slack_weight: float = parameters.NMPC["slack_weight"].default
+    solver: str = parameters.NMPC["solver"].default
+    max_iterations: int = parameters.NMPC["max_iterations"].default
+    tolerance: float = parameters.NMPC["tolerance"].default
+    jit: bool = parameters.NMPC["jit"].default
 
     def __post_init__(self) -> None:
-        check_all(self, NMPC, "nmpc")  # defaults and ranges: tf_core.parameters.NMPC
+        parameters.check_all(self, parameters.NMPC, "nmpc")  # defaults and ranges: tf_core.parameters.NMPC
 
     @property
     def horizon(self) -> float:

@@ -53,11 +53,11 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
 from .errors import InputError
 from .held_ops import HeldOps
-from .parameters import SIMULATION
 from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
@@ -446,8 +446,8 @@ class SampledFlight:
 
 
 def check_rate(rate_hz: float, substeps: int) -> None:
-    SIMULATION["rate_hz"].check(rate_hz, unit=True)  # ranges: tf_core.parameters.SIMULATION
-    SIMULATION["substeps"].check(substeps)
+    parameters.SIMULATION["rate_hz"].check(rate_hz, unit=True)  # the ranges are declared there
+    parameters.SIMULATION["substeps"].check(substeps)
 
 
 def _take_state(s: PlantState, keep) -> PlantState:
