@@ -20,6 +20,7 @@ from tf_core.overlay import load_overlay
 from tf_core.parameters import (
     DISPERSION,
     FLIGHT,
+    FLY_UP,
     LAW,
     NMPC,
     PLANT_ERROR,
@@ -27,6 +28,7 @@ from tf_core.parameters import (
     WIND,
     Field,
 )
+from tf_core.protection import SI_FIELDS, FlyUpParameters
 from tf_core.scenarios import list_scenarios, load_scenario, scenario_from_section, scenario_path
 from tf_core.schema import Section
 from tf_core.stepper import check_rate
@@ -143,7 +145,8 @@ def _re(text: str) -> str:
 
 
 @pytest.mark.parametrize(
-    ("cls", "fields", "label"), [(LawParameters, LAW, "controller"), (NmpcParameters, NMPC, "nmpc")]
+    ("cls", "fields", "label"),
+    [(LawParameters, LAW, "controller"), (NmpcParameters, NMPC, "nmpc"), (FlyUpParameters, FLY_UP, "fly_up")],
 )
 def test_config_dataclasses_enforce_the_registry_range(cls, fields, label):
     for f in fields.values():
@@ -200,6 +203,8 @@ def test_si_conversion_converts_name_range_and_default_together():
     assert SIMULATION["rate_hz"].si() is SIMULATION["rate_hz"]  # Hz is SI already
     assert FLIGHT["max_flight_time_s"].si() is FLIGHT["max_flight_time_s"]
     assert NMPC["clearance_margin_ft"].si().name == "clearance_margin_m"
+    for f in SI_FIELDS:  # the fly-up's node parameters: the registry's factor and SI description
+        assert (f.to_si, f.description) == (FLY_UP[f.field].si_factor, FLY_UP[f.field].si().text), f.name
 
 
 def test_a_default_outside_its_own_range_is_refused_at_declaration():

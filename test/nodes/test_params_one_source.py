@@ -14,7 +14,8 @@ from tf_bringup.fly_args import build_parser, check_arguments
 from tf_controller_node import parameters as controller_parameters
 from tf_controller_node.controller_node import ControllerNode
 from tf_core.errors import InputError
-from tf_core.parameters import DISPERSION, FLIGHT, LAW, NMPC, PLANT_ERROR, SIMULATION, WIND, Field
+from tf_core.parameters import DISPERSION, FLIGHT, FLY_UP, LAW, NMPC, PLANT_ERROR, SIMULATION, WIND, Field
+from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_sim_node import parameters as sim_parameters
 from tf_sim_node.sim_node import SimNode
@@ -39,6 +40,7 @@ CONTROLLER_FIELDS = {
     **_si(LAW),
     "reference_timeout_s": FLIGHT["reference_timeout_s"],
     **{f"nmpc_{NMPC[k].si().name}": NMPC[k] for k in controller_parameters.NMPC_NODE_FIELDS},
+    **{f.name: FLY_UP[f.field] for f in SI_FIELDS},
 }
 
 

@@ -7,8 +7,8 @@
 from __future__ import annotations
 
 from tf_core.interface import TOPIC_REFERENCE
-from tf_core.parameters import FLIGHT, LAW, NMPC, SIMULATION
-from tf_core.protection import SI_FIELDS, FlyUpParameters
+from tf_core.parameters import FLIGHT, FLY_UP, LAW, NMPC, SIMULATION
+from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
 from tf_ros.realtime import loop_specs
@@ -73,8 +73,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
 
 def fly_up_specs() -> list[ParamSpec]:
     """Fly-up protection (tf_core.protection): on/off, the terrain it guards against, and its settings
-    (defaults and ranges those of FlyUpParameters, in SI)."""
-    defaults = FlyUpParameters()
+    (defaults and ranges those of tf_core.parameters.FLY_UP, in SI)."""
     specs = [
         ParamSpec("fly_up", True, "automatic fly-up protection (ground-collision monitor)", read_only=True),
         ParamSpec(
@@ -86,17 +85,5 @@ def fly_up_specs() -> list[ParamSpec]:
         ),
     ]
     for f in SI_FIELDS:
-        lo, hi, lo_open = FlyUpParameters.LIMITS[f.field]
-        specs.append(
-            ParamSpec(
-                f.name,
-                getattr(defaults, f.field) * f.to_si,
-                f"fly-up: {f.description}",
-                lo=lo * f.to_si,
-                hi=hi * f.to_si,
-                lo_open=lo_open,
-                hi_open=f.field == "climb_gamma_deg",
-                read_only=True,
-            )
-        )
+        specs.append(ParamSpec.from_field(FLY_UP[f.field], name=f.name, context="fly-up: ", read_only=True))
     return specs

@@ -427,3 +427,70 @@ NMPC = group(
 )
 """NMPC settings (:class:`tf_core.nmpc.NmpcParameters`, the controller node's ``nmpc_*``, a
 campaign's ``nmpc``)."""
+
+# --- the fly-up monitor (tf_core.protection) --------------------------------------------------------
+FLY_UP = group(
+    Field(
+        "min_clearance_ft",
+        50.0,
+        "ft",
+        "lowest clearance above ground of the recovery, {unit}",
+        lo=0.0,
+        hi=5000.0,
+    ),
+    Field("reaction_delay_s", 0.25, "s", "command held before the predicted pull-up, {unit}", lo=0.0, hi=5.0),
+    Field(
+        "look_ahead_s", 10.0, "s", "length of the predicted recovery, {unit}", lo=0.0, lo_open=True, hi=60.0
+    ),
+    Field(
+        "climb_gamma_deg",
+        10.0,
+        "deg",
+        "flight-path angle the recovery holds, {unit}",
+        lo=0.0,
+        lo_open=True,
+        hi=60.0,
+        hi_open=True,
+    ),
+    Field(
+        "climb_gain",
+        3.0,
+        "rad/rad",
+        "recovery alpha per flight-path error, {unit}",
+        lo=0.0,
+        lo_open=True,
+        hi=100.0,
+    ),
+    Field("alpha_lag_s", 0.0, "s", "plant's angle-of-attack lag in the prediction, {unit}", lo=0.0, hi=20.0),
+    Field("engine_lag_s", 0.0, "s", "plant's engine lag in the prediction, {unit}", lo=0.0, hi=20.0),
+    Field("step_s", 0.2, "s", "RK4 step of the prediction, {unit}", lo=0.0, lo_open=True, hi=1.0),
+    Field(
+        "release_margin_ft", 50.0, "ft", "hand-back hysteresis over the clearance, {unit}", lo=0.0, hi=5000.0
+    ),
+    Field("release_time_s", 1.0, "s", "blend back to the law's command, {unit}", lo=0.0, hi=60.0),
+    Field(
+        "release_hold_s",
+        2.0,
+        "s",
+        "command held in the hand-back's predicted recovery, {unit}",
+        lo=0.0,
+        hi=60.0,
+    ),
+    Field(
+        "lift_factor",
+        0.7,
+        description="C_Lalpha factor of the pessimistic aircraft the recovery is predicted for",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0,
+    ),
+    Field(
+        "drag_factor",
+        2.0,
+        description="C_D0 factor of the pessimistic aircraft the recovery is predicted for",
+        lo=1.0,
+        hi=10.0,
+    ),
+)
+"""The fly-up monitor's settings (:class:`tf_core.protection.FlyUpParameters`; the controller node's
+``fly_up_*`` in SI, :data:`tf_core.protection.SI_FIELDS`)."""

@@ -30,103 +30,74 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft, polyval
 from .dynamics import NUMPY_OPS, forces, ops_for
-from .errors import InputError
 from .terrain import Terrain
-from .units import FT_TO_M, LENGTH_SCALE_FT, TIME_SCALE_S
+from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
 
 
 @dataclass(frozen=True)
 class FlyUpParameters:
-    """Settings of the fly-up monitor (each with its allowed range, checked on construction).
+    """Settings of the fly-up monitor (defaults, units and allowed ranges: :data:`tf_core.parameters.FLY_UP`,
+    checked on construction).
 
     Parameters
     ----------
     min_clearance_ft : float
-        The recovery must stay this high above the ground (terrain without its clearance), ft, [0, 5000].
+        The recovery must stay this high above the ground (terrain without its clearance), ft.
     reaction_delay_s : float
-        Time the current command is held before the predicted pull-up starts, s, [0, 5]. The actual
+        Time the current command is held before the predicted pull-up starts, s. The actual
         fly-up starts at once, so the delay is margin for late detection and for the lags not modelled.
     look_ahead_s : float
-        Length of the predicted recovery, s, (0, 60].
+        Length of the predicted recovery, s.
     climb_gamma_deg : float
-        Flight-path angle the recovery pulls to and holds, deg, (0, 60); above the terrain's steepest
+        Flight-path angle the recovery pulls to and holds, deg; above the terrain's steepest
         slope, so that a recovery that has reached it climbs away from the ground.
     climb_gain : float
-        Angle of attack per flight-path error of the recovery, rad/rad, (0, 100]: alpha = alpha_hold +
+        Angle of attack per flight-path error of the recovery, rad/rad: alpha = alpha_hold +
         gain (gamma_climb - gamma), saturated, so far below the climb angle the pull is at alpha_max.
     alpha_lag_s, engine_lag_s : float
-        First-order time constants of the plant's angle-of-attack inner loop and engine, s, [0, 20]
+        First-order time constants of the plant's angle-of-attack inner loop and engine, s
         (0: the plant follows the command at once, as the paper's point-mass model does).
     step_s : float
-        RK4 step of the prediction, s, (0, 1].
+        RK4 step of the prediction, s.
     release_margin_ft : float
         Hysteresis of the hand-back: the recovery of the hand-back test must clear min_clearance_ft by
-        this much, ft, [0, 5000].
+        this much, ft.
     release_time_s : float
-        Blend from the fly-up command back to the law's, s, [0, 60] (0: hand back in one period).
+        Blend from the fly-up command back to the law's, s (0: hand back in one period).
     release_hold_s : float
-        The hand-back test's hold, s, [0, 60]: each period of a fly-up, the command one blend step
+        The hand-back test's hold, s: each period of a fly-up, the command one blend step
         nearer the law's is held this long before the predicted pull-up; the blend takes that step
         only if the recovery still clears min_clearance_ft + release_margin_ft, else it holds (or
         returns to the full recovery when even the command applied now would not clear the minimum).
         Longer than the reaction delay, so that a law still commanding a dive at its limit is not
         handed control until that dive is harmless, and does not dive straight back into a fly-up.
     lift_factor, drag_factor : float
-        The recovery is predicted for an aircraft with C_Lα times ``lift_factor``, (0, 1], and C_D0
-        times ``drag_factor``, [1, 10], of the controller's model: a pessimistic aircraft, as a real
+        The recovery is predicted for an aircraft with C_Lα times ``lift_factor`` and C_D0
+        times ``drag_factor`` of the controller's model: a pessimistic aircraft, as a real
         fly-up does not rely on the nominal performance. The defaults are the worst plant of Eq. 55's
         model-error study (0.7 and 2), so the fly-up comes in time for that plant too.
     """
 
-    min_clearance_ft: float = 50.0
-    reaction_delay_s: float = 0.25
-    look_ahead_s: float = 10.0
-    climb_gamma_deg: float = 10.0
-    climb_gain: float = 3.0
-    alpha_lag_s: float = 0.0
-    engine_lag_s: float = 0.0
-    step_s: float = 0.2
-    release_margin_ft: float = 50.0
-    release_time_s: float = 1.0
-    release_hold_s: float = 2.0
-    lift_factor: float = 0.7
-    drag_factor: float = 2.0
-
-    LIMITS = {
-        "min_clearance_ft": (0.0, 5000.0, False),
-        "reaction_delay_s": (0.0, 5.0, False),
-        "look_ahead_s": (0.0, 60.0, True),
-        "climb_gamma_deg": (0.0, 60.0, True),
-        "climb_gain": (0.0, 100.0, True),
-        "alpha_lag_s": (0.0, 20.0, False),
-        "engine_lag_s": (0.0, 20.0, False),
-        "step_s": (0.0, 1.0, True),
-        "release_margin_ft": (0.0, 5000.0, False),
-        "release_time_s": (0.0, 60.0, False),
-        "release_hold_s": (0.0, 60.0, False),
-        "lift_factor": (0.0, 1.0, True),
-        "drag_factor": (1.0, 10.0, False),
-    }
-    """name -> (lo, hi, lo_open): the allowed range of each field (hi closed; climb_gamma_deg below 60)."""
+    min_clearance_ft: float = parameters.FLY_UP["min_clearance_ft"].default
+    reaction_delay_s: float = parameters.FLY_UP["reaction_delay_s"].default
+    look_ahead_s: float = parameters.FLY_UP["look_ahead_s"].default
+    climb_gamma_deg: float = parameters.FLY_UP["climb_gamma_deg"].default
+    climb_gain: float = parameters.FLY_UP["climb_gain"].default
+    alpha_lag_s: float = parameters.FLY_UP["alpha_lag_s"].default
+    engine_lag_s: float = parameters.FLY_UP["engine_lag_s"].default
+    step_s: float = parameters.FLY_UP["step_s"].default
+    release_margin_ft: float = parameters.FLY_UP["release_margin_ft"].default
+    release_time_s: float = parameters.FLY_UP["release_time_s"].default
+    release_hold_s: float = parameters.FLY_UP["release_hold_s"].default
+    lift_factor: float = parameters.FLY_UP["lift_factor"].default
+    drag_factor: float = parameters.FLY_UP["drag_factor"].default
 
     def __post_init__(self) -> None:
-        for name, (lo, hi, lo_open) in self.LIMITS.items():
-            v = getattr(self, name)
-            ok = (
-                isinstance(v, int | float)
-                and math.isfinite(v)
-                and (v > lo if lo_open else v >= lo)
-                and v <= hi
-            )
-            if name == "climb_gamma_deg":
-                ok = ok and v < hi
-            if not ok:
-                bracket = "(" if lo_open else "["
-                close = ")" if name == "climb_gamma_deg" else "]"
-                raise InputError(f"fly_up {name} = {v!r}: allowed range {bracket}{lo:g}, {hi:g}{close}")
+        parameters.check_all(self, parameters.FLY_UP, "fly_up")  # ranges: tf_core.parameters.FLY_UP
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -140,43 +111,28 @@ class SiField(NamedTuple):
     field: str
     """FlyUpParameters field."""
     to_si: float
-    """Factor from the field's unit to the parameter's."""
+    """Factor from the field's unit to the parameter's (Field.si_factor)."""
     description: str
 
 
-SI_FIELDS = (
-    SiField(
-        "fly_up_min_clearance_m",
-        "min_clearance_ft",
-        FT_TO_M,
-        "lowest clearance above ground of the recovery, m",
-    ),
-    SiField(
-        "fly_up_reaction_delay_s", "reaction_delay_s", 1.0, "command held before the predicted pull-up, s"
-    ),
-    SiField("fly_up_look_ahead_s", "look_ahead_s", 1.0, "length of the predicted recovery, s"),
-    SiField(
-        "fly_up_climb_angle_rad",
-        "climb_gamma_deg",
-        math.pi / 180.0,
-        "flight-path angle the recovery holds, rad",
-    ),
-    SiField("fly_up_climb_gain", "climb_gain", 1.0, "recovery alpha per flight-path error, rad/rad"),
-    SiField("fly_up_alpha_lag_s", "alpha_lag_s", 1.0, "plant's angle-of-attack lag in the prediction, s"),
-    SiField("fly_up_engine_lag_s", "engine_lag_s", 1.0, "plant's engine lag in the prediction, s"),
-    SiField("fly_up_step_s", "step_s", 1.0, "RK4 step of the prediction, s"),
-    SiField(
-        "fly_up_release_margin_m", "release_margin_ft", FT_TO_M, "hand-back hysteresis over the clearance, m"
-    ),
-    SiField("fly_up_release_time_s", "release_time_s", 1.0, "blend back to the law's command, s"),
-    SiField(
-        "fly_up_release_hold_s",
-        "release_hold_s",
-        1.0,
-        "command held in the hand-back's predicted recovery, s",
-    ),
+SI_FIELDS = tuple(
+    SiField(name, f, parameters.FLY_UP[f].si_factor, parameters.FLY_UP[f].si().text)
+    for name, f in (
+        ("fly_up_min_clearance_m", "min_clearance_ft"),
+        ("fly_up_reaction_delay_s", "reaction_delay_s"),
+        ("fly_up_look_ahead_s", "look_ahead_s"),
+        ("fly_up_climb_angle_rad", "climb_gamma_deg"),
+        ("fly_up_climb_gain", "climb_gain"),
+        ("fly_up_alpha_lag_s", "alpha_lag_s"),
+        ("fly_up_engine_lag_s", "engine_lag_s"),
+        ("fly_up_step_s", "step_s"),
+        ("fly_up_release_margin_m", "release_margin_ft"),
+        ("fly_up_release_time_s", "release_time_s"),
+        ("fly_up_release_hold_s", "release_hold_s"),
+    )
 )
-"""The monitor's node parameters: one per FlyUpParameters field (defaults and ranges from it, in SI)."""
+"""The monitor's node parameters: one per FlyUpParameters field but the two pessimism factors (unit,
+range, default and description from tf_core.parameters.FLY_UP, converted by Field.si)."""
 
 
 def parameters_from_si(values) -> FlyUpParameters:
