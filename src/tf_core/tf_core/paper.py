@@ -23,10 +23,10 @@ from typing import Any
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft
 from .errors import InputError
 from .metrics import flight_metrics
-from .parameters import SIMULATION
 from .reference import ReferenceTable
 from .scenarios import Scenario, load_scenario
 from .simulation import FlightLog, simulate_paper
@@ -153,8 +153,9 @@ def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_t
     from .simulation import simulate_sampled
 
     rate = float(rate_hz or sc.simulation.rate_hz)
-    if SIMULATION["rate_hz"].problem(rate) is not None:  # range: tf_core.parameters.SIMULATION
-        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range {SIMULATION['rate_hz'].range()}")
+    rate_field = parameters.SIMULATION["rate_hz"]
+    if rate_field.problem(rate) is not None:
+        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range {rate_field.range()}")
     # The plant's RK4 step stays the scenario's (1 / (rate_hz substeps)) whatever the NMPC's rate.
     substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
     ctl = NmpcController(NmpcProblem(aircraft, params or NmpcParameters(), terrain), reference)
