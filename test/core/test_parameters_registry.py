@@ -13,17 +13,19 @@ import math
 import pytest
 import yaml
 
-from tf_core.campaign.spec import PARAM_BY_KEY, scenario_values
+from tf_core.campaign.spec import PARAM_BY_KEY, campaign_from_section, scenario_values
 from tf_core.errors import ConfigError, InputError
 from tf_core.nmpc import NmpcParameters
 from tf_core.overlay import load_overlay
 from tf_core.parameters import (
+    CAMPAIGN,
     DISPERSION,
     FLIGHT,
     FLY_UP,
     LAW,
     NMPC,
     PLANT_ERROR,
+    RUN,
     SIMULATION,
     WIND,
     Field,
@@ -210,3 +212,19 @@ def test_si_conversion_converts_name_range_and_default_together():
 def test_a_default_outside_its_own_range_is_refused_at_declaration():
     with pytest.raises(ValueError, match="default 2.0 is not range"):
         Field("x", 2.0, lo=0.0, hi=1.0)
+
+
+@pytest.mark.parametrize(
+    ("key", "field"),
+    [(k, f) for k, f in CAMPAIGN.items()]
+    + [("max_flight_time_s", FLIGHT["max_flight_time_s"]), ("law", RUN["law"])],
+)
+def test_campaign_reader_enforces_the_registry_range(key, field):
+    base = {"name": "c", "flights": 2, "seed": 1}
+    for value in _inside(field):
+        campaign_from_section(Section({**base, key: value}, "c.yaml"))
+    for value in _outside(field):
+        with pytest.raises(ConfigError) as err:
+            campaign_from_section(Section({**base, key: value}, "c.yaml"))
+        assert f"c.yaml: {key}: " in str(err.value)
+        assert (field.range() if field.kind in ("float", "int") else "") in str(err.value)

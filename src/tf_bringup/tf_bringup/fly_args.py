@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from tf_core.parameters import FLIGHT, SIMULATION, Field
+from tf_core.parameters import FLIGHT, RUN, SIMULATION, Field
 
 LIVE_VIEW_PORT = 8765
 
@@ -17,7 +17,7 @@ def build_parser() -> argparse.ArgumentParser:
         "nodes as separate processes, and print the tracking summary.",
     )
     parser.add_argument("--scenario", default="case1", help="scenario name under config/scenarios/ or a path")
-    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="time mode")
+    parser.add_argument("--mode", choices=MODE.choices, default=MODE.default, help="time mode")
     parser.add_argument(
         "--rate",
         type=float,
@@ -93,8 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--law",
-        choices=("predictive", "nmpc"),
-        default="predictive",
+        choices=LAW.choices,
+        default=LAW.default,
         help="controller: the paper's law (default) or the NMPC peer (its defaults, tf_core.nmpc)",
     )
     return parser
@@ -102,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 LOG_LEVELS = ("debug", "info", "warn", "error", "fatal")
 DDS_TRANSPORTS = ("default", "shm", "udp")
+MODE, LAW = RUN["mode"], RUN["law"]
+"""--mode and --law: the nodes' mode and law (tf_core.parameters)."""
 RATE = SIMULATION["rate_hz"]
 """--rate: the nodes' rate_hz (tf_core.parameters)."""
 MAX_FLIGHT_TIME = FLIGHT["max_flight_time_s"]

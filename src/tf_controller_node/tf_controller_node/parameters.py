@@ -7,14 +7,14 @@
 from __future__ import annotations
 
 from tf_core.interface import TOPIC_REFERENCE
-from tf_core.parameters import FLIGHT, FLY_UP, LAW, NMPC, SIMULATION
+from tf_core.parameters import FLIGHT, FLY_UP, LAW, NMPC, RUN, SIMULATION
 from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
 from tf_ros.realtime import loop_specs
 
-MODES = ("lockstep", "realtime")
-LAWS = ("predictive", "nmpc")
+MODES = RUN["mode"].choices
+LAWS = RUN["law"].choices
 NMPC_NODE_FIELDS = ("horizon_steps", "step", "solver", "max_iterations", "clearance", "clearance_margin_ft")
 """The NmpcParameters fields the node sets (``nmpc_<name>``, in SI); the others keep their defaults."""
 
@@ -30,22 +30,14 @@ def specs(scenario_name: str) -> list[ParamSpec]:
     """The controller's parameters; weights default to the scenario's (ranges: tf_core.parameters)."""
     sc = load_scenario(scenario_name)
     return [
-        ParamSpec(
-            "law",
-            "predictive",
-            "predictive (the paper's law, Eqs. 47-52) or nmpc (the CasADi NMPC peer, tf_core.nmpc)",
-            choices=LAWS,
-            read_only=True,
-        ),
+        ParamSpec.from_field(RUN["law"], read_only=True),
         *(
             ParamSpec.from_field(NMPC[k], prefix="nmpc_", context="nmpc: ", read_only=True)
             for k in NMPC_NODE_FIELDS
         ),
-        ParamSpec(
-            "mode",
-            "lockstep",
-            "lockstep (solve on each state) or realtime (wall-clock timer)",
-            choices=MODES,
+        ParamSpec.from_field(
+            RUN["mode"],
+            description="lockstep (solve on each state) or realtime (wall-clock timer)",
             read_only=True,
         ),
         ParamSpec.from_field(

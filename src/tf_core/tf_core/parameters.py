@@ -494,3 +494,32 @@ FLY_UP = group(
 )
 """The fly-up monitor's settings (:class:`tf_core.protection.FlyUpParameters`; the controller node's
 ``fly_up_*`` in SI, :data:`tf_core.protection.SI_FIELDS`)."""
+
+# --- how a flight is run: the law, the time mode, a campaign's size ---------------------------------
+LAWS = ("predictive", "nmpc")
+TIME_MODES = ("lockstep", "realtime")
+
+RUN = group(
+    Field(
+        "law",
+        "predictive",
+        description="predictive (the paper's law, Eqs. 47-52) or nmpc (the CasADi NMPC peer, tf_core.nmpc)",
+        choices=LAWS,
+    ),
+    Field(
+        "mode",
+        "lockstep",
+        description="time mode: lockstep (simulated time, /clock) or realtime (wall clock)",
+        choices=TIME_MODES,
+    ),
+)
+"""The controller's law (the controller node, a campaign, ``tf-fly``/``tf-paper --law``) and the nodes'
+time mode (the sim and controller nodes, ``tf-fly --mode``)."""
+
+CAMPAIGN = group(
+    Field("flights", None, description="flights N of a campaign", lo=1, hi=10_000_000, kind="int"),
+    Field("seed", None, description="root seed of a campaign's draws", lo=0, hi=2**63 - 1, kind="int"),
+    Field("batch_size", 250, description="flights per batch (results never depend on it)", lo=1, hi=100_000),
+)
+"""A campaign's size (tf_core.campaign.spec; the sim node's ``campaign_flight`` index is below
+``flights``)."""

@@ -6,12 +6,12 @@
 
 from __future__ import annotations
 
-from tf_core.parameters import DISPERSION, FLIGHT, PLANT_ERROR, SIMULATION, WIND
+from tf_core.parameters import CAMPAIGN, DISPERSION, FLIGHT, PLANT_ERROR, RUN, SIMULATION, WIND
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
 from tf_ros.realtime import loop_specs
 
-MODES = ("lockstep", "realtime")
+MODES = RUN["mode"].choices
 
 SCENARIO = ParamSpec("scenario", "case1", "scenario under config/scenarios/", read_only=True)
 
@@ -21,13 +21,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
     sc = load_scenario(scenario_name)
     ro = True  # plant and timing settings are fixed for a flight
     return [
-        ParamSpec(
-            "mode",
-            "lockstep",
-            "time mode: lockstep (simulated time, /clock) or realtime (wall clock)",
-            choices=MODES,
-            read_only=ro,
-        ),
+        ParamSpec.from_field(RUN["mode"], read_only=ro),
         ParamSpec.from_field(
             SIMULATION["rate_hz"],
             value=sc.simulation.rate_hz,
@@ -99,7 +93,12 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             read_only=ro,
         ),
         ParamSpec(
-            "campaign_flight", 0, "the flight index K in campaign_dir", lo=0, hi=10_000_000, read_only=ro
+            "campaign_flight",
+            0,
+            "the flight index K in campaign_dir",
+            lo=0,
+            hi=CAMPAIGN["flights"].hi,
+            read_only=ro,
         ),
         *loop_specs(),
     ]

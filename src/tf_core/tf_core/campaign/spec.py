@@ -7,8 +7,8 @@ allowed range)::
     description: str
     scenario: case1                         # base scenario: controller gains, rate, substeps, and the
                                             # value of every parameter that is not dispersed below
-    flights: 1000                           # N, [1, 10_000_000]
-    seed: 20261216                          # root seed, [0, 2**63)
+    flights: 1000                           # N (ranges here: tf_core.parameters.CAMPAIGN, FLIGHT, RUN)
+    seed: 20261216                          # root seed
     batch_size: 250                         # flights per batch (results never depend on it)
     max_flight_time_s: 600                  # tf_core.parameters.FLIGHT
     ground_contact: stop | continue         # default: the scenario's
@@ -51,7 +51,7 @@ import numpy as np
 from ..aircraft import Aircraft
 from ..config import config_dir, read_yaml
 from ..errors import ConfigError, InputError
-from ..parameters import DISPERSION, FLIGHT, NMPC, PLANT_ERROR, SIMULATION, WIND, Field
+from ..parameters import CAMPAIGN, DISPERSION, FLIGHT, NMPC, PLANT_ERROR, RUN, SIMULATION, WIND, Field
 from ..reference import ReferenceTable
 from ..scenarios import GROUND_CONTACT_MODES, Scenario, load_scenario
 from ..schema import Section
@@ -344,9 +344,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
         scenario = load_scenario(scenario_name)
     except ConfigError as exc:
         raise sec.error("scenario", str(exc)) from exc
-    flights = sec.integer("flights", lo=1, hi=10_000_000)
-    seed = sec.integer("seed", lo=0, hi=2**63 - 1)
-    batch_size = sec.integer("batch_size", 250, lo=1, hi=100_000)
+    flights, seed, batch_size = (f.read(sec) for f in CAMPAIGN.values())
     max_t = FLIGHT["max_flight_time_s"].read(sec)
     gc = sec.string("ground_contact", scenario.simulation.ground_contact, choices=GROUND_CONTACT_MODES)
     base = scenario_values(scenario)
@@ -358,7 +356,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
                 continue
             dists[p.key] = _distribution(g, p) if g.has(p.name) else Distribution("fixed", base[p.key])
         g.finish()
-    law = sec.string("law", "predictive", choices=("predictive", "nmpc"))
+    law = RUN["law"].read(sec)
     n = sec.section("nmpc", {})
     nmpc = {
         "rate_hz": SIMULATION["rate_hz"].read(n) if n.has("rate_hz") else None,

@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import TfCoreError
 from ..flight_files import resolve
 from ..paper import PAPER_SCENARIOS, run_scenarios, summary, write_outputs
-from ..parameters import NMPC, SIMULATION
+from ..parameters import NMPC, RUN, SIMULATION
 from ..reference import ReferenceGenerator
 from ..scenarios import list_scenarios
 
@@ -142,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument(
         "--law",
-        choices=("predictive", "nmpc"),
-        default="predictive",
+        choices=RUN["law"].choices,
+        default=RUN["law"].default,
         help="the paper's law in paper mode (default) or the NMPC peer in sampled mode",
     )
     parser.add_argument(
