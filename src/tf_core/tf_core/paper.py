@@ -95,7 +95,7 @@ def run_scenario(
     law: str = "predictive",
     nmpc=None,
     nmpc_rate_hz: float | None = None,
-    max_time_s: float = 600.0,
+    max_time_s: float = parameters.FLIGHT["max_flight_time_s"].default,
 ) -> ScenarioRun:
     """Fly one scenario in paper mode (or, with ``law="nmpc"``, the NMPC peer in sampled mode) and score it.
 

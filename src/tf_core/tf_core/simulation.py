@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft
 from .dynamics import downrange_rates, time_rates
 from .errors import InputError
@@ -437,10 +438,10 @@ def simulate_sampled(
     controller: ControllerCore,
     terrain: Terrain,
     initial: PlantState,
-    rate_hz: float = 100.0,
-    substeps: int = 10,
+    rate_hz: float = parameters.SIMULATION["rate_hz"].default,
+    substeps: int = parameters.SIMULATION["substeps"].default,
     stop_on_ground_contact: bool = False,
-    max_time_s: float = 600.0,
+    max_time_s: float = parameters.FLIGHT["max_flight_time_s"].default,
     progress: Callable[[float], None] | None = None,
     protection: FlyUpMonitor | None = None,
     sensors=None,
