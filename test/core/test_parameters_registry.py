@@ -27,6 +27,7 @@ from tf_core.parameters import (
     PLANT_ERROR,
     RUN,
     SIMULATION,
+    THEOREM2,
     WIND,
     Field,
 )
@@ -35,6 +36,7 @@ from tf_core.scenarios import list_scenarios, load_scenario, scenario_from_secti
 from tf_core.schema import Section
 from tf_core.stepper import check_rate
 from tf_core.tf_law import LawParameters
+from tf_core.theorem2 import Theorem2Parameters
 
 SECTIONS = {
     "initial_dispersion": DISPERSION,
@@ -148,7 +150,12 @@ def _re(text: str) -> str:
 
 @pytest.mark.parametrize(
     ("cls", "fields", "label"),
-    [(LawParameters, LAW, "controller"), (NmpcParameters, NMPC, "nmpc"), (FlyUpParameters, FLY_UP, "fly_up")],
+    [
+        (LawParameters, LAW, "controller"),
+        (NmpcParameters, NMPC, "nmpc"),
+        (FlyUpParameters, FLY_UP, "fly_up"),
+        (Theorem2Parameters, THEOREM2, "Theorem 2"),
+    ],
 )
 def test_config_dataclasses_enforce_the_registry_range(cls, fields, label):
     for f in fields.values():

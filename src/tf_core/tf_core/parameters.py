@@ -251,6 +251,10 @@ LAW = group(
 """The law's horizon and weights (:class:`tf_core.tf_law.LawParameters`, a scenario's ``controller``,
 an overlay, the controller node)."""
 
+THEOREM2 = {k: dataclasses.replace(LAW[k], lo_open=True) for k in ("delta", "q_h", "q_v", "q_gamma")}
+"""Theorem 2's weights (:class:`tf_core.theorem2.Theorem2Parameters`): the law's, each strictly positive
+(the theorem needs Q_h, Q_gamma > 0; R = 0)."""
+
 # --- a scenario's initial dispersion, plant error and wind (Eqs. 53-55, 59) --------------------------
 DISPERSION = group(
     Field(

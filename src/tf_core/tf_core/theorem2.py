@@ -45,6 +45,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft, StateTerms
 from .dynamics import downrange_rates
 from .errors import InputError
@@ -86,23 +87,20 @@ class Theorem2Parameters:
     Parameters
     ----------
     delta : float
-        Horizon in X, (0, 1] (Eq. 52: 0.005, about 193 ft).
+        Horizon in X (Eq. 52: 0.005, about 193 ft).
     q_h, q_gamma : float
         Altitude and slope weights, > 0 (Theorem 2 needs both positive).
     q_v : float
         Speed weight, > 0; it cancels out of the law (Sec. III: "immaterial").
     """
 
-    delta: float = 0.005
-    q_h: float = 30_000.0
-    q_v: float = 1.0
-    q_gamma: float = 1.0
+    delta: float = parameters.THEOREM2["delta"].default
+    q_h: float = parameters.THEOREM2["q_h"].default
+    q_v: float = parameters.THEOREM2["q_v"].default
+    q_gamma: float = parameters.THEOREM2["q_gamma"].default
 
     def __post_init__(self) -> None:
-        for name, hi in (("delta", 1.0), ("q_h", 1e12), ("q_v", 1e12), ("q_gamma", 1e12)):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and 0.0 < value <= hi):
-                raise InputError(f"Theorem 2 {name} = {value!r}: allowed range (0, {hi:g}]")
+        parameters.check_all(self, parameters.THEOREM2, "Theorem 2")  # tf_core.parameters.THEOREM2
 
 
 # -- analytic error dynamics (Eqs. 35-38) ------------------------------------------------------------
