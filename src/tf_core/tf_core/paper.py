@@ -126,7 +126,7 @@ def run_scenario(
     if law == "nmpc":
         return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
     if law != "predictive":
-        raise InputError(f"law = {law!r}: allowed predictive or nmpc")
+        raise InputError(f"law = {law!r}: allowed {' or '.join(parameters.RUN['law'].choices)}")
     t0 = time.perf_counter()
     log = simulate_paper(
         sc.plant_aircraft(aircraft),
