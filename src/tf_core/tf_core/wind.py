@@ -13,6 +13,7 @@ from typing import Protocol
 
 import numpy as np
 
+from . import parameters
 from .errors import InputError
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
@@ -36,7 +37,7 @@ class SinusoidalVerticalWind:
     """
 
     amplitude_fps: float = 60.0
-    wavelength_ft: float = 3500.0
+    wavelength_ft: float = parameters.WIND["wavelength_ft"].default
 
     def __post_init__(self) -> None:
         if not math.isfinite(self.amplitude_fps):

@@ -14,7 +14,7 @@ allowed range)::
     ground_contact: stop | continue         # default: the scenario's
     law: predictive | nmpc                  # default predictive (batched); nmpc: the NMPC peer, each
                                             # flight on the scalar path (it cannot batch)
-    nmpc: {rate_hz, clearance, clearance_margin_ft}   # law nmpc only; default the scenario's rate, off, 100
+    nmpc: {rate_hz, clearance, clearance_margin_ft}   # law nmpc only; defaults: the scenario's rate, NMPC's
     initial:    {altitude_ft, speed_fps, gamma_deg}                    # initial state - reference at x = 0
     plant:      {cl_alpha_factor, cd0_factor, thrust_factor, weight_factor}
     wind:       {amplitude_fps, wavelength_ft, phase_deg}               # Eq. 59 with a phase
