@@ -2,9 +2,12 @@
 
 The scenario reader (:mod:`tf_core.scenarios`), the campaign reader (:mod:`tf_core.campaign.spec`), the
 overlay reader, the config dataclasses' validation (:class:`tf_core.tf_law.LawParameters`,
-:class:`tf_core.nmpc.NmpcParameters`, the sampled loop's rate check), the nodes' parameter
+:class:`tf_core.nmpc.NmpcParameters`, :class:`tf_core.protection.FlyUpParameters`,
+:class:`tf_core.theorem2.Theorem2Parameters`, the sampled loop's rate check), the nodes' parameter
 descriptors (:meth:`tf_ros.params.ParamSpec.from_field`) and the CLIs' option checks all read the
-fields below, so a range is changed in one line and every reader follows.
+fields below, so a range is changed in one line and every reader follows
+(``test/core/test_parameters_registry.py`` and ``test/nodes/test_params_one_source.py`` probe each
+reader at the bounds).
 
 Units are the core's (imperial or the paper's dimensionless, :mod:`tf_core.units`); :meth:`Field.si`
 is the one conversion to the SI units of the ROS parameters (REP 103): ft -> m, ft/s -> m/s, deg -> rad,
@@ -33,7 +36,8 @@ SI_UNITS: dict[str, tuple[str, float, str, str]] = {
     "deg": ("rad", math.pi / 180.0, "_deg", "_rad"),
 }
 """Core unit -> (SI unit, factor to SI, name suffix in the core, name suffix in SI). Units not listed
-(s, Hz, dimensionless) are SI already."""
+are shown as they are: s, Hz and dimensionless are SI already (a campaign's deg/s has no node
+parameter)."""
 
 
 def range_text(lo, hi, lo_open: bool = False, hi_open: bool = False) -> str:
