@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -121,7 +122,7 @@ class Field:
             ok = isinstance(value, int) and not isinstance(value, bool) and self._in_range(value)
         else:
             ok = (
-                isinstance(value, int | float)
+                isinstance(value, numbers.Real)  # numpy scalars too, as math.isfinite took them
                 and not isinstance(value, bool)
                 and math.isfinite(value)
                 and self._in_range(value)
