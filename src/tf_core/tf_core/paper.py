@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft
 from .errors import InputError
 from .metrics import flight_metrics
@@ -94,7 +95,7 @@ def run_scenario(
     law: str = "predictive",
     nmpc=None,
     nmpc_rate_hz: float | None = None,
-    max_time_s: float = 600.0,
+    max_time_s: float = parameters.FLIGHT["max_flight_time_s"].default,
 ) -> ScenarioRun:
     """Fly one scenario in paper mode (or, with ``law="nmpc"``, the NMPC peer in sampled mode) and score it.
 
@@ -125,7 +126,7 @@ def run_scenario(
     if law == "nmpc":
         return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
     if law != "predictive":
-        raise InputError(f"law = {law!r}: allowed predictive or nmpc")
+        raise InputError(f"law = {law!r}: allowed {' or '.join(parameters.RUN['law'].choices)}")
     t0 = time.perf_counter()
     log = simulate_paper(
         sc.plant_aircraft(aircraft),
@@ -152,8 +153,9 @@ def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_t
     from .simulation import simulate_sampled
 
     rate = float(rate_hz or sc.simulation.rate_hz)
-    if not (math.isfinite(rate) and 0.0 < rate <= 10_000.0):
-        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range (0, 10000]")
+    rate_field = parameters.SIMULATION["rate_hz"]
+    if rate_field.problem(rate) is not None:
+        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range {rate_field.range()}")
     # The plant's RK4 step stays the scenario's (1 / (rate_hz substeps)) whatever the NMPC's rate.
     substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
     ctl = NmpcController(NmpcProblem(aircraft, params or NmpcParameters(), terrain), reference)

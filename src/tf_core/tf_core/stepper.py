@@ -53,6 +53,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import parameters
 from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
 from .errors import InputError
@@ -445,10 +446,8 @@ class SampledFlight:
 
 
 def check_rate(rate_hz: float, substeps: int) -> None:
-    if not (math.isfinite(rate_hz) and 0.0 < rate_hz <= 10_000.0):
-        raise InputError(f"rate_hz = {rate_hz!r}: allowed range (0, 10000] Hz")
-    if not (isinstance(substeps, int) and 1 <= substeps <= 1000):
-        raise InputError(f"substeps = {substeps!r}: allowed range [1, 1000]")
+    parameters.SIMULATION["rate_hz"].check(rate_hz, unit=True)  # the ranges are declared there
+    parameters.SIMULATION["substeps"].check(substeps)
 
 
 def _take_state(s: PlantState, keep) -> PlantState:
@@ -630,10 +629,10 @@ def simulate_batch(
     controller: ControllerCore,
     terrain: Terrain,
     initial: PlantState,
-    rate_hz: float = 100.0,
-    substeps: int = 10,
+    rate_hz: float = parameters.SIMULATION["rate_hz"].default,
+    substeps: int = parameters.SIMULATION["substeps"].default,
     stop_on_ground_contact: bool = False,
-    max_time_s: float = 600.0,
+    max_time_s: float = parameters.FLIGHT["max_flight_time_s"].default,
     sensors=None,
     observer=None,
     progress=None,

@@ -21,6 +21,11 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from tf_core.parameters import Field, range_text
+
+_FIELD = object()
+"""Default of :meth:`ParamSpec.from_field`'s ``value``: the field's own default."""
+
 
 class ParameterError(ValueError):
     """A parameter value was refused at start (the message names the parameter and the allowed values)."""
@@ -55,6 +60,56 @@ class ParamSpec:
     choices: tuple[str, ...] = ()
     read_only: bool = False
 
+    @classmethod
+    def from_field(
+        cls,
+        field: Field,
+        *,
+        name: str | None = None,
+        value=_FIELD,
+        description: str | None = None,
+        prefix: str = "",
+        context: str = "",
+        read_only: bool = False,
+    ) -> ParamSpec:
+        """The node parameter of a core field (:mod:`tf_core.parameters`), in SI (REP 103).
+
+        The unit conversion is :meth:`tf_core.parameters.Field.si`'s, for the name suffix, the range
+        and the default alike, so a node's range is the core's range converted and never a second copy.
+
+        Parameters
+        ----------
+        field : Field
+            The core's declaration (core units: ft, ft/s, deg, ...).
+        name : str, optional
+            Node parameter name (default: the field's SI name, e.g. ``altitude_ft`` -> ``altitude_m``,
+            after ``prefix``).
+        value : optional
+            Default in the field's (core) unit, e.g. a scenario's value; default: the field's default.
+        description : str, optional
+            Node-specific wording (``{unit}``: the SI unit); default: the field's description.
+        prefix : str
+            Put before the SI name when ``name`` is not given, e.g. ``dispersion_``.
+        context : str
+            Put before the description, e.g. ``nmpc: ``.
+        """
+        si = field.si()
+        default = si.default if value is _FIELD else field.to_si(value)
+        if si.kind == "float":
+            default = float(default)
+        text = (description if description is not None else field.description).format(unit=si.unit)
+        return cls(
+            name if name is not None else prefix + si.name,
+            default,
+            context + text,
+            lo=si.lo,
+            hi=si.hi,
+            lo_open=si.lo_open,
+            hi_open=si.hi_open,
+            choices=si.choices,
+            read_only=read_only,
+        )
+
     def allowed(self) -> str:
         """Human-readable allowed values, e.g. ``(0, 1000]`` or ``one of lockstep, realtime``."""
         if self.choices:
@@ -63,9 +118,7 @@ class ParamSpec:
             return (
                 "any finite value" if isinstance(self.default, float) else f"a {type(self.default).__name__}"
             )
-        lo = "-inf" if self.lo is None else f"{self.lo:g}"
-        hi = "inf" if self.hi is None else f"{self.hi:g}"
-        return f"{'(' if self.lo_open else '['}{lo}, {hi}{')' if self.hi_open else ']'}"
+        return range_text(self.lo, self.hi, self.lo_open, self.hi_open)
 
     def check(self, value) -> str | None:
         """Reason the value is refused, or None if it is allowed."""
