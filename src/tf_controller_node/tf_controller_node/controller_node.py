@@ -32,8 +32,6 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
@@ -55,71 +53,44 @@ from tf_core.tf_law import LawParameters, TerrainFollowingLaw
 from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.guards import STATE_REJECT_KINDS, StampGuard, same_reference
-from tf_ros.messages import (
-    LEVEL_OK,
-    LEVEL_WARN,
-    StateError,
-    reference_from_msg,
-    reference_provenance,
-    status_msg,
-)
-from tf_ros.params import ParameterError, declare
-from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
-from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os
+from tf_ros.loop import FlightNode, NodeLoop, declare_for_scenario
+from tf_ros.messages import StateError, reference_from_msg, reference_provenance, status_msg
+from tf_ros.params import ParameterError
 from tf_ros.runner import EXIT_FAILURE, run
-from tf_ros.timing import LoopStats
 from tf_ros.wire import decode_state, encode_command, encode_diagnostics
 
 from . import parameters
+from .diagnostics import fly_up_status, solve_diagnostics
+from .drivers import DRIVERS
 from .parameters import specs as parameter_specs  # the name tf_bag.regress imports
 
 NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
 LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
 REJECT_REASONS = STATE_REJECT_KINDS
+TRACE_COLUMNS = ("release", "start", "solved", "published", "gc")
+"""Stamps of one solve in the ``TF_LOOP_TRACE`` file (:class:`tf_ros.realtime.PeriodTrace`)."""
 
 
-class ControllerNode(Node):
+class ControllerNode(FlightNode):
     """Predictive terrain-following controller node (see the module docstring).
 
-    A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
-
-    Parameters
-    ----------
-    node_name : str
-    context : rclpy Context, optional
+    The mode's loop is a driver object (:mod:`tf_controller_node.drivers`); the node wires the topics,
+    the input guards, and the solve with its diagnostics (:mod:`tf_controller_node.diagnostics`).
     """
 
-    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
-        super().__init__(node_name, context=context, **kwargs)
-        self.done = Future()
-        scenario_name = declare(self, [parameters.SCENARIO])["scenario"]
-        try:
-            specs = parameter_specs(scenario_name)
-        except TfCoreError as exc:
-            raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
-        p = declare(self, specs, on_change=self.on_weights)
+    def __init__(self, node_name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        scenario_name, p = declare_for_scenario(self, parameters.SCENARIO, parameter_specs, self.on_weights)
         self.p = p
         self.mode = p["mode"]
         self.period_s = 1.0 / p["rate_hz"]
-        self.period_ns = round(self.period_s * 1e9)
-        try:
-            check_cpus_parameter(p["cpu_affinity"])
-        except ValueError as exc:
-            raise ParameterError(str(exc)) from None
-        # Real-time hygiene of the loop (tf_ros.realtime): gc control, stall records, optional trace.
-        self.hygiene = LoopHygiene(
-            self.get_name(),
-            p["gc_mode"],
-            p["stall_threshold_s"],
-            ("release", "start", "solved", "published", "gc"),
-        )
-        self.os_report: list[str] = []
-        self.log_thread = LogThread(self.get_logger())
+        self.loop = NodeLoop(self, p, TRACE_COLUMNS)  # gc control, stall records, OS scheduling
         self.solved_at_ns = 0
         self.published_at_ns = 0
         try:
-            aircraft_file = p["aircraft_file"] or load_scenario(scenario_name).files.aircraft
+            scenario_files = load_scenario(scenario_name).files
+            aircraft_file = p["aircraft_file"] or scenario_files.aircraft
             self.aircraft = load_aircraft(aircraft_file)
             self.provenance = {
                 "aircraft_file": str(aircraft_file or ""),
@@ -127,30 +98,15 @@ class ControllerNode(Node):
             }
             self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
             # One terrain for the fly-up and the NMPC's clearance: the flight's own (same as the sim's).
-            terrain_file = p["terrain_file"] or load_scenario(scenario_name).files.terrain
+            terrain_file = p["terrain_file"] or scenario_files.terrain
             self.fly_up = None
             if p["fly_up"]:
                 self.fly_up = FlyUpMonitor(self.aircraft, load_terrain(terrain_file), parameters_from_si(p))
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
         self.law = p["law"]
-        self.nmpc_problem: NmpcProblem | None = None
-        if self.law == "nmpc":
-            try:
-                nmpc_params = NmpcParameters(
-                    horizon_steps=p["nmpc_horizon_steps"],
-                    step=p["nmpc_step"],
-                    solver=p["nmpc_solver"],
-                    max_iterations=p["nmpc_max_iterations"],
-                    clearance=p["nmpc_clearance"],
-                    clearance_margin_ft=p["nmpc_clearance_margin_m"] / FT_TO_M,
-                )
-                terrain = load_terrain(terrain_file) if nmpc_params.clearance else None
-                # Built once (about a second): the NLP does not depend on the reference.
-                self.nmpc_problem = NmpcProblem(self.aircraft, nmpc_params, terrain)
-            except TfCoreError as exc:
-                raise ParameterError(f"nmpc_*/terrain_file: {exc}") from None
-        self.status_pub = None
+        self.nmpc_problem = nmpc_problem(self.aircraft, p, terrain_file) if self.law == "nmpc" else None
+        self.driver = DRIVERS[self.mode](self)
         self.core: ControllerCore | NmpcController | None = None
         self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
         self.stamps = StampGuard()  # newest accepted stamp; refuses old and implausible ones
@@ -161,12 +117,9 @@ class ControllerNode(Node):
         self.not_converged = 0
         self.deadline_misses = 0
         self.solve_time_max_s = 0.0
-        self.loop: LoopStats | None = None
-        self.direct: DirectWait | None = None
         self.group = MutuallyExclusiveCallbackGroup()  # state, reference and timer never overlap
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.command_pub = None
-        self.diag_pub = None
+        self.command_pub = self.diag_pub = self.status_pub = None
         self.create_subscription(
             Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=self.group
         )
@@ -207,8 +160,7 @@ class ControllerNode(Node):
         if refused:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {refused}")
             self.reference_timer.cancel()
-            if not self.done.done():
-                self.done.set_result(EXIT_FAILURE)
+            self.finish(EXIT_FAILURE)
             return
         try:
             table = reference_from_msg(msg)
@@ -225,8 +177,7 @@ class ControllerNode(Node):
                 )
             return
         if self.nmpc_problem is not None:
-            # Real time: a solve longer than the period is late, and its command is held instead.
-            budget = self.period_s if self.mode == "realtime" else None
+            budget = self.driver.solve_budget_s
             self.core = NmpcController(self.nmpc_problem, table, time_budget_s=budget)
         else:
             self.core = ControllerCore(TerrainFollowingLaw(self.aircraft, self.law_params), table)
@@ -242,41 +193,19 @@ class ControllerNode(Node):
             self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
         # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         state_sub = self.create_subscription(
-            Odometry, TOPIC_STATE, self.on_state, qos.STREAM_LATEST_SUB, callback_group=self.group, raw=True
+            Odometry,
+            TOPIC_STATE,
+            self.driver.on_state,
+            qos.STREAM_LATEST_SUB,
+            callback_group=self.group,
+            raw=True,
         )
-        if self.mode == "lockstep" and has_executor_to_itself(self):
-            self.direct = DirectWait(state_sub, self.context, self.p["lockstep_spin_s"])
-        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"])
-        for line in self.os_report:
-            if "refused" in line:
-                self.get_logger().warning(f"loop scheduling: {line}")
-            else:
-                self.get_logger().info(f"loop scheduling: {line}")
-        self.hygiene.start()
-        if self.mode == "realtime":
-            self.loop = LoopStats(self.period_s, time.monotonic())
-            self.tick_timer = self.create_timer(
-                self.period_s, self.tick, callback_group=self.group, clock=self.steady
-            )
+        self.driver.start(state_sub)
 
     # --- states and solves ----------------------------------------------------------------------------
 
-    def on_state(self, data: bytes) -> None:
-        self.take_state(data)
-        if self.direct is not None:
-            # Lock-step: the next states, straight from the subscription; past the budget, or with
-            # the sim quiet, the executor runs and delivers the next one.
-            self.direct.serve(self.take_state, DIRECT_BUDGET_S)
-
-    def destroy_node(self) -> None:
-        if self.direct is not None:
-            self.direct.destroy()
-            self.direct = None
-        self.hygiene.close()
-        self.log_thread.close()
-        super().destroy_node()
-
     def take_state(self, data: bytes) -> None:
+        """The input guards (:mod:`tf_ros.guards`); a state that passes is the latest, for the driver."""
         try:
             ns, state = decode_state(data)
             self.stamps.check(ns, self.clock_ns())
@@ -288,16 +217,7 @@ class ControllerNode(Node):
             return
         self.stamps.accept(ns)
         self.latest = (ns, state)
-        if self.mode == "lockstep":
-            rx = time.monotonic_ns()
-            self.solve()
-            # Command and diagnostics are out: collect (if due) while the sim steps the plant.
-            if self.hygiene.trace is not None:
-                self.hygiene.trace.row(
-                    0, rx, self.solved_at_ns, self.published_at_ns, self.hygiene.gc_watch.take()[0]
-                )
-            self.hygiene.gc.idle()
-            self.hygiene.check_interrupt()
+        self.driver.state_in()
 
     def clock_ns(self) -> int | None:
         """Simulated time from /clock (lock-step with use_sim_time), or None."""
@@ -306,26 +226,8 @@ class ControllerNode(Node):
             return None
         return clock.now().nanoseconds
 
-    def tick(self) -> None:
-        start_ns = time.monotonic_ns()
-        # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
-        late_ns = self.period_ns - self.tick_timer.time_until_next_call()
-        self.loop.start(start_ns * 1e-9)
-        release_ns = start_ns - max(late_ns, 0)
-        if self.latest is not None and self.latest[0] != self.solved_ns:
-            self.solve()
-            self.loop.finish(self.published_at_ns * 1e-9)
-            t_s = self.latest[1].t_s
-            self.hygiene.period(
-                t_s, release_ns, start_ns, self.solved_at_ns, self.published_at_ns, self.period_ns
-            )
-        else:
-            now_ns = time.monotonic_ns()
-            self.loop.finish(now_ns * 1e-9)
-            if self.latest is not None:  # flying, nothing new to solve (before the flight: not a period)
-                self.hygiene.period(self.latest[1].t_s, release_ns, start_ns, now_ns, now_ns, self.period_ns)
-
     def solve(self) -> None:
+        """Solve on the latest state; publish the command (stamped with the state), then the diagnostics."""
         if self.nmpc_problem is None and self.core.law.params is not self.law_params:
             self.core.law = TerrainFollowingLaw(self.aircraft, self.law_params)
         ns, s = self.latest
@@ -342,100 +244,41 @@ class ControllerNode(Node):
         self.solves += 1
         self.not_converged += not res.converged
         self.solve_time_max_s = max(self.solve_time_max_s, solve_s)
-        if self.mode == "lockstep" and solve_s > self.period_s:
-            self.deadline_misses += 1  # would have missed its deadline in real time
-        values = {
-            "iterations": int(res.iterations),
-            "converged": bool(res.converged),
-            "eta_saturated": bool(res.eta_saturated),
-            "alpha_saturated": bool(res.alpha_saturated),
-            "eta": float(res.eta),
-            "alpha_rad": float(res.alpha),
-            "solve_time_us": round(solve_s * 1e6, 1),
-            "solve_time_max_us": round(self.solve_time_max_s * 1e6, 1),
-            "solves": self.solves,
-            "not_converged": self.not_converged,
-            "deadline_misses": self.deadline_misses if self.loop is None else self.loop.deadline_misses,
-            "rejected_messages": sum(self.rejected.values()),
-            **{f"rejected_{k}": v for k, v in self.rejected.items()},
-            "rejected_references": self.rejected_references,
-        }
-        if self.loop is not None:
-            values.update({k: v for k, v in self.loop.summary().items() if k != "deadline_misses"})
-            values.update(self.hygiene.summary())
-            if self.os_report:
-                values["os_scheduling"] = "; ".join(self.os_report)
-        if self.nmpc_problem is not None:
-            values.update(
-                {
-                    "law": "nmpc",
-                    "nmpc_status": res.status,
-                    "nmpc_held": bool(res.held),
-                    "nmpc_failures": self.core.failures,
-                    "nmpc_late": self.core.late,
-                    "nmpc_held_total": self.core.held,
-                }
-            )
-        if fly is not None:
-            values.update(self.fly_up_values(fly))
-        converged = bool(res.converged)
-        message = "converged" if converged else f"not converged after {res.iterations} iterations"
-        if self.nmpc_problem is not None and res.held:
-            message = f"nmpc solve {'late' if res.late else 'failed'} ({res.status}): command held"
-        self.diag_pub.publish(
-            encode_diagnostics(
-                ns,
-                f"{self.get_name()}/solve",
-                LEVEL_OK if converged else LEVEL_WARN,
-                message,
-                values,
-            )
-        )
+        self.driver.solved(solve_s)
+        level, message, values = solve_diagnostics(self, res, solve_s, fly)
+        self.diag_pub.publish(encode_diagnostics(ns, f"{self.get_name()}/solve", level, message, values))
         if fly is not None and fly.event is not None:
             self.publish_fly_up(fly.event)
 
-    def fly_up_values(self, fly) -> dict:
-        """Per-solve diagnostics of the fly-up monitor (SI)."""
-        rep = self.fly_up.report()
-        return {
-            "fly_up": fly.blend > 0.0,
-            "fly_up_blend": fly.blend,
-            "predicted_clearance_m": fly.predicted_clearance_ft * FT_TO_M,
-            "fly_ups": rep["fly_ups"],
-            "fly_up_min_predicted_clearance_m": rep["min_predicted_clearance_ft"] * FT_TO_M,
-        }
-
     def publish_fly_up(self, event: str) -> None:
         """A fly-up started or ended, on /tf/flight_status (never final: the sim ends the flight)."""
-        ev = self.fly_up.report()["events"][-1]
-        values = {
-            "final": False,
-            "fly_up_start_x_m": ev["start_x_ft"] * FT_TO_M,
-            "fly_up_start_t_s": ev["start_t_s"],
-            "fly_up_min_predicted_clearance_m": ev["min_predicted_clearance_ft"] * FT_TO_M,
-            "fly_ups": self.fly_up.report()["fly_ups"],
-        }
-        if event == "fly_up_end":
-            values.update(fly_up_end_x_m=ev["end_x_ft"] * FT_TO_M, fly_up_end_t_s=ev["end_t_s"])
-            message = f"fly-up ended at x = {values['fly_up_end_x_m']:.0f} m, control back to the law"
-        else:
-            message = (
-                f"fly-up at x = {values['fly_up_start_x_m']:.0f} m: predicted recovery "
-                f"{values['fly_up_min_predicted_clearance_m']:.1f} m above ground"
-            )
-        self.status_pub.publish(
-            status_msg(
-                f"{self.get_name()}/fly_up",
-                event,
-                LEVEL_WARN if event == "fly_up" else LEVEL_OK,
-                message,
-                values,
-            )
+        level, message, values = fly_up_status(self.fly_up, event)
+        self.status_pub.publish(status_msg(f"{self.get_name()}/fly_up", event, level, message, values))
+        # Real time: off the loop's thread.
+        self.loop.log("info", f"{event}: {message}", off_thread=self.driver.in_period)
+
+    def destroy_node(self) -> None:
+        self.driver.destroy()
+        self.loop.close()
+        super().destroy_node()
+
+
+def nmpc_problem(aircraft, p, terrain_file) -> NmpcProblem:
+    """The NMPC peer's problem from the nmpc_* parameters; built once (about a second), as the NLP
+    does not depend on the reference."""
+    try:
+        nmpc_params = NmpcParameters(
+            horizon_steps=p["nmpc_horizon_steps"],
+            step=p["nmpc_step"],
+            solver=p["nmpc_solver"],
+            max_iterations=p["nmpc_max_iterations"],
+            clearance=p["nmpc_clearance"],
+            clearance_margin_ft=p["nmpc_clearance_margin_m"] / FT_TO_M,
         )
-        if self.mode == "realtime":
-            self.log_thread.log("info", f"{event}: {message}")  # off the loop's thread
-        else:
-            self.get_logger().info(f"{event}: {message}")
+        terrain = load_terrain(terrain_file) if nmpc_params.clearance else None
+        return NmpcProblem(aircraft, nmpc_params, terrain)
+    except TfCoreError as exc:
+        raise ParameterError(f"nmpc_*/terrain_file: {exc}") from None
 
 
 def main(args: list[str] | None = None) -> int:

@@ -18,12 +18,11 @@ import threading
 import time
 
 import foxglove
-from rclpy.node import Node
-from rclpy.task import Future
 
 from tf_bag.msgdef import full_definition
 from tf_bag.reader import message_class
 from tf_ros import qos
+from tf_ros.loop import FlightNode
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.runner import run
 
@@ -59,7 +58,7 @@ class _Listener:
             self.subscriptions -= 1
 
 
-class LiveViewNode(Node):
+class LiveViewNode(FlightNode):
     """The live view (see the module docstring).
 
     Attributes
@@ -70,9 +69,8 @@ class LiveViewNode(Node):
         Messages forwarded per topic.
     """
 
-    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
-        super().__init__(node_name, context=context, **kwargs)
-        self.done = Future()
+    def __init__(self, node_name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
         p = declare(self, PARAMETERS)
         self._fox = foxglove.Context()
         self._listener = _Listener()

@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 from nav_msgs.msg import Path
-from rclpy.node import Node
-from rclpy.task import Future
 from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
@@ -29,6 +27,7 @@ from tf_core.interface import LENGTH_M, TOPIC_REFERENCE, TOPIC_REFERENCE_PATH, T
 from tf_core.reference import ReferenceGenerator, ReferenceTable
 from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
 from tf_ros import qos
+from tf_ros.loop import FlightNode
 from tf_ros.messages import path_msg, reference_msg
 from tf_ros.params import ParameterError, declare
 from tf_ros.runner import run
@@ -38,20 +37,12 @@ from . import parameters
 NODE_NAME = "tf_reference_node"
 """Default node name, also the executable name."""
 
-class ReferenceNode(Node):
-    """Reference trajectory node (see the module docstring).
+class ReferenceNode(FlightNode):
+    """Reference trajectory node (see the module docstring): the table is built and published once, in
+    the constructor; the node then only keeps the latched topics."""
 
-    A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
-
-    Parameters
-    ----------
-    node_name : str
-    context : rclpy Context, optional
-    """
-
-    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
-        super().__init__(node_name, context=context, **kwargs)
-        self.done = Future()
+    def __init__(self, node_name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
         p = declare(self, parameters.specs())
         try:
             terrain = load_terrain(p["terrain_file"] or None)

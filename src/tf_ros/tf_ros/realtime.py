@@ -215,6 +215,17 @@ def involuntary_switches() -> int:
     return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
 
 
+def log_at(logger, severity: str, text: str) -> None:
+    """``logger.error``, ``.warning`` or ``.info`` by ``severity`` (error, warning, anything else: info)."""
+    # One call site per severity: rclpy's logger refuses a call site whose severity changes.
+    if severity == "error":
+        logger.error(text)
+    elif severity == "warning":
+        logger.warning(text)
+    else:
+        logger.info(text)
+
+
 class LogThread:
     """Log calls made from a loop, run on a thread of their own, in order.
 
@@ -240,14 +251,7 @@ class LogThread:
             item = self._queue.get()
             if item is None:
                 return
-            severity, text = item
-            # One call site per severity: rclpy's logger refuses a call site whose severity changes.
-            if severity == "error":
-                self.logger.error(text)
-            elif severity == "warning":
-                self.logger.warning(text)
-            else:
-                self.logger.info(text)
+            log_at(self.logger, *item)
 
     def close(self, timeout_s: float = 2.0) -> None:
         """Write out what is queued (waiting at most ``timeout_s``), then stop the thread."""

@@ -41,8 +41,6 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
-from rclpy.task import Future
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -50,18 +48,11 @@ from std_msgs.msg import Float64MultiArray
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
 from tf_core.flight_files import mismatch, provenance
-from tf_core.interface import (
-    LENGTH_M,
-    TOPIC_CLOCK,
-    TOPIC_COMMAND,
-    TOPIC_FLIGHT_STATUS,
-    TOPIC_REFERENCE,
-    TOPIC_STATE,
-)
+from tf_core.interface import TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_FLIGHT_STATUS, TOPIC_REFERENCE, TOPIC_STATE
 from tf_core.scenarios import load_scenario
-from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.guards import COMMAND_REJECT_KINDS, CommandEnvelope, WriterWatch, same_reference
+from tf_ros.loop import FlightNode, NodeLoop, declare_for_scenario
 from tf_ros.messages import (
     LEVEL_ERROR,
     LEVEL_OK,
@@ -69,18 +60,16 @@ from tf_ros.messages import (
     CommandError,
     reference_from_msg,
     reference_provenance,
-    stamp_ns,
     status_msg,
 )
-from tf_ros.params import ParameterError, declare
-from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
-from tf_ros.realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os
+from tf_ros.params import ParameterError
 from tf_ros.runner import EXIT_FAILURE, EXIT_OK, run
-from tf_ros.timing import LoopStats
-from tf_ros.wire import decode_command, encode_clock, encode_state
+from tf_ros.wire import decode_command
 
 from . import parameters
+from .drivers import DRIVERS
 from .flight import Flight, PlantSettings
+from .status import FINAL_EVENTS, event_status, flight_values
 
 NODE_NAME = "tf_sim_node"
 """Default node name, also the executable name."""
@@ -88,31 +77,22 @@ SUPERVISOR_PERIOD_S = 0.05
 """Period of the wall-clock check for timeouts and for the subscribers to start, s."""
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
-FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
 WRITER_CHECK_EVERY = 10
 """The graph is asked for the flight topics' writers every this many supervisor periods (0.5 s)."""
+TRACE_COLUMNS = ("release", "start", "stepped", "published", "gc")
+"""Stamps of one step in the ``TF_LOOP_TRACE`` file (:class:`tf_ros.realtime.PeriodTrace`)."""
 
 
-class SimNode(Node):
+class SimNode(FlightNode):
     """Plant simulation node (see the module docstring for topics, modes and events).
 
-    A ``Node`` subclass so that tests can compose it with the other nodes on one executor.
-
-    Parameters
-    ----------
-    node_name : str
-    context : rclpy Context, optional
+    The mode's loop is a driver object (:mod:`tf_sim_node.drivers`); the node wires the topics, the
+    input guards, the supervisor and the status.
     """
 
-    def __init__(self, node_name: str = NODE_NAME, *, context=None, **kwargs) -> None:
-        super().__init__(node_name, context=context, **kwargs)
-        self.done = Future()
-        scenario_name = declare(self, [parameters.SCENARIO])["scenario"]
-        try:
-            specs = parameters.specs(scenario_name)
-        except TfCoreError as exc:
-            raise ParameterError(f"parameter scenario = {scenario_name!r}: {exc}") from None
-        p = declare(self, specs, on_change=self.on_change)
+    def __init__(self, node_name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        scenario_name, p = declare_for_scenario(self, parameters.SCENARIO, parameters.specs, self.on_change)
         self.mode = p["mode"]
         self.rate_hz = p["rate_hz"]
         self.scenario = PlantSettings(*(p[f] for f in PlantSettings.__dataclass_fields__)).apply(
@@ -126,156 +106,51 @@ class SimNode(Node):
         except TfCoreError as exc:
             raise ParameterError(f"aircraft_file/terrain_file: {exc}") from None
         self.provenance = provenance(self.terrain, self.aircraft, files.terrain, files.aircraft)
-        try:
-            check_cpus_parameter(p["cpu_affinity"])
-        except ValueError as exc:
-            raise ParameterError(str(exc)) from None
+        self.loop = NodeLoop(self, p, TRACE_COLUMNS)  # gc control, stall records, OS scheduling
         self.p = p
-        # Real-time hygiene of the loop (tf_ros.realtime): gc control, stall records, optional trace.
-        self.hygiene = LoopHygiene(
-            self.get_name(),
-            p["gc_mode"],
-            p["stall_threshold_s"],
-            ("release", "start", "stepped", "published", "gc"),
-        )
-        self.os_report: list[str] = []
-        self.stepped_ns = 0
-        self.log_thread = LogThread(self.get_logger())
         self.flight: Flight | None = None
         self.reference = None
         self.waiting_since = time.monotonic()
-        self.pending_ns: int | None = None  # lock-step: stamp of the state awaiting its command
-        self.clock_ns: int | None = None  # lock-step: time of the last /clock message
-        self.clock_period_ns = stamp_ns(p["clock_period_s"])
-        self.command: tuple[float, float] | None = None  # real time: held (eta, alpha)
-        self.command_rx = 0.0
-        self.stale = False
-        self.stale_events = 0
+        self.wall_start = 0.0
+        self.t_start_s = 0.0
+        self.stepped_ns = 0
+        self.envelope = CommandEnvelope.from_aircraft(self.aircraft)
         self.ignored_commands = 0
         self.rejected_commands = 0
         self.rejected_by_kind = dict.fromkeys(COMMAND_REJECT_KINDS, 0)
         self.rejected_references = 0
-        self.envelope = CommandEnvelope.from_aircraft(self.aircraft)
-        self.last_command_ns = -1
         self.writers = WriterWatch(self)
         self.supervised = 0
-        self.loop: LoopStats | None = None
-        self.wall_start = 0.0
-        self.t_start_s = 0.0
+        self.driver = DRIVERS[self.mode](self)
 
         # One mutually exclusive group: on a MultiThreadedExecutor the command callback and the timers
         # of this node never run at the same time, so the flight state needs no lock.
-        group = MutuallyExclusiveCallbackGroup()
+        self.group = MutuallyExclusiveCallbackGroup()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.state_pub = self.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
         self.clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos.CLOCK)
         self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
         self.create_subscription(
-            Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=group
+            Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=self.group
         )
         # State, clock and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         self.command_sub = self.create_subscription(
-            JointState, TOPIC_COMMAND, self.on_command, qos.STREAM_LATEST_SUB, callback_group=group, raw=True
+            JointState,
+            TOPIC_COMMAND,
+            self.driver.on_command,
+            qos.STREAM_LATEST_SUB,
+            callback_group=self.group,
+            raw=True,
         )
-        self.direct: DirectWait | None = None
         self.supervisor = self.create_timer(
-            SUPERVISOR_PERIOD_S, self.supervise, callback_group=group, clock=self.steady
+            SUPERVISOR_PERIOD_S, self.supervise, callback_group=self.group, clock=self.steady
         )
-        self.group = group
-        self.step_timer = None
         self.publish_status("waiting", LEVEL_OK, f"waiting for {TOPIC_REFERENCE}")
 
     def on_change(self, changes: dict) -> None:
         """Settable parameters (timeouts) take effect at the next check; read-only ones never get here."""
         self.p.update(changes)
         self.get_logger().info(f"parameters changed: {changes}")
-
-    # --- status ---------------------------------------------------------------------------------------
-
-    def publish_status(self, event: str, level: int, message: str, **values) -> None:
-        final = event in FINAL_EVENTS or (event == "ground_contact" and self.p["ground_contact"] == "stop")
-        base = {"final": final, "mode": self.mode}
-        if self.flight is not None:
-            s = self.flight.state
-            base.update(t_s=s.t_s, x_m=s.X * LENGTH_M, y_m=s.h * LENGTH_M, steps=self.flight.steps)
-            contact = self.flight.ground.contact
-            base["ground_contact"] = contact is not None
-            if contact is not None:
-                base.update(
-                    contact_x_m=contact["x_ft"] * FT_TO_M,
-                    contact_t_s=contact["t_s"],
-                    contact_depth_m=contact["depth_ft"] * FT_TO_M,
-                )
-        if final:
-            self.check_writers()
-            if self.writers.compromised:
-                level = LEVEL_ERROR
-                message += f"; COMPROMISED: {'; '.join(self.writers.alarms)}"
-            wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
-            base.update(
-                stale_events=self.stale_events,
-                ignored_commands=self.ignored_commands,
-                rejected_commands=self.rejected_commands,
-                **{f"rejected_commands_{k}": v for k, v in self.rejected_by_kind.items()},
-                rejected_references=self.rejected_references,
-                compromised=self.writers.compromised,
-                writer_alarms=" | ".join(self.writers.alarms),
-                wall_time_s=wall,
-            )
-            if self.flight is not None and wall > 0.0:
-                base["real_time_factor"] = (self.flight.state.t_s - self.t_start_s) / wall
-                message += f" (wall {wall:.2f} s, real-time factor {base['real_time_factor']:.1f})"
-            if self.loop is not None:
-                base.update({f"loop_{k}": v for k, v in self.loop.summary().items()})
-                base.update({f"loop_{k}": v for k, v in self.hygiene.summary().items()})
-            if self.os_report:
-                base["os_scheduling"] = "; ".join(self.os_report)
-        self.status_pub.publish(
-            status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
-        )
-        t_log = time.monotonic_ns()
-        severity = "error" if level == LEVEL_ERROR else "warning" if level == LEVEL_WARN else "info"
-        if self.step_timer is not None and not final:
-            # Real time, mid-flight: a log call can block for long (stderr, log file, /rosout); the
-            # loop's thread only queues it (tf_ros.realtime.LogThread).
-            self.log_thread.log(severity, f"{event}: {message}")
-        else:
-            self.log_direct(severity, f"{event}: {message}")
-        self.hygiene.log_ns += time.monotonic_ns() - t_log
-        if final:
-            self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
-
-    def log_direct(self, severity: str, text: str) -> None:
-        # One call site per severity: rclpy's logger refuses a call site whose severity changes.
-        log = self.get_logger()
-        if severity == "error":
-            log.error(text)
-        elif severity == "warning":
-            log.warning(text)
-        else:
-            log.info(text)
-
-    def end(self, status: int) -> None:
-        self.stop_direct()
-        self.hygiene.close()
-        self.log_thread.close()
-        if self.mode == "lockstep" and self.flight is not None and self.clock_ns is not None:
-            ns = stamp_ns(self.flight.state.t_s)
-            if ns != self.clock_ns:
-                self.publish_clock(ns)  # the nodes' clocks end with the flight
-        self.supervisor.cancel()
-        if self.step_timer is not None:
-            self.step_timer.cancel()
-        self.pending_ns = None
-        if self.flight is not None and self.flight.ended is None:
-            self.flight.ended = "aborted"
-        if self.p["exit_on_end"]:
-
-            def finish():
-                if not self.done.done():
-                    self.done.set_result(status)
-
-            self.create_timer(LINGER_S, finish, callback_group=self.group, clock=self.steady)
 
     # --- inputs ---------------------------------------------------------------------------------------
 
@@ -296,31 +171,11 @@ class SimNode(Node):
             # Another terrain than the reference's would report false contacts: refuse to fly.
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {refused}")
             self.supervisor.cancel()
-            if not self.done.done():
-                self.done.set_result(EXIT_FAILURE)
+            self.finish(EXIT_FAILURE)
             return
         try:
-            table = reference_from_msg(msg)
-            self.reference = table
-            plant = initial = None
-            if self.p["campaign_dir"]:
-                from tf_core.campaign.run import campaign_flight_plant
-
-                plant, initial = campaign_flight_plant(
-                    self.p["campaign_dir"], self.p["campaign_flight"], self.aircraft, table
-                )
-            self.flight = Flight(
-                self.scenario,
-                self.aircraft,
-                self.terrain,
-                table,
-                self.rate_hz,
-                self.p["substeps"],
-                self.p["ground_contact"] == "stop",
-                self.p["max_flight_time_s"],
-                plant,
-                initial,
-            )
+            self.reference = table = reference_from_msg(msg)
+            self.flight = self.make_flight(table)
         except TfCoreError as exc:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
@@ -332,25 +187,22 @@ class SimNode(Node):
             f"subscriber(s) on {TOPIC_STATE}",
         )
 
-    def on_command(self, data: bytes) -> None:
-        self.take_command(data)
-        if self.direct is not None:
-            # Lock-step: the commands of the next states, straight from the subscription; past the
-            # budget, or with no answer yet, the executor runs and delivers the next one.
-            self.direct.serve(self.take_command, DIRECT_BUDGET_S, lambda: self.pending_ns is not None)
+    def make_flight(self, table) -> Flight:
+        """The flight on ``table``: the scenario's plant, or a tf-campaign run's flight (campaign_dir)."""
+        p = self.p
+        plant = initial = None
+        if p["campaign_dir"]:
+            from tf_core.campaign.run import campaign_flight_plant
 
-    def stop_direct(self) -> None:
-        if self.direct is not None:
-            self.direct.destroy()
-            self.direct = None
-
-    def destroy_node(self) -> None:
-        self.stop_direct()
-        self.hygiene.close()
-        self.log_thread.close()
-        super().destroy_node()
+            plant, initial = campaign_flight_plant(
+                p["campaign_dir"], p["campaign_flight"], self.aircraft, table
+            )
+        stop = p["ground_contact"] == "stop"
+        settings = (self.rate_hz, p["substeps"], stop, p["max_flight_time_s"])
+        return Flight(self.scenario, self.aircraft, self.terrain, table, *settings, plant, initial)
 
     def take_command(self, data: bytes) -> None:
+        """The input guards (:mod:`tf_ros.guards`), then the driver's use of a command that passed."""
         try:
             ns, cmd = decode_command(data)
             self.envelope.check(cmd.eta, cmd.alpha_rad)
@@ -360,48 +212,7 @@ class SimNode(Node):
         except TfCoreError as exc:
             self.reject_command("out_of_envelope", exc)
             return
-        if self.flight is None or self.flight.ended is not None:
-            self.ignored_commands += self.mode == "lockstep"
-            return
-        if self.mode == "realtime":
-            newest = stamp_ns(self.flight.state.t_s)
-            if ns > newest:
-                self.reject_command(
-                    "implausible",
-                    f"stamp {ns * 1e-9:.6f} s is ahead of the newest state ({newest * 1e-9:.6f} s)",
-                )
-                return
-            if ns < self.last_command_ns:
-                # A restarted controller answering old history, or a late duplicate: not used.
-                self.ignored_commands += 1
-                return
-            self.last_command_ns = ns
-            self.command = (cmd.eta, cmd.alpha_rad)
-            self.command_rx = time.monotonic()
-            if self.stale:
-                self.stale = False
-                self.publish_status("flying", LEVEL_OK, "commands resumed: the controller took over again")
-            return
-        if self.pending_ns is not None and ns > self.pending_ns:
-            self.reject_command(
-                "implausible",
-                f"stamp {ns * 1e-9:.6f} s is ahead of the awaited state ({self.pending_ns * 1e-9:.6f} s)",
-            )
-            return
-        if ns != self.pending_ns:
-            # A restarted controller answering an old state, or a duplicate: not the awaited command.
-            self.ignored_commands += 1
-            return
-        self.pending_ns = None
-        rx = time.monotonic_ns()
-        self.advance(cmd.eta, cmd.alpha_rad)
-        # The next state is out: the controller works on it while this process collects, if due.
-        if self.hygiene.trace is not None:
-            self.hygiene.trace.row(
-                0, rx, self.stepped_ns, time.monotonic_ns(), self.hygiene.gc_watch.take()[0]
-            )
-        self.hygiene.gc.idle()
-        self.hygiene.check_interrupt()
+        self.driver.command(ns, cmd.eta, cmd.alpha_rad)
 
     def reject_command(self, kind: str, why) -> None:
         self.rejected_commands += 1
@@ -413,10 +224,10 @@ class SimNode(Node):
         for alarm in self.writers.check():
             self.publish_status("compromised", LEVEL_ERROR, f"second writer: {alarm}")
 
-    # --- the loop -------------------------------------------------------------------------------------
+    # --- the flight -----------------------------------------------------------------------------------
 
     def supervise(self) -> None:
-        """Wall-clock checks: the reference, the subscribers to start, the lock-step command timeout."""
+        """Wall-clock checks: the reference, the subscribers to start, the driver's own timeouts."""
         now = time.monotonic()
         self.supervised += 1
         if self.supervised % WRITER_CHECK_EVERY == 0:
@@ -429,8 +240,7 @@ class SimNode(Node):
                 )
                 self.supervisor.cancel()
                 self.done.set_result(EXIT_FAILURE)
-            return
-        if self.wall_start == 0.0:
+        elif self.wall_start == 0.0:
             have = self.state_pub.get_subscription_count()
             if have >= self.p["wait_for_subscribers"]:
                 self.start()
@@ -441,125 +251,89 @@ class SimNode(Node):
                     f"only {have} of {self.p['wait_for_subscribers']} subscribers on "
                     f"{TOPIC_STATE} after controller_timeout_s = {self.p['controller_timeout_s']} s",
                 )
-            return
-        if self.mode == "lockstep" and self.pending_ns is not None:
-            if now - self.sent_at > self.p["controller_timeout_s"]:
-                self.publish_status(
-                    "controller_timeout",
-                    LEVEL_ERROR,
-                    f"no command for the state at t = {self.pending_ns * 1e-9:.3f} s within "
-                    f"controller_timeout_s = {self.p['controller_timeout_s']} s",
-                )
+        else:
+            self.driver.supervise(now)
 
     def start(self) -> None:
-        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"])
-        for line in self.os_report:
-            if "refused" in line:
-                self.get_logger().warning(f"loop scheduling: {line}")
-            else:
-                self.get_logger().info(f"loop scheduling: {line}")
-        self.hygiene.start()
+        self.loop.start()
         self.wall_start = time.monotonic()
         self.t_start_s = self.flight.state.t_s
         self.publish_status("flying", LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
-        if self.mode == "lockstep":
-            if has_executor_to_itself(self):
-                self.direct = DirectWait(self.command_sub, self.context, self.p["lockstep_spin_s"])
-            self.send_state()
-        else:
-            period = 1.0 / self.rate_hz
-            self.period_ns = round(period * 1e9)
-            self.loop = LoopStats(period, time.monotonic())
-            self.step_timer = self.create_timer(
-                period, self.tick, callback_group=self.group, clock=self.steady
-            )
-            self.send_state()
-
-    def send_state(self) -> None:
-        s = self.flight.state
-        ns = stamp_ns(s.t_s)
-        if self.mode == "lockstep":
-            self.pending_ns = ns
-            self.sent_at = time.monotonic()
-        self.state_pub.publish(encode_state(s))
-        if self.mode == "lockstep" and (self.clock_ns is None or ns - self.clock_ns >= self.clock_period_ns):
-            self.publish_clock(ns)
-
-    def publish_clock(self, ns: int) -> None:
-        # After the state: the controller solves on the state, /clock only moves the nodes' clocks. A
-        # message to every node's time source per step costs as much as the state itself, hence the period.
-        self.clock_pub.publish(encode_clock(ns))
-        self.clock_ns = ns
+        self.driver.start()
 
     def advance(self, eta: float, alpha: float) -> None:
+        """One control period with the command held; its events reported, then the next state out."""
         events = self.flight.step(eta, alpha)
         self.stepped_ns = time.monotonic_ns()
         for event in events:
-            self.report(event)
+            said = event_status(event, self.flight, self.p)
+            if said is not None:
+                self.publish_status(event, *said)
         if self.flight.ended is None:
-            self.send_state()
+            self.driver.send_state()
 
-    def report(self, event: str) -> None:
-        f = self.flight
-        if event == "ground_contact":
-            c = f.ground.contact
-            stop = self.p["ground_contact"] == "stop"
-            self.publish_status(
-                "ground_contact",
-                LEVEL_ERROR if stop else LEVEL_WARN,
-                f"ground contact at x = {c['x_ft'] * FT_TO_M:.1f} m, t = {c['t_s']:.2f} s, "
-                f"{c['depth_ft'] * FT_TO_M:.2f} m below ground" + ("" if stop else "; flying on to x_f"),
-            )
-        elif event == "x_final":
-            self.publish_status("x_final", LEVEL_OK, f"x_f reached at t = {f.state.t_s:.3f} s")
-        elif event == "time_limit":
-            self.publish_status(
-                "time_limit", LEVEL_OK, f"max_flight_time_s = {self.p['max_flight_time_s']} s reached"
-            )
-        elif event == "diverged":
-            self.publish_status("diverged", LEVEL_ERROR, f"the plant state diverged: {f.state}")
+    def publish_status(self, event: str, level: int, message: str, **values) -> None:
+        """One /tf/flight_status message (and log line); a final one ends the flight."""
+        final = event in FINAL_EVENTS or (event == "ground_contact" and self.p["ground_contact"] == "stop")
+        base = {"final": final, "mode": self.mode}
+        if self.flight is not None:
+            base.update(flight_values(self.flight))
+        if final:
+            self.check_writers()
+            if self.writers.compromised:
+                level = LEVEL_ERROR
+                message += f"; COMPROMISED: {'; '.join(self.writers.alarms)}"
+            wall = time.monotonic() - self.wall_start if self.wall_start else 0.0
+            base.update(self.final_values(wall))
+            if self.flight is not None and wall > 0.0:
+                base["real_time_factor"] = (self.flight.state.t_s - self.t_start_s) / wall
+                message += f" (wall {wall:.2f} s, real-time factor {base['real_time_factor']:.1f})"
+            base.update({f"loop_{k}": v for k, v in self.loop.summary().items()})
+            if self.loop.os_report:
+                base["os_scheduling"] = "; ".join(self.loop.os_report)
+        self.status_pub.publish(
+            status_msg(f"{self.get_name()}/flight", event, level, message, {**base, **values})
+        )
+        t_log = time.monotonic_ns()
+        severity = "error" if level == LEVEL_ERROR else "warning" if level == LEVEL_WARN else "info"
+        # Real time, mid-flight: a log call can block for long (stderr, log file, /rosout); the loop's
+        # thread only queues it (tf_ros.realtime.LogThread).
+        self.loop.log(severity, f"{event}: {message}", off_thread=self.driver.in_period and not final)
+        self.loop.hygiene.log_ns += time.monotonic_ns() - t_log
+        if final:
+            self.end(EXIT_FAILURE if level == LEVEL_ERROR else EXIT_OK)
 
-    def tick(self) -> None:
-        """Real-time step: advance one period with the held command, publish the state."""
-        start_ns = time.monotonic_ns()
-        # The timer's own release: rcl keeps its phase, so the next call is one period after this one's.
-        late_ns = self.period_ns - self.step_timer.time_until_next_call()
-        now = start_ns * 1e-9
-        self.loop.start(now)
-        if self.command is None:
-            if now - self.wall_start > self.p["controller_timeout_s"]:
-                self.publish_status(
-                    "controller_timeout",
-                    LEVEL_ERROR,
-                    f"no command on {TOPIC_COMMAND} within controller_timeout_s = "
-                    f"{self.p['controller_timeout_s']} s of the start",
-                )
-            return  # the flight waits at its initial state for the first command
-        age = now - self.command_rx
-        if age > self.p["controller_timeout_s"]:
-            self.publish_status(
-                "controller_timeout",
-                LEVEL_ERROR,
-                f"no command for {age:.2f} s (controller_timeout_s = {self.p['controller_timeout_s']} s)",
+    def final_values(self, wall_s: float) -> dict:
+        """What the final status adds: the input guards' counts, the writers, the wall time."""
+        return {
+            "stale_events": self.driver.stale_events,
+            "ignored_commands": self.ignored_commands,
+            "rejected_commands": self.rejected_commands,
+            **{f"rejected_commands_{k}": v for k, v in self.rejected_by_kind.items()},
+            "rejected_references": self.rejected_references,
+            "compromised": self.writers.compromised,
+            "writer_alarms": " | ".join(self.writers.alarms),
+            "wall_time_s": wall_s,
+        }
+
+    def end(self, status: int) -> None:
+        """The final status is out: the loop stops; with exit_on_end, exit after LINGER_S."""
+        self.driver.end()
+        self.loop.close()
+        self.supervisor.cancel()
+        if self.flight is not None and self.flight.ended is None:
+            self.flight.ended = "aborted"
+        if self.p["exit_on_end"]:
+            self.create_timer(
+                LINGER_S, lambda: self.finish(status), callback_group=self.group, clock=self.steady
             )
-            return
-        if age > self.p["stale_command_timeout_s"] and not self.stale:
-            self.stale = True
-            self.stale_events += 1
-            self.publish_status(
-                "stale_command",
-                LEVEL_WARN,
-                f"last command {age * 1e3:.0f} ms old (stale_command_timeout_s = "
-                f"{self.p['stale_command_timeout_s']} s): holding it; controller lost?",
-            )
-        self.advance(*self.command)
-        published_ns = time.monotonic_ns()
-        self.loop.finish(published_ns * 1e-9)
-        if self.flight.ended is None:
-            release_ns = start_ns - max(late_ns, 0)
-            self.hygiene.period(
-                self.flight.state.t_s, release_ns, start_ns, self.stepped_ns, published_ns, self.period_ns
-            )
+
+    def destroy_node(self) -> None:
+        stop = getattr(self.driver, "stop_direct", None)
+        if stop is not None:
+            stop()
+        self.loop.close()
+        super().destroy_node()
 
 
 def main(args: list[str] | None = None) -> int:

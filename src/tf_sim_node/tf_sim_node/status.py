@@ -1,0 +1,50 @@
+"""What the sim node says on ``/tf/flight_status`` about the flight itself (SI units).
+
+:func:`flight_values` is the flight's part of every status; :func:`event_status` the level and text
+of the events :meth:`tf_sim_node.flight.Flight.step` returns.
+"""
+
+from __future__ import annotations
+
+from tf_core.interface import LENGTH_M
+from tf_core.units import FT_TO_M
+from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN
+
+FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+"""Events that end the flight (``ground_contact`` too where the flight stops at the ground)."""
+
+
+def flight_values(flight) -> dict:
+    """Time, position and steps of the flight, and its first ground contact if there was one."""
+    s = flight.state
+    out = {"t_s": s.t_s, "x_m": s.X * LENGTH_M, "y_m": s.h * LENGTH_M, "steps": flight.steps}
+    contact = flight.ground.contact
+    out["ground_contact"] = contact is not None
+    if contact is not None:
+        out.update(
+            contact_x_m=contact["x_ft"] * FT_TO_M,
+            contact_t_s=contact["t_s"],
+            contact_depth_m=contact["depth_ft"] * FT_TO_M,
+        )
+    return out
+
+
+def event_status(event: str, flight, p) -> tuple[int, str] | None:
+    """(level, message) of a flight event (``ground_contact``, ``x_final``, ``time_limit``,
+    ``diverged``; None for another); ``p`` are the node's parameters (``ground_contact``,
+    ``max_flight_time_s``)."""
+    if event == "ground_contact":
+        c = flight.ground.contact
+        stop = p["ground_contact"] == "stop"
+        return (
+            LEVEL_ERROR if stop else LEVEL_WARN,
+            f"ground contact at x = {c['x_ft'] * FT_TO_M:.1f} m, t = {c['t_s']:.2f} s, "
+            f"{c['depth_ft'] * FT_TO_M:.2f} m below ground" + ("" if stop else "; flying on to x_f"),
+        )
+    if event == "x_final":
+        return LEVEL_OK, f"x_f reached at t = {flight.state.t_s:.3f} s"
+    if event == "time_limit":
+        return LEVEL_OK, f"max_flight_time_s = {p['max_flight_time_s']} s reached"
+    if event == "diverged":
+        return LEVEL_ERROR, f"the plant state diverged: {flight.state}"
+    return None
