@@ -91,7 +91,7 @@ def test_nodes_with_different_terrain_refuse_to_fly(domain_id, real_terrain):
 
 
 def test_parameter_pass_through_syntax():
-    from tf_bringup.fly import parse_params
+    from tf_bringup.launch import parse_params
     from tf_core.errors import TfCoreError
 
     got = parse_params(["q_h:=1e4", "tf_controller_node:r_alpha:=0.5", "tf_sim_node:terrain_file:=/a:b.yaml"])

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import pytest
 
-from tf_bringup.fly import _failure_reasons, _loop_timing
+from tf_bringup.summary import _failure_reasons, _loop_timing
 from tf_ros.polling import DirectWait
 from tf_ros.realtime import (
     GcControl,
