@@ -1,43 +1,24 @@
-"""tf_sim_node's own fast tests (run by ``colcon test``): the node starts with its declared parameters.
-
-Each test starts rclpy in a context of its own (``ROS_DOMAIN_ID`` from the environment; keep DDS on
-loopback with ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` as ``scripts/test`` does).
-"""
+"""tf_sim_node's own fast tests (run by ``colcon test``): the node starts with its declared parameters
+(a context of its own per test: :func:`tf_ros.testing.rclpy_context`)."""
 
 from __future__ import annotations
 
 import pytest
-import rclpy
-from rclpy.context import Context
 from rclpy.parameter import Parameter
 
 from tf_ros.params import ParameterError
+from tf_ros.testing import check_parameters_described, rclpy_context
 from tf_sim_node.sim_node import SimNode
 
 
 @pytest.fixture
 def context():
-    ctx = Context()
-    rclpy.init(context=ctx, args=[])
-    yield ctx
-    rclpy.try_shutdown(context=ctx)
+    with rclpy_context() as ctx:
+        yield ctx
 
 
 def test_every_parameter_is_described_with_its_range(context):
-    node = SimNode(context=context)
-    try:
-        names = [n for n in node.get_parameters_by_prefix("")
-                 if n not in ("use_sim_time", "start_type_description_service")]
-        assert {"mode", "rate_hz", "substeps", "scenario"} <= set(names)
-        for name, d in zip(names, node.describe_parameters(names), strict=True):
-            assert d.description, name
-            value = node.get_parameter(name).value
-            if isinstance(value, float):
-                assert len(d.floating_point_range) == 1, name
-            elif isinstance(value, int) and not isinstance(value, bool):
-                assert len(d.integer_range) == 1, name
-    finally:
-        node.destroy_node()
+    check_parameters_described(SimNode, context, {"mode", "rate_hz", "substeps", "scenario"})
 
 
 def test_a_bad_value_at_start_names_the_parameter_and_its_range(context):
