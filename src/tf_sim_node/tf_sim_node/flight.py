@@ -141,3 +141,19 @@ class Flight(SampledFlight):
             (r0.eta, r0.alpha),
         )
         self.max_flight_time_s = max_flight_time_s
+
+    @classmethod
+    def from_parameters(
+        cls, scenario: Scenario, aircraft: Aircraft, terrain: Terrain, reference: ReferenceTable, p
+    ) -> Flight:
+        """The flight the sim node's parameters ``p`` ask for on ``reference``: the scenario's plant, or
+        flight ``campaign_flight`` of the tf-campaign run ``campaign_dir``."""
+        plant = initial = None
+        if p["campaign_dir"]:
+            from tf_core.campaign.run import campaign_flight_plant
+
+            run, k = p["campaign_dir"], p["campaign_flight"]
+            plant, initial = campaign_flight_plant(run, k, aircraft, reference)
+        stop = p["ground_contact"] == "stop"
+        settings = (p["rate_hz"], p["substeps"], stop, p["max_flight_time_s"])
+        return cls(scenario, aircraft, terrain, reference, *settings, plant, initial)

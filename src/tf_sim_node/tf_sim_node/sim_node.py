@@ -175,7 +175,7 @@ class SimNode(FlightNode):
             return
         try:
             self.reference = table = reference_from_msg(msg)
-            self.flight = self.make_flight(table)
+            self.flight = Flight.from_parameters(self.scenario, self.aircraft, self.terrain, table, self.p)
         except TfCoreError as exc:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
@@ -186,20 +186,6 @@ class SimNode(FlightNode):
             f"reference received; waiting for {self.p['wait_for_subscribers']} "
             f"subscriber(s) on {TOPIC_STATE}",
         )
-
-    def make_flight(self, table) -> Flight:
-        """The flight on ``table``: the scenario's plant, or a tf-campaign run's flight (campaign_dir)."""
-        p = self.p
-        plant = initial = None
-        if p["campaign_dir"]:
-            from tf_core.campaign.run import campaign_flight_plant
-
-            plant, initial = campaign_flight_plant(
-                p["campaign_dir"], p["campaign_flight"], self.aircraft, table
-            )
-        stop = p["ground_contact"] == "stop"
-        settings = (self.rate_hz, p["substeps"], stop, p["max_flight_time_s"])
-        return Flight(self.scenario, self.aircraft, self.terrain, table, *settings, plant, initial)
 
     def take_command(self, data: bytes) -> None:
         """The input guards (:mod:`tf_ros.guards`), then the driver's use of a command that passed."""
