@@ -45,6 +45,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from tf_core.config import config_dir, load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.events import FlightEvent as Ev
 from tf_core.interface import (
     TOPIC_CLOCK,
     TOPIC_COMMAND,
@@ -68,7 +69,7 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
 EXIT_INTERRUPTED = 130
-NORMAL_ENDS = ("x_final", "time_limit", "ground_contact")
+NORMAL_ENDS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.GROUND_CONTACT)
 SIGINT_GRACE_S = 10.0
 WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0

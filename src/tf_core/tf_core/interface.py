@@ -86,7 +86,13 @@ REFERENCE_COLUMNS = (
 
 # SI value = dimensionless value * scale, column by column (dV/dX -> dv/dx: v_s / L; dgamma/dX -> 1 / L).
 _REFERENCE_SCALE = (LENGTH_M, 1.0, LENGTH_M, SPEED_MPS, 1.0, 1.0, 1.0, SPEED_MPS / LENGTH_M, 1.0 / LENGTH_M)
-assert len(TABLE_COLUMNS) == len(REFERENCE_COLUMNS) == len(_REFERENCE_SCALE)
+if not len(TABLE_COLUMNS) == len(REFERENCE_COLUMNS) == len(_REFERENCE_SCALE):
+    # A column added to the core's table must get its SI name and scale here (checked at import,
+    # also under python -O, where an assert would vanish).
+    raise ImportError(
+        f"tf_core.interface: the reference table has {len(TABLE_COLUMNS)} columns ({', '.join(TABLE_COLUMNS)}) "
+        f"but REFERENCE_COLUMNS names {len(REFERENCE_COLUMNS)} and _REFERENCE_SCALE scales {len(_REFERENCE_SCALE)}"
+    )
 
 
 class StateSI(NamedTuple):

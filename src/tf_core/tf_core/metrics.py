@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from .events import FlightEvent
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
@@ -44,7 +45,7 @@ def flight_metrics(
     arrays: dict[str, np.ndarray],
     reference: ReferenceTable,
     terrain: Terrain,
-    ended: str = "x_final",
+    ended: str = FlightEvent.X_FINAL,
     ground_contact: dict | None = None,
     aircraft=None,
 ) -> dict[str, Any]:
@@ -92,7 +93,7 @@ def flight_metrics(
     dh_ft = (h - ref.h) * LENGTH_SCALE_FT
     ground_ft = terrain.ground_ft(x_ft)
     clearance_ft = h * LENGTH_SCALE_FT - ground_ft
-    completed = ended == "x_final" and abs(X[-1] - reference.x_final) < 1e-9
+    completed = ended == FlightEvent.X_FINAL and abs(X[-1] - reference.x_final) < 1e-9
     if ground_contact is None and np.any(clearance_ft < 0.0):
         i = int(np.argmax(clearance_ft < 0.0))
         ground_contact = {

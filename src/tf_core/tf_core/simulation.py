@@ -25,6 +25,7 @@ import numpy as np
 from .aircraft import Aircraft
 from .dynamics import downrange_rates, time_rates
 from .errors import InputError
+from .events import FlightEvent
 from .reference import ReferencePoint, ReferenceTable
 from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -217,8 +218,8 @@ class FlightLog:
     solve_converged: list = field(default_factory=list)
     ground_contact: dict | None = None
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
-    ended: str = "x_final"
-    """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "time_limit"."""
+    ended: str = FlightEvent.X_FINAL
+    """Why the run stopped (:data:`tf_core.events.END_EVENTS`; ground contact when stopping on it)."""
     fly_up: list = field(default_factory=list)
     """Per node, with fly-up protection: the monitor's command was (partly) applied (tf_core.protection)."""
     predicted_clearance_ft: list = field(default_factory=list)
@@ -384,7 +385,7 @@ def simulate_paper(
             PlantState(X, h, V, g, tau * TIME_SCALE_S), r1, plant.state_terms(h, V).thrust_clamped
         )
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
-            log.ended = "ground_contact"
+            log.ended = FlightEvent.GROUND_CONTACT
             break
         k1 = rates(X, h, V, g, r1)
         hs = 0.5 * s
@@ -404,7 +405,7 @@ def simulate_paper(
         tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
         X = X4
         if not (math.isfinite(h) and V > 0.0 and abs(g) < 0.5 * math.pi):
-            log.ended = "diverged"
+            log.ended = FlightEvent.DIVERGED
             break
         if progress is not None and k % every == 0:
             progress(X / reference.x_final)

@@ -8,7 +8,7 @@ A sampled flight alternates, every ``1 / rate_hz`` s of simulated time:
    answers, then advance the plant ``1 / rate_hz`` s with the command held (RK4 sub-steps, the last one
    shortened to land exactly on x_f) and check for divergence.
 
-The final events are :data:`END_EVENTS`; :data:`TIME_LIMIT` is the one name of the time-limit end.
+The final events are :data:`tf_core.events.END_EVENTS` (:class:`~tf_core.events.FlightEvent`).
 
 Batch API (stable; used by campaigns and by other modules that fly many flights at once)
 ---------------------------------------------------------------------------------------
@@ -56,15 +56,12 @@ import numpy as np
 from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
 from .errors import InputError
+from .events import FlightEvent
 from .held_ops import HeldOps
 from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 
-TIME_LIMIT = "time_limit"
-"""The end of a flight still going at its maximum flight time (one name for the nodes and the core)."""
-END_EVENTS = ("x_final", "ground_contact", TIME_LIMIT, "diverged")
-"""Why a sampled flight ends (``ground_contact`` only when stopping on it)."""
 
 
 def _is_array(*values) -> bool:
@@ -378,7 +375,7 @@ class SampledFlight:
         RK4 sub-steps per control period.
     stop_on_ground_contact : bool
     max_time_s : float
-        A flight still going at this simulated time ends with :data:`TIME_LIMIT`.
+        A flight still going at this simulated time ends with ``FlightEvent.TIME_LIMIT``.
     """
 
     def __init__(
@@ -412,7 +409,7 @@ class SampledFlight:
     def step(self, eta: float, alpha: float) -> list[str]:
         """Apply the command that answers :attr:`state`; returns the events, in order.
 
-        After a final event (:data:`END_EVENTS`) :attr:`ended` is set and :attr:`state` is the last
+        After a final event (:data:`tf_core.events.END_EVENTS`) :attr:`ended` is set and :attr:`state` is the last
         state of the flight.
         """
         if self.ended is not None:
@@ -421,26 +418,26 @@ class SampledFlight:
         events = []
         first_contact = self.ground.contact is None
         if self.ground.check(s) and first_contact:
-            events.append("ground_contact")
+            events.append(FlightEvent.GROUND_CONTACT)
         if self.ground.contact is not None and self.stop_on_ground_contact:
-            self.ended = "ground_contact"
+            self.ended = FlightEvent.GROUND_CONTACT
             return events
         if s.X >= self.x_final:
-            self.ended = "x_final"
+            self.ended = FlightEvent.X_FINAL
         elif s.t_s > self.max_time_s:
-            self.ended = TIME_LIMIT
+            self.ended = FlightEvent.TIME_LIMIT
         if self.ended is not None:
             return [*events, self.ended]
         try:
             s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
         except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
-            self.ended = "diverged"
-            return [*events, "diverged"]
+            self.ended = FlightEvent.DIVERGED
+            return [*events, FlightEvent.DIVERGED]
         self.steps += 1
         self.state = s
         if not _finite_state(s):
-            self.ended = "diverged"
-            events.append("diverged")
+            self.ended = FlightEvent.DIVERGED
+            events.append(FlightEvent.DIVERGED)
         return events
 
 
@@ -551,13 +548,13 @@ class SampledBatch:
             self._touched[self.active[below]] = True
         if self.stop_on_ground_contact:
             contact = self._touched[self.active]
-            self._finish(contact, "ground_contact", s)
+            self._finish(contact, FlightEvent.GROUND_CONTACT, s)
             done |= contact
         at_xf = ~done & (s.X >= self.x_final)
-        self._finish(at_xf, "x_final", s)
+        self._finish(at_xf, FlightEvent.X_FINAL, s)
         done |= at_xf
         late = ~done & (s.t_s > self.max_time_s)
-        self._finish(late, TIME_LIMIT, s)
+        self._finish(late, FlightEvent.TIME_LIMIT, s)
         done |= late
         keep = ~done
         self._keep(keep)
@@ -569,7 +566,7 @@ class SampledBatch:
         self.state, self.act = nxt, act
         self.steps += 1
         if bad.any():
-            self._finish(bad, "diverged", nxt)
+            self._finish(bad, FlightEvent.DIVERGED, nxt)
             self._keep(~bad)
             keep = keep.copy()
             keep[np.nonzero(keep)[0][bad]] = False

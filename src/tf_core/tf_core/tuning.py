@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from .aircraft import Aircraft
+from .events import FlightEvent
 from .metrics import flight_metrics
 from .protection import FlyUpMonitor, FlyUpParameters
 from .reference import ReferenceTable
@@ -170,7 +171,7 @@ def score_metrics(results: Sequence[dict], baseline: dict[str, dict] | None = No
     ``baseline`` maps a label to the paper gains' metrics of that flight; the terminal errors of those
     flights must be no worse (a penalty otherwise).
     """
-    contacts = sum(1 for m in results if m["crashed"] or m["ended"] != "x_final")
+    contacts = sum(1 for m in results if m["crashed"] or m["ended"] != FlightEvent.X_FINAL)
     worst = max(0.0, max(-m["min_dh_ft"] for m in results))
     settle = float(np.mean([m["settling_distance_ft"] for m in results]))
     nominal = [m for m in results if m["label"] == "nominal"]

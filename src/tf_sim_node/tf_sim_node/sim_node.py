@@ -49,6 +49,7 @@ from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.events import FlightEvent as Ev
 from tf_core.flight_files import mismatch, provenance
 from tf_core.interface import (
     LENGTH_M,
@@ -88,7 +89,7 @@ SUPERVISOR_PERIOD_S = 0.05
 """Period of the wall-clock check for timeouts and for the subscribers to start, s."""
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
-FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+FINAL_EVENTS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.DIVERGED, Ev.CONTROLLER_TIMEOUT)
 WRITER_CHECK_EVERY = 10
 """The graph is asked for the flight topics' writers every this many supervisor periods (0.5 s)."""
 

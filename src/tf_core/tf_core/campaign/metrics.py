@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..events import FlightEvent
 from ..reference import ReferenceTable
 from ..simulation import ground_clearance_ft
 from ..terrain import Terrain
@@ -116,7 +117,7 @@ class FlightStats:
 
     def rows(self, ended: list, contact: list) -> dict[str, np.ndarray | list]:
         """Columns of :data:`METRIC_COLUMNS` over the n flights."""
-        done = np.array([e == "x_final" for e in ended]) & (
+        done = np.array([e == FlightEvent.X_FINAL for e in ended]) & (
             np.abs(self.last[:, 0] - self.reference.x_final) < 1e-9
         )
         ref_last = self.reference.at(self.last[:, 0].copy())
