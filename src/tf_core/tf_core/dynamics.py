@@ -41,6 +41,31 @@ def ops_for(*values) -> SimpleNamespace:
     return MATH_OPS
 
 
+def specific_forces(terms: StateTerms, gamma, eta, alpha, ops) -> tuple:
+    """The one copy of Eqs. 21-23 (aerodynamics of Eqs. 39-40) and of the forces in Eqs. 18-19.
+
+    Returns ``(a_t, a_l, a_d, cos alpha, sin alpha, cos gamma, sin gamma, along, normal)`` (alpha in rad,
+    all dimensionless), with
+
+    * ``A_T = eta A_Tmax`` (Eq. 22), ``A_L = (qS/W) C_Lalpha alpha``, ``A_D = (qS/W)(C_D0 + C_Lalpha
+      alpha^2)`` (Eqs. 23, 39-40);
+    * ``along = A_T cos(alpha) - A_D - sin(gamma)``, the specific force along the path: dV/dtau, and
+      Eq. 18 is ``f_V = along / (V cos gamma)``;
+    * ``normal = A_T sin(alpha) + A_L - cos(gamma)``, the specific force normal to it: V dgamma/dtau,
+      and Eq. 19 is ``f_gamma = normal / (V^2 cos gamma)``.
+
+    The path (downrange) and time forms and the law's map rho all take their rates from here; the
+    trigonometric values are returned for the callers that need them again (the law's Eqs. 50-51).
+    """
+    qs_cla = terms.qs_w * terms.cl_alpha
+    a_t = eta * terms.a_tmax
+    a_l = qs_cla * alpha
+    a_d = terms.qs_w * terms.cd0 + qs_cla * alpha * alpha
+    ca, sa = ops.cos(alpha), ops.sin(alpha)
+    cg, sg = ops.cos(gamma), ops.sin(gamma)
+    return a_t, a_l, a_d, ca, sa, cg, sg, a_t * ca - a_d - sg, a_t * sa + a_l - cg
+
+
 class Forces(NamedTuple):
     """Specific forces over weight (Eq. 21), dimensionless."""
 
@@ -49,13 +74,20 @@ class Forces(NamedTuple):
     a_l: float | np.ndarray
     """A_L = q S C_Lalpha alpha / W (Eqs. 23, 39)."""
     a_d: float | np.ndarray
-    """A_D = q S (C_D0 + C_Lalpha alpha^2) / W (Eqs. 23, 40)."""
+    """A_D = q S (C_D0 + C_Lalpha alpha^2) / W (Eqs. 23, 39-40)."""
 
 
 def forces(terms: StateTerms, eta, alpha) -> Forces:
-    """Eqs. 21-23 with the aerodynamic model of Eqs. 39-40 (alpha in rad)."""
-    qs_cla = terms.qs_w * terms.cl_alpha
-    return Forces(eta * terms.a_tmax, qs_cla * alpha, terms.qs_w * terms.cd0 + qs_cla * alpha * alpha)
+    """Eqs. 21-23 with the aerodynamic model of Eqs. 39-40 (alpha in rad): :func:`specific_forces`'."""
+    return Forces(*specific_forces(terms, 0.0, eta, alpha, ops_for(eta, alpha))[:3])
+
+
+def dtau_dx(V: float, gamma: float) -> float:
+    """dtau/dX = 1 / (V cos gamma): dimensionless time per unit downrange (one flight, floats).
+
+    What the downrange forms integrate beside (h, V, gamma) to know the time (tau = g t / v_s).
+    """
+    return 1.0 / (V * math.cos(gamma))
 
 
 class PathRates(NamedTuple):
@@ -68,14 +100,9 @@ class PathRates(NamedTuple):
 def path_rates(terms: StateTerms, V, gamma, eta, alpha) -> PathRates:
     """``f_V`` and ``f_gamma`` of Eqs. 18-19 for given state terms and controls (alpha in rad)."""
     ops = ops_for(V, gamma, eta, alpha)
-    ca, sa = ops.cos(alpha), ops.sin(alpha)
-    cg = ops.cos(gamma)
-    a_t, a_l, a_d = forces(terms, eta, alpha)
-    v_cg = V * cg
-    return PathRates(
-        (a_t * ca - a_d - ops.sin(gamma)) / v_cg,  # Eq. 18
-        (a_t * sa + a_l - cg) / (V * v_cg),  # Eq. 19
-    )
+    _, _, _, _, _, cg, _, along, normal = specific_forces(terms, gamma, eta, alpha, ops)
+    v_cg = V * cg  # dX/dtau: the path form is the time form over it
+    return PathRates(along / v_cg, normal / (V * v_cg))  # Eqs. 18-19
 
 
 class DownrangeRates(NamedTuple):
@@ -130,6 +157,9 @@ def time_rates(
 ) -> TimeRates:
     """Time form of Eqs. 17-19 / 56-58: the downrange rates times dX/dtau = V cos(gamma).
 
+    Both forms take the forces of Eqs. 18-19 from :func:`specific_forces`; the time form does not
+    divide them by dX/dtau (multiplying the path rates back by it would only add a rounding).
+
     In dimensional terms: dx/dt = v cos(gamma), dy/dt = v sin(gamma) + w,
     dv/dt = g (A_T cos(alpha) - A_D - sin(gamma)) - ..., the wind terms following Eqs. 56-58.
     Singular only at gamma = +-90 deg, like the downrange form. ``ops`` (elementary functions for
@@ -139,13 +169,11 @@ def time_rates(
     if ops is None:
         ops = ops_for(X, h, V, gamma, eta, alpha)
     terms = aircraft.state_terms(h, V)
-    a_t, a_l, a_d = forces(terms, eta, alpha)
-    ca, sa = ops.cos(alpha), ops.sin(alpha)
-    cg, sg = ops.cos(gamma), ops.sin(gamma)
-    dx = V * cg
+    _, _, _, _, _, cg, sg, along, normal = specific_forces(terms, gamma, eta, alpha, ops)
+    dx = V * cg  # dX/dtau
     dh = V * sg
-    dv = a_t * ca - a_d - sg
-    dgamma = (a_t * sa + a_l - cg) / V
+    dv = along  # f_V dX/dtau (Eq. 18)
+    dgamma = normal / V  # f_gamma dX/dtau (Eq. 19)
     if wind is not None:
         w, w_x = wind(X)
         dh = dh + w

@@ -46,7 +46,7 @@ import numpy as np
 
 from .errors import InputError
 from .reference import TABLE_COLUMNS, ReferenceTable
-from .simulation import PlantState
+from .simulation import PlantState, check_state_fields
 from .units import LENGTH_SCALE_M, SPEED_SCALE_MPS
 
 TOPIC_REFERENCE = "/tf/reference"
@@ -90,8 +90,9 @@ if not len(TABLE_COLUMNS) == len(REFERENCE_COLUMNS) == len(_REFERENCE_SCALE):
     # A column added to the core's table must get its SI name and scale here (checked at import,
     # also under python -O, where an assert would vanish).
     raise ImportError(
-        f"tf_core.interface: the reference table has {len(TABLE_COLUMNS)} columns ({', '.join(TABLE_COLUMNS)}) "
-        f"but REFERENCE_COLUMNS names {len(REFERENCE_COLUMNS)} and _REFERENCE_SCALE scales {len(_REFERENCE_SCALE)}"
+        f"tf_core.interface: the reference table has {len(TABLE_COLUMNS)} columns "
+        f"({', '.join(TABLE_COLUMNS)}) but REFERENCE_COLUMNS names {len(REFERENCE_COLUMNS)} and "
+        f"_REFERENCE_SCALE scales {len(_REFERENCE_SCALE)}"
     )
 
 
@@ -112,13 +113,7 @@ def state_to_si(s: PlantState) -> StateSI:
 
 def state_from_si(s: StateSI) -> PlantState:
     """SI state to the core's units; rejects non-finite or impossible values naming the field."""
-    for name, value in zip(StateSI._fields, s, strict=True):
-        if not math.isfinite(value):
-            raise InputError(f"state.{name} = {value!r} is not finite")
-    if s.v_mps <= 0.0:
-        raise InputError(f"state.v_mps = {s.v_mps!r}: allowed range (0, inf) m/s")
-    if not abs(s.gamma_rad) < 0.5 * math.pi:
-        raise InputError(f"state.gamma_rad = {s.gamma_rad!r}: allowed range (-pi/2, pi/2)")
+    check_state_fields("state", zip(StateSI._fields, s, strict=True), "v_mps", " m/s", "gamma_rad", "")
     if not ALTITUDE_MIN_M <= s.y_m <= ALTITUDE_MAX_M:
         # Far outside the atmosphere model and the thrust table; exp(-y/H) would overflow in the core.
         raise InputError(f"state.y_m = {s.y_m!r}: allowed range [{ALTITUDE_MIN_M:g}, {ALTITUDE_MAX_M:g}] m")

@@ -46,6 +46,7 @@ import numpy as np
 from .aircraft import Aircraft
 from .dynamics import downrange_rates
 from .errors import InputError
+from .numerics import rk4_step
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT
@@ -227,20 +228,18 @@ class NmpcProblem:
         u = sx.sym("u", 2)  # (eta, alpha)
         x_pos = sx.sym("X")
 
-        def rates(X, zz):
-            d = downrange_rates(aircraft, X, zz[0] * H_SCALE, zz[1], zz[2], u[0], u[1])
-            return casadi.vertcat(d.dh / H_SCALE, d.dv, d.dgamma)
-
         hstep = p.step / p.substeps
-        zz, XX = z, x_pos
+        zz, XX = [z[0], z[1], z[2]], x_pos
         for _ in range(p.substeps):
-            k1 = rates(XX, zz)
-            k2 = rates(XX + 0.5 * hstep, zz + 0.5 * hstep * k1)
-            k3 = rates(XX + 0.5 * hstep, zz + 0.5 * hstep * k2)
-            k4 = rates(XX + hstep, zz + hstep * k3)
-            zz = zz + hstep / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            stage_x = (XX, XX + 0.5 * hstep, XX + 0.5 * hstep, XX + hstep)
+
+            def rates(i, y, stage_x=stage_x):
+                d = downrange_rates(aircraft, stage_x[i], y[0] * H_SCALE, y[1], y[2], u[0], u[1])
+                return d.dh / H_SCALE, d.dv, d.dgamma
+
+            zz = rk4_step(rates, zz, hstep)
             XX = XX + hstep
-        self._step_fn = casadi.Function("rk4_interval", [x_pos, z, u], [zz])
+        self._step_fn = casadi.Function("rk4_interval", [x_pos, z, u], [casadi.vertcat(*zz)])
 
         # Decision variables, node by node: z_0, u_0, z_1, u_1, ..., z_N, then the slacks s_1..s_N.
         Z = [sx.sym(f"z{k}", 3) for k in range(n + 1)]

@@ -31,8 +31,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, polyval
-from .dynamics import NUMPY_OPS, forces, ops_for
+from .dynamics import NUMPY_OPS, ops_for, time_rates
 from .errors import InputError
+from .numerics import rk4_step
 from .terrain import Terrain
 from .units import FT_TO_M, LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
@@ -363,21 +364,9 @@ class FlyUpMonitor:
     # --- the predicted recovery --------------------------------------------------------------------
 
     def _rates(self, X, h, V, g, a, e, a_cmd, e_cmd, ops):
-        """d/dtau of (X, h, V, gamma, alpha, eta): time_rates' Eqs. 17-19 (56-58) plus the lags."""
-        ac = self.recovery_aircraft
+        """d/dtau of (X, h, V, gamma, alpha, eta): :func:`~tf_core.dynamics.time_rates` plus the lags."""
         p = self.params
-        terms = ac.state_terms(h, V)
-        a_t, a_l, a_d = forces(terms, e, a)
-        cg, sg = ops.cos(g), ops.sin(g)
-        dx = V * cg
-        dh = V * sg
-        dv = a_t * ops.cos(a) - a_d - sg
-        dg = (a_t * ops.sin(a) + a_l - cg) / V
-        if self.wind is not None:
-            w, w_x = self.wind(X)
-            dh = dh + w
-            dv = dv - dx * w_x * sg
-            dg = dg - w_x * cg * cg
+        dx, dh, dv, dg = time_rates(self.recovery_aircraft, X, h, V, g, e, a, self.wind, ops)
         da = (a_cmd - a) * (TIME_SCALE_S / p.alpha_lag_s) if p.alpha_lag_s > 0.0 else 0.0 * a
         de = (e_cmd - e) * (TIME_SCALE_S / p.engine_lag_s) if p.engine_lag_s > 0.0 else 0.0 * e
         return dx, dh, dv, dg, da, de
@@ -466,23 +455,17 @@ class FlyUpMonitor:
         xs, ys = [X], [h]
         exit_gamma = self._exit_gamma
         for dtau, held in steps:
-            half = 0.5 * dtau
-            c6 = dtau / 6.0
-            ks = []
-            for c in (0.0, half, half, dtau):
-                s = st if c == 0.0 else tuple(a + c * d for a, d in zip(st, ks[-1], strict=True))
+
+            def stage(_i, s, held=held):
                 if held:
                     a_cmd, e_cmd = alpha, eta
                 else:
                     a_cmd, e_cmd = recovery(s[3], alpha_hold), e_max
                 # Without lags the plant flies the command itself (re-evaluated at every RK4 stage).
                 a_act, e_act = (s[4], s[5]) if lags else (a_cmd, e_cmd)
-                ks.append(rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops))
-            k1, k2, k3, k4 = ks
-            st = tuple(
-                a + c6 * (d1 + 2.0 * (d2 + d3) + d4)
-                for a, d1, d2, d3, d4 in zip(st, k1, k2, k3, k4, strict=True)
-            )
+                return rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops)
+
+            st = rk4_step(stage, st, dtau)
             xs.append(st[0])
             ys.append(st[1])
             if exit_gamma is not None and not held:
@@ -512,22 +495,16 @@ class FlyUpMonitor:
         rows = None  # indices of the flights still flying (None: all)
         exit_gamma = self._exit_gamma
         for dtau, held in steps:
-            half = 0.5 * dtau
-            c6 = dtau / 6.0
-            ks = []
-            for c in (0.0, half, half, dtau):
-                s = st if c == 0.0 else [a + c * d for a, d in zip(st, ks[-1], strict=True)]
+
+            def stage(_i, s, held=held, a_held=a_held, e_held=e_held, alpha_hold=alpha_hold):
                 if held:
                     a_cmd, e_cmd = a_held, e_held
                 else:
                     a_cmd, e_cmd = recovery(s[3], alpha_hold), e_max
                 a_act, e_act = (s[4], s[5]) if lags else (a_cmd, e_cmd)
-                ks.append(rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops))
-            k1, k2, k3, k4 = ks
-            st = [
-                a + c6 * (d1 + 2.0 * (d2 + d3) + d4)
-                for a, d1, d2, d3, d4 in zip(st, k1, k2, k3, k4, strict=True)
-            ]
+                return rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops)
+
+            st = rk4_step(stage, st, dtau)
             if rows is None:
                 last_x, last_h = st[0].copy(), st[1].copy()
             else:

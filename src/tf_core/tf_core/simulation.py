@@ -23,9 +23,10 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft
-from .dynamics import downrange_rates, time_rates
+from .dynamics import downrange_rates, dtau_dx, time_rates
 from .errors import InputError
 from .events import FlightEvent
+from .numerics import rk4_step
 from .reference import ReferencePoint, ReferenceTable
 from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -65,15 +66,34 @@ class Dispersion:
         )
 
 
-def check_state(state: PlantState, where: str = "state") -> None:
-    """Reject a non-finite or physically impossible state with a message naming the field."""
-    for name, value in zip(PlantState._fields, state, strict=True):
+def check_state_fields(where: str, fields, speed: str, speed_unit: str, gamma: str, gamma_unit: str) -> None:
+    """THE validity check of a flight state, for any naming of its fields (core units or SI).
+
+    ``fields``: (name, value) pairs, each must be finite; the field named ``speed`` must be > 0 and the
+    one named ``gamma`` in (-pi/2, pi/2) rad (where the model is defined). The message names the field
+    as ``{where}.{name}`` with its allowed range. :func:`state_is_valid` is the same test as a flag.
+    """
+    values = dict(fields)
+    for name, value in values.items():
         if not math.isfinite(value):
             raise InputError(f"{where}.{name} = {value!r} is not finite")
-    if state.V <= 0.0:
-        raise InputError(f"{where}.V = {state.V!r}: allowed range (0, inf) (Mach)")
-    if abs(state.gamma) >= 0.5 * math.pi:
-        raise InputError(f"{where}.gamma = {state.gamma!r} rad: allowed range (-pi/2, pi/2)")
+    if values[speed] <= 0.0:
+        raise InputError(f"{where}.{speed} = {values[speed]!r}: allowed range (0, inf){speed_unit}")
+    if not abs(values[gamma]) < 0.5 * math.pi:
+        raise InputError(f"{where}.{gamma} = {values[gamma]!r}{gamma_unit}: allowed range (-pi/2, pi/2)")
+
+
+def check_state(state: PlantState, where: str = "state") -> None:
+    """Reject a non-finite or physically impossible state with a message naming the field."""
+    check_state_fields(where, zip(PlantState._fields, state, strict=True), "V", " (Mach)", "gamma", " rad")
+
+
+def state_is_valid(X, h, V, gamma):
+    """The divergence test: False where the state left the model's domain (:func:`check_state`'s test
+    on the integrated components: X and h finite, V > 0, |gamma| < pi/2). Floats or arrays."""
+    if isinstance(h, np.ndarray):
+        return np.isfinite(h) & np.isfinite(X) & (V > 0.0) & (np.abs(gamma) < 0.5 * math.pi)
+    return math.isfinite(h) and math.isfinite(X) and V > 0.0 and abs(gamma) < 0.5 * math.pi
 
 
 class Plant:
@@ -91,19 +111,27 @@ class Plant:
         self.aircraft = aircraft
         self.wind = wind
 
-    def _rk4(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
+    def _rk4(self, s: PlantState, dtau: float, eta: float, alpha: float, ops=None) -> PlantState:
+        """One RK4 step of :func:`~tf_core.dynamics.time_rates` with the command held.
+
+        :func:`tf_core.numerics.rk4_step` unrolled by hand for the plant's four states (the same
+        operations in the same order, so the same bits; test_simulation checks it): the plant steps
+        ten times per control period of every flight, and the generic step with its closure and list
+        comprehensions measured 1.22x the time of this one (scalar flight, interleaved timeit, one run).
+        ``ops``: a batch's :class:`~tf_core.held_ops.HeldOps` for this period (arrays only).
+        """
         ac, w = self.aircraft, self.wind
         X, h, V, g = s.X, s.h, s.V, s.gamma
-        k1 = time_rates(ac, X, h, V, g, eta, alpha, w)
+        k1 = time_rates(ac, X, h, V, g, eta, alpha, w, ops)
         half = 0.5 * dtau
         k2 = time_rates(
-            ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w
+            ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w, ops
         )
         k3 = time_rates(
-            ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w
+            ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w, ops
         )
         k4 = time_rates(
-            ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w
+            ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w, ops
         )
         c = dtau / 6.0
         return PlantState(
@@ -372,10 +400,6 @@ def simulate_paper(
         log.record_solve(X, res)
         return res
 
-    def rates(X, h, V, g, res):
-        d = downrange_rates(plant, X, h, V, g, res.eta, res.alpha, wind)
-        return d[0], d[1], d[2], 1.0 / (V * math.cos(g))
-
     X, h, V, g = initial.X, initial.h, initial.V, initial.gamma
     tau = initial.t_s / TIME_SCALE_S
     for k in range(n - 1):
@@ -387,24 +411,20 @@ def simulate_paper(
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
             log.ended = FlightEvent.GROUND_CONTACT
             break
-        k1 = rates(X, h, V, g, r1)
-        hs = 0.5 * s
-        Xm = X + hs
-        r2 = controls(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], rm[k], 1)
-        k2 = rates(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], r2)
-        r3 = controls(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], rm[k], 2)
-        k3 = rates(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], r3)
-        ref4 = left_at.get(k + 1, rn[k + 1])
-        X4 = xs[k + 1]
-        r4 = controls(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], ref4, 3)
-        k4 = rates(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], r4)
-        c = s / 6.0
-        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+        Xm, X4 = X + 0.5 * s, xs[k + 1]
+        stage_x = (X, Xm, Xm, X4)
+        # the stage-4 evaluation at a switch belongs to the arc before it
+        stage_ref = (rn[k], rm[k], rm[k], left_at.get(k + 1, rn[k + 1]))
+
+        def rates(i, y, r1=r1, stage_x=stage_x, stage_ref=stage_ref):
+            hh, VV, gg = y[0], y[1], y[2]
+            res = r1 if i == 0 else controls(stage_x[i], hh, VV, gg, stage_ref[i], i)
+            d = downrange_rates(plant, stage_x[i], hh, VV, gg, res.eta, res.alpha, wind)
+            return d[0], d[1], d[2], dtau_dx(VV, gg)
+
+        h, V, g, tau = rk4_step(rates, (h, V, g, tau), s)
         X = X4
-        if not (math.isfinite(h) and V > 0.0 and abs(g) < 0.5 * math.pi):
+        if not state_is_valid(X, h, V, g):
             log.ended = FlightEvent.DIVERGED
             break
         if progress is not None and k % every == 0:

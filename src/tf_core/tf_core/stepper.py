@@ -58,10 +58,22 @@ from .dynamics import time_rates
 from .errors import InputError
 from .events import FlightEvent
 from .held_ops import HeldOps
-from .simulation import ControllerCore, GroundMonitor, Plant, PlantState, check_state, ground_clearance_ft
+from .numerics import rk4_step
+from .simulation import (
+    ControllerCore,
+    GroundMonitor,
+    Plant,
+    PlantState,
+    check_state,
+    ground_clearance_ft,
+    state_is_valid,
+)
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 
+
+TIME_LIMIT = FlightEvent.TIME_LIMIT
+"""The time-limit end, under the name its importers know (the event itself is :class:`FlightEvent`)."""
 
 
 def _is_array(*values) -> bool:
@@ -261,13 +273,11 @@ class FlightPlant:
 
     def _rk4_act(self, s: PlantState, act: ActuatorState, dtau, eta_c, alpha_c, ops=None):
         y = (s.X, s.h, s.V, s.gamma, act.alpha, act.alpha_rate, act.eta)
-        half = 0.5 * dtau
-        k1 = self._rates(*y, eta_c, alpha_c, ops)
-        k2 = self._rates(*(v + half * k for v, k in zip(y, k1, strict=True)), eta_c, alpha_c, ops)
-        k3 = self._rates(*(v + half * k for v, k in zip(y, k2, strict=True)), eta_c, alpha_c, ops)
-        k4 = self._rates(*(v + dtau * k for v, k in zip(y, k3, strict=True)), eta_c, alpha_c, ops)
-        c = dtau / 6.0
-        out = [v + c * (a + 2.0 * (b + d) + e) for v, a, b, d, e in zip(y, k1, k2, k3, k4, strict=True)]
+
+        def rates(_stage, y):
+            return self._rates(*y, eta_c, alpha_c, ops)
+
+        out = rk4_step(rates, y, dtau)
         return (
             PlantState(out[0], out[1], out[2], out[3], s.t_s + dtau * TIME_SCALE_S),
             ActuatorState(out[4], out[5], out[6], eta_c, alpha_c),
@@ -279,9 +289,7 @@ class FlightPlant:
         ``ops``: the batch's :class:`~tf_core.held_ops.HeldOps` for this period (arrays only).
         """
         if self.actuators is None:
-            if ops is None:
-                return self._plant._rk4(s, dtau, eta, alpha), None
-            return _rk4_held(self._plant, s, dtau, eta, alpha, ops), None
+            return self._plant._rk4(s, dtau, eta, alpha, ops), None
         return self._rk4_act(s, act, dtau, eta, alpha, ops)
 
     def advance(self, state: PlantState, dt_s: float, eta: float, alpha: float, substeps: int, x_stop=None):
@@ -320,42 +328,6 @@ class FlightPlant:
             else:
                 hi, x_hi = dt, out.X
         return (out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out), oact
-
-
-def _rk4_held(plant: Plant, s: PlantState, dtau, eta, alpha, ops) -> PlantState:
-    """:meth:`tf_core.simulation.Plant._rk4` for a batch, with the period's ``ops`` passed down.
-
-    The same arithmetic in the same order (the same bits); kept beside ``Plant._rk4`` because the
-    scalar loop must not pay for the extra argument. With :class:`~tf_core.held_ops.HeldOps` the held
-    command's cos/sin are evaluated once per period instead of 40 times.
-    """
-    ac, w = plant.aircraft, plant.wind
-    X, h, V, g = s.X, s.h, s.V, s.gamma
-    k1 = time_rates(ac, X, h, V, g, eta, alpha, w, ops)
-    half = 0.5 * dtau
-    k2 = time_rates(
-        ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w, ops
-    )
-    k3 = time_rates(
-        ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w, ops
-    )
-    k4 = time_rates(
-        ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w, ops
-    )
-    c = dtau / 6.0
-    return PlantState(
-        X + c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
-        h + c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
-        V + c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
-        g + c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
-        s.t_s + dtau * TIME_SCALE_S,
-    )
-
-
-def _finite_state(s: PlantState):
-    if isinstance(s.h, np.ndarray):
-        return np.isfinite(s.h) & np.isfinite(s.X) & (s.V > 0.0) & (np.abs(s.gamma) < 0.5 * math.pi)
-    return math.isfinite(s.h) and s.V > 0.0 and abs(s.gamma) < 0.5 * math.pi
 
 
 class SampledFlight:
@@ -409,8 +381,8 @@ class SampledFlight:
     def step(self, eta: float, alpha: float) -> list[str]:
         """Apply the command that answers :attr:`state`; returns the events, in order.
 
-        After a final event (:data:`tf_core.events.END_EVENTS`) :attr:`ended` is set and :attr:`state` is the last
-        state of the flight.
+        After a final event (:data:`tf_core.events.END_EVENTS`) :attr:`ended` is set and :attr:`state`
+        is the last state of the flight.
         """
         if self.ended is not None:
             raise RuntimeError(f"flight already ended ({self.ended})")
@@ -435,7 +407,7 @@ class SampledFlight:
             return [*events, FlightEvent.DIVERGED]
         self.steps += 1
         self.state = s
-        if not _finite_state(s):
+        if not state_is_valid(s.X, s.h, s.V, s.gamma):
             self.ended = FlightEvent.DIVERGED
             events.append(FlightEvent.DIVERGED)
         return events
@@ -562,7 +534,7 @@ class SampledBatch:
         if len(self.active) == 0:
             return keep
         nxt, act = self._advance(self.state, self.act, eta, alpha)
-        bad = ~_finite_state(nxt)
+        bad = ~state_is_valid(nxt.X, nxt.h, nxt.V, nxt.gamma)
         self.state, self.act = nxt, act
         self.steps += 1
         if bad.any():

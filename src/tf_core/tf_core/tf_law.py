@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-from .dynamics import MATH_OPS, forces, ops_for
+from .dynamics import MATH_OPS, ops_for, specific_forces
 from .errors import InputError
 from .held_ops import HeldOps
 from .reference import ReferencePoint
@@ -155,14 +155,12 @@ class TerrainFollowingLaw:
         p = self.params
         d = p.delta
         ops = ops or ops_for(h, V, gamma, eta, alpha, ref.h)
-        ca, sa = ops.cos(alpha), ops.sin(alpha)
-        cg, sg = ops.cos(gamma), ops.sin(gamma)
+        a_t, _, _, ca, sa, cg, sg, along, normal = specific_forces(terms, gamma, eta, alpha, ops)
         cg2 = cg * cg
-        a_t, a_l, a_d = forces(terms, eta, alpha)
         v_cg = V * cg
         v2_cg = V * v_cg
-        f_v = (a_t * ca - a_d - sg) / v_cg  # Eq. 18
-        f_g = (a_t * sa + a_l - cg) / v2_cg  # Eq. 19
+        f_v = along / v_cg  # Eq. 18
+        f_g = normal / v2_cg  # Eq. 19
         cgs = ops.cos(ref.gamma)
         e_h = (
             (h - ref.h)

@@ -46,8 +46,9 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-from .dynamics import downrange_rates
+from .dynamics import downrange_rates, dtau_dx
 from .errors import InputError
+from .numerics import rk4_step
 from .predictive import PredictiveController, PredictiveSystem, ReferenceSample
 from .reference import ReferencePoint
 from .tf_law import critical_q_h
@@ -477,22 +478,23 @@ def simulate_theorem2(
         warm[i] = (res.eta, res.alpha)
         all_converged &= res.converged
         rates = downrange_rates(plant, X, hh, VV, gg, res.eta, res.alpha, wind)
-        return res, (rates[0], rates[1], rates[2], 1.0 / (VV * math.cos(gg)))
+        return res, (rates[0], rates[1], rates[2], dtau_dx(VV, gg))
 
     for k in range(len(grid) - 1):
         X, s = grid[k], grid[k + 1] - grid[k]
-        r1, k1 = stage(0, X, h, V, g)
-        hs = 0.5 * s
-        r2, k2 = stage(1, X + hs, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2])
-        r3, k3 = stage(2, X + hs, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2])
-        r4, k4 = stage(3, grid[k + 1], h + s * k3[0], V + s * k3[1], g + s * k3[2])
-        sat = any(r.eta_saturated or r.alpha_saturated for r in (r1, r2, r3, r4))
-        rows.append((X, tau * TIME_SCALE_S, h, V, g, r1.eta, r1.alpha, r1.u1, r1.u2, sat))
-        c = s / 6.0
-        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
+        stage_x = (X, X + 0.5 * s, X + 0.5 * s, grid[k + 1])
+        results = []
+
+        def rates(i, y, stage_x=stage_x, results=results):
+            res, k_i = stage(i, stage_x[i], y[0], y[1], y[2])
+            results.append(res)
+            return k_i
+
+        node = (X, tau * TIME_SCALE_S, h, V, g)
+        h, V, g, tau = rk4_step(rates, (h, V, g, tau), s)
+        r1 = results[0]
+        sat = any(r.eta_saturated or r.alpha_saturated for r in results)
+        rows.append((*node, r1.eta, r1.alpha, r1.u1, r1.u2, sat))
     r_end, _ = stage(0, grid[-1], h, V, g)
     rows.append(
         (
