@@ -13,15 +13,14 @@ import pytest
 import yaml
 
 from tf_core import units
+from tf_core.config import load_terrain, terrain_from_section
 from tf_core.errors import ConfigError, InputError
 from tf_core.schema import Section
 from tf_core.terrain import (
     AnalyticTerrain,
     SampledTerrain,
     Terrain,
-    load_terrain,
     read_profile_csv,
-    terrain_from_section,
 )
 
 REPO = pathlib.Path(__file__).resolve().parents[2]

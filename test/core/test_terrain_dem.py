@@ -12,8 +12,9 @@ from pyproj import Geod, Transformer
 from rasterio.transform import from_origin
 
 from tf_core.cli import terrain_cli
+from tf_core.config import load_terrain
 from tf_core.errors import InputError
-from tf_core.terrain import EnvelopeTerrain, load_terrain
+from tf_core.terrain import EnvelopeTerrain
 from tf_core.terrain.dem import cut_profile, topobathy_geotiff, track_points, write_geotiff
 
 GEOD = Geod(ellps="WGS84")

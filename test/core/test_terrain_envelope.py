@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from tf_core.config import load_terrain
 from tf_core.errors import ConfigError, InputError
-from tf_core.terrain import EnvelopeTerrain, ProfileLimits, RawGround, load_terrain, lp_optimum
+from tf_core.terrain import EnvelopeTerrain, ProfileLimits, RawGround, lp_optimum
 
 LIMITS = ProfileLimits(
     clearance_ft=200.0, max_slope_deg=8.0, pull_up_curvature_per_ft=5.0e-5, push_over_curvature_per_ft=2.6e-5

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from tf_core.cli import terrain_cli
-from tf_core.config import config_dir
-from tf_core.terrain import load_terrain, read_profile_csv
+from tf_core.config import config_dir, load_terrain
+from tf_core.terrain import read_profile_csv
 from tf_core.terrain.dem import topobathy_geotiff
 from tf_core.units import LENGTH_SCALE_FT
 

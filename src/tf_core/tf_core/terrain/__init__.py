@@ -10,12 +10,12 @@ ground contact are measured against, and the smooth profile F that the reference
 * :mod:`.envelope`: the lowest safe profile over a raw ground (:class:`EnvelopeTerrain`: a linear
   programme on a C^2 B-spline) and the independent point-value LP optimum (:func:`lp_optimum`);
 * :mod:`.dem`: a downrange profile cut from a GeoTIFF along a geodesic ground track;
-* :mod:`.loader`: ``config/terrain.yaml`` (``kind: analytic | sampled | profile``).
+* ``config/terrain.yaml`` (``kind: analytic | sampled | profile``) is read by
+  :func:`tf_core.config.load_terrain` (:func:`tf_core.config.terrain_from_section`).
 """
 
 from .envelope import EnvelopeTerrain, ProfileLimits, lp_optimum
 from .ground import HIGHEST_ELEVATION_FT, LOWEST_ELEVATION_FT, PublishedTerrain, RawGround
-from .loader import TERRAIN_KINDS, load_terrain, terrain_from_section
 from .profile import (
     CSV_HEADER,
     CSV_HEADER_M,
@@ -117,7 +117,6 @@ __all__ = [
     "LOWEST_ELEVATION_FT",
     "MAX_ENVELOPE_ITERATIONS",
     "MIN_SAMPLES",
-    "TERRAIN_KINDS",
     "AnalyticTerrain",
     "Bump",
     "EnvelopeTerrain",
@@ -127,8 +126,6 @@ __all__ = [
     "RawGround",
     "SampledTerrain",
     "Terrain",
-    "load_terrain",
     "lp_optimum",
     "read_profile_csv",
-    "terrain_from_section",
 ]

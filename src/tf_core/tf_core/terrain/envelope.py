@@ -51,11 +51,9 @@ from scipy.interpolate import BSpline, PPoly
 from scipy.optimize import linprog
 
 from ..errors import InputError
+from ..units import G_FTPS2
 from .ground import RawGround
-from .profile import _ARRAY, _SCALAR, FloatOrArray, _FieldError, _TerrainBase, held_outside
-
-G_FTPS2: float = 32.174
-"""Standard gravity, ft/s^2."""
+from .profile import _ARRAY, FloatOrArray, _FieldError, _PiecewiseCubic, _TerrainBase, held_outside
 
 DEFAULT_KNOT_SPACING_FT: float = 50.0
 """Knot spacing of the profile's B-spline, ft (the LP has one unknown per knot)."""
@@ -223,7 +221,7 @@ def lp_optimum(
     return x, _solve(np.full(n, 1.0 / n), a, b, "lowest-profile reference LP")
 
 
-class EnvelopeTerrain(_TerrainBase):
+class EnvelopeTerrain(_PiecewiseCubic, _TerrainBase):
     """The lowest safe profile over a raw ground (see the module docstring), as a :class:`Terrain`.
 
     Parameters
@@ -319,26 +317,10 @@ class EnvelopeTerrain(_TerrainBase):
             f"knot_spacing_ft={self.knot_spacing_ft!r})"
         )
 
-    # -- evaluation (the same piecewise-cubic scheme as SampledTerrain) -------------------------
+    # -- evaluation: the piecewise cubic of SampledTerrain (_PiecewiseCubic._evaluate) -------------
     def profile_ft(self, x_ft: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
         """F (ft), dF/dx and d2F/dx2 (1/ft); held with zero slope and curvature outside [0, x_f]."""
         return held_outside(self._evaluate, x_ft, self.x_final_ft)
-
-    def _evaluate(self, be, x):
-        if be is _SCALAR:
-            import bisect
-
-            i = min(max(bisect.bisect_right(self._breaks_list, x) - 1, 0), self._n_pieces - 1)
-            a0, a1, a2, a3 = (c[i] for c in self._coeffs_lists)
-            d = x - self._breaks_list[i]
-        else:
-            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, len(self._breaks) - 1)
-            a0, a1, a2, a3 = (c[i] for c in self._coeffs)
-            d = x - self._breaks[i]
-        f = a0 + d * (a1 + d * (a2 + d * a3))
-        d1 = a1 + d * (2.0 * a2 + d * (3.0 * a3))
-        d2 = 2.0 * a2 + d * (6.0 * a3)
-        return f, d1, d2
 
     def ground_ft(self, x_ft: FloatOrArray) -> FloatOrArray:
         """The raw ground (ft) at ``x_ft``: linear between the samples, not ``F - clearance``."""

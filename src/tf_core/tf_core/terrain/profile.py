@@ -20,8 +20,8 @@ the analytic default this is exact (``F' = F'' = 0`` at both ends, up to a round
 for a sampled terrain F stays continuous but ``F'`` and ``F''`` jump at the ends to zero.
 NaN inputs propagate to NaN outputs.
 
-Configuration (``kind: analytic`` or ``kind: sampled``) is read by :func:`terrain_from_section` and
-:func:`load_terrain`; see ``config/terrain.yaml``.
+Configuration (``kind: analytic`` or ``kind: sampled``) is read by :func:`tf_core.config.load_terrain`
+(:func:`tf_core.config.terrain_from_section`); see ``config/terrain.yaml``.
 """
 
 from __future__ import annotations
@@ -292,7 +292,34 @@ class AnalyticTerrain(_TerrainBase):
         return f, d1, d2
 
 
-class SampledTerrain(_TerrainBase):
+class _PiecewiseCubic:
+    """Evaluation of a C^2 piecewise cubic in local form (``_breaks``, ``_coeffs``: F = a0 + a1 d + a2 d^2
+    + a3 d^3, d = x - x_i, and their lists), shared by :class:`SampledTerrain` and
+    :class:`~tf_core.terrain.envelope.EnvelopeTerrain`.
+
+    Hand-written rather than ``scipy.interpolate.PPoly`` (the same pieces, equal to 2e-13 ft) because
+    it is faster where the flights call it: measured PPoly / this = 12.4x for one float (the scalar
+    flights' clearance every sample) and 1.46x for 1,000 points (value and two derivatives; timeit, one
+    run, ridges.csv).
+    """
+
+    def _evaluate(self, be: _Backend, x: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
+        """The pieces at ``x`` (no hold): piece lookup per backend, then one Horner scheme."""
+        if be is _SCALAR:
+            i = min(max(bisect.bisect_right(self._breaks_list, x) - 1, 0), self._n_pieces - 1)
+            a0, a1, a2, a3 = (c[i] for c in self._coeffs_lists)
+            d = x - self._breaks_list[i]
+        else:
+            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, self._n_pieces - 1)
+            a0, a1, a2, a3 = (c[i] for c in self._coeffs)
+            d = x - self._breaks[i]
+        f = a0 + d * (a1 + d * (a2 + d * a3))
+        d1 = a1 + d * (2.0 * a2 + d * (3.0 * a3))
+        d2 = 2.0 * a2 + d * (6.0 * a3)
+        return f, d1, d2
+
+
+class SampledTerrain(_PiecewiseCubic, _TerrainBase):
     r"""Terrain from a sampled elevation profile, smoothed to slope and curvature limits.
 
     Construction, given samples ``(x_i, z_i)`` (any spacing, strictly increasing ``x_i``):
@@ -374,9 +401,11 @@ class SampledTerrain(_TerrainBase):
         max_curvature_per_ft: float,
         envelope_iterations: int = 10,
     ) -> None:
-        x = np.array(downrange_ft, dtype=float)
-        z = np.array(elevation_ft, dtype=float)
-        _check_samples(x, z)
+        from .ground import RawGround
+
+        # the one validation of the samples (shape, count, finite, increasing, elevations on Earth)
+        ground = RawGround(downrange_ft, elevation_ft)
+        x, z = ground.downrange_ft, ground.elevation_ft
         _require_finite("x_final_ft", x_final_ft)
         _require_finite("clearance_ft", clearance_ft)
         _require_finite("max_slope_deg", max_slope_deg)
@@ -410,11 +439,7 @@ class SampledTerrain(_TerrainBase):
         self.max_curvature_per_ft = float(max_curvature_per_ft)
         self.downrange_ft = x
         self.elevation_ft = z
-        x.flags.writeable = False
-        z.flags.writeable = False
-        from .ground import RawGround
-
-        self.ground = RawGround(x, z)
+        self.ground = ground
 
         self.envelope_iterations = envelope_iterations
         target = z
@@ -502,20 +527,6 @@ class SampledTerrain(_TerrainBase):
         """
         return held_outside(self._evaluate, x_ft, self.x_final_ft)
 
-    def _evaluate(self, be: _Backend, x: FloatOrArray) -> tuple[FloatOrArray, FloatOrArray, FloatOrArray]:
-        """The spline pieces at ``x`` (no hold): piece lookup per backend, then one Horner scheme."""
-        if be is _SCALAR:
-            i = min(max(bisect.bisect_right(self._breaks_list, x) - 1, 0), self._n_pieces - 1)
-            a0, a1, a2, a3 = (c[i] for c in self._coeffs_lists)
-            d = x - self._breaks_list[i]
-        else:
-            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, self._n_pieces - 1)
-            a0, a1, a2, a3 = (c[i] for c in self._coeffs)
-            d = x - self._breaks[i]
-        f = a0 + d * (a1 + d * (a2 + d * a3))
-        d1 = a1 + d * (2.0 * a2 + d * (3.0 * a3))
-        d2 = 2.0 * a2 + d * (6.0 * a3)
-        return f, d1, d2
 
     def _fit_within_limits(
         self, x: npt.NDArray[np.float64], z: npt.NDArray[np.float64], guess_log10: float | None
@@ -601,27 +612,6 @@ class _FieldError(InputError):
 def _require_finite(name: str, value: float) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise _FieldError(name, f"{value!r} is not a finite number")
-
-
-def _check_samples(x: npt.NDArray[np.float64], z: npt.NDArray[np.float64]) -> None:
-    """Validate sample arrays (shape, count, finiteness, strictly increasing downrange)."""
-    if x.ndim != 1 or z.shape != x.shape:
-        raise _FieldError(
-            "downrange_ft", f"expected two 1-D arrays of equal length, got shapes {x.shape} and {z.shape}"
-        )
-    if len(x) < MIN_SAMPLES:
-        raise _FieldError("downrange_ft", f"{len(x)} samples; at least {MIN_SAMPLES} are required")
-    for name, values in (("downrange_ft", x), ("elevation_ft", z)):
-        bad = np.flatnonzero(~np.isfinite(values))
-        if bad.size:
-            raise _FieldError(f"{name}[{bad[0]}]", f"{values[bad[0]]} is not finite")
-    steps = np.diff(x)
-    bad = np.flatnonzero(steps <= 0.0)
-    if bad.size:
-        i = bad[0] + 1
-        raise _FieldError(
-            f"downrange_ft[{i}]", f"{x[i]:g} must be > the previous value {x[i - 1]:g} (strictly increasing)"
-        )
 
 
 def _smoothing_pieces(
