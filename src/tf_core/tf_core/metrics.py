@@ -17,6 +17,9 @@ from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
+SETTLE_FRACTION = 0.1
+"""``max_abs_dh_after_ft`` counts the flight after this fraction of x_f (the initial transient left out)."""
+
 
 def intervals(x_ft: np.ndarray, flags: np.ndarray) -> list[list[float]]:
     """Runs of True in ``flags`` as [[x_start_ft, x_end_ft], ...] (inclusive sample positions)."""
@@ -104,7 +107,7 @@ def flight_metrics(
     it = np.asarray(arrays.get("solve_iterations", []), int)
     sx = np.asarray(arrays.get("solve_X", []), float)
     conv = np.asarray(arrays.get("solve_converged", []), bool)
-    settle = X > 0.1 * reference.x_final
+    settle = X > SETTLE_FRACTION * reference.x_final
     out: dict[str, Any] = {
         "dy_f_ft": float(dh_ft[-1]) if completed else None,
         "dv_f_fps": float((V[-1] - ref.V[-1]) * SPEED_OF_SOUND_FTPS) if completed else None,
