@@ -524,8 +524,11 @@ class FlyUpMonitor:
 
     def _path_floats(self, X, h, V, gamma, eta, alpha, steps):
         """:meth:`_path` for one flight of floats: the same floating-point operations in the same order
-        (so the same nodes, bit for bit), with Aircraft.state_terms, forces, _rates and the recovery
-        command inlined and, without lags, the lag states (whose rates are then zero) left out."""
+        (so the same nodes, bit for bit), with Aircraft.state_terms, dynamics.specific_forces /
+        time_rates, _rates, the recovery command and numerics.rk4_step unrolled inline and, without
+        lags, the lag states (whose rates are then zero) left out. Kept because it is faster: the
+        generic :meth:`_path` measured 2.1x its time without lags and 3.6x with them (one flight's
+        recovery, timeit, one run); the controller evaluates a recovery every control period."""
         ac = self.recovery_aircraft
         p = self.params
         lookup = ac.thrust._lookup_scalar

@@ -71,7 +71,6 @@ from .simulation import (
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 
-
 TIME_LIMIT = FlightEvent.TIME_LIMIT
 """The time-limit end, under the name its importers know (the event itself is :class:`FlightEvent`)."""
 

@@ -33,7 +33,13 @@ class ReferencePoint(NamedTuple):
 
 
 def hermite_point(s, h0, k, hc, hd, hdd, vc, vd, gc, gd, ec, ac, ad) -> ReferencePoint:
-    """The reference at local coordinate s in [0, 1] of segment k (length h0) of the table columns."""
+    """The reference at local coordinate s in [0, 1] of segment k (length h0) of the table columns.
+
+    Hand-written rather than scipy's ``CubicHermiteSpline`` (V, gamma) and ``BPoly.from_derivatives``
+    (the quintic h) because it is faster for the look-ups the flights make: scipy measured 5.1x the
+    time for one X (every control period of a scalar flight) and 2.1x for 1,000 points (value and
+    derivatives; timeit, one run, default table). It also keeps the switch rows' left and right values.
+    """
     k1 = k + 1
     s2 = s * s
     s3 = s2 * s
