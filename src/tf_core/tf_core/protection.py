@@ -35,7 +35,7 @@ from .dynamics import NUMPY_OPS, ops_for, time_rates
 from .errors import InputError
 from .numerics import rk4_step
 from .terrain import Terrain
-from .units import FT_TO_M, LENGTH_SCALE_FT, TIME_SCALE_S
+from .units import DEG_TO_RAD, FT_TO_M, LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
 
 
@@ -159,7 +159,7 @@ SI_FIELDS = (
     SiField(
         "fly_up_climb_angle_rad",
         "climb_gamma_deg",
-        math.pi / 180.0,
+        DEG_TO_RAD,
         "flight-path angle the recovery holds, rad",
     ),
     SiField("fly_up_climb_gain", "climb_gain", 1.0, "recovery alpha per flight-path error, rad/rad"),

@@ -12,6 +12,8 @@ system; SI appears only at the ROS boundary, through the ``*_to_si`` helpers bel
 
 from __future__ import annotations
 
+import math
+
 G_FTPS2: float = 32.174
 """Gravitational acceleration g, ft/s^2."""
 
@@ -26,6 +28,9 @@ TIME_SCALE_S: float = SPEED_OF_SOUND_FTPS / G_FTPS2
 
 FT_TO_M: float = 0.3048
 """Exact international foot, m/ft."""
+
+DEG_TO_RAD: float = math.pi / 180.0
+"""Radians per degree (for factors; ``math.radians`` for values)."""
 
 LBF_TO_N: float = 4.4482216152605
 """Pound-force, N/lbf."""
