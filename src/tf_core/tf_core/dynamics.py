@@ -105,6 +105,13 @@ def path_rates(terms: StateTerms, V, gamma, eta, alpha) -> PathRates:
     return PathRates(along / v_cg, normal / (V * v_cg))  # Eqs. 18-19
 
 
+def path_wind_terms(V, gamma, w, w_x, ops=MATH_OPS) -> tuple:
+    """What a vertical wind (W, W_X; Eq. 59) adds to d(h, V, gamma)/dX: the extra terms of Eqs. 56-58,
+    ``(W / (V cos gamma), -W_X sin gamma, -W_X cos gamma / V)``."""
+    cg = ops.cos(gamma)
+    return w / (V * cg), -w_x * ops.sin(gamma), -w_x * cg / V
+
+
 class DownrangeRates(NamedTuple):
     """d/dX of (h, V, gamma)."""
 
@@ -134,13 +141,8 @@ def downrange_rates(
     dh = ops.tan(gamma)  # Eq. 17
     if wind is None:
         return DownrangeRates(dh, f_v, f_gamma)
-    w, w_x = wind(X)
-    cg = ops.cos(gamma)
-    return DownrangeRates(
-        dh + w / (V * cg),  # Eq. 56
-        f_v - w_x * ops.sin(gamma),  # Eq. 57
-        f_gamma - w_x * cg / V,  # Eq. 58
-    )
+    w_h, w_v, w_g = path_wind_terms(V, gamma, *wind(X), ops)
+    return DownrangeRates(dh + w_h, f_v + w_v, f_gamma + w_g)  # Eqs. 56-58
 
 
 class TimeRates(NamedTuple):

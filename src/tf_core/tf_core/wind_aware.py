@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 
+from .dynamics import path_wind_terms
 from .reference import ReferencePoint, ReferenceTable
 from .simulation import ControllerCore
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -33,10 +34,8 @@ WIND_SOURCES = ("none", "scenario", "estimate")
 
 def wind_shifted_reference(ref: ReferencePoint, delta: float, V: float, gamma: float, w: float, w_x: float):
     """``ref`` shifted so the law's predicted errors include the wind terms (module docstring)."""
-    cg, sg = math.cos(gamma), math.sin(gamma)
-    de_h = delta * w / (V * cg)
-    de_v = -delta * w_x * sg
-    de_g = -delta * w_x * cg / V
+    w_h, w_v, w_g = path_wind_terms(V, gamma, w, w_x)  # Eqs. 56-58's wind terms, one horizon ahead
+    de_h, de_v, de_g = delta * w_h, delta * w_v, delta * w_g
     cgs = math.cos(ref.gamma)
     # e_g = Δγ + δ(f_γ − γ*'): lowering γ*' by de_g/δ adds de_g; it also moves e_h's ½δ²γ*'/cos²γ* term,
     # which the shift of h* takes back while adding de_h.
