@@ -26,7 +26,6 @@ from .aircraft import Aircraft
 from .dynamics import downrange_rates, dtau_dx, time_rates
 from .errors import InputError
 from .events import FlightEvent
-from .numerics import rk4_step
 from .reference import ReferencePoint, ReferenceTable
 from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -400,6 +399,10 @@ def simulate_paper(
         log.record_solve(X, res)
         return res
 
+    def rates(X, h, V, g, res):
+        d = downrange_rates(plant, X, h, V, g, res.eta, res.alpha, wind)
+        return d[0], d[1], d[2], dtau_dx(V, g)
+
     X, h, V, g = initial.X, initial.h, initial.V, initial.gamma
     tau = initial.t_s / TIME_SCALE_S
     for k in range(n - 1):
@@ -411,18 +414,24 @@ def simulate_paper(
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
             log.ended = FlightEvent.GROUND_CONTACT
             break
-        Xm, X4 = X + 0.5 * s, xs[k + 1]
-        stage_x = (X, Xm, Xm, X4)
-        # the stage-4 evaluation at a switch belongs to the arc before it
-        stage_ref = (rn[k], rm[k], rm[k], left_at.get(k + 1, rn[k + 1]))
-
-        def rates(i, y, r1=r1, stage_x=stage_x, stage_ref=stage_ref):
-            hh, VV, gg = y[0], y[1], y[2]
-            res = r1 if i == 0 else controls(stage_x[i], hh, VV, gg, stage_ref[i], i)
-            d = downrange_rates(plant, stage_x[i], hh, VV, gg, res.eta, res.alpha, wind)
-            return d[0], d[1], d[2], dtau_dx(VV, gg)
-
-        h, V, g, tau = rk4_step(rates, (h, V, g, tau), s)
+        # numerics.rk4_step unrolled (same bits): the generic step measured 1.23x the time of the
+        # whole paper-mode flight (case 1, interleaved, one run)
+        k1 = rates(X, h, V, g, r1)
+        hs = 0.5 * s
+        Xm = X + hs
+        r2 = controls(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], rm[k], 1)
+        k2 = rates(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], r2)
+        r3 = controls(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], rm[k], 2)
+        k3 = rates(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], r3)
+        ref4 = left_at.get(k + 1, rn[k + 1])
+        X4 = xs[k + 1]
+        r4 = controls(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], ref4, 3)
+        k4 = rates(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], r4)
+        c = s / 6.0
+        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
         X = X4
         if not state_is_valid(X, h, V, g):
             log.ended = FlightEvent.DIVERGED

@@ -28,7 +28,7 @@ import numpy as np
 from ..aircraft import Aircraft
 from ..dynamics import dtau_dx, ops_for, path_rates
 from ..errors import InputError, TrajectoryError
-from ..numerics import cubic_hermite, rk4_step
+from ..numerics import cubic_hermite
 from ..terrain import Terrain
 from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S, ft_to_dimensionless
 from .problem import ReferenceProblem
@@ -138,7 +138,13 @@ class ReferenceGenerator:
         return f_v, alpha, dtau_dx(V, gamma)
 
     def _integrate(self, X: np.ndarray, V_start: float, eta: float) -> _Pass:
-        """RK4 of (V, tau) over the nodes ``X`` (increasing or decreasing), throttle ``eta``."""
+        """RK4 of (V, tau) over the nodes ``X`` (increasing or decreasing), throttle ``eta``.
+
+        :func:`tf_core.numerics.rk4_step` unrolled by hand (the same operations in the same order, so
+        the same bits): the generation's passes take tens of thousands of these steps, and the generic
+        step with its stage closure measured 1.25x the time of this loop (2,000 steps, interleaved, one
+        run).
+        """
         n = len(X)
         F, gam, grate = self._terrain_at(X)
         Xm = 0.5 * (X[:-1] + X[1:])
@@ -153,22 +159,15 @@ class ReferenceGenerator:
         rate = self._rate
         V, tau, alpha = V_start, 0.0, 0.0
         for k in range(n - 1):
+            s = xs[k + 1] - xs[k]
             k1v, alpha, k1t = rate(F[k], gam[k], grate[k], V, eta, alpha)
             V_out[k], tau_out[k], a_out[k], dv_out[k] = V, tau, alpha, k1v
             # the trim of each stage starts from the previous stage's (the midpoint's for the end)
-            guess = [alpha]
-
-            def stage(i, y, k=k, k1=(k1v, k1t), guess=guess):
-                if i == 0:
-                    return k1
-                j = k + 1 if i == 3 else k
-                at = (F, gam, grate) if i == 3 else (Fm, gamm, gratem)
-                dv, a, dt = rate(at[0][j], at[1][j], at[2][j], y[0], eta, guess[0])
-                if i == 1:
-                    guess[0] = a
-                return dv, dt
-
-            V, tau = rk4_step(stage, (V, tau), xs[k + 1] - xs[k])
+            k2v, a2, k2t = rate(Fm[k], gamm[k], gratem[k], V + 0.5 * s * k1v, eta, alpha)
+            k3v, _, k3t = rate(Fm[k], gamm[k], gratem[k], V + 0.5 * s * k2v, eta, a2)
+            k4v, _, k4t = rate(F[k + 1], gam[k + 1], grate[k + 1], V + s * k3v, eta, a2)
+            V += s / 6.0 * (k1v + 2.0 * (k2v + k3v) + k4v)
+            tau += s / 6.0 * (k1t + 2.0 * (k2t + k3t) + k4t)
             if not (V > 0.0 and math.isfinite(V)):
                 raise TrajectoryError(f"reference speed became {V!r} at X = {xs[k + 1]:.6f} with eta = {eta}")
         k1v, alpha, _ = rate(F[-1], gam[-1], grate[-1], V, eta, alpha)
