@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from tf_core.config import load_aircraft
+from tf_core.events import FlightEvent as Ev
 from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.simulation import simulate_sampled
 from tf_core.terrain import terrain_summary
@@ -26,7 +27,7 @@ from .launch import RECORDER, NodeRun
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-NORMAL_ENDS = ("x_final", "time_limit", "ground_contact")
+NORMAL_ENDS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.GROUND_CONTACT)
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
 """Columns of flight.csv (with fly-up protection also ``fly_up``, after them)."""
 

@@ -12,9 +12,13 @@ from typing import Any
 
 import numpy as np
 
+from .events import FlightEvent
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+
+SETTLE_FRACTION = 0.1
+"""``max_abs_dh_after_ft`` counts the flight after this fraction of x_f (the initial transient left out)."""
 
 
 def intervals(x_ft: np.ndarray, flags: np.ndarray) -> list[list[float]]:
@@ -44,7 +48,7 @@ def flight_metrics(
     arrays: dict[str, np.ndarray],
     reference: ReferenceTable,
     terrain: Terrain,
-    ended: str = "x_final",
+    ended: str = FlightEvent.X_FINAL,
     ground_contact: dict | None = None,
     aircraft=None,
 ) -> dict[str, Any]:
@@ -92,7 +96,7 @@ def flight_metrics(
     dh_ft = (h - ref.h) * LENGTH_SCALE_FT
     ground_ft = terrain.ground_ft(x_ft)
     clearance_ft = h * LENGTH_SCALE_FT - ground_ft
-    completed = ended == "x_final" and abs(X[-1] - reference.x_final) < 1e-9
+    completed = ended == FlightEvent.X_FINAL and abs(X[-1] - reference.x_final) < 1e-9
     if ground_contact is None and np.any(clearance_ft < 0.0):
         i = int(np.argmax(clearance_ft < 0.0))
         ground_contact = {
@@ -103,7 +107,7 @@ def flight_metrics(
     it = np.asarray(arrays.get("solve_iterations", []), int)
     sx = np.asarray(arrays.get("solve_X", []), float)
     conv = np.asarray(arrays.get("solve_converged", []), bool)
-    settle = X > 0.1 * reference.x_final
+    settle = X > SETTLE_FRACTION * reference.x_final
     out: dict[str, Any] = {
         "dy_f_ft": float(dh_ft[-1]) if completed else None,
         "dv_f_fps": float((V[-1] - ref.V[-1]) * SPEED_OF_SOUND_FTPS) if completed else None,

@@ -24,8 +24,9 @@ import numpy as np
 
 from . import parameters
 from .aircraft import Aircraft
-from .dynamics import downrange_rates, time_rates
+from .dynamics import downrange_rates, dtau_dx, time_rates
 from .errors import InputError
+from .events import FlightEvent
 from .reference import ReferencePoint, ReferenceTable
 from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -65,15 +66,34 @@ class Dispersion:
         )
 
 
-def check_state(state: PlantState, where: str = "state") -> None:
-    """Reject a non-finite or physically impossible state with a message naming the field."""
-    for name, value in zip(PlantState._fields, state, strict=True):
+def check_state_fields(where: str, fields, speed: str, speed_unit: str, gamma: str, gamma_unit: str) -> None:
+    """THE validity check of a flight state, for any naming of its fields (core units or SI).
+
+    ``fields``: (name, value) pairs, each must be finite; the field named ``speed`` must be > 0 and the
+    one named ``gamma`` in (-pi/2, pi/2) rad (where the model is defined). The message names the field
+    as ``{where}.{name}`` with its allowed range. :func:`state_is_valid` is the same test as a flag.
+    """
+    values = dict(fields)
+    for name, value in values.items():
         if not math.isfinite(value):
             raise InputError(f"{where}.{name} = {value!r} is not finite")
-    if state.V <= 0.0:
-        raise InputError(f"{where}.V = {state.V!r}: allowed range (0, inf) (Mach)")
-    if abs(state.gamma) >= 0.5 * math.pi:
-        raise InputError(f"{where}.gamma = {state.gamma!r} rad: allowed range (-pi/2, pi/2)")
+    if values[speed] <= 0.0:
+        raise InputError(f"{where}.{speed} = {values[speed]!r}: allowed range (0, inf){speed_unit}")
+    if not abs(values[gamma]) < 0.5 * math.pi:
+        raise InputError(f"{where}.{gamma} = {values[gamma]!r}{gamma_unit}: allowed range (-pi/2, pi/2)")
+
+
+def check_state(state: PlantState, where: str = "state") -> None:
+    """Reject a non-finite or physically impossible state with a message naming the field."""
+    check_state_fields(where, zip(PlantState._fields, state, strict=True), "V", " (Mach)", "gamma", " rad")
+
+
+def state_is_valid(X, h, V, gamma):
+    """The divergence test: False where the state left the model's domain (:func:`check_state`'s test
+    on the integrated components: X and h finite, V > 0, |gamma| < pi/2). Floats or arrays."""
+    if isinstance(h, np.ndarray):
+        return np.isfinite(h) & np.isfinite(X) & (V > 0.0) & (np.abs(gamma) < 0.5 * math.pi)
+    return math.isfinite(h) and math.isfinite(X) and V > 0.0 and abs(gamma) < 0.5 * math.pi
 
 
 class Plant:
@@ -91,19 +111,27 @@ class Plant:
         self.aircraft = aircraft
         self.wind = wind
 
-    def _rk4(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
+    def _rk4(self, s: PlantState, dtau: float, eta: float, alpha: float, ops=None) -> PlantState:
+        """One RK4 step of :func:`~tf_core.dynamics.time_rates` with the command held.
+
+        :func:`tf_core.numerics.rk4_step` unrolled by hand for the plant's four states (the same
+        operations in the same order, so the same bits; test_simulation checks it): the plant steps
+        ten times per control period of every flight, and the generic step with its closure and list
+        comprehensions measured 1.22x the time of this one (scalar flight, interleaved timeit, one run).
+        ``ops``: a batch's :class:`~tf_core.held_ops.HeldOps` for this period (arrays only).
+        """
         ac, w = self.aircraft, self.wind
         X, h, V, g = s.X, s.h, s.V, s.gamma
-        k1 = time_rates(ac, X, h, V, g, eta, alpha, w)
+        k1 = time_rates(ac, X, h, V, g, eta, alpha, w, ops)
         half = 0.5 * dtau
         k2 = time_rates(
-            ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w
+            ac, X + half * k1[0], h + half * k1[1], V + half * k1[2], g + half * k1[3], eta, alpha, w, ops
         )
         k3 = time_rates(
-            ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w
+            ac, X + half * k2[0], h + half * k2[1], V + half * k2[2], g + half * k2[3], eta, alpha, w, ops
         )
         k4 = time_rates(
-            ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w
+            ac, X + dtau * k3[0], h + dtau * k3[1], V + dtau * k3[2], g + dtau * k3[3], eta, alpha, w, ops
         )
         c = dtau / 6.0
         return PlantState(
@@ -218,8 +246,8 @@ class FlightLog:
     solve_converged: list = field(default_factory=list)
     ground_contact: dict | None = None
     """First ground contact: {"x_ft", "t_s", "depth_ft"} (depth: deepest below ground while in contact)."""
-    ended: str = "x_final"
-    """Why the run stopped: "x_final", "ground_contact" (when stopping on it), "diverged" or "time_limit"."""
+    ended: str = FlightEvent.X_FINAL
+    """Why the run stopped (:data:`tf_core.events.END_EVENTS`; ground contact when stopping on it)."""
     fly_up: list = field(default_factory=list)
     """Per node, with fly-up protection: the monitor's command was (partly) applied (tf_core.protection)."""
     predicted_clearance_ft: list = field(default_factory=list)
@@ -374,7 +402,7 @@ def simulate_paper(
 
     def rates(X, h, V, g, res):
         d = downrange_rates(plant, X, h, V, g, res.eta, res.alpha, wind)
-        return d[0], d[1], d[2], 1.0 / (V * math.cos(g))
+        return d[0], d[1], d[2], dtau_dx(V, g)
 
     X, h, V, g = initial.X, initial.h, initial.V, initial.gamma
     tau = initial.t_s / TIME_SCALE_S
@@ -385,8 +413,10 @@ def simulate_paper(
             PlantState(X, h, V, g, tau * TIME_SCALE_S), r1, plant.state_terms(h, V).thrust_clamped
         )
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
-            log.ended = "ground_contact"
+            log.ended = FlightEvent.GROUND_CONTACT
             break
+        # numerics.rk4_step unrolled (same bits): the generic step measured 1.23x the time of the
+        # whole paper-mode flight (case 1, interleaved, one run)
         k1 = rates(X, h, V, g, r1)
         hs = 0.5 * s
         Xm = X + hs
@@ -404,8 +434,8 @@ def simulate_paper(
         g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
         tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
         X = X4
-        if not (math.isfinite(h) and V > 0.0 and abs(g) < 0.5 * math.pi):
-            log.ended = "diverged"
+        if not state_is_valid(X, h, V, g):
+            log.ended = FlightEvent.DIVERGED
             break
         if progress is not None and k % every == 0:
             progress(X / reference.x_final)

@@ -6,11 +6,12 @@ of the events :meth:`tf_sim_node.flight.Flight.step` returns.
 
 from __future__ import annotations
 
+from tf_core.events import FlightEvent as Ev
 from tf_core.interface import LENGTH_M
 from tf_core.units import FT_TO_M
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN
 
-FINAL_EVENTS = ("x_final", "time_limit", "diverged", "controller_timeout")
+FINAL_EVENTS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.DIVERGED, Ev.CONTROLLER_TIMEOUT)
 """Events that end the flight (``ground_contact`` too where the flight stops at the ground)."""
 
 
