@@ -310,7 +310,8 @@ class _PiecewiseCubic:
             a0, a1, a2, a3 = (c[i] for c in self._coeffs_lists)
             d = x - self._breaks_list[i]
         else:
-            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, self._n_pieces - 1)
+            # len(_breaks), not _n_pieces: an EnvelopeTerrain evaluates its pieces before it sets the lists
+            i = np.clip(np.searchsorted(self._breaks, x, side="right") - 1, 0, len(self._breaks) - 1)
             a0, a1, a2, a3 = (c[i] for c in self._coeffs)
             d = x - self._breaks[i]
         f = a0 + d * (a1 + d * (a2 + d * a3))
