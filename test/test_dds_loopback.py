@@ -23,9 +23,7 @@ from std_msgs.msg import String
 pytestmark = pytest.mark.ros
 
 TIMEOUT_S = 20.0
-QOS = QoSProfile(
-    depth=10, reliability=QoSReliabilityPolicy.RELIABLE, durability=QoSDurabilityPolicy.VOLATILE
-)
+QOS = QoSProfile(depth=10, reliability=QoSReliabilityPolicy.RELIABLE, durability=QoSDurabilityPolicy.VOLATILE)
 
 
 def test_discovery_is_limited_to_localhost() -> None:

@@ -1,4 +1,4 @@
-"""The one lint authority: ruff over src/ and test/, configured in pyproject.toml."""
+"""The one lint authority: ruff check and ruff format over src/, test/ and benchmarks/ (pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -20,3 +20,16 @@ def test_ruff_check_is_clean() -> None:
         check=False,
     )
     assert proc.returncode == 0, f"ruff found problems:\n{proc.stdout}{proc.stderr}"
+
+
+def test_ruff_format_is_clean() -> None:
+    proc = subprocess.run(
+        [sys.executable, "-m", "ruff", "format", "--no-cache", "--check", "--diff"]
+        + ["src", "test", "benchmarks"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    assert proc.returncode == 0, f"ruff format would change:\n{proc.stdout[-4000:]}{proc.stderr}"

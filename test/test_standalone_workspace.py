@@ -34,13 +34,27 @@ FLIGHT_TIMEOUT_S = 240.0
 def _colcon(ws: Path, *args: str, timeout: float = BUILD_TIMEOUT_S) -> subprocess.CompletedProcess:
     return subprocess.run(
         ["colcon", "--log-base", str(ws / "log"), *args],
-        cwd=ws, capture_output=True, text=True, timeout=timeout, check=False,
+        cwd=ws,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
     )
 
 
 def _build(ws: Path) -> subprocess.CompletedProcess:
-    return _colcon(ws, "build", "--base-paths", "src", "--build-base", "build", "--install-base", "install",
-                   "--event-handlers", "console_cohesion+")
+    return _colcon(
+        ws,
+        "build",
+        "--base-paths",
+        "src",
+        "--build-base",
+        "build",
+        "--install-base",
+        "install",
+        "--event-handlers",
+        "console_cohesion+",
+    )
 
 
 def _sourced(ws: Path, command: list[str]) -> list[str]:
@@ -85,8 +99,9 @@ def _listening(port: int) -> set[str]:
 @pytest.fixture(scope="module")
 def workspace(tmp_path_factory) -> Path:
     ws = tmp_path_factory.mktemp("ws")
-    shutil.copytree(ROOT / "src", ws / "src",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", ".pytest_cache"))
+    shutil.copytree(
+        ROOT / "src", ws / "src", ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", ".pytest_cache")
+    )
     done = _build(ws)
     assert done.returncode == 0, f"colcon build failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
     return ws
@@ -99,8 +114,14 @@ def test_the_install_is_what_python_finds(workspace):
         "from tf_core.config import config_dir\n"
         "print(config_dir().resolve())\n"
     )
-    done = subprocess.run(_sourced(workspace, [sys.executable, "-c", code]), capture_output=True, text=True,
-                          timeout=120, env=_env(), check=False)
+    done = subprocess.run(
+        _sourced(workspace, [sys.executable, "-c", code]),
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=_env(),
+        check=False,
+    )
     assert done.returncode == 0, done.stderr
     lines = done.stdout.split()
     install = (workspace / "install").resolve()
@@ -120,15 +141,35 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
     port = _free_port()
     lib = {pkg: install / pkg / "lib" / pkg for pkg in PACKAGES}
     commands = {
-        "recorder": [str(lib["tf_bag"] / "tf-bag"), "record", "--out", str(bag), "--topics", "/tf/state",
-                     "/tf/command", "/tf/flight_status"],
+        "recorder": [
+            str(lib["tf_bag"] / "tf-bag"),
+            "record",
+            "--out",
+            str(bag),
+            "--topics",
+            "/tf/state",
+            "/tf/command",
+            "/tf/flight_status",
+        ],
         "reference": [str(lib["tf_reference_node"] / "tf_reference_node"), *ros],
-        "controller": [str(lib["tf_controller_node"] / "tf_controller_node"), *ros,
-                       "-p", "use_sim_time:=true"],
+        "controller": [
+            str(lib["tf_controller_node"] / "tf_controller_node"),
+            *ros,
+            "-p",
+            "use_sim_time:=true",
+        ],
         "live_view": [str(lib["tf_live_view"] / "tf_live_view"), *ros, "-p", f"port:={port}"],
         # The flight starts once the controller, the recorder and the live view subscribe to /tf/state.
-        "sim": [str(lib["tf_sim_node"] / "tf_sim_node"), *ros, "-p", "exit_on_end:=true",
-                "-p", "max_flight_time_s:=5.0", "-p", "wait_for_subscribers:=3"],
+        "sim": [
+            str(lib["tf_sim_node"] / "tf_sim_node"),
+            *ros,
+            "-p",
+            "exit_on_end:=true",
+            "-p",
+            "max_flight_time_s:=5.0",
+            "-p",
+            "wait_for_subscribers:=3",
+        ],
     }
     for name, argv in commands.items():
         assert Path(argv[0]).is_file() and os.access(argv[0], os.X_OK), f"{name}: {argv[0]} not installed"
@@ -136,8 +177,9 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
     logs = {name: tmp_path / f"{name}.log" for name in commands}
     try:
         for name, argv in commands.items():
-            procs[name] = subprocess.Popen(_sourced(workspace, argv), stdout=logs[name].open("w"),
-                                           stderr=subprocess.STDOUT, env=_env())
+            procs[name] = subprocess.Popen(
+                _sourced(workspace, argv), stdout=logs[name].open("w"), stderr=subprocess.STDOUT, env=_env()
+            )
         listened = False
         deadline = time.monotonic() + FLIGHT_TIMEOUT_S
         while procs["sim"].poll() is None and time.monotonic() < deadline:
@@ -171,8 +213,18 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
 
 
 def test_colcon_test_runs_every_packages_own_tests(workspace):
-    done = _colcon(workspace, "test", "--base-paths", "src", "--build-base", "build", "--install-base",
-                   "install", "--event-handlers", "console_cohesion+")
+    done = _colcon(
+        workspace,
+        "test",
+        "--base-paths",
+        "src",
+        "--build-base",
+        "build",
+        "--install-base",
+        "install",
+        "--event-handlers",
+        "console_cohesion+",
+    )
     assert done.returncode == 0, done.stdout[-4000:]
     result = _colcon(workspace, "test-result", "--test-result-base", "build", "--all", timeout=60)
     summary = re.search(r"Summary: (\d+) tests, (\d+) errors, (\d+) failures, (\d+) skipped", result.stdout)
@@ -187,10 +239,16 @@ def test_colcon_test_runs_every_packages_own_tests(workspace):
 
 def test_a_package_copied_without_its_configuration_is_refused(tmp_path):
     ws = tmp_path / "ws"
-    shutil.copytree(ROOT / "src" / "tf_core", ws / "src" / "tf_core",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", "config"))
+    shutil.copytree(
+        ROOT / "src" / "tf_core",
+        ws / "src" / "tf_core",
+        ignore=shutil.ignore_patterns("__pycache__", "*.egg-info", "config"),
+    )
     done = _build(ws)
     assert done.returncode != 0
-    log = done.stdout + done.stderr + "".join(
-        p.read_text(errors="replace") for p in (ws / "log").rglob("*.log"))
+    log = (
+        done.stdout
+        + done.stderr
+        + "".join(p.read_text(errors="replace") for p in (ws / "log").rglob("*.log"))
+    )
     assert "configuration directory" in log and "missing or incomplete" in log

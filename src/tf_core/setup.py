@@ -44,8 +44,18 @@ setup(
     # rosdep has keys for the first ones (package.xml); pyarrow, dask.distributed, optuna and casadi
     # come from pip only.
     install_requires=[
-        "setuptools", "numpy", "scipy", "matplotlib", "pyyaml", "rasterio", "pyproj", "tqdm",
-        "pyarrow", "distributed", "optuna", "casadi",
+        "setuptools",
+        "numpy",
+        "scipy",
+        "matplotlib",
+        "pyyaml",
+        "rasterio",
+        "pyproj",
+        "tqdm",
+        "pyarrow",
+        "distributed",
+        "optuna",
+        "casadi",
     ],
     extras_require={"test": ["pytest"]},
     zip_safe=True,

@@ -43,8 +43,7 @@ async def _session(port: int, topics: list[str], until, timeout_s: float = 30.0)
     channels: dict[str, dict] = {}
     got: dict[str, list[tuple[int, bytes]]] = {t: [] for t in topics}
     by_sub: dict[int, str] = {}
-    async with websockets.connect(f"ws://{HOST}:{port}", subprotocols=[SUBPROTOCOL],
-                                  max_size=None) as ws:
+    async with websockets.connect(f"ws://{HOST}:{port}", subprotocols=[SUBPROTOCOL], max_size=None) as ws:
         assert ws.subprotocol == SUBPROTOCOL
         deadline = time.monotonic() + timeout_s
         subscribed = False
@@ -135,8 +134,9 @@ def test_live_view_serves_the_flight_topics_with_their_schemas(context):
         assert _listening_on(view.port) and set(_listening_on(view.port)) == {"0100007F"}
         publisher.start()
         topics = ["/tf/state", "/tf/command", "/tf/terrain_path"]
-        channels, got = asyncio.run(_session(
-            view.port, topics, lambda g: len(g["/tf/state"]) >= 20 and g["/tf/terrain_path"]))
+        channels, got = asyncio.run(
+            _session(view.port, topics, lambda g: len(g["/tf/state"]) >= 20 and g["/tf/terrain_path"])
+        )
     finally:
         stop.set()
         spinner.join(timeout=5)
@@ -208,9 +208,24 @@ def test_tf_fly_foxglove_serves_the_running_flight(domain_id, tmp_path):
     the final flight status."""
     port = _free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tf_bringup.fly", "--scenario", "case1", "--mode", "realtime",
-         "--max-flight-time", "8", "--foxglove", str(port), "--json"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        [
+            sys.executable,
+            "-m",
+            "tf_bringup.fly",
+            "--scenario",
+            "case1",
+            "--mode",
+            "realtime",
+            "--max-flight-time",
+            "8",
+            "--foxglove",
+            str(port),
+            "--json",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 60
         while not _listening_on(port) and time.monotonic() < deadline and proc.poll() is None:

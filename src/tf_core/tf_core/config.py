@@ -350,9 +350,7 @@ def _sampled_params(sec: Section, base_dir: Path) -> tuple[Path, float, float, i
     return path, max_slope_deg, max_curvature, envelope_iterations
 
 
-def _profile_params(
-    sec: Section, base_dir: Path, clearance_ft: float
-) -> tuple[Path, ProfileLimits, float]:
+def _profile_params(sec: Section, base_dir: Path, clearance_ft: float) -> tuple[Path, ProfileLimits, float]:
     csv_name = sec.string("csv")
     if not csv_name.strip():
         raise sec.error("csv", "expected a file name, got an empty string")

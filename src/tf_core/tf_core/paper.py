@@ -569,8 +569,7 @@ def write_report(
                     if runs[n].scenario.wind is not None
                     else "period remain; "
                 )
-                +
-                f"only {mm['fp_one_iteration_share']:.0%} of the solves take one iteration because the "
+                + f"only {mm['fp_one_iteration_share']:.0%} of the solves take one iteration because the "
                 "warm start (the previous correction u - r* of the same RK4 stage) does not anticipate the "
                 "wind the controller is not told of; this explanation is our reading, not measured."
             )

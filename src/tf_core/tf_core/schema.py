@@ -166,8 +166,10 @@ def check_number(
         value = float(value)
     except OverflowError:
         raise ConfigError(
-            source, field, f"integer of {value.bit_length()} bits is too large (allowed range "
-            f"{_range_text(lo, hi, lo_open, hi_open)})"
+            source,
+            field,
+            f"integer of {value.bit_length()} bits is too large (allowed range "
+            f"{_range_text(lo, hi, lo_open, hi_open)})",
         ) from None
     allowed = _range_text(lo, hi, lo_open, hi_open)
     if not math.isfinite(value):

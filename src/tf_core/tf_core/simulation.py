@@ -491,7 +491,14 @@ def simulate_sampled(
     x_final = controller.reference.x_final
     r0 = controller.reference.at(initial.X)
     flight = SampledFlight(
-        plant, terrain, initial, x_final, rate_hz, substeps, stop_on_ground_contact, max_time_s,
+        plant,
+        terrain,
+        initial,
+        x_final,
+        rate_hz,
+        substeps,
+        stop_on_ground_contact,
+        max_time_s,
         (r0.eta, r0.alpha),
     )
     log = FlightLog(f"sampled@{rate_hz:g}Hz")

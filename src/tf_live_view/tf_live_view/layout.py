@@ -39,8 +39,13 @@ def _key(path: str, key: str) -> str:
 
 def _along_x(topic: str, label: str, color: str, latest: bool) -> fl.PlotSeries:
     poses = f"{topic}.poses[:].pose.position" if latest else f"{topic}.pose.pose.position"
-    return fl.PlotSeries(value=f"{poses}.z", x_value_path=f"{poses}.x", label=label, color=color,
-                         time_range="latest" if latest else "all")
+    return fl.PlotSeries(
+        value=f"{poses}.z",
+        x_value_path=f"{poses}.x",
+        label=label,
+        color=color,
+        time_range="latest" if latest else "all",
+    )
 
 
 def flight_layout() -> fl.Layout:
@@ -48,7 +53,9 @@ def flight_layout() -> fl.Layout:
     altitude = fl.PlotPanel(
         title="Altitude over terrain",
         config=fl.PlotConfig(
-            x_axis_val="custom", x_axis_label="downrange x, m", y_axis_label="altitude, m",
+            x_axis_val="custom",
+            x_axis_label="downrange x, m",
+            y_axis_label="altitude, m",
             show_legend=True,
             paths=[
                 _along_x(TOPIC_TERRAIN_PATH, "terrain", "#8c6d31", latest=True),
@@ -59,42 +66,87 @@ def flight_layout() -> fl.Layout:
     )
     alpha = fl.PlotPanel(
         title="Angle of attack",
-        config=fl.PlotConfig(y_axis_label="alpha, deg", show_legend=True, paths=[
-            fl.PlotSeries(value=f"{TOPIC_COMMAND}.position[1].@degrees", label="alpha command (deg)",
-                          timestamp_method="headerStamp")]),
+        config=fl.PlotConfig(
+            y_axis_label="alpha, deg",
+            show_legend=True,
+            paths=[
+                fl.PlotSeries(
+                    value=f"{TOPIC_COMMAND}.position[1].@degrees",
+                    label="alpha command (deg)",
+                    timestamp_method="headerStamp",
+                )
+            ],
+        ),
     )
     throttle = fl.PlotPanel(
         title="Throttle",
-        config=fl.PlotConfig(y_axis_label="eta", min_y_value=0.0, max_y_value=1.0, show_legend=True, paths=[
-            fl.PlotSeries(value=f"{TOPIC_COMMAND}.position[0]", label="throttle eta",
-                          timestamp_method="headerStamp", line_interpolation="step")]),
+        config=fl.PlotConfig(
+            y_axis_label="eta",
+            min_y_value=0.0,
+            max_y_value=1.0,
+            show_legend=True,
+            paths=[
+                fl.PlotSeries(
+                    value=f"{TOPIC_COMMAND}.position[0]",
+                    label="throttle eta",
+                    timestamp_method="headerStamp",
+                    line_interpolation="step",
+                )
+            ],
+        ),
     )
     solver = fl.StateTransitionsPanel(
         title="Fixed-point iterations and saturation",
-        config=fl.StateTransitionsConfig(show_points=True, paths=[
-            fl.StateTransitionsSeries(value=_key(SOLVE, "iterations"), label="iterations"),
-            fl.StateTransitionsSeries(value=_key(SOLVE, "converged"), label="converged"),
-            fl.StateTransitionsSeries(value=_key(SOLVE, "eta_saturated"), label="throttle saturated"),
-            fl.StateTransitionsSeries(value=_key(SOLVE, "alpha_saturated"), label="alpha saturated"),
-        ]),
+        config=fl.StateTransitionsConfig(
+            show_points=True,
+            paths=[
+                fl.StateTransitionsSeries(value=_key(SOLVE, "iterations"), label="iterations"),
+                fl.StateTransitionsSeries(value=_key(SOLVE, "converged"), label="converged"),
+                fl.StateTransitionsSeries(value=_key(SOLVE, "eta_saturated"), label="throttle saturated"),
+                fl.StateTransitionsSeries(value=_key(SOLVE, "alpha_saturated"), label="alpha saturated"),
+            ],
+        ),
     )
     events = fl.StateTransitionsPanel(
         title="Flight events: faults and fly-ups",
-        config=fl.StateTransitionsConfig(show_points=True, paths=[
-            fl.StateTransitionsSeries(value=_key(STATUS, "event"), label="flight status event"),
-            fl.StateTransitionsSeries(value=_key(SOLVE, "fly_up"), label="fly-up"),
-            fl.StateTransitionsSeries(value=_key(SOLVE, "rejected_messages"), label="rejected inputs"),
-        ]),
+        config=fl.StateTransitionsConfig(
+            show_points=True,
+            paths=[
+                fl.StateTransitionsSeries(value=_key(STATUS, "event"), label="flight status event"),
+                fl.StateTransitionsSeries(value=_key(SOLVE, "fly_up"), label="fly-up"),
+                fl.StateTransitionsSeries(value=_key(SOLVE, "rejected_messages"), label="rejected inputs"),
+            ],
+        ),
     )
-    status = fl.RawMessagesPanel(title="Last flight status", config=fl.RawMessagesConfig(
-        topic_path=TOPIC_FLIGHT_STATUS, expansion="all"))
-    return fl.Layout(content=fl.SplitContainer(direction="column", items=[
-        fl.SplitItem(proportion=2, content=altitude),
-        fl.SplitItem(proportion=1, content=fl.SplitContainer(direction="row", items=[
-            fl.SplitItem(content=alpha), fl.SplitItem(content=throttle)])),
-        fl.SplitItem(proportion=1, content=fl.SplitContainer(direction="row", items=[
-            fl.SplitItem(content=solver), fl.SplitItem(content=events), fl.SplitItem(content=status)])),
-    ]))
+    status = fl.RawMessagesPanel(
+        title="Last flight status",
+        config=fl.RawMessagesConfig(topic_path=TOPIC_FLIGHT_STATUS, expansion="all"),
+    )
+    return fl.Layout(
+        content=fl.SplitContainer(
+            direction="column",
+            items=[
+                fl.SplitItem(proportion=2, content=altitude),
+                fl.SplitItem(
+                    proportion=1,
+                    content=fl.SplitContainer(
+                        direction="row", items=[fl.SplitItem(content=alpha), fl.SplitItem(content=throttle)]
+                    ),
+                ),
+                fl.SplitItem(
+                    proportion=1,
+                    content=fl.SplitContainer(
+                        direction="row",
+                        items=[
+                            fl.SplitItem(content=solver),
+                            fl.SplitItem(content=events),
+                            fl.SplitItem(content=status),
+                        ],
+                    ),
+                ),
+            ],
+        )
+    )
 
 
 def layout_path() -> Path:

@@ -33,8 +33,14 @@ HOST = "127.0.0.1"
 """Only loopback: a flight's data never leaves the machine unless the user forwards the port."""
 DEFAULT_PORT = 8765
 PARAMETERS = [
-    ParamSpec("port", DEFAULT_PORT, "TCP port of the Foxglove WebSocket server on 127.0.0.1 (0: any free)",
-              lo=0, hi=65535, read_only=True),
+    ParamSpec(
+        "port",
+        DEFAULT_PORT,
+        "TCP port of the Foxglove WebSocket server on 127.0.0.1 (0: any free)",
+        lo=0,
+        hi=65535,
+        read_only=True,
+    ),
 ]
 RESEND_PERIOD_S = 0.1
 """How soon a new subscriber gets the latched topics' last messages, s."""
@@ -76,14 +82,20 @@ class LiveViewNode(FlightNode):
         self._listener = _Listener()
         self._channels: dict[str, foxglove.Channel] = {}
         for topic, msgtype in TOPICS.items():
-            schema = foxglove.Schema(name=msgtype, encoding="ros2msg",
-                                     data=full_definition(msgtype).encode("utf-8"))
-            self._channels[topic] = foxglove.Channel(topic, schema=schema, message_encoding="cdr",
-                                                     context=self._fox)
+            schema = foxglove.Schema(
+                name=msgtype, encoding="ros2msg", data=full_definition(msgtype).encode("utf-8")
+            )
+            self._channels[topic] = foxglove.Channel(
+                topic, schema=schema, message_encoding="cdr", context=self._fox
+            )
         try:
-            self._server = foxglove.start_server(name="terrain-following flight", host=HOST,
-                                                 port=p["port"], context=self._fox,
-                                                 server_listener=self._listener)
+            self._server = foxglove.start_server(
+                name="terrain-following flight",
+                host=HOST,
+                port=p["port"],
+                context=self._fox,
+                server_listener=self._listener,
+            )
         except Exception as exc:  # the SDK raises its own error for a port in use
             raise ParameterError(f"port = {p['port']}: cannot serve on {HOST}: {exc}") from None
         self.port = self._server.port
@@ -91,8 +103,9 @@ class LiveViewNode(FlightNode):
         self._latest: dict[str, bytes] = {}
         for topic, msgtype in TOPICS.items():
             profile = qos.LATCHED if topic in LATCHED else qos.STREAM_RECORD_SUB
-            self.create_subscription(message_class(msgtype), topic,
-                                     lambda data, t=topic: self._forward(t, data), profile, raw=True)
+            self.create_subscription(
+                message_class(msgtype), topic, lambda data, t=topic: self._forward(t, data), profile, raw=True
+            )
         self.create_timer(RESEND_PERIOD_S, self._resend_latched)
         self.get_logger().info(f"Foxglove live view on ws://{HOST}:{self.port}")
 

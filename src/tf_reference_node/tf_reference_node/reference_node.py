@@ -37,6 +37,7 @@ from . import parameters
 NODE_NAME = "tf_reference_node"
 """Default node name, also the executable name."""
 
+
 class ReferenceNode(FlightNode):
     """Reference trajectory node (see the module docstring): the table is built and published once, in
     the constructor; the node then only keeps the latched topics."""

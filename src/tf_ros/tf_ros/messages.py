@@ -169,8 +169,7 @@ def checked_command(ns: int, names, positions) -> tuple[int, CommandSI]:
         )
     eta, alpha = float(positions[0]), float(positions[1])
     if not (math.isfinite(eta) and math.isfinite(alpha)):
-        raise CommandError(
-            "non_finite", f"command: position = ({eta!r}, {alpha!r}) is not finite")
+        raise CommandError("non_finite", f"command: position = ({eta!r}, {alpha!r}) is not finite")
     if ns < 0:
         raise CommandError("implausible", f"command stamp {ns} ns is before the start of the flight")
     return ns, CommandSI(eta, alpha)

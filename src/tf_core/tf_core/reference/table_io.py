@@ -48,6 +48,7 @@ def save_table(table: ReferenceTable, path: str | Path) -> Path:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
 
+
 def load_table(path: str | Path, cls=ReferenceTable) -> ReferenceTable:
     """Read a table written by :func:`save_table` (as ``cls``, a ReferenceTable); malformed files raise
     :class:`InputError` with the line."""

@@ -528,7 +528,6 @@ class SampledTerrain(_PiecewiseCubic, _TerrainBase):
         """
         return held_outside(self._evaluate, x_ft, self.x_final_ft)
 
-
     def _fit_within_limits(
         self, x: npt.NDArray[np.float64], z: npt.NDArray[np.float64], guess_log10: float | None
     ) -> tuple[tuple[npt.NDArray[np.float64], ...], float]:
