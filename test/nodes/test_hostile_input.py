@@ -164,7 +164,9 @@ def test_tf_fly_reports_a_second_command_writer_as_compromised(tmp_path, context
     ex.add_node(rogue)
     timer = rogue.create_timer(0.05, lambda: pub.publish(encode_command(10_000_000, 50.0, 1.2)))
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tf_bringup.fly", "--max-flight-time", "3", "--json"],
+        # 10 s of flight (about 2 s of wall time in lock-step): the sim's reader must discover the
+        # rogue before the flight ends; a 3 s flight ended before it once in a full suite run.
+        [sys.executable, "-m", "tf_bringup.fly", "--max-flight-time", "10", "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
