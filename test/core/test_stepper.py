@@ -11,15 +11,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from tf_core.campaign.wind import DispersedWind, dryden_components
+from tf_core.events import FlightEvent
 from tf_core.simulation import ControllerCore, Dispersion, Plant, PlantState, simulate_sampled
 from tf_core.stepper import (
+    END_ORDER,
     TIME_LIMIT,
     Actuators,
     FlightPlant,
     PlantModel,
     SensorErrors,
+    end_of_flight,
     simulate_batch,
 )
 from tf_core.tf_law import TerrainFollowingLaw
@@ -180,3 +185,73 @@ def test_plant_model_rejects_bad_factors(aircraft, bad):
 
     with pytest.raises(InputError, match=next(iter(bad))):
         PlantModel(aircraft, **bad)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.booleans(),
+            st.floats(0.0, 2.0, allow_nan=False),
+            st.floats(0.0, 200.0, allow_nan=False),
+        ),
+        min_size=1,
+        max_size=12,
+    ),
+    st.booleans(),
+)
+def test_end_rules_are_one_set_for_a_flight_and_a_batch(flights, stop):
+    """end_of_flight on floats (one flight) and on arrays (a batch): the same verdict per flight, in
+    the documented order (contact when stopping on it, then x_f, then the time limit), at most one."""
+    x_final, max_time_s = 1.0, 100.0
+    touched = np.array([f[0] for f in flights])
+    X = np.array([f[1] for f in flights])
+    t = np.array([f[2] for f in flights])
+    masks = end_of_flight(touched, X, t, x_final, max_time_s, stop)
+    for i, (tch, x, ts) in enumerate(flights):
+        one = end_of_flight(tch, x, ts, x_final, max_time_s, stop)
+        assert [bool(m) for m in one] == [bool(m[i]) for m in masks]
+        if stop and tch:
+            expected = FlightEvent.GROUND_CONTACT
+        elif x >= x_final:
+            expected = FlightEvent.X_FINAL
+        elif ts > max_time_s:
+            expected = FlightEvent.TIME_LIMIT
+        else:
+            expected = None
+        got = [e for e, m in zip(END_ORDER, one, strict=True) if m]
+        assert got == ([expected] if expected else [])
+
+
+def test_one_loop_flies_a_flight_and_a_batch(aircraft, terrain, reference_table, monkeypatch):
+    """simulate_sampled and simulate_batch both run stepper.fly_sampled, on their own stepper."""
+    import tf_core.stepper as stepper
+
+    seen = []
+    real = stepper.fly_sampled
+
+    def spy(flight, *args, **kw):
+        seen.append(type(flight).__name__)
+        return real(flight, *args, **kw)
+
+    monkeypatch.setattr(stepper, "fly_sampled", spy)
+    law = TerrainFollowingLaw(aircraft)
+    r0 = reference_table.at(0.0)
+    one = PlantState(0.0, r0.h, r0.V, r0.gamma, 0.0)
+    log = simulate_sampled(
+        Plant(aircraft), ControllerCore(law, reference_table), terrain, one, 100.0, 10, False, 0.5
+    )
+    many = PlantState(*(np.full(3, v) for v in one))
+    out = simulate_batch(
+        FlightPlant(PlantModel(aircraft)),
+        ControllerCore(law, reference_table),
+        terrain,
+        many,
+        100.0,
+        10,
+        False,
+        0.5,
+    )
+    assert seen == ["SampledFlight", "SampledBatch"]
+    assert log.ended == FlightEvent.TIME_LIMIT and out.ended == [FlightEvent.TIME_LIMIT] * 3
+    assert len(log.X) == out.steps

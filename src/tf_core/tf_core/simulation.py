@@ -154,38 +154,56 @@ class Plant:
         """Integrate ``dt_s`` seconds with the controls held (zero-order hold) in ``substeps`` RK4 steps.
 
         If ``x_stop`` is given and is reached inside the interval, the integration ends exactly there
-        (the last sub-step is shortened by Newton iteration on its length), so terminal errors are
-        evaluated at x_f itself.
+        (:func:`advance_held`: the last sub-step is shortened to land on it).
         """
         if not (dt_s > 0.0 and substeps >= 1):
             raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
-        dtau = dt_s / TIME_SCALE_S / substeps
-        s = state
-        for _ in range(substeps):
-            nxt = self._rk4(s, dtau, eta, alpha)
-            if x_stop is not None and nxt.X >= x_stop:
-                return self._land_on(s, x_stop, dtau, eta, alpha)
-            s = nxt
-        return s
 
-    def _land_on(self, s: PlantState, x_stop: float, dtau_max: float, eta: float, alpha: float) -> PlantState:
-        # X(tau) is monotone (V cos gamma > 0); secant iteration on the sub-step length.
-        lo, hi = 0.0, dtau_max
-        x_lo, x_hi = s.X, self._rk4(s, dtau_max, eta, alpha).X
-        out = s
-        for _ in range(60):
-            if x_hi == x_lo:
-                break
-            dt = lo + (x_stop - x_lo) * (hi - lo) / (x_hi - x_lo)
-            dt = min(max(dt, 0.0), dtau_max)
-            out = self._rk4(s, dt, eta, alpha)
-            if abs(out.X - x_stop) <= 1e-15:
-                break
-            if out.X < x_stop:
-                lo, x_lo = dt, out.X
-            else:
-                hi, x_hi = dt, out.X
-        return out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out
+        def step(s, _extra, dtau):
+            return self._rk4(s, dtau, eta, alpha), None
+
+        return advance_held(step, state, None, dt_s / TIME_SCALE_S / substeps, substeps, x_stop)[0]
+
+
+def advance_held(step, state: PlantState, extra, dtau: float, substeps: int, x_stop: float | None):
+    """``substeps`` steps of length ``dtau`` with the command held; the last one lands on ``x_stop``.
+
+    THE sub-step loop of one flight (:meth:`Plant.advance`, and
+    :meth:`tf_core.stepper.FlightPlant.advance` with the actuator state as ``extra``).
+    ``step(state, extra, dtau) -> (state, extra)`` is one RK4 step. If ``x_stop`` is reached inside
+    the interval the integration ends exactly there (:func:`land_on`), so terminal errors are those
+    at x_f itself. Returns ``(state, extra)``.
+    """
+    s, e = state, extra
+    for _ in range(substeps):
+        nxt, nxe = step(s, e, dtau)
+        if x_stop is not None and nxt.X >= x_stop:
+            return land_on(step, s, e, x_stop, dtau)
+        s, e = nxt, nxe
+    return s, e
+
+
+def land_on(step, s: PlantState, extra, x_stop: float, dtau_max: float):
+    """The sub-step from ``s`` whose length lands X on ``x_stop`` (``step`` as in :func:`advance_held`).
+
+    X(tau) is monotone (V cos gamma > 0): secant iteration on the sub-step length, at most 60 steps.
+    """
+    lo, hi = 0.0, dtau_max
+    x_lo, x_hi = s.X, step(s, extra, dtau_max)[0].X
+    out, oext = s, extra
+    for _ in range(60):
+        if x_hi == x_lo:
+            break
+        dt = lo + (x_stop - x_lo) * (hi - lo) / (x_hi - x_lo)
+        dt = min(max(dt, 0.0), dtau_max)
+        out, oext = step(s, extra, dt)
+        if abs(out.X - x_stop) <= 1e-15:
+            break
+        if out.X < x_stop:
+            lo, x_lo = dt, out.X
+        else:
+            hi, x_hi = dt, out.X
+    return (out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out), oext
 
 
 class ControllerCore:
@@ -312,16 +330,27 @@ class GroundMonitor:
         self.terrain = terrain
         self.contact: dict | None = None
 
-    def check(self, s: PlantState) -> bool:
-        """True while the aircraft is below ground at state ``s``."""
-        depth = -ground_clearance_ft(self.terrain, s.X, s.h)
-        if depth > 0.0:
-            if self.contact is None:
-                self.contact = {"x_ft": s.X * LENGTH_SCALE_FT, "t_s": s.t_s, "depth_ft": depth}
-            else:
-                self.contact["depth_ft"] = max(self.contact["depth_ft"], depth)
+    def check(self, s: PlantState, clearance_ft: float | None = None) -> bool:
+        """True while the aircraft is below ground at state ``s`` (``clearance_ft``: its clearance, if
+        the caller has it already)."""
+        if clearance_ft is None:
+            clearance_ft = ground_clearance_ft(self.terrain, s.X, s.h)
+        if clearance_ft < 0.0:
+            self.contact = note_contact(self.contact, s.X, s.t_s, -clearance_ft)
             return True
         return False
+
+
+def note_contact(contact: dict | None, X: float, t_s: float, depth_ft: float) -> dict:
+    """A flight's ground-contact record after a sample ``depth_ft`` > 0 below ground at (X, t_s).
+
+    The first contact's place and time, and the deepest point while in contact:
+    ``{"x_ft", "t_s", "depth_ft"}`` (one flight; the batch keeps one per flight).
+    """
+    if contact is None:
+        return {"x_ft": float(X * LENGTH_SCALE_FT), "t_s": float(t_s), "depth_ft": float(depth_ft)}
+    contact["depth_ft"] = max(contact["depth_ft"], float(depth_ft))
+    return contact
 
 
 def _paper_grid(reference: ReferenceTable, step: float) -> np.ndarray:
@@ -480,13 +509,14 @@ def simulate_sampled(
 
     Each control period: solve on the current state, then integrate ``1 / rate_hz`` s in ``substeps``
     RK4 steps with the command held. The run ends exactly at x_f (or at ground contact, if asked).
-    The plant side of the loop is :class:`tf_core.stepper.SampledFlight`, which the sim node steps
-    too; ``sensors`` (:class:`tf_core.stepper.SensorErrors`) make the controller see a measured state.
+    The loop is :func:`tf_core.stepper.fly_sampled`, the batch's too; its plant side is
+    :class:`tf_core.stepper.SampledFlight`, which the sim node steps. ``sensors``
+    (:class:`tf_core.stepper.SensorErrors`) make the controller see a measured state.
     With ``protection`` (a :class:`tf_core.protection.FlyUpMonitor`, as the controller node runs it)
     the monitor may replace the law's command; without it, or while it stays out, the flight is the
     law's alone.
     """
-    from .stepper import SampledFlight  # the sampled loop's plant side, shared with the sim node
+    from .stepper import SampledFlight, fly_sampled  # the loop, written once with the batch's
 
     x_final = controller.reference.x_final
     r0 = controller.reference.at(initial.X)
@@ -502,32 +532,34 @@ def simulate_sampled(
         (r0.eta, r0.alpha),
     )
     log = FlightLog(f"sampled@{rate_hz:g}Hz")
-    controller.reset()
+    aircraft = plant.aircraft
+    protect = None
     if protection is not None:
         protection.reset()
-    sensors = sensors.fresh() if sensors is not None else None
-    last_report = -1
-    k = 0
-    while True:
-        s = flight.state
-        seen = s if sensors is None else sensors.measure(None, s, k)
-        res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
-        if protection is not None:
+        dt_s = 1.0 / rate_hz
+
+        def protect(seen, res):
             # The monitor sits in the controller: it sees what the controller sees.
-            res, fly = protection.step(seen.X, seen.h, seen.V, seen.gamma, seen.t_s, res, 1.0 / rate_hz)
+            res, fly = protection.step(seen.X, seen.h, seen.V, seen.gamma, seen.t_s, res, dt_s)
             log.fly_up.append(fly.blend > 0.0)
             log.predicted_clearance_ft.append(fly.predicted_clearance_ft)
-        log.record_node(s, res, plant.aircraft.state_terms(s.h, s.V).thrust_clamped)
+            return res
+
+    def observe(_idx, s, res, _k):
+        log.record_node(s, res, aircraft.state_terms(s.h, s.V).thrust_clamped)
         log.record_solve(s.X, res)
-        flight.step(res.eta, res.alpha)
-        k += 1
-        if flight.ended is not None:
-            log.ended = flight.ended
-            break
-        s = flight.state
-        if progress is not None and int(100 * s.X / x_final) > last_report:
-            last_report = int(100 * s.X / x_final)
-            progress(s.X / x_final)
+
+    report = None
+    if progress is not None:
+        last = [-1]
+
+        def report(f):
+            if f.ended is None and int(100 * f.state.X / x_final) > last[0]:
+                last[0] = int(100 * f.state.X / x_final)
+                progress(f.state.X / x_final)
+
+    fly_sampled(flight, controller, sensors, observe, protect, report)
+    log.ended = flight.ended
     log.ground_contact = flight.ground.contact
     if protection is not None:
         log.protection = protection.report()

@@ -3,11 +3,14 @@
 A sampled flight alternates, every ``1 / rate_hz`` s of simulated time:
 
 1. the controller solves on the state it sees (the true state, or the true state with sensor errors);
-2. :meth:`SampledFlight.step` / :meth:`SampledBatch.step` take the command and, **in this order**,
-   check ground contact (and stop on it if asked), x_f and the time limit on the state the command
-   answers, then advance the plant ``1 / rate_hz`` s with the command held (RK4 sub-steps, the last one
-   shortened to land exactly on x_f) and check for divergence.
+2. :meth:`SampledFlight.step` / :meth:`SampledBatch.step` take the command and, **in this order**
+   (:func:`end_of_flight`, one set of rules for both), check ground contact (and stop on it if asked),
+   x_f and the time limit on the state the command answers, then advance the plant ``1 / rate_hz`` s
+   with the command held (RK4 sub-steps, the last one shortened to land exactly on x_f:
+   :func:`tf_core.simulation.advance_held`) and check for divergence.
 
+:func:`fly_sampled` is that loop, for one flight (``simulate_sampled``) and for a batch
+(:func:`simulate_batch`); the sim node steps a :class:`SampledFlight` itself, one command per message.
 The final events are :data:`tf_core.events.END_EVENTS` (:class:`~tf_core.events.FlightEvent`).
 
 Batch API (stable; used by campaigns and by other modules that fly many flights at once)
@@ -27,7 +30,7 @@ Batch API (stable; used by campaigns and by other modules that fly many flights 
   (indices into the batch) before the end checks; :class:`tf_core.campaign.metrics.FlightStats` is
   the campaigns' observer.
 - :class:`SampledBatch` is the stepper under :func:`simulate_batch`, for callers with their own
-  controller (``state``, ``active`` indices, ``step(eta, alpha) -> {index: [events]}``, ``ended``).
+  controller (``state``, ``active`` indices, ``step(eta, alpha) -> keep mask``, ``ended``).
 
 What makes the batch fast (each gives the bits of the straightforward evaluation; tested in
 ``test/core/test_batch_speed.py``): the command's cos/sin once per period (:class:`~tf_core.held_ops.
@@ -65,12 +68,15 @@ from .simulation import (
     GroundMonitor,
     Plant,
     PlantState,
+    advance_held,
     check_state,
     ground_clearance_ft,
+    land_on,
+    note_contact,
     state_is_valid,
 )
 from .terrain import Terrain
-from .units import LENGTH_SCALE_FT, TIME_SCALE_S
+from .units import TIME_SCALE_S
 
 TIME_LIMIT = FlightEvent.TIME_LIMIT
 """The time-limit end, under the name its importers know (the event itself is :class:`FlightEvent`)."""
@@ -299,35 +305,37 @@ class FlightPlant:
         if not (dt_s > 0.0 and substeps >= 1):
             raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
         eta, alpha = self.limit(self.act, eta, alpha, dt_s)
-        dtau = dt_s / TIME_SCALE_S / substeps
-        s, act = state, self.act
-        for _ in range(substeps):
-            nxt, nact = self._rk4_act(s, act, dtau, eta, alpha)
-            if x_stop is not None and nxt.X >= x_stop:
-                s, act = self.land_on(s, act, x_stop, dtau, eta, alpha)
-                break
-            s, act = nxt, nact
-        self.act = act
+
+        def step(s, act, dtau):
+            return self._rk4_act(s, act, dtau, eta, alpha)
+
+        s, self.act = advance_held(step, state, self.act, dt_s / TIME_SCALE_S / substeps, substeps, x_stop)
         return s
 
     def land_on(self, s, act, x_stop, dtau_max, eta, alpha):
-        """The secant landing of :meth:`Plant._land_on` (one flight), with the actuator state."""
-        lo, hi = 0.0, dtau_max
-        x_lo, x_hi = s.X, self.rk4(s, act, dtau_max, eta, alpha)[0].X
-        out, oact = s, act
-        for _ in range(60):
-            if x_hi == x_lo:
-                break
-            dt = lo + (x_stop - x_lo) * (hi - lo) / (x_hi - x_lo)
-            dt = min(max(dt, 0.0), dtau_max)
-            out, oact = self.rk4(s, act, dt, eta, alpha)
-            if abs(out.X - x_stop) <= 1e-15:
-                break
-            if out.X < x_stop:
-                lo, x_lo = dt, out.X
-            else:
-                hi, x_hi = dt, out.X
-        return (out._replace(X=x_stop) if abs(out.X - x_stop) < 1e-12 else out), oact
+        """:func:`tf_core.simulation.land_on` for one flight of this plant, with its actuator state."""
+
+        def step(s, act, dtau):
+            return self.rk4(s, act, dtau, eta, alpha)
+
+        return land_on(step, s, act, x_stop, dtau_max)
+
+
+def end_of_flight(touched, X, t_s, x_final: float, max_time_s: float, stop_on_ground_contact: bool):
+    """The end rules on the state a command answers, in their order: ``(contact, at_xf, late)``.
+
+    Floats (one flight: bools) or arrays (a batch: masks, at most one True per flight). A flight that
+    has touched the ground ends there if asked; else at x_f; else past the time limit. ``^ True`` is
+    logical not for bools and bool arrays alike.
+    """
+    contact = touched & stop_on_ground_contact
+    at_xf = (X >= x_final) & (contact ^ True)
+    late = (t_s > max_time_s) & ((contact | at_xf) ^ True)
+    return contact, at_xf, late
+
+
+END_ORDER = (FlightEvent.GROUND_CONTACT, FlightEvent.X_FINAL, FlightEvent.TIME_LIMIT)
+"""The final events of :func:`end_of_flight`'s masks, in order (divergence comes after the step)."""
 
 
 class SampledFlight:
@@ -378,28 +386,40 @@ class SampledFlight:
         self.steps = 0
         self.ended: str | None = None
 
-    def step(self, eta: float, alpha: float) -> list[str]:
+    terrain = property(lambda self: self.ground.terrain)
+    active = None
+    """One flight has no batch indices (the loop's sensors and observers take None)."""
+
+    @property
+    def flying(self) -> bool:
+        return self.ended is None
+
+    def step(self, eta: float, alpha: float, clearance_ft: float | None = None) -> list[str]:
         """Apply the command that answers :attr:`state`; returns the events, in order.
 
-        After a final event (:data:`tf_core.events.END_EVENTS`) :attr:`ended` is set and :attr:`state`
-        is the last state of the flight.
+        ``clearance_ft``: :func:`~tf_core.simulation.ground_clearance_ft` of :attr:`state`, if the
+        caller has it already. After a final event (:data:`tf_core.events.END_EVENTS`) :attr:`ended`
+        is set and :attr:`state` is the last state of the flight.
         """
         if self.ended is not None:
             raise RuntimeError(f"flight already ended ({self.ended})")
         s = self.state
         events = []
         first_contact = self.ground.contact is None
-        if self.ground.check(s) and first_contact:
+        if self.ground.check(s, clearance_ft) and first_contact:
             events.append(FlightEvent.GROUND_CONTACT)
-        if self.ground.contact is not None and self.stop_on_ground_contact:
-            self.ended = FlightEvent.GROUND_CONTACT
-            return events
-        if s.X >= self.x_final:
-            self.ended = FlightEvent.X_FINAL
-        elif s.t_s > self.max_time_s:
-            self.ended = FlightEvent.TIME_LIMIT
-        if self.ended is not None:
-            return [*events, self.ended]
+        ends = end_of_flight(
+            self.ground.contact is not None,
+            s.X,
+            s.t_s,
+            self.x_final,
+            self.max_time_s,
+            self.stop_on_ground_contact,
+        )
+        for event, hit in zip(END_ORDER, ends, strict=True):
+            if hit:
+                self.ended = event
+                return events if event == FlightEvent.GROUND_CONTACT else [*events, event]
         try:
             s = self.plant.advance(s, self.dt_s, eta, alpha, self.substeps, x_stop=self.x_final)
         except ArithmeticError:  # overflow or division by zero: the plant left any meaningful state
@@ -411,6 +431,11 @@ class SampledFlight:
             self.ended = FlightEvent.DIVERGED
             events.append(FlightEvent.DIVERGED)
         return events
+
+    def command(self, eta: float, alpha: float, clearance_ft: float | None = None) -> bool:
+        """:meth:`step` for :func:`fly_sampled`: whether the flight flies on."""
+        self.step(eta, alpha, clearance_ft)
+        return self.ended is None
 
 
 def check_rate(rate_hz: float, substeps: int) -> None:
@@ -470,6 +495,10 @@ class SampledBatch:
         self.final_state: list[PlantState | None] = [None] * n
         self.steps = 0
 
+    @property
+    def flying(self) -> bool:
+        return len(self.active) > 0
+
     def start_actuators(self, eta, alpha) -> None:
         if self.plant.actuators is not None:
             zero = alpha * 0.0
@@ -500,32 +529,24 @@ class SampledBatch:
         s = self.state
         if clearance_ft is None:
             clearance_ft = ground_clearance_ft(self.terrain, s.X, s.h)
-        depth = -clearance_ft
-        below = depth > 0.0
-        for j in np.nonzero(below)[0]:
-            i = int(self.active[j])
-            c = self.contact[i]
-            if c is None:
-                self.contact[i] = {
-                    "x_ft": float(s.X[j] * LENGTH_SCALE_FT),
-                    "t_s": float(s.t_s[j]),
-                    "depth_ft": float(depth[j]),
-                }
-            else:
-                c["depth_ft"] = max(c["depth_ft"], float(depth[j]))
-        done = np.zeros(len(s.X), bool)
+        below = clearance_ft < 0.0
         if below.any():
+            for j in np.nonzero(below)[0]:
+                i = int(self.active[j])
+                self.contact[i] = note_contact(self.contact[i], s.X[j], s.t_s[j], -clearance_ft[j])
             self._touched[self.active[below]] = True
-        if self.stop_on_ground_contact:
-            contact = self._touched[self.active]
-            self._finish(contact, FlightEvent.GROUND_CONTACT, s)
-            done |= contact
-        at_xf = ~done & (s.X >= self.x_final)
-        self._finish(at_xf, FlightEvent.X_FINAL, s)
-        done |= at_xf
-        late = ~done & (s.t_s > self.max_time_s)
-        self._finish(late, FlightEvent.TIME_LIMIT, s)
-        done |= late
+        ends = end_of_flight(
+            self._touched[self.active],
+            s.X,
+            s.t_s,
+            self.x_final,
+            self.max_time_s,
+            self.stop_on_ground_contact,
+        )
+        done = np.zeros(len(s.X), bool)
+        for event, hit in zip(END_ORDER, ends, strict=True):
+            self._finish(hit, event, s)
+            done |= hit
         keep = ~done
         self._keep(keep)
         eta, alpha = eta[keep], alpha[keep]
@@ -541,6 +562,9 @@ class SampledBatch:
             keep = keep.copy()
             keep[np.nonzero(keep)[0][bad]] = False
         return keep
+
+    command = step
+    """The stepper protocol of :func:`fly_sampled` (one flight's :meth:`SampledFlight.command`)."""
 
     def _advance(self, s: PlantState, act, eta, alpha):
         plant = self.plant
@@ -592,6 +616,57 @@ class BatchOutcome(NamedTuple):
     steps: int
 
 
+def fly_sampled(stepper, controller, sensors=None, observer=None, protect=None, progress=None) -> int:
+    """THE sampled loop: one flight (:class:`SampledFlight`) or a batch (:class:`SampledBatch`).
+
+    Every ``1 / rate_hz`` s, until no flight flies on: the controller solves on the state it sees
+    (``sensors.measure``), ``protect(seen, result) -> result`` may replace its command (one flight's
+    fly-up monitor), ``observer(idx, state, result, step)`` sees the sample, and the stepper applies
+    the command (``stepper.command``: end checks, plant step, divergence). Flights that end are dropped
+    from the controller and the sensors too. Returns the number of samples.
+
+    The reference at the sample and its clearance are computed once per step and shared by the
+    controller (a :class:`~tf_core.simulation.ControllerCore`), the observer (if it
+    ``takes_shared_terms``) and the end checks; they would each look them up again otherwise.
+    """
+    controller.reset()
+    sensors = sensors.fresh() if sensors is not None else None
+    batched = stepper.active is not None
+    core = isinstance(controller, ControllerCore)
+    shared = observer is not None and getattr(observer, "takes_shared_terms", False)
+    table = controller.reference
+    terrain = stepper.terrain
+    k = 0
+    while stepper.flying:
+        s = stepper.state
+        seen = sensors.measure(stepper.active, s, k) if sensors is not None else s
+        ref = table.at(s.X) if (core or shared) else None
+        # the sensors leave X as it is (the same object): the reference is the true X's
+        args = (seen.X, seen.h, seen.V, seen.gamma, ref if seen.X is s.X else None) if core else seen[:4]
+        if batched:
+            with np.errstate(all="ignore"):  # flights about to be dropped may hold inf or NaN
+                res = controller.solve(*args)
+        else:
+            res = controller.solve(*args)
+        if protect is not None:
+            res = protect(seen, res)
+        clearance = ground_clearance_ft(terrain, s.X, s.h)
+        if observer is not None:
+            if shared:
+                observer(stepper.active, s, res, k, ref=ref, clearance_ft=clearance)
+            else:
+                observer(stepper.active, s, res, k)
+        keep = stepper.command(res.eta, res.alpha, clearance)
+        if batched and not keep.all():
+            controller.take(keep)
+            if sensors is not None:
+                sensors.take(keep)
+        k += 1
+        if progress is not None:
+            progress(stepper)
+    return k
+
+
 def simulate_batch(
     plant: FlightPlant,
     controller: ControllerCore,
@@ -605,7 +680,7 @@ def simulate_batch(
     observer=None,
     progress=None,
 ) -> BatchOutcome:
-    """n sampled flights together (see the module docstring); the loop of :func:`simulate_sampled`."""
+    """n sampled flights together (see the module docstring): :func:`fly_sampled` on a batch."""
     batch = SampledBatch(
         plant,
         terrain,
@@ -616,40 +691,9 @@ def simulate_batch(
         stop_on_ground_contact,
         max_time_s,
     )
-    controller.reset()
-    sensors = sensors.fresh() if sensors is not None else None
     ref0 = controller.reference.at(batch.state.X)
     batch.start_actuators(ref0.eta, ref0.alpha)
-    k = 0
-    # The reference at the sample and its clearance are computed once per step and shared by the
-    # controller, the observer and the end checks (they would each look them up again otherwise).
-    core = isinstance(controller, ControllerCore)
-    shared = observer is not None and getattr(observer, "takes_shared_terms", False)
-    table = controller.reference
-    while len(batch.active):
-        s = batch.state
-        seen = sensors.measure(batch.active, s, k) if sensors is not None else s
-        ref = table.at(s.X) if (core or shared) else None
-        with np.errstate(all="ignore"):
-            if core:
-                # the sensors leave X as it is (the same array): the reference is the true X's
-                res = controller.solve(seen.X, seen.h, seen.V, seen.gamma, ref if seen.X is s.X else None)
-            else:
-                res = controller.solve(seen.X, seen.h, seen.V, seen.gamma)
-        clearance = ground_clearance_ft(terrain, s.X, s.h)
-        if observer is not None:
-            if shared:
-                observer(batch.active, s, res, k, ref=ref, clearance_ft=clearance)
-            else:
-                observer(batch.active, s, res, k)
-        keep = batch.step(res.eta, res.alpha, clearance)
-        if not keep.all():
-            controller.take(keep)
-            if sensors is not None:
-                sensors.take(keep)
-        k += 1
-        if progress is not None:
-            progress(batch)
+    k = fly_sampled(batch, controller, sensors, observer, progress=progress)
     return BatchOutcome(batch.ended, batch.contact, batch.final_state, k)
 
 
