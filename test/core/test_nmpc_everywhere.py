@@ -136,3 +136,48 @@ def test_tf_paper_law_nmpc_flies_case2_in_sampled_mode(tmp_path, capsys, aircraf
     assert paper_cli.main(["--out", str(tmp_path / "x"), "--nmpc-rate", "20", "--scenario", "case2"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--law nmpc" in err[0]
+
+
+def test_tf_campaign_run_law_option_flies_what_the_file_field_flies(tmp_path, monkeypatch, capsys, world):
+    """``tf-campaign run --law nmpc --nmpc-rate 20 --nmpc-clearance`` on a file of the paper's law gives
+    the rows of the same file with ``law: nmpc`` and those settings; the run directory keeps the
+    option (a resume with another law is refused) and bad combinations are refused with one line."""
+    from tf_core.cli import campaign_cli
+
+    monkeypatch.setattr(campaign_cli, "_world_factory", lambda reference=True: world)
+    doc = _doc(flights=2)
+    (tmp_path / "field").mkdir()
+    (tmp_path / "plain").mkdir()
+    as_field = tmp_path / "field" / "tnmpc.yaml"
+    as_field.write_text(yaml.safe_dump(doc))
+    plain = dict(doc, law="predictive")
+    del plain["nmpc"]
+    as_option = tmp_path / "plain" / "tnmpc.yaml"
+    as_option.write_text(yaml.safe_dump(plain))
+    opt = ["--law", "nmpc", "--nmpc-rate", "20", "--nmpc-clearance", "--no-progress", "--json"]
+    assert campaign_cli.main(["run", str(as_field), "--out", str(tmp_path / "a"), "--no-progress"]) == 0
+    assert campaign_cli.main(["run", str(as_option), "--out", str(tmp_path / "b"), *opt]) == 0
+    a = CampaignRun(tmp_path / "a").assemble()[0]
+    b = CampaignRun(tmp_path / "b").assemble()[0]
+    assert set(NMPC_COLUMNS) <= set(b.column_names)
+    for name in a.column_names:
+        if not name.startswith("solve_time_"):
+            x, y = (t.column(name).to_numpy(zero_copy_only=False) for t in (a, b))
+            np.testing.assert_array_equal(x, y, err_msg=name)
+    spec = CampaignRun(tmp_path / "b").spec()
+    assert spec.law == "nmpc" and spec.nmpc == {
+        "rate_hz": 20.0,
+        "clearance": True,
+        "clearance_margin_ft": 100.0,
+    }
+    capsys.readouterr()
+    refused = [
+        ["run", str(as_option), "--out", str(tmp_path / "b"), "--no-progress"],  # resume, other law
+        ["run", str(as_option), "--out", str(tmp_path / "c"), "--nmpc-rate", "20"],  # predictive law
+        ["run", str(as_option), "--out", str(tmp_path / "d"), "--law", "nmpc", "--fly-up", "on"],
+        ["run", str(as_option), "--out", str(tmp_path / "e"), "--law", "nmpc", "--nmpc-rate", "0"],
+    ]
+    for argv, why in zip(refused, ("--law", "only with --law nmpc", "fly-up", "--nmpc-rate 0"), strict=True):
+        assert campaign_cli.main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("tf-campaign: error:") and why in err and err.count("\n") == 1, err

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..aircraft import Aircraft
 from ..errors import InputError
+from ..parameters import NMPC, RUN, SIMULATION
 from ..reference import ReferenceTable
 from ..simulation import ControllerCore, simulate_sampled
 from ..stepper import simulate_batch
@@ -50,18 +51,48 @@ FLY_UP_COLUMNS = ("fly_ups", "fly_up_samples", "min_predicted_clearance_ft")
 applied, lowest recovery clearance it predicted (ft; NaN when the campaign flies without it)."""
 
 
-def with_options(spec: CampaignSpec, fly_up: bool | None = None, controller: dict | None = None):
-    """The spec with the run's options: fly-up on or off (None: the file's ``fly_up``), and the
-    controller weights of an overlay (tf_core.overlay) laid over the scenario's."""
+def with_options(
+    spec: CampaignSpec,
+    fly_up: bool | None = None,
+    controller: dict | None = None,
+    law: str | None = None,
+    nmpc: dict | None = None,
+):
+    """The spec with the run's options: fly-up on or off (None: the file's ``fly_up``), the controller
+    weights of an overlay (tf_core.overlay) laid over the scenario's, and the law (None: the file's
+    ``law``) with its NMPC settings (``nmpc``: any of ``rate_hz``, ``clearance``, ``clearance_margin_ft``
+    over the file's, else the defaults). The combination is checked as the file's is."""
     import dataclasses
 
     from ..overlay import apply_overlay
 
-    return dataclasses.replace(
+    law = spec.law if law is None else law
+    RUN["law"].check(law)
+    settings = {}
+    if law == "nmpc":
+        settings = {
+            "rate_hz": None,
+            "clearance": NMPC["clearance"].default,
+            "clearance_margin_ft": NMPC["clearance_margin_ft"].default,
+            **spec.nmpc,
+            **(nmpc or {}),
+        }
+        if settings["rate_hz"] is not None:
+            SIMULATION["rate_hz"].check(settings["rate_hz"], "nmpc", unit=True)
+        NMPC["clearance"].check(settings["clearance"], "nmpc")
+        NMPC["clearance_margin_ft"].check(settings["clearance_margin_ft"], "nmpc", unit=True)
+    elif nmpc:
+        raise InputError(f"NMPC settings {sorted(nmpc)}: only with law nmpc")
+    out = dataclasses.replace(
         spec,
         fly_up=spec.fly_up if fly_up is None else bool(fly_up),
         scenario=apply_overlay(spec.scenario, controller),
+        law=law,
+        nmpc=settings,
     )
+    if out.fly_up and out.law == "nmpc":
+        raise InputError("fly-up with law nmpc: the fly-up monitor wraps the paper's law (fly one of them)")
+    return out
 
 
 def _monitor(spec: CampaignSpec, world: World):
@@ -256,12 +287,16 @@ class CampaignRun:
         world_factory,
         fly_up: bool | None = None,
         controller: dict | None = None,
+        law: str | None = None,
+        nmpc: dict | None = None,
     ) -> tuple[CampaignRun, CampaignSpec, World]:
         """Create (or reopen, to resume) a run directory for the campaign file, with the run's options
         (see :func:`with_options`; a resume must give the same)."""
         run = cls(out)
-        spec = with_options(load_campaign(spec_path), fly_up, controller)
+        spec = with_options(load_campaign(spec_path), fly_up, controller, law, nmpc)
         options = {"fly_up": spec.fly_up, "controller_overlay": dict(controller or {})}
+        if spec.law != "predictive":  # (the paper's law is what a run without the key flew)
+            options.update(law=spec.law, nmpc=spec.nmpc)
         digest = spec_digest(Path(spec_path))
         meta_path = run.out / "run.json"
         if meta_path.is_file():
@@ -273,10 +308,13 @@ class CampaignRun:
                     "use a new --out directory"
                 )
             had = meta.get("options", {"fly_up": False, "controller_overlay": {}})
+            if "law" not in had and meta.get("spec", {}).get("law", "predictive") != "predictive":
+                # a run directory from before the law was an option flew the file's law
+                had = {**had, "law": meta["spec"]["law"], "nmpc": meta["spec"].get("nmpc", {})}
             if had != options:
                 raise InputError(
                     f"{out}: holds a run with other options ({json.dumps(had)}; now {json.dumps(options)}); "
-                    "give the same --fly-up and --overlay, or use a new --out directory"
+                    "give the same --fly-up, --overlay and --law, or use a new --out directory"
                 )
             world = run.world(spec, world_factory)
             return run, spec, world
@@ -310,7 +348,8 @@ class CampaignRun:
         spec = campaign_from_section(Section(doc, source))
         meta_path = self.out / "run.json"
         options = json.loads(meta_path.read_text()).get("options", {}) if meta_path.is_file() else {}
-        return with_options(spec, options.get("fly_up"), options.get("controller_overlay"))
+        o = options.get
+        return with_options(spec, o("fly_up"), o("controller_overlay"), o("law"), o("nmpc"))
 
     def chunk_path(self, first: int) -> Path:
         return self.chunk_dir / f"flights-{first:09d}.parquet"

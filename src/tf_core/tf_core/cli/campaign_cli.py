@@ -1,7 +1,7 @@
 """``tf-campaign``: Monte Carlo campaigns of dispersed flights (batched; in-process or on dask).
 
     tf-campaign run FILE --out DIR [--workers N | --scheduler ADDRESS] [--fly-up on|off] [--overlay FILE]
-                    [--no-progress] [--json]
+                    [--law predictive|nmpc [--nmpc-rate HZ] [--nmpc-clearance]] [--no-progress] [--json]
     tf-campaign replay DIR --flight K [--json]
 
 ``run`` flies the campaign file's flights in batches (default: in this process; ``--workers N`` starts a
@@ -12,7 +12,10 @@ dask.distributed scheduler) with a progress bar, and writes into DIR the per-fli
 writes the summary of those, exit 130); running again on DIR resumes. ``--fly-up on`` flies every flight
 with the fly-up monitor (default: the file's ``fly_up`` field, else off) and ``--overlay`` lays an
 overlay's weights (tf-tune's, the entry of the campaign's scenario) over the law's; the table then has
-``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft`` per flight. ``replay`` reruns flight
+``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft`` per flight. ``--law nmpc`` flies
+every flight with the NMPC peer instead (flight by flight, the NMPC cannot batch; default: the file's
+``law``), with its solve counts and times per flight; ``--nmpc-rate`` and ``--nmpc-clearance`` set
+what the file's ``nmpc:`` section would. ``replay`` reruns flight
 K alone on the scalar path and compares it with its row. Exit code 2 on bad input, with one line.
 """
 
@@ -29,6 +32,7 @@ import numpy as np
 
 from ..config import load_aircraft, load_reference_problem, load_terrain
 from ..errors import TfCoreError
+from ..parameters import NMPC, RUN, SIMULATION
 from ..reference import ReferenceGenerator
 
 
@@ -66,6 +70,7 @@ def _interrupt(signum, frame):
 
 def cmd_run(args) -> int:
     from ..campaign.run import CampaignRun, execute
+    from ..campaign.spec import load_campaign
 
     if args.workers is not None and args.scheduler is not None:
         raise TfCoreError("--workers and --scheduler: give one of them")
@@ -74,12 +79,20 @@ def cmd_run(args) -> int:
     path = Path(args.file)
     controller = None
     if args.overlay:
-        from ..campaign.spec import load_campaign
         from ..overlay import load_overlay
 
         controller = load_overlay(args.overlay, load_campaign(path).scenario.name)
     fly_up = None if args.fly_up is None else args.fly_up == "on"
-    run, spec, world = CampaignRun.prepare(path, Path(args.out), _world_factory, fly_up, controller)
+    nmpc = {}
+    if args.nmpc_rate is not None:
+        nmpc["rate_hz"] = SIMULATION["rate_hz"].check_option("--nmpc-rate", args.nmpc_rate)
+    if args.nmpc_clearance:
+        nmpc["clearance"] = True
+    if nmpc and (args.law or load_campaign(path).law) != "nmpc":
+        raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc (or a file's law: nmpc)")
+    run, spec, world = CampaignRun.prepare(
+        path, Path(args.out), _world_factory, fly_up, controller, args.law, nmpc or None
+    )
     status = 0
     # Ctrl-C, and SIGTERM from a supervisor, stop the run the same way, also when started as a
     # background job (which inherits SIGINT ignored): the finished batches are kept.
@@ -189,6 +202,25 @@ def main(argv: list[str] | None = None) -> int:
         help="fly-up protection on every flight (default: the campaign file's fly_up, else off)",
     )
     r.add_argument("--overlay", help="scenario overlay YAML (tf-tune's tuned.yaml): the law's weights")
+    r.add_argument(
+        "--law",
+        choices=RUN["law"].choices,
+        default=None,
+        help="the paper's law in batches, or the NMPC peer flight by flight (default: the file's law)",
+    )
+    r.add_argument(
+        "--nmpc-rate",
+        type=float,
+        default=None,
+        metavar="HZ",
+        help=f"--law nmpc: control rate, {SIMULATION['rate_hz'].range()} Hz (default the scenario's; "
+        "the plant step stays)",
+    )
+    r.add_argument(
+        "--nmpc-clearance",
+        action="store_true",
+        help=f"--law nmpc: impose h >= ground + {NMPC['clearance_margin_ft'].default:g} ft over the horizon",
+    )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p = sub.add_parser("replay", help="rerun one flight of a campaign alone (scalar path)")
