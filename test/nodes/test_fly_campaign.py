@@ -72,3 +72,55 @@ def test_a_flight_with_sensor_errors_is_refused_with_one_line(domain_id, tmp_pat
     )
     assert proc.returncode == 2
     assert "sensor errors" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def _fly(out, *extra, timeout=300):
+    proc = subprocess.run(
+        [shutil.which("tf-fly"), "--json", "--campaign", str(out), "--flight", "1", *extra],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    return proc, (json.loads(lines[0]) if len(lines) == 1 else None)
+
+
+def test_a_campaign_flown_with_fly_up_and_an_overlay_flies_so_through_the_nodes(domain_id, tmp_path):
+    """tf-fly --campaign flies what the campaign flew: its fly-up (with the campaign's lags) and its
+    overlay's weights, so the node flight still equals the replay; a contrary --fly-up is refused."""
+    from tf_core.overlay import overlay_text
+
+    doc = {**CAMPAIGN, "name": "fly_protected", "max_flight_time_s": 3.0}
+    doc["initial"] = {"altitude_ft": {"dist": "uniform", "low": 1200.0, "high": 1400.0}}
+    path = tmp_path / "fly_protected.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    ov = tmp_path / "ov.yaml"
+    ov.write_text(overlay_text({"q_h": 25000.0}, "test"), encoding="utf-8")
+    out = tmp_path / "run"
+    argv = ["run", str(path), "--out", str(out), "--fly-up", "on", "--overlay", str(ov), "--no-progress"]
+    assert campaign_cli.main(argv) == 0
+    proc, s = _fly(out)
+    assert proc.returncode == 0 and s is not None, proc.stderr[-3000:]
+    assert s["samples"] == s["replay_samples"] and s["max_rel_diff_vs_replay"] < 1e-9
+    assert max(s["campaign_row_diff_ft"].values()) <= 1e-6
+    proc, _ = _fly(out, "--fly-up", "off", timeout=60)
+    assert proc.returncode == 2 and "fly-up on" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_an_nmpc_campaign_flight_is_flown_by_the_nmpc_through_the_nodes(domain_id, tmp_path):
+    """A campaign run with --law nmpc: tf-fly --campaign flies its flight with the controller node's
+    NMPC at the campaign's rate and the scenario's plant step, equal to the replay."""
+    doc = {**CAMPAIGN, "name": "fly_nmpc", "max_flight_time_s": 1.0}
+    del doc["turbulence"]  # (the NMPC flights are slow; a short calm one is enough here)
+    path = tmp_path / "fly_nmpc.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "run"
+    argv = ["run", str(path), "--out", str(out), "--law", "nmpc", "--nmpc-rate", "20", "--no-progress"]
+    assert campaign_cli.main(argv) == 0
+    proc, s = _fly(out)
+    assert proc.returncode == 0 and s is not None, proc.stderr[-3000:]
+    assert s["rate_hz"] == 20.0
+    assert s["samples"] == s["replay_samples"] == 21
+    assert s["max_rel_diff_vs_replay"] < 1e-9

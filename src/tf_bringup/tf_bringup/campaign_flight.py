@@ -9,6 +9,7 @@ reference and above the ground with the flight's row in ``DIR/flights.parquet`` 
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from tf_core.campaign.run import CampaignRun, World, campaign_flight_plant, repl
 from tf_core.config import load_aircraft
 from tf_core.errors import InputError
 from tf_core.metrics import compare_logs
+from tf_core.parameters import NMPC
 from tf_core.reference import ReferenceTable
 from tf_core.simulation import ground_clearance_ft
 from tf_core.units import LENGTH_SCALE_FT
@@ -37,6 +39,44 @@ def apply_campaign(args) -> None:
     args.rate = spec.scenario.simulation.rate_hz
     args.max_flight_time = spec.max_flight_time_s
     args.ground_contact = "stop" if spec.stop_on_ground_contact else "continue"
+    args.params = [*args.params, *_as_flown(args, run, spec)]
+
+
+def _as_flown(args, run: CampaignRun, spec) -> list[str]:
+    """What the campaign's flights flew beyond the scenario, as tf-fly options and ``-p`` entries: the
+    weights of its overlay (``tf-campaign run --overlay``), its law (the NMPC at its rate, the plant's
+    RK4 step kept) and its fly-up (with the campaign's lags), so that the nodes fly the flight its
+    replay flies. Returns the ``-p`` entries."""
+    flew = "on" if spec.fly_up else "off"
+    if args.fly_up is not None and args.fly_up != flew:
+        raise InputError(
+            f"--fly-up {args.fly_up}: the campaign flew its flights with fly-up {flew}, so its replay "
+            "would not be this flight; leave --fly-up out"
+        )
+    args.fly_up = flew
+    options = json.loads((run.out / "run.json").read_text()).get("options", {})
+    params = [f"tf_controller_node:{k}:={v!r}" for k, v in options.get("controller_overlay", {}).items()]
+    if spec.fly_up:
+        from tf_core.protection import SI_FIELDS
+        from tf_core.protection_batch import campaign_fly_up_parameters
+
+        flown = campaign_fly_up_parameters(spec)
+        for f in SI_FIELDS:
+            if f.field in ("alpha_lag_s", "engine_lag_s"):  # seconds: the same number in SI
+                params.append(f"tf_controller_node:{f.name}:={getattr(flown, f.field)!r}")
+    if spec.law == "nmpc":
+        sim = spec.scenario.simulation
+        args.law = "nmpc"
+        args.rate = spec.nmpc["rate_hz"] or sim.rate_hz
+        substeps = max(1, round(sim.substeps * sim.rate_hz / args.rate))  # as the campaign's replay
+        params.append(f"tf_sim_node:substeps:={substeps}")
+        if spec.nmpc["clearance"]:
+            margin = NMPC["clearance_margin_ft"]
+            params += [
+                "tf_controller_node:nmpc_clearance:=true",
+                f"tf_controller_node:nmpc_{margin.si().name}:={margin.to_si(spec.nmpc['clearance_margin_ft'])!r}",
+            ]
+    return params
 
 
 def compare_with_replay(args, reference, terrain, arrays) -> dict:

@@ -62,8 +62,8 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status."""
     args = build_parser().parse_args(argv)
-    if args.fly_up is None:
-        args.fly_up = "off" if args.campaign else "on"
+    if args.fly_up is None and not args.campaign:  # a campaign's flight flies as the campaign flew
+        args.fly_up = "on"
     try:
         check_arguments(args)
         if args.campaign:

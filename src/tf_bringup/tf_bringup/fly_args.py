@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--fly-up",
         choices=("on", "off"),
         default=None,
-        help="the controller's automatic fly-up protection (default on; with --campaign off, as the "
-        "campaign's own flights, so the replay comparison holds; off: the paper's law alone)",
+        help="the controller's automatic fly-up protection (default on; with --campaign as the campaign "
+        "flew, so the replay comparison holds; off: the paper's law alone)",
     )
     parser.add_argument(
         "--campaign", help="a tf-campaign run directory: fly its flight --flight K (its scenario and plant)"
