@@ -6,7 +6,7 @@ whose editable install imports that tree's tf_core), alternating A, B, A, B so t
 host load. Solve time is :class:`tf_core.nmpc.NmpcController`'s own (wall time of a solve, building its
 parameters and warm start included).
 
-    python benchmarks/nmpc_speed.py --baseline-python /work/main/.venv/bin/python [--rounds 2]
+    python benchmarks/nmpc_speed.py --baseline-python ../other-tree/.venv/bin/python [--rounds 2]
 """
 
 from __future__ import annotations

@@ -19,7 +19,6 @@ from tf_core.events import FlightEvent
 from tf_core.simulation import ControllerCore, Dispersion, Plant, PlantState, simulate_sampled
 from tf_core.stepper import (
     END_ORDER,
-    TIME_LIMIT,
     Actuators,
     FlightPlant,
     PlantModel,
@@ -125,8 +124,8 @@ def test_batch_flights_equal_each_flight_alone(aircraft, terrain, reference_tabl
         else:
             assert bound_ft <= 1e-6, f"flight {i}: min dh / terminal differ by {bound_ft:.3g} ft"
     assert exact >= 3  # the flip is the exception: most flights compare at the 1e-12 level
-    assert out.ended[3] == "ground_contact" or out.ended[3] == TIME_LIMIT
-    assert out.ended[0] == TIME_LIMIT
+    assert out.ended[3] == "ground_contact" or out.ended[3] == FlightEvent.TIME_LIMIT
+    assert out.ended[0] == FlightEvent.TIME_LIMIT
 
 
 def test_batch_lands_each_flight_on_x_final(aircraft, terrain, reference_table):
@@ -173,7 +172,7 @@ def test_time_limit_has_one_name(aircraft, terrain, reference_table):
     log = simulate_sampled(
         Plant(aircraft), ControllerCore(law, ref), terrain, Dispersion().initial_state(ref), max_time_s=0.5
     )
-    assert log.ended == TIME_LIMIT == "time_limit"
+    assert log.ended == FlightEvent.TIME_LIMIT == "time_limit"
     assert log.t_s[-1] > 0.5 and len(log.X) == 51  # samples at 0, 0.01, ..., 0.5 (+ rounding)
 
 

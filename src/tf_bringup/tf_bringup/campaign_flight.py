@@ -65,10 +65,8 @@ def _as_flown(args, run: CampaignRun, spec) -> list[str]:
             if f.field in ("alpha_lag_s", "engine_lag_s"):  # seconds: the same number in SI
                 params.append(f"tf_controller_node:{f.name}:={getattr(flown, f.field)!r}")
     if spec.law == "nmpc":
-        sim = spec.scenario.simulation
         args.law = "nmpc"
-        args.rate = spec.nmpc["rate_hz"] or sim.rate_hz
-        substeps = max(1, round(sim.substeps * sim.rate_hz / args.rate))  # as the campaign's replay
+        args.rate, substeps = spec.scenario.simulation.at_rate(spec.nmpc["rate_hz"])
         params.append(f"tf_sim_node:substeps:={substeps}")
         if spec.nmpc["clearance"]:
             margin = NMPC["clearance_margin_ft"]

@@ -152,12 +152,7 @@ def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_t
     from .nmpc import NmpcController, NmpcParameters, NmpcProblem
     from .simulation import simulate_sampled
 
-    rate = float(rate_hz or sc.simulation.rate_hz)
-    rate_field = parameters.SIMULATION["rate_hz"]
-    if rate_field.problem(rate) is not None:
-        raise InputError(f"nmpc rate = {rate_hz!r} Hz: allowed range {rate_field.range()}")
-    # The plant's RK4 step stays the scenario's (1 / (rate_hz substeps)) whatever the NMPC's rate.
-    substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
+    rate, substeps = sc.simulation.at_rate(rate_hz)
     ctl = NmpcController(NmpcProblem(aircraft, params or NmpcParameters(), terrain), reference)
     t0 = time.perf_counter()
     log = simulate_sampled(

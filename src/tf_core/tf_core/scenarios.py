@@ -58,6 +58,16 @@ class SimulationSettings:
     substeps: int = SIMULATION["substeps"].default
     ground_contact: str = SIMULATION["ground_contact"].default
 
+    def at_rate(self, rate_hz: float | None) -> tuple[float, int]:
+        """(rate, sub-steps) of a controller flown at ``rate_hz`` (None: this rate) with this plant step.
+
+        A controller at its own rate (the NMPC) keeps the plant's RK4 step ``1 / (rate_hz substeps)``
+        of the scenario, as near as whole sub-steps allow. The rate is checked against its range.
+        """
+        rate = float(rate_hz or self.rate_hz)
+        SIMULATION["rate_hz"].check(rate, "controller", unit=True)
+        return rate, max(1, round(self.substeps * self.rate_hz / rate))
+
 
 @dataclass(frozen=True)
 class PaperResult:

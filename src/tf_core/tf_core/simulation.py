@@ -376,6 +376,10 @@ def simulate_paper(
 ) -> FlightLog:
     """Paper mode: RK4 in X, the law solved at every right-hand-side evaluation (Sec. IV).
 
+    The RK4 step is :func:`tf_core.numerics.rk4_step` unrolled by hand (the same operations, so the
+    same bits): the generic step measured 1.23x the time of the whole paper-mode flight (case 1,
+    interleaved, one run).
+
     Parameters
     ----------
     plant : Aircraft
@@ -444,8 +448,7 @@ def simulate_paper(
         if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
             log.ended = FlightEvent.GROUND_CONTACT
             break
-        # numerics.rk4_step unrolled (same bits): the generic step measured 1.23x the time of the
-        # whole paper-mode flight (case 1, interleaved, one run)
+        # numerics.rk4_step unrolled (same bits; the ratio is in the docstring)
         k1 = rates(X, h, V, g, r1)
         hs = 0.5 * s
         Xm = X + hs

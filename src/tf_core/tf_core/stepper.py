@@ -78,9 +78,6 @@ from .simulation import (
 from .terrain import Terrain
 from .units import TIME_SCALE_S
 
-TIME_LIMIT = FlightEvent.TIME_LIMIT
-"""The time-limit end, under the name its importers know (the event itself is :class:`FlightEvent`)."""
-
 
 def _is_array(*values) -> bool:
     return any(isinstance(v, np.ndarray) for v in values)

@@ -209,8 +209,7 @@ def _fly_scalar(spec: CampaignSpec, world: World, k: int):
     setup = BatchSetup(world.aircraft, world.reference, [spec.flight(k)], scalar=True)
     sc = spec.scenario
     ctl, rate = _controller(spec, world)
-    # The plant's RK4 step stays the scenario's whatever the controller's rate.
-    substeps = max(1, round(sc.simulation.substeps * sc.simulation.rate_hz / rate))
+    rate, substeps = sc.simulation.at_rate(rate)
     log = simulate_sampled(
         setup.plant,
         ctl,
