@@ -156,8 +156,7 @@ class Plant:
         If ``x_stop`` is given and is reached inside the interval, the integration ends exactly there
         (:func:`advance_held`: the last sub-step is shortened to land on it).
         """
-        if not (dt_s > 0.0 and substeps >= 1):
-            raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
+        check_hold(dt_s, substeps)
 
         def step(s, _extra, dtau):
             return self._rk4(s, dtau, eta, alpha), None
@@ -165,11 +164,19 @@ class Plant:
         return advance_held(step, state, None, dt_s / TIME_SCALE_S / substeps, substeps, x_stop)[0]
 
 
+def check_hold(dt_s: float, substeps: int) -> None:
+    """The hold of one command: ``dt_s`` > 0 s in ``substeps`` >= 1 RK4 steps (else InputError)."""
+    if not (dt_s > 0.0 and substeps >= 1):
+        raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
+
+
 def advance_held(step, state: PlantState, extra, dtau: float, substeps: int, x_stop: float | None):
     """``substeps`` steps of length ``dtau`` with the command held; the last one lands on ``x_stop``.
 
     THE sub-step loop of one flight (:meth:`Plant.advance`, and
-    :meth:`tf_core.stepper.FlightPlant.advance` with the actuator state as ``extra``).
+    :meth:`tf_core.stepper.FlightPlant.advance` with the actuator state as ``extra``); a batch's is
+    its array form (``SampledBatch._advance``: the flights that would pass x_f land by this
+    :func:`land_on`, one by one).
     ``step(state, extra, dtau) -> (state, extra)`` is one RK4 step. If ``x_stop`` is reached inside
     the interval the integration ends exactly there (:func:`land_on`), so terminal errors are those
     at x_f itself. Returns ``(state, extra)``.

@@ -69,6 +69,7 @@ from .simulation import (
     Plant,
     PlantState,
     advance_held,
+    check_hold,
     check_state,
     ground_clearance_ft,
     land_on,
@@ -299,8 +300,7 @@ class FlightPlant:
         """One flight: as :meth:`Plant.advance` (the actuator state is kept in the plant)."""
         if self.actuators is None:
             return self._plant.advance(state, dt_s, eta, alpha, substeps, x_stop)
-        if not (dt_s > 0.0 and substeps >= 1):
-            raise InputError(f"advance: dt_s = {dt_s!r} must be > 0 and substeps = {substeps!r} >= 1")
+        check_hold(dt_s, substeps)
         eta, alpha = self.limit(self.act, eta, alpha, dt_s)
 
         def step(s, act, dtau):
@@ -497,9 +497,9 @@ class SampledBatch:
         return len(self.active) > 0
 
     def start_actuators(self, eta, alpha) -> None:
-        if self.plant.actuators is not None:
-            zero = alpha * 0.0
-            self.act = ActuatorState(alpha, zero, eta, eta, alpha)
+        """The batch's actuators at rest on the controls: :meth:`FlightPlant.start_actuators`'."""
+        self.plant.start_actuators(eta, alpha)
+        self.act = self.plant.act
 
     def _finish(self, local: np.ndarray, event: str, state: PlantState) -> None:
         for j in np.nonzero(local)[0]:
@@ -564,6 +564,8 @@ class SampledBatch:
     """The stepper protocol of :func:`fly_sampled` (one flight's :meth:`SampledFlight.command`)."""
 
     def _advance(self, s: PlantState, act, eta, alpha):
+        # tf_core.simulation.advance_held on arrays: every flight steps on together until one would
+        # pass x_f; that one lands on it by the one flight's land_on and is then held.
         plant = self.plant
         if act is not None:
             eta, alpha = plant.limit(act, eta, alpha, self.dt_s)

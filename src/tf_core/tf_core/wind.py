@@ -24,6 +24,24 @@ class VerticalWind(Protocol):
     def __call__(self, X): ...
 
 
+def eq59_constants(amplitude_fps, wavelength_ft):
+    """Eq. 59's amplitude and wavenumber in the paper's units: (w0 / v_s, 2 pi (v_s^2 / g) / lambda).
+
+    ``amplitude_fps`` ft/s and ``wavelength_ft`` ft, floats or arrays; the wavenumber is rad per unit
+    of dimensionless X.
+    """
+    return amplitude_fps / SPEED_OF_SOUND_FTPS, 2.0 * math.pi * LENGTH_SCALE_FT / wavelength_ft
+
+
+def eq59(w0, k, arg, sin, cos):
+    """One sinusoid of Eq. 59 at phase ``arg = k X (+ phase)``: (W, W_X) = (w0 sin(arg), w0 k cos(arg)).
+
+    ``sin``/``cos`` are math's (floats) or numpy's (arrays); the campaigns' turbulence components are
+    sinusoids of the same form.
+    """
+    return w0 * sin(arg), w0 * k * cos(arg)
+
+
 @dataclass(frozen=True)
 class SinusoidalVerticalWind:
     """Eq. 59: ``w = w0 sin(2 pi x / wavelength)``, x in ft.
@@ -47,8 +65,7 @@ class SinusoidalVerticalWind:
 
     def __call__(self, X):
         """(W, W_X) at dimensionless downrange X; W = w / v_s and W_X = dW/dX (Eqs. 56-58)."""
-        w0 = self.amplitude_fps / SPEED_OF_SOUND_FTPS
-        k = 2.0 * math.pi * LENGTH_SCALE_FT / self.wavelength_ft  # rad per unit X
+        w0, k = eq59_constants(self.amplitude_fps, self.wavelength_ft)
         if isinstance(X, np.ndarray):
-            return w0 * np.sin(k * X), w0 * k * np.cos(k * X)
-        return w0 * math.sin(k * X), w0 * k * math.cos(k * X)
+            return eq59(w0, k, k * X, np.sin, np.cos)
+        return eq59(w0, k, k * X, math.sin, math.cos)

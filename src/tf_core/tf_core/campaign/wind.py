@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+from ..wind import eq59, eq59_constants
 
 TURBULENCE_COMPONENTS = 12
 """Sinusoids in the turbulence sum."""
@@ -52,12 +53,7 @@ class DispersedWind:
         self.phase_rad = phase_rad
         self.turbulence = turbulence
         self.phases = phases
-        self._w0 = (
-            np.divide(amplitude_fps, SPEED_OF_SOUND_FTPS)
-            if isinstance(amplitude_fps, np.ndarray)
-            else amplitude_fps / SPEED_OF_SOUND_FTPS
-        )
-        self._k = 2.0 * math.pi * LENGTH_SCALE_FT / wavelength_ft
+        self._w0, self._k = eq59_constants(amplitude_fps, wavelength_ft)
         if turbulence is not None:
             a, k = turbulence
             self._ta = np.asarray(a, float) / SPEED_OF_SOUND_FTPS
@@ -95,15 +91,14 @@ class DispersedWind:
         arr = isinstance(X, np.ndarray)
         sin, cos = (np.sin, np.cos) if arr else (math.sin, math.cos)
         w0, k = self._w0, self._k
-        arg = k * X + self.phase_rad
-        w, w_x = w0 * sin(arg), w0 * k * cos(arg)
+        w, w_x = eq59(w0, k, k * X + self.phase_rad, sin, cos)
         if self.turbulence is not None:
             a, kk, p = self._ta, self._tk, self._tp
             for j in range(a.shape[-1]):  # one component at a time: the same sums for a flight and a batch
                 aj, kj, pj = (a[..., j], kk[..., j], p[..., j])
                 if not arr:
                     aj, kj, pj = float(aj), float(kj), float(pj)
-                arg = kj * X + pj
-                w = w + aj * sin(arg)
-                w_x = w_x + aj * kj * cos(arg)
+                dw, dw_x = eq59(aj, kj, kj * X + pj, sin, cos)
+                w = w + dw
+                w_x = w_x + dw_x
         return w, w_x
