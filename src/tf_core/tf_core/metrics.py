@@ -14,11 +14,30 @@ import numpy as np
 
 from .events import FlightEvent
 from .reference import ReferenceTable
+from .simulation import ground_clearance_ft
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
 SETTLE_FRACTION = 0.1
 """``max_abs_dh_after_ft`` counts the flight after this fraction of x_f (the initial transient left out)."""
+
+
+def completed_at_x_final(ended_at_x_final, X_last, x_final: float):
+    """Whether a flight has terminal errors: it ended at x_f and its last sample is on x_f (to 1e-9).
+
+    Floats (one flight) or arrays (a campaign's flights); ``ended_at_x_final``: its end event was
+    ``x_final``.
+    """
+    return ended_at_x_final & (abs(X_last - x_final) < 1e-9)
+
+
+def terminal_errors(h, V, gamma, ref_h, ref_V, ref_gamma):
+    """(Delta y ft, Delta v ft/s, Delta gamma rad) of a flight's last sample against the reference there.
+
+    The state and the reference point in the paper's units (dimensionless h and V, rad); floats or
+    arrays.
+    """
+    return (h - ref_h) * LENGTH_SCALE_FT, (V - ref_V) * SPEED_OF_SOUND_FTPS, gamma - ref_gamma
 
 
 def intervals(x_ft: np.ndarray, flags: np.ndarray) -> list[list[float]]:
@@ -94,9 +113,8 @@ def flight_metrics(
     ref = reference.at(X)
     x_ft = X * LENGTH_SCALE_FT
     dh_ft = (h - ref.h) * LENGTH_SCALE_FT
-    ground_ft = terrain.ground_ft(x_ft)
-    clearance_ft = h * LENGTH_SCALE_FT - ground_ft
-    completed = ended == FlightEvent.X_FINAL and abs(X[-1] - reference.x_final) < 1e-9
+    clearance_ft = ground_clearance_ft(terrain, X, h)
+    completed = completed_at_x_final(ended == FlightEvent.X_FINAL, X[-1], reference.x_final)
     if ground_contact is None and np.any(clearance_ft < 0.0):
         i = int(np.argmax(clearance_ft < 0.0))
         ground_contact = {
@@ -108,10 +126,11 @@ def flight_metrics(
     sx = np.asarray(arrays.get("solve_X", []), float)
     conv = np.asarray(arrays.get("solve_converged", []), bool)
     settle = X > SETTLE_FRACTION * reference.x_final
+    dy_f, dv_f, dg_f = terminal_errors(h[-1], V[-1], gamma[-1], ref.h[-1], ref.V[-1], ref.gamma[-1])
     out: dict[str, Any] = {
-        "dy_f_ft": float(dh_ft[-1]) if completed else None,
-        "dv_f_fps": float((V[-1] - ref.V[-1]) * SPEED_OF_SOUND_FTPS) if completed else None,
-        "dgamma_f_deg": float(math.degrees(gamma[-1] - ref.gamma[-1])) if completed else None,
+        "dy_f_ft": float(dy_f) if completed else None,
+        "dv_f_fps": float(dv_f) if completed else None,
+        "dgamma_f_deg": float(math.degrees(dg_f)) if completed else None,
         "min_dh_ft": float(dh_ft.min()),
         "min_dh_x_ft": float(x_ft[int(np.argmin(dh_ft))]),
         "max_abs_dh_ft": float(np.max(np.abs(dh_ft))),

@@ -13,10 +13,11 @@ from __future__ import annotations
 import numpy as np
 
 from ..events import FlightEvent
+from ..metrics import completed_at_x_final, terminal_errors
 from ..reference import ReferenceTable
 from ..simulation import ground_clearance_ft
 from ..terrain import Terrain
-from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+from ..units import LENGTH_SCALE_FT
 
 PROFILE_STATIONS = 301
 """Downrange stations (0 .. x_f) at which each flight's altitude is kept for the fan chart."""
@@ -117,13 +118,13 @@ class FlightStats:
 
     def rows(self, ended: list, contact: list) -> dict[str, np.ndarray | list]:
         """Columns of :data:`METRIC_COLUMNS` over the n flights."""
-        done = np.array([e == FlightEvent.X_FINAL for e in ended]) & (
-            np.abs(self.last[:, 0] - self.reference.x_final) < 1e-9
+        last = self.last
+        done = completed_at_x_final(
+            np.array([e == FlightEvent.X_FINAL for e in ended]), last[:, 0], self.reference.x_final
         )
-        ref_last = self.reference.at(self.last[:, 0].copy())
-        dy = np.where(done, (self.last[:, 1] - ref_last.h) * LENGTH_SCALE_FT, np.nan)
-        dv = np.where(done, (self.last[:, 2] - ref_last.V) * SPEED_OF_SOUND_FTPS, np.nan)
-        dg = np.where(done, np.degrees(self.last[:, 3] - ref_last.gamma), np.nan)
+        r = self.reference.at(last[:, 0].copy())
+        dy, dv, dg = terminal_errors(last[:, 1], last[:, 2], last[:, 3], r.h, r.V, r.gamma)
+        dy, dv, dg = (np.where(done, v, np.nan) for v in (dy, dv, np.degrees(dg)))
 
         def contact_col(key):
             return np.array([c[key] if c is not None else np.nan for c in contact], float)
