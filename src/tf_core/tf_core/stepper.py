@@ -335,7 +335,9 @@ def end_of_flight(touched, X, t_s, x_final: float, max_time_s: float, stop_on_gr
 
 
 END_ORDER = (FlightEvent.GROUND_CONTACT, FlightEvent.X_FINAL, FlightEvent.TIME_LIMIT)
-"""The final events of :func:`end_of_flight`'s masks, in order (divergence comes after the step)."""
+"""The final events of :func:`end_of_flight`'s masks, in order (divergence comes after the step): with
+``diverged``, :data:`tf_core.events.END_EVENTS`, each final by :func:`tf_core.events.is_final` when
+stopping on ground contact (``test/test_events.py`` checks both)."""
 
 
 class SampledFlight:
