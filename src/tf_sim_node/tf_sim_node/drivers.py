@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+from tf_core.events import FlightEvent as Ev
 from tf_core.interface import TOPIC_COMMAND
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN, stamp_ns
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
@@ -90,7 +91,7 @@ class Lockstep:
         node = self.node
         if self.pending_ns is not None and now - self.sent_at > node.p["controller_timeout_s"]:
             node.publish_status(
-                "controller_timeout",
+                Ev.CONTROLLER_TIMEOUT,
                 LEVEL_ERROR,
                 f"no command for the state at t = {self.pending_ns * 1e-9:.3f} s within "
                 f"controller_timeout_s = {node.p['controller_timeout_s']} s",
@@ -162,7 +163,7 @@ class Realtime:
         self.command_rx = time.monotonic()
         if self.stale:
             self.stale = False
-            node.publish_status("flying", LEVEL_OK, "commands resumed: the controller took over again")
+            node.publish_status(Ev.FLYING, LEVEL_OK, "commands resumed: the controller took over again")
 
     def send_state(self) -> None:
         self.node.state_pub.publish(encode_state(self.node.flight.state))
@@ -187,7 +188,7 @@ class Realtime:
         if self.command_held is None:
             if now - node.wall_start > p["controller_timeout_s"]:
                 node.publish_status(
-                    "controller_timeout",
+                    Ev.CONTROLLER_TIMEOUT,
                     LEVEL_ERROR,
                     f"no command on {TOPIC_COMMAND} within controller_timeout_s = "
                     f"{p['controller_timeout_s']} s of the start",
@@ -196,7 +197,7 @@ class Realtime:
         age = now - self.command_rx
         if age > p["controller_timeout_s"]:
             node.publish_status(
-                "controller_timeout",
+                Ev.CONTROLLER_TIMEOUT,
                 LEVEL_ERROR,
                 f"no command for {age:.2f} s (controller_timeout_s = {p['controller_timeout_s']} s)",
             )
@@ -205,7 +206,7 @@ class Realtime:
             self.stale = True
             self.stale_events += 1
             node.publish_status(
-                "stale_command",
+                Ev.STALE_COMMAND,
                 LEVEL_WARN,
                 f"last command {age * 1e3:.0f} ms old (stale_command_timeout_s = "
                 f"{p['stale_command_timeout_s']} s): holding it; controller lost?",

@@ -47,6 +47,8 @@ from std_msgs.msg import Float64MultiArray
 
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
+from tf_core.events import FlightEvent as Ev
+from tf_core.events import Unfinished, is_final
 from tf_core.flight_files import mismatch, provenance
 from tf_core.interface import TOPIC_CLOCK, TOPIC_COMMAND, TOPIC_FLIGHT_STATUS, TOPIC_REFERENCE, TOPIC_STATE
 from tf_core.scenarios import load_scenario
@@ -69,7 +71,7 @@ from tf_ros.wire import decode_command
 from . import parameters
 from .drivers import DRIVERS
 from .flight import Flight, PlantSettings
-from .status import FINAL_EVENTS, event_status, flight_values
+from .status import event_status, flight_values
 
 NODE_NAME = "tf_sim_node"
 """Default node name, also the executable name."""
@@ -145,7 +147,7 @@ class SimNode(FlightNode):
         self.supervisor = self.create_timer(
             SUPERVISOR_PERIOD_S, self.supervise, callback_group=self.group, clock=self.steady
         )
-        self.publish_status("waiting", LEVEL_OK, f"waiting for {TOPIC_REFERENCE}")
+        self.publish_status(Ev.WAITING, LEVEL_OK, f"waiting for {TOPIC_REFERENCE}")
 
     def on_change(self, changes: dict) -> None:
         """Settable parameters (timeouts) take effect at the next check; read-only ones never get here."""
@@ -181,7 +183,7 @@ class SimNode(FlightNode):
             return
         self.waiting_since = time.monotonic()
         self.publish_status(
-            "waiting",
+            Ev.WAITING,
             LEVEL_OK,
             f"reference received; waiting for {self.p['wait_for_subscribers']} "
             f"subscriber(s) on {TOPIC_STATE}",
@@ -208,7 +210,7 @@ class SimNode(FlightNode):
     def check_writers(self) -> None:
         """Ask the graph for the flight topics' writers; a second node's writer is reported at once."""
         for alarm in self.writers.check():
-            self.publish_status("compromised", LEVEL_ERROR, f"second writer: {alarm}")
+            self.publish_status(Ev.COMPROMISED, LEVEL_ERROR, f"second writer: {alarm}")
 
     # --- the flight -----------------------------------------------------------------------------------
 
@@ -232,7 +234,7 @@ class SimNode(FlightNode):
                 self.start()
             elif now - self.waiting_since > self.p["controller_timeout_s"]:
                 self.publish_status(
-                    "controller_timeout",
+                    Ev.CONTROLLER_TIMEOUT,
                     LEVEL_ERROR,
                     f"only {have} of {self.p['wait_for_subscribers']} subscribers on "
                     f"{TOPIC_STATE} after controller_timeout_s = {self.p['controller_timeout_s']} s",
@@ -244,7 +246,7 @@ class SimNode(FlightNode):
         self.loop.start()
         self.wall_start = time.monotonic()
         self.t_start_s = self.flight.state.t_s
-        self.publish_status("flying", LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
+        self.publish_status(Ev.FLYING, LEVEL_OK, f"flight started ({self.mode}, {self.rate_hz:g} Hz)")
         self.driver.start()
 
     def advance(self, eta: float, alpha: float) -> None:
@@ -260,7 +262,7 @@ class SimNode(FlightNode):
 
     def publish_status(self, event: str, level: int, message: str, **values) -> None:
         """One /tf/flight_status message (and log line); a final one ends the flight."""
-        final = event in FINAL_EVENTS or (event == "ground_contact" and self.p["ground_contact"] == "stop")
+        final = is_final(event, self.flight is not None and self.flight.stop_on_ground_contact)
         base = {"final": final, "mode": self.mode}
         if self.flight is not None:
             base.update(flight_values(self.flight))
@@ -308,7 +310,7 @@ class SimNode(FlightNode):
         self.loop.close()
         self.supervisor.cancel()
         if self.flight is not None and self.flight.ended is None:
-            self.flight.ended = "aborted"
+            self.flight.ended = Unfinished.ABORTED
         if self.p["exit_on_end"]:
             self.create_timer(
                 LINGER_S, lambda: self.finish(status), callback_group=self.group, clock=self.steady

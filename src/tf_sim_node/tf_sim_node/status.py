@@ -11,9 +11,6 @@ from tf_core.interface import LENGTH_M
 from tf_core.units import FT_TO_M
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN
 
-FINAL_EVENTS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.DIVERGED, Ev.CONTROLLER_TIMEOUT)
-"""Events that end the flight (``ground_contact`` too where the flight stops at the ground)."""
-
 
 def flight_values(flight) -> dict:
     """Time, position and steps of the flight, and its first ground contact if there was one."""
@@ -32,20 +29,19 @@ def flight_values(flight) -> dict:
 
 def event_status(event: str, flight, p) -> tuple[int, str] | None:
     """(level, message) of a flight event (``ground_contact``, ``x_final``, ``time_limit``,
-    ``diverged``; None for another); ``p`` are the node's parameters (``ground_contact``,
-    ``max_flight_time_s``)."""
-    if event == "ground_contact":
+    ``diverged``; None for another); ``p`` are the node's parameters (``max_flight_time_s``)."""
+    if event == Ev.GROUND_CONTACT:
         c = flight.ground.contact
-        stop = p["ground_contact"] == "stop"
+        stop = flight.stop_on_ground_contact
         return (
             LEVEL_ERROR if stop else LEVEL_WARN,
             f"ground contact at x = {c['x_ft'] * FT_TO_M:.1f} m, t = {c['t_s']:.2f} s, "
             f"{c['depth_ft'] * FT_TO_M:.2f} m below ground" + ("" if stop else "; flying on to x_f"),
         )
-    if event == "x_final":
+    if event == Ev.X_FINAL:
         return LEVEL_OK, f"x_f reached at t = {flight.state.t_s:.3f} s"
-    if event == "time_limit":
+    if event == Ev.TIME_LIMIT:
         return LEVEL_OK, f"max_flight_time_s = {p['max_flight_time_s']} s reached"
-    if event == "diverged":
+    if event == Ev.DIVERGED:
         return LEVEL_ERROR, f"the plant state diverged: {flight.state}"
     return None
