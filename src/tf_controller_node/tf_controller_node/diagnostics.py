@@ -3,6 +3,7 @@ fly-up (``/tf/flight_status``), in SI units."""
 
 from __future__ import annotations
 
+from tf_core.events import ControllerEvent
 from tf_core.units import FT_TO_M
 from tf_ros.messages import LEVEL_OK, LEVEL_WARN
 
@@ -75,7 +76,7 @@ def fly_up_status(monitor, event: str) -> tuple[int, str, dict]:
         "fly_up_min_predicted_clearance_m": ev["min_predicted_clearance_ft"] * FT_TO_M,
         "fly_ups": monitor.report()["fly_ups"],
     }
-    if event == "fly_up_end":
+    if event == ControllerEvent.FLY_UP_END:
         values.update(fly_up_end_x_m=ev["end_x_ft"] * FT_TO_M, fly_up_end_t_s=ev["end_t_s"])
         message = f"fly-up ended at x = {values['fly_up_end_x_m']:.0f} m, control back to the law"
     else:
@@ -83,4 +84,4 @@ def fly_up_status(monitor, event: str) -> tuple[int, str, dict]:
             f"fly-up at x = {values['fly_up_start_x_m']:.0f} m: predicted recovery "
             f"{values['fly_up_min_predicted_clearance_m']:.1f} m above ground"
         )
-    return (LEVEL_WARN if event == "fly_up" else LEVEL_OK), message, values
+    return (LEVEL_WARN if event == ControllerEvent.FLY_UP else LEVEL_OK), message, values

@@ -33,10 +33,14 @@ import numpy as np
 from . import parameters
 from .aircraft import Aircraft, polyval
 from .dynamics import NUMPY_OPS, ops_for, time_rates
+from .events import ControllerEvent
 from .numerics import rk4_step
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
+
+_FLY_UP, _FLY_UP_END = ControllerEvent.FLY_UP, ControllerEvent.FLY_UP_END
+"""The monitor's events, bound once (a module global is read faster than an enum attribute, per period)."""
 
 
 @dataclass(frozen=True)
@@ -161,7 +165,8 @@ class FlyUpCommand(NamedTuple):
     predicted_clearance_ft: float
     """Lowest height above ground of the recovery predicted from this state and the law's command, ft."""
     event: str | None
-    """"fly_up" when a fly-up starts in this period, "fly_up_end" when the hand-back completes, else None."""
+    """:class:`~tf_core.events.ControllerEvent`: ``fly_up`` when a fly-up starts in this period,
+    ``fly_up_end`` when the hand-back completes, else None."""
 
 
 @dataclass
@@ -607,7 +612,7 @@ class FlyUpMonitor:
         if f.blend == 0.0:
             if clearance < p.min_clearance_ft:
                 f.events.append(FlyUpEvent(x_ft, t_s))
-                event = "fly_up"
+                event = _FLY_UP
                 f.blend = 1.0
         else:
             # Hand-back test: the command one blend step nearer the law's, held release_hold_s, must
@@ -625,13 +630,13 @@ class FlyUpMonitor:
                 if f.blend == 0.0:
                     ev = f.events[-1]
                     ev.end_x_ft, ev.end_t_s = x_ft, t_s
-                    event = "fly_up_end"
+                    event = _FLY_UP_END
             elif f.blend < 1.0:
                 eta_b, alpha_b = _mix(law.eta, law.alpha, ac.eta_max, a_rec, f.blend)
                 c_b = self.predict(X, h, V, gamma, eta_b, alpha_b, need=p.min_clearance_ft).min_clearance_ft
                 if float(c_b) < p.min_clearance_ft:
                     f.blend = 1.0
-        if f.events and (f.events[-1].end_x_ft is None or event == "fly_up_end"):
+        if f.events and (f.events[-1].end_x_ft is None or event == _FLY_UP_END):
             f.events[-1].min_predicted_clearance_ft = min(f.events[-1].min_predicted_clearance_ft, clearance)
         if f.blend == 0.0:
             f.applied = (law.eta, law.alpha)
