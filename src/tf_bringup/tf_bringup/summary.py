@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from tf_core.config import load_aircraft
-from tf_core.events import FlightEvent as Ev
+from tf_core.events import NORMAL_ENDS, Unfinished
 from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.simulation import simulate_sampled
 from tf_core.terrain import terrain_summary
@@ -27,7 +27,6 @@ from .launch import RECORDER, NodeRun
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
-NORMAL_ENDS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.GROUND_CONTACT)
 LOG_COLUMNS = ("t_s", "X", "h", "V", "gamma", "eta", "alpha", "eta_saturated", "alpha_saturated")
 """Columns of flight.csv (with fly-up protection also ``fly_up``, after them)."""
 
@@ -36,11 +35,14 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     """The flight's summary and tf-fly's exit status (with ``--out``, the files written too)."""
     record, died, codes, lost = run.record, run.died, run.codes, run.lost
     final = record.final or {}
-    unfinished = "interrupted" if run.interrupted else "timeout" if died is None else "node_failure"
+    if run.interrupted:
+        unfinished = Unfinished.INTERRUPTED
+    else:
+        unfinished = Unfinished.TIMEOUT if died is None else Unfinished.NODE_FAILURE
     ended = final.get("event", unfinished)
     summary: dict = {"scenario": scenario.name, "mode": args.mode, "rate_hz": args.rate, "ended": ended}
     if run.interrupted:
-        summary["error"] = "interrupted"
+        summary["error"] = Unfinished.INTERRUPTED
         return summary, run.exit_status
     if record.reference is None or not record.states:
         summary["error"] = died or "no reference or no state received"

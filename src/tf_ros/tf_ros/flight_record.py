@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from tf_core.errors import TfCoreError
+from tf_core.events import Unfinished
 from tf_core.interface import (
     TOPIC_COMMAND,
     TOPIC_DIAGNOSTICS,
@@ -132,8 +133,8 @@ class FlightRecord:
     def ended(self) -> str:
         """Why the flight ended: the final status event, or "incomplete" if none was received."""
         if self.final is None:
-            return "incomplete"
-        return self.final.get("event", "unknown")
+            return Unfinished.INCOMPLETE
+        return self.final.get("event", Unfinished.UNKNOWN)
 
     @property
     def ground_contact(self) -> dict | None:
