@@ -99,9 +99,13 @@ def _record(args: argparse.Namespace) -> int:
 
     from tf_bag.recorder import Recorder
     from tf_bag.writer import Writer
+    from tf_ros.transport import use_observer_transport
 
     stop = threading.Event()
     writer = Writer(args.out)
+    # A recorder is an observer: UDP unless a transport is chosen (tf_ros.transport: a SIGKILLed
+    # shared-memory reader can freeze the nodes that publish to it).
+    use_observer_transport()
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     _install_stop(stop)
     node = None

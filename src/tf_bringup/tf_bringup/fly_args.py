@@ -88,8 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--dds-transport",
         choices=DDS_TRANSPORTS,
         default="default",
-        help="Fast DDS transports of the monitor and every node (FASTDDS_BUILTIN_TRANSPORTS): default "
-        "(UDPv4 and shared memory), shm (shared memory only: the cheapest publish measured here) or udp",
+        help="FASTDDS_BUILTIN_TRANSPORTS of the monitor and every node: default (unset; the recorder and "
+        "the live view then receive over UDP only, tf_ros.transport), shm or udp. Under "
+        "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps sets the nodes' transports itself (UDPv4 "
+        "loopback and shared memory) and the variable reaches only the observers: shm makes them "
+        "shared-memory readers again",
     )
     parser.add_argument(
         "--law",

@@ -40,6 +40,7 @@ from tf_core.interface import (
 )
 from tf_ros.flight_record import FlightRecord
 from tf_ros.runner import is_interrupted_take
+from tf_ros.transport import TRANSPORT_VARIABLE
 
 from .monitor import FlightMonitor
 
@@ -65,32 +66,16 @@ BAG_TOPICS = (
 
 @dataclass
 class Child:
-    """One node process of the flight.
+    """One node process of the flight; it inherits tf-fly's environment.
 
-    ``observer`` marks a process the flight must survive losing (the recorder, the live view): it
-    talks DDS over UDP loopback only (:data:`OBSERVER_TRANSPORT`) unless FASTDDS_BUILTIN_TRANSPORTS
-    is already chosen (``--dds-transport`` or the caller's environment). Fast DDS's shared-memory
-    ports are guarded by process-shared mutexes that a SIGKILLed reader can leave locked; a writer
-    that pushes to that port then blocks for good inside ``publish`` with the GIL held. Seen here as
-    a controller frozen after the recorder's SIGKILL (the flight ending ``controller_timeout``, the
-    controller deaf to SIGINT): 3 of 10 flights at load 15-24, before the observers left shared
-    memory (eProsima/Fast-DDS#5469 reports the same effect of ``kill -9`` on other subscribers).
+    The recorder and the live view choose their DDS transport themselves (UDP unless
+    FASTDDS_BUILTIN_TRANSPORTS is set, e.g. by ``--dds-transport``: :mod:`tf_ros.transport`), so a
+    recorder or live view started by hand is as safe to SIGKILL as one started here.
     """
 
     name: str
     argv: list[str]
     proc: subprocess.Popen | None = None
-    observer: bool = False
-
-    def environment(self) -> dict[str, str] | None:
-        """The child's environment: None (tf-fly's own) but for an observer's transport."""
-        if not self.observer or "FASTDDS_BUILTIN_TRANSPORTS" in os.environ:
-            return None
-        return {**os.environ, "FASTDDS_BUILTIN_TRANSPORTS": OBSERVER_TRANSPORT}
-
-
-OBSERVER_TRANSPORT = "UDPv4"
-"""Fast DDS transport of the observers (see :class:`Child`): a dead one holds no lock a node needs."""
 
 
 NODE_NAMES = ("tf_reference_node", "tf_controller_node", "tf_sim_node")
@@ -161,13 +146,12 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
             Child(
                 RECORDER,
                 [*py, "tf_bag.cli", "record", "--out", str(bag), "--topics", *BAG_TOPICS],
-                observer=True,
             )
         ]
     live_view = []
     if getattr(args, "foxglove", None) is not None:
         port = ["-p", f"port:={args.foxglove}"]
-        live_view = [Child(LIVE_VIEW, [*py, "tf_live_view.live_view_node", *common, *port], observer=True)]
+        live_view = [Child(LIVE_VIEW, [*py, "tf_live_view.live_view_node", *common, *port])]
     # The flight starts once /tf/state has this many subscribers: the controller, the monitor, the
     # recorder and the live view (so that neither misses the start).
     subscribers = 2 + len(recorder) + len(live_view)
@@ -280,7 +264,7 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
     watch = _Watch(children, wall0 + args.timeout, args.out)
     try:
         for c in children:
-            c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None, env=c.environment())
+            c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
         if getattr(args, "foxglove", None) is not None:
             print(f"tf-fly: live view for Foxglove on ws://127.0.0.1:{args.foxglove}", file=sys.stderr)
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -348,18 +332,19 @@ class _Watch:
 def dds_transport(choice: str) -> Iterator[None]:
     """``--dds-transport``: FASTDDS_BUILTIN_TRANSPORTS for the monitor and every child, then as it was."""
     transport = _TRANSPORT_ENV.get(choice)
-    saved = os.environ.get("FASTDDS_BUILTIN_TRANSPORTS")
+    saved = os.environ.get(TRANSPORT_VARIABLE)
     if transport:
-        # Read when a participant is created: the monitor's and every child's inherit it.
-        os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = transport
+        # Read when a participant is created: the monitor's and every child's inherit it (the
+        # observers keep a transport that is set, tf_ros.transport).
+        os.environ[TRANSPORT_VARIABLE] = transport
     try:
         yield
     finally:
         if transport:
             if saved is None:
-                os.environ.pop("FASTDDS_BUILTIN_TRANSPORTS", None)
+                os.environ.pop(TRANSPORT_VARIABLE, None)
             else:
-                os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = saved
+                os.environ[TRANSPORT_VARIABLE] = saved
 
 
 class Interrupts:

@@ -25,6 +25,7 @@ from tf_ros import qos
 from tf_ros.loop import FlightNode
 from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.runner import run
+from tf_ros.transport import use_observer_transport
 
 from .topics import LATCHED, TOPICS
 
@@ -127,7 +128,8 @@ class LiveViewNode(FlightNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console-script entry point: serve until Ctrl-C."""
+    """Console-script entry point: serve until Ctrl-C (over UDP unless a transport is chosen)."""
+    use_observer_transport()  # before rclpy.init: the flight must survive losing the live view
     return run(LiveViewNode, NODE_NAME, args)
 
 
