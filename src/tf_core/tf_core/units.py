@@ -7,7 +7,10 @@ The core works in the paper's dimensionless units:
 * dimensionless time ``tau = g t / v_s`` (``t`` in s), so that ``dX/dtau = V cos(gamma)``.
 
 The aircraft data of the paper are imperial (ft, lbf, slug), so imperial is the core's dimensional
-system; SI appears only at the ROS boundary, through the ``*_to_si`` helpers below (REP 103).
+system; SI appears only at the ROS boundary, through the ``*_to_si`` helpers and the ft <-> m, ft/s <->
+m/s converters below (REP 103), or a registered parameter's :meth:`tf_core.parameters.Field.to_si`. Each
+converter multiplies by :data:`FT_TO_M` to SI and divides by it back (never by its reciprocal), so it
+gives the bits of that arithmetic written out.
 """
 
 from __future__ import annotations
@@ -31,6 +34,27 @@ FT_TO_M: float = 0.3048
 
 DEG_TO_RAD: float = math.pi / 180.0
 """Radians per degree (for factors; ``math.radians`` for values)."""
+
+
+def ft_to_m(length_ft):
+    """Length in ft to m (``length_ft * FT_TO_M``). Works on floats and numpy arrays."""
+    return length_ft * FT_TO_M
+
+
+def m_to_ft(length_m):
+    """Length in m to ft (``length_m / FT_TO_M``). Works on floats and numpy arrays."""
+    return length_m / FT_TO_M
+
+
+def fps_to_mps(speed_fps):
+    """Speed in ft/s to m/s (``speed_fps * FT_TO_M``). Works on floats and numpy arrays."""
+    return speed_fps * FT_TO_M
+
+
+def mps_to_fps(speed_mps):
+    """Speed in m/s to ft/s (``speed_mps / FT_TO_M``). Works on floats and numpy arrays."""
+    return speed_mps / FT_TO_M
+
 
 LBF_TO_N: float = 4.4482216152605
 """Pound-force, N/lbf."""
