@@ -84,7 +84,7 @@ def terrain_from_bag(flight: RecordedFlight):
     from tf_core.flight_files import decode_label
     from tf_core.interface import TOPIC_REFERENCE, TOPIC_TERRAIN_PATH
     from tf_core.terrain import PublishedTerrain, RawGround
-    from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
+    from tf_core.units import dimensionless_to_ft, ft_to_dimensionless, m_to_ft
 
     store = get_typestore(Stores.ROS2_JAZZY)
     path_msg = ref_msg = None
@@ -107,14 +107,14 @@ def terrain_from_bag(flight: RecordedFlight):
             named = None
         if named is not None and named.content_hash() == prov["terrain_sha256"]:
             return named
-    x_ft = np.array([p.pose.position.x for p in path_msg.poses]) / FT_TO_M
-    z_ft = np.array([p.pose.position.z for p in path_msg.poses]) / FT_TO_M
+    x_ft = m_to_ft(np.array([p.pose.position.x for p in path_msg.poses]))
+    z_ft = m_to_ft(np.array([p.pose.position.z for p in path_msg.poses]))
     if prov and "clearance_ft" in prov:
         clearance = float(prov["clearance_ft"])
     else:
         # Recorded before references carried their clearance, when the terrain path was F - clearance.
         clearance = float(
-            np.min(flight.record.reference.at(x_ft / LENGTH_SCALE_FT).h * LENGTH_SCALE_FT - z_ft)
+            np.min(dimensionless_to_ft(flight.record.reference.at(ft_to_dimensionless(x_ft)).h) - z_ft)
         )
     ground = RawGround(
         x_ft,

@@ -19,7 +19,7 @@ from tf_core.errors import InputError
 from tf_core.metrics import compare_logs
 from tf_core.reference import ReferenceTable
 from tf_core.simulation import ground_clearance_ft
-from tf_core.units import LENGTH_SCALE_FT
+from tf_core.units import dimensionless_to_ft
 
 
 def apply_campaign(args) -> None:
@@ -53,7 +53,7 @@ def compare_with_replay(args, reference, terrain, arrays) -> dict:
         out["replay_comparison_error"] = str(exc)
     X, h = np.asarray(arrays["X"], float), np.asarray(arrays["h"], float)
     node = {
-        "min_dh_ft": float(((h - reference.at(X).h) * LENGTH_SCALE_FT).min()),
+        "min_dh_ft": float(dimensionless_to_ft(h - reference.at(X).h).min()),
         "min_clearance_ft": float(ground_clearance_ft(terrain, X, h).min()),
     }
     out["node_min_dh_ft"], out["node_min_clearance_ft"] = node["min_dh_ft"], node["min_clearance_ft"]

@@ -46,11 +46,11 @@ from tf_core.interface import (
     TOPIC_STATE,
 )
 from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
+from tf_core.parameters import NMPC
 from tf_core.protection import FlyUpMonitor, parameters_from_si
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
 from tf_core.tf_law import LawParameters, TerrainFollowingLaw
-from tf_core.units import FT_TO_M
 from tf_ros import qos
 from tf_ros.guards import STATE_REJECT_KINDS, StampGuard, same_reference
 from tf_ros.loop import FlightNode, NodeLoop, declare_for_scenario
@@ -273,7 +273,7 @@ def nmpc_problem(aircraft, p, terrain_file) -> NmpcProblem:
             solver=p["nmpc_solver"],
             max_iterations=p["nmpc_max_iterations"],
             clearance=p["nmpc_clearance"],
-            clearance_margin_ft=p["nmpc_clearance_margin_m"] / FT_TO_M,
+            clearance_margin_ft=NMPC["clearance_margin_ft"].from_si(p["nmpc_clearance_margin_m"]),
         )
         terrain = load_terrain(terrain_file) if nmpc_params.clearance else None
         return NmpcProblem(aircraft, nmpc_params, terrain)

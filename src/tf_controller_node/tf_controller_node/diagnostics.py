@@ -3,7 +3,7 @@ fly-up (``/tf/flight_status``), in SI units."""
 
 from __future__ import annotations
 
-from tf_core.units import FT_TO_M
+from tf_core.units import ft_to_m
 from tf_ros.messages import LEVEL_OK, LEVEL_WARN
 
 
@@ -59,9 +59,9 @@ def fly_up_values(monitor, fly) -> dict:
     return {
         "fly_up": fly.blend > 0.0,
         "fly_up_blend": fly.blend,
-        "predicted_clearance_m": fly.predicted_clearance_ft * FT_TO_M,
+        "predicted_clearance_m": ft_to_m(fly.predicted_clearance_ft),
         "fly_ups": rep["fly_ups"],
-        "fly_up_min_predicted_clearance_m": rep["min_predicted_clearance_ft"] * FT_TO_M,
+        "fly_up_min_predicted_clearance_m": ft_to_m(rep["min_predicted_clearance_ft"]),
     }
 
 
@@ -70,13 +70,13 @@ def fly_up_status(monitor, event: str) -> tuple[int, str, dict]:
     ev = monitor.report()["events"][-1]
     values = {
         "final": False,
-        "fly_up_start_x_m": ev["start_x_ft"] * FT_TO_M,
+        "fly_up_start_x_m": ft_to_m(ev["start_x_ft"]),
         "fly_up_start_t_s": ev["start_t_s"],
-        "fly_up_min_predicted_clearance_m": ev["min_predicted_clearance_ft"] * FT_TO_M,
+        "fly_up_min_predicted_clearance_m": ft_to_m(ev["min_predicted_clearance_ft"]),
         "fly_ups": monitor.report()["fly_ups"],
     }
     if event == "fly_up_end":
-        values.update(fly_up_end_x_m=ev["end_x_ft"] * FT_TO_M, fly_up_end_t_s=ev["end_t_s"])
+        values.update(fly_up_end_x_m=ft_to_m(ev["end_x_ft"]), fly_up_end_t_s=ev["end_t_s"])
         message = f"fly-up ended at x = {values['fly_up_end_x_m']:.0f} m, control back to the law"
     else:
         message = (

@@ -25,7 +25,7 @@ from tf_core.errors import TfCoreError
 from tf_core.flight_files import provenance
 from tf_core.interface import LENGTH_M, TOPIC_REFERENCE, TOPIC_REFERENCE_PATH, TOPIC_TERRAIN_PATH
 from tf_core.reference import ReferenceGenerator, ReferenceTable
-from tf_core.units import FT_TO_M, LENGTH_SCALE_FT
+from tf_core.units import dimensionless_to_ft, ft_to_m
 from tf_ros import qos
 from tf_ros.loop import FlightNode
 from tf_ros.messages import path_msg, reference_msg
@@ -64,15 +64,15 @@ class ReferenceNode(FlightNode):
         ref = t.at(x)
         # The raw ground: every sample of a sampled ground inside the flight (so a bag holds the
         # ground itself, which tf-bag report measures clearance against), else path_poses points.
-        x_ground = ground_path_x(terrain, x * LENGTH_SCALE_FT)
-        ground_m = terrain.ground_ft(x_ground) * FT_TO_M
+        x_ground = ground_path_x(terrain, dimensionless_to_ft(x))
+        ground_m = ft_to_m(terrain.ground_ft(x_ground))
         self.provenance = provenance(terrain, aircraft, p["terrain_file"], p["aircraft_file"])
         self.reference_pub = self.create_publisher(Float64MultiArray, TOPIC_REFERENCE, qos.LATCHED)
         self.reference_path_pub = self.create_publisher(Path, TOPIC_REFERENCE_PATH, qos.LATCHED)
         self.terrain_path_pub = self.create_publisher(Path, TOPIC_TERRAIN_PATH, qos.LATCHED)
         self.reference_pub.publish(reference_msg(t, self.provenance))
         self.reference_path_pub.publish(path_msg(x * LENGTH_M, ref.h * LENGTH_M, ref.gamma))
-        self.terrain_path_pub.publish(path_msg(x_ground * FT_TO_M, ground_m))
+        self.terrain_path_pub.publish(path_msg(ft_to_m(x_ground), ground_m))
         self.get_logger().info(
             f"reference published ({source}): {len(t.X)} rows, x_f = {t.x_final * LENGTH_M:.1f} m, "
             f"flight time {t.flight_time_s:.2f} s"

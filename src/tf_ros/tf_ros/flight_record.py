@@ -25,7 +25,7 @@ from tf_core.interface import (
     TOPIC_STATE,
 )
 from tf_core.reference import ReferenceTable
-from tf_core.units import FT_TO_M
+from tf_core.units import m_to_ft
 from tf_ros.guards import CommandEnvelope, same_reference
 from tf_ros.messages import (
     command_from_msg,
@@ -141,10 +141,10 @@ class FlightRecord:
         for s in self.statuses:
             if "contact_x_m" in s:
                 return {
-                    "x_ft": float(s["contact_x_m"]) / FT_TO_M,
+                    "x_ft": m_to_ft(float(s["contact_x_m"])),
                     "t_s": float(s["contact_t_s"]),
                     "depth_ft": max(
-                        float(v["contact_depth_m"]) / FT_TO_M for v in self.statuses if "contact_depth_m" in v
+                        m_to_ft(float(v["contact_depth_m"])) for v in self.statuses if "contact_depth_m" in v
                     ),
                 }
         return None
@@ -180,7 +180,7 @@ class FlightRecord:
         if any("fly_up" in d for d in diag):
             fly_up["fly_up"] = flag("fly_up")
             fly_up["predicted_clearance_ft"] = np.asarray(
-                [float(sat.get(ns, {}).get("predicted_clearance_m", "nan")) / FT_TO_M for ns in stamps]
+                [m_to_ft(float(sat.get(ns, {}).get("predicted_clearance_m", "nan"))) for ns in stamps]
             )
         return {
             **fly_up,

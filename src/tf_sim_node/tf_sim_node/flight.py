@@ -11,17 +11,21 @@ command, which comes over a topic:
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 
 from tf_core.aircraft import Aircraft
+from tf_core.parameters import DISPERSION, WIND
 from tf_core.reference import ReferenceTable
 from tf_core.scenarios import Scenario
 from tf_core.simulation import Dispersion, PlantState
 from tf_core.stepper import SampledFlight
 from tf_core.terrain import Terrain
-from tf_core.units import FT_TO_M
 from tf_core.wind import SinusoidalVerticalWind
+
+# The node's SI parameters and the scenario's core units convert through the fields that declare
+# them (tf_core.parameters: Field.to_si / from_si), as the parameter descriptors do.
+_ALTITUDE, _SPEED, _GAMMA = DISPERSION["altitude_ft"], DISPERSION["speed_fps"], DISPERSION["gamma_deg"]
+_AMPLITUDE, _WAVELENGTH = WIND["amplitude_fps"], WIND["wavelength_ft"]
 
 
 @dataclass(frozen=True)
@@ -50,13 +54,13 @@ class PlantSettings:
     def from_scenario(cls, sc: Scenario) -> PlantSettings:
         wind = sc.wind or SinusoidalVerticalWind(0.0)
         return cls(
-            sc.dispersion.altitude_ft * FT_TO_M,
-            sc.dispersion.speed_fps * FT_TO_M,
-            math.radians(sc.dispersion.gamma_deg),
+            _ALTITUDE.to_si(sc.dispersion.altitude_ft),
+            _SPEED.to_si(sc.dispersion.speed_fps),
+            _GAMMA.to_si(sc.dispersion.gamma_deg),
             sc.cl_alpha_factor,
             sc.cd0_factor,
-            wind.amplitude_fps * FT_TO_M if sc.wind else 0.0,
-            wind.wavelength_ft * FT_TO_M,
+            _AMPLITUDE.to_si(wind.amplitude_fps) if sc.wind else 0.0,
+            _WAVELENGTH.to_si(wind.wavelength_ft),
         )
 
     def apply(self, sc: Scenario) -> Scenario:
@@ -69,9 +73,9 @@ class PlantSettings:
             base.dispersion_gamma_rad,
         ):
             d = Dispersion(
-                self.dispersion_altitude_m / FT_TO_M,
-                self.dispersion_speed_mps / FT_TO_M,
-                math.degrees(self.dispersion_gamma_rad),
+                _ALTITUDE.from_si(self.dispersion_altitude_m),
+                _SPEED.from_si(self.dispersion_speed_mps),
+                _GAMMA.from_si(self.dispersion_gamma_rad),
             )
         wind = sc.wind
         if (self.wind_amplitude_mps, self.wind_wavelength_m) != (
@@ -79,7 +83,9 @@ class PlantSettings:
             base.wind_wavelength_m,
         ):
             wind = (
-                SinusoidalVerticalWind(self.wind_amplitude_mps / FT_TO_M, self.wind_wavelength_m / FT_TO_M)
+                SinusoidalVerticalWind(
+                    _AMPLITUDE.from_si(self.wind_amplitude_mps), _WAVELENGTH.from_si(self.wind_wavelength_m)
+                )
                 if self.wind_amplitude_mps != 0.0
                 else None
             )

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from tf_core.events import FlightEvent as Ev
 from tf_core.interface import LENGTH_M
-from tf_core.units import FT_TO_M
+from tf_core.units import ft_to_m
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN
 
 FINAL_EVENTS = (Ev.X_FINAL, Ev.TIME_LIMIT, Ev.DIVERGED, Ev.CONTROLLER_TIMEOUT)
@@ -23,9 +23,9 @@ def flight_values(flight) -> dict:
     out["ground_contact"] = contact is not None
     if contact is not None:
         out.update(
-            contact_x_m=contact["x_ft"] * FT_TO_M,
+            contact_x_m=ft_to_m(contact["x_ft"]),
             contact_t_s=contact["t_s"],
-            contact_depth_m=contact["depth_ft"] * FT_TO_M,
+            contact_depth_m=ft_to_m(contact["depth_ft"]),
         )
     return out
 
@@ -39,8 +39,8 @@ def event_status(event: str, flight, p) -> tuple[int, str] | None:
         stop = p["ground_contact"] == "stop"
         return (
             LEVEL_ERROR if stop else LEVEL_WARN,
-            f"ground contact at x = {c['x_ft'] * FT_TO_M:.1f} m, t = {c['t_s']:.2f} s, "
-            f"{c['depth_ft'] * FT_TO_M:.2f} m below ground" + ("" if stop else "; flying on to x_f"),
+            f"ground contact at x = {ft_to_m(c['x_ft']):.1f} m, t = {c['t_s']:.2f} s, "
+            f"{ft_to_m(c['depth_ft']):.2f} m below ground" + ("" if stop else "; flying on to x_f"),
         )
     if event == "x_final":
         return LEVEL_OK, f"x_f reached at t = {flight.state.t_s:.3f} s"

@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import TfCoreError
 from ..terrain import EnvelopeTerrain, ProfileLimits, RawGround, lp_optimum, read_profile_csv
 from ..terrain.profile import _FieldError
-from ..units import FT_TO_M, SPEED_OF_SOUND_FTPS
+from ..units import SPEED_OF_SOUND_FTPS, ft_to_m
 
 
 def _lonlat(text: str) -> tuple[float, float]:
@@ -139,7 +139,7 @@ def profile(args: argparse.Namespace) -> int:
                 "--start/--heading/--length-m",
                 "give a start and heading with a length, or --waypoint twice or more",
             )
-        length_m = args.length_m if args.length_ft is None else args.length_ft * FT_TO_M
+        length_m = args.length_m if args.length_ft is None else ft_to_m(args.length_ft)
         cut = cut_profile(
             args.dem,
             start=args.start,
@@ -175,7 +175,7 @@ def profile(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     csv_path = out / "ground.csv"
     if args.units == "m":
-        cols, data = "downrange_m,elevation_m", np.column_stack([x_ft * FT_TO_M, z_ft * FT_TO_M])
+        cols, data = "downrange_m,elevation_m", np.column_stack([ft_to_m(x_ft), ft_to_m(z_ft)])
     else:
         cols, data = "downrange_ft,elevation_ft", np.column_stack([x_ft, z_ft])
     lines = [f"# {h}" for h in header]

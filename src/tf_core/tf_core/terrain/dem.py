@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InputError
-from ..units import FT_TO_M
+from ..units import FT_TO_M, m_to_ft
 
 ELEVATION_UNITS = {
     "m": 1.0,
@@ -58,11 +58,11 @@ class DemProfile:
 
     @property
     def downrange_ft(self) -> npt.NDArray[np.float64]:
-        return self.downrange_m / FT_TO_M
+        return m_to_ft(self.downrange_m)
 
     @property
     def elevation_ft(self) -> npt.NDArray[np.float64]:
-        return self.elevation_m / FT_TO_M
+        return m_to_ft(self.elevation_m)
 
     def header_lines(self) -> list[str]:
         """Comment lines that say where the profile came from, in which units and over which datum."""

@@ -749,5 +749,5 @@ def read_profile_csv(path: str | pathlib.Path) -> tuple[npt.NDArray[np.float64],
             source, f"line {last_line}", f"{len(xs)} samples; at least {MIN_SAMPLES} are required"
         )
     if header == CSV_HEADER_M:
-        return np.array(xs) / units.FT_TO_M, np.array(zs) / units.FT_TO_M
+        return units.m_to_ft(np.array(xs)), units.m_to_ft(np.array(zs))
     return np.array(xs), np.array(zs)
