@@ -29,6 +29,7 @@ from tf_ros.transport import (
     OBSERVER_PROFILE,
     OBSERVER_TRANSPORT,
     PROFILES_VARIABLE,
+    RANGE_VARIABLE,
     TRANSPORT_VARIABLE,
     use_observer_transport,
 )
@@ -37,7 +38,12 @@ pytestmark = pytest.mark.ros
 
 SHM_PORT_PREFIXES = ("/dev/shm/fastrtps_port", "/dev/shm/fastdds_port")
 START_TIMEOUT_S = 30.0
-LOCALHOST = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+LOCALHOST = {RANGE_VARIABLE: "LOCALHOST"}
+UDP_LOOPBACK = {
+    TRANSPORT_VARIABLE: "UDPv4",
+    PROFILES_VARIABLE: str(OBSERVER_PROFILE),
+    RANGE_VARIABLE: "SYSTEM_DEFAULT",
+}
 
 
 class _Init(Exception):
@@ -46,39 +52,39 @@ class _Init(Exception):
 
 @pytest.fixture
 def seen_at_init(monkeypatch) -> list:
-    """(FASTDDS_BUILTIN_TRANSPORTS, FASTRTPS_DEFAULT_PROFILES_FILE) as each rclpy.init call saw them
-    (the stand-in raises _Init), with discovery limited to localhost."""
+    """(transport, profiles file, discovery range) as each rclpy.init call saw them (the stand-in
+    raises _Init)."""
     seen = []
 
     def init(*args, **kwargs):
-        seen.append((os.environ.get(TRANSPORT_VARIABLE), os.environ.get(PROFILES_VARIABLE)))
+        seen.append(tuple(os.environ.get(k) for k in (TRANSPORT_VARIABLE, PROFILES_VARIABLE, RANGE_VARIABLE)))
         raise _Init
 
     monkeypatch.setattr(rclpy, "init", init)
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     return seen
 
 
 def _unset(monkeypatch) -> None:
     # setenv first: monkeypatch then restores the variables as they were, whatever the entry point does.
-    for name in (TRANSPORT_VARIABLE, PROFILES_VARIABLE):
+    for name in (TRANSPORT_VARIABLE, PROFILES_VARIABLE, "ROS_LOCALHOST_ONLY"):
         monkeypatch.setenv(name, "unset below")
         monkeypatch.delenv(name)
+    monkeypatch.setenv(RANGE_VARIABLE, "LOCALHOST")
 
 
 def test_the_helper_chooses_udp_only_where_nothing_is_chosen():
     assert OBSERVER_TRANSPORT == "UDPv4" and OBSERVER_PROFILE.is_file()
     env = dict(LOCALHOST)
     assert use_observer_transport(env) == "UDPv4"
-    assert env == {**LOCALHOST, TRANSPORT_VARIABLE: "UDPv4", PROFILES_VARIABLE: str(OBSERVER_PROFILE)}
+    assert env == UDP_LOOPBACK  # the range that leaves the transports to the loopback-only profile
     # Beyond LOCALHOST Fast DDS reads the variable itself; the loopback-only profile would be wrong.
-    for other in ({}, {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}):
+    for other in ({}, {RANGE_VARIABLE: "SUBNET"}):
         env = dict(other)
         assert use_observer_transport(env) == "UDPv4"
         assert env == {**other, TRANSPORT_VARIABLE: "UDPv4"}
-    env = {"ROS_LOCALHOST_ONLY": "1"}
+    env = {"ROS_LOCALHOST_ONLY": "1"}  # deprecated; rcl would take it over the range
     use_observer_transport(env)
-    assert env[PROFILES_VARIABLE] == str(OBSERVER_PROFILE)
+    assert env == UDP_LOOPBACK
 
 
 @pytest.mark.parametrize("chosen", ["SHM", "DEFAULT", "LARGE_DATA"])
@@ -91,7 +97,7 @@ def test_a_chosen_transport_is_left_as_it_is(chosen):
 def test_udp_chosen_gets_the_profile_and_a_chosen_profile_stays():
     env = {**LOCALHOST, TRANSPORT_VARIABLE: "UDPv4"}  # tf-fly --dds-transport udp
     use_observer_transport(env)
-    assert env[PROFILES_VARIABLE] == str(OBSERVER_PROFILE)
+    assert env == UDP_LOOPBACK
     env = {**LOCALHOST, PROFILES_VARIABLE: "/mine.xml"}
     use_observer_transport(env)
     assert env == {**LOCALHOST, TRANSPORT_VARIABLE: "UDPv4", PROFILES_VARIABLE: "/mine.xml"}
@@ -109,7 +115,7 @@ def test_the_recorder_chooses_before_rclpy_init(preset, seen_at_init, monkeypatc
     assert seen_at_init == [EXPECTED[preset]]
 
 
-EXPECTED = {None: ("UDPv4", str(OBSERVER_PROFILE)), "SHM": ("SHM", None)}
+EXPECTED = {None: tuple(UDP_LOOPBACK.values()), "SHM": ("SHM", None, "LOCALHOST")}
 
 
 @pytest.mark.parametrize("preset", [None, "SHM"])
@@ -132,7 +138,7 @@ def test_a_player_is_no_observer(seen_at_init, monkeypatch, tmp_path):
     bag = _tiny_bag(tmp_path)
     with pytest.raises(_Init):
         main(["play", str(bag)])
-    assert seen_at_init == [(None, None)]
+    assert seen_at_init == [(None, None, "LOCALHOST")]
 
 
 def _tiny_bag(tmp_path: Path) -> Path:
@@ -159,8 +165,17 @@ def _shm_ports(pid: int) -> set[str]:
     return out
 
 
-def _udp_sockets(pid: int) -> int:
-    """How many UDP sockets the process holds (its socket fds found in /proc/<pid>/net/udp)."""
+def _shm_files(pid: int) -> set[str]:
+    """Every Fast DDS shared-memory file the process has mapped (segments and ports)."""
+    return {
+        line.split(maxsplit=5)[5]
+        for line in Path(f"/proc/{pid}/maps").read_text().splitlines()
+        if "/dev/shm/fastrtps_" in line or "/dev/shm/fastdds_" in line
+    }
+
+
+def _udp_sockets(pid: int) -> list[str]:
+    """The local addresses (hex ``ADDR:PORT`` of /proc/net/udp) of the process's UDP sockets."""
     inodes = set()
     for fd in Path(f"/proc/{pid}/fd").iterdir():
         try:
@@ -169,11 +184,12 @@ def _udp_sockets(pid: int) -> int:
             continue
         if target.startswith("socket:["):
             inodes.add(target[8:-1])
-    count = 0
+    out = []
     for table in ("udp", "udp6"):
         for line in Path(f"/proc/{pid}/net/{table}").read_text().splitlines()[1:]:
-            count += line.split()[9] in inodes
-    return count
+            if line.split()[9] in inodes:
+                out.append(line.split()[1])
+    return out
 
 
 OBSERVERS = {
@@ -186,8 +202,9 @@ OBSERVERS = {
 @pytest.mark.parametrize("observer", sorted(OBSERVERS))
 def test_an_observer_process_has_no_shared_memory_port_unless_told_shm(observer, preset, context, tmp_path):
     """Under LOCALHOST discovery (scripts/test): the observer, started as a user would (no transport
-    set), opens no shared-memory port, and a node's writer maps none of its; the messages still
-    arrive. Told ``SHM``, it is a shared-memory reader as before (so the check can fail)."""
+    set), maps no shared memory at all and holds UDP sockets on 127.0.0.1 only, and a node's writer
+    maps no port of its; the messages still arrive. Told ``SHM``, it is a shared-memory reader as
+    before (so the check can fail)."""
     env = {k: v for k, v in os.environ.items() if k not in (TRANSPORT_VARIABLE, PROFILES_VARIABLE)}
     env.update(LOCALHOST)
     if preset:
@@ -216,6 +233,7 @@ def test_an_observer_process_has_no_shared_memory_port_unless_told_shm(observer,
         time.sleep(0.5)
         # The observer also maps this process's ports (it writes its log and graph info to them).
         own, udp = _shm_ports(proc.pid) - before, _udp_sockets(proc.pid)
+        mapped = _shm_files(proc.pid)
         writer_maps = _shm_ports(os.getpid()) - before
     finally:
         node.destroy_node()
@@ -225,9 +243,10 @@ def test_an_observer_process_has_no_shared_memory_port_unless_told_shm(observer,
         assert own, f"{observer} with {TRANSPORT_VARIABLE}=SHM opened no shared-memory port"
         assert own & writer_maps, "the writer mapped none of the observer's shared-memory ports"
         return
-    assert not own, f"{observer} opened shared-memory ports {sorted(own)}"
-    assert not writer_maps, f"the writer mapped shared-memory ports {sorted(writer_maps)}"
-    assert udp > 0, f"{observer} holds no UDP socket"
+    assert not mapped, f"{observer} maps shared memory {sorted(mapped)}"
+    assert not own and not writer_maps
+    # Nothing beyond loopback: every UDP socket bound to 127.0.0.1 (0100007F), none to 0.0.0.0.
+    assert udp and all(addr.startswith("0100007F:") for addr in udp), f"{observer} UDP sockets {udp}"
     if observer == "recorder":
         assert proc.returncode == 0, err
         assert "recorded 20 messages on 1 topics" in out, out + err

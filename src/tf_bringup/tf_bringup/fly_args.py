@@ -89,10 +89,10 @@ def build_parser() -> argparse.ArgumentParser:
         choices=DDS_TRANSPORTS,
         default="default",
         help="FASTDDS_BUILTIN_TRANSPORTS of the monitor and every node: default (unset; the recorder and "
-        "the live view then receive over UDP only, tf_ros.transport), shm or udp. Under "
+        "the live view then talk UDP loopback only, tf_ros.transport), shm or udp. Under "
         "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST rmw_fastrtps sets the nodes' transports itself (UDPv4 "
-        "loopback and shared memory) and the variable reaches only the observers: shm makes them "
-        "shared-memory readers again",
+        "loopback and shared memory) and the variable reaches only the observers: shm puts them on "
+        "shared memory again",
     )
     parser.add_argument(
         "--law",

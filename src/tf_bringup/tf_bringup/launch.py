@@ -68,9 +68,10 @@ BAG_TOPICS = (
 class Child:
     """One node process of the flight; it inherits tf-fly's environment.
 
-    The recorder and the live view choose their DDS transport themselves (UDP unless
-    FASTDDS_BUILTIN_TRANSPORTS is set, e.g. by ``--dds-transport``: :mod:`tf_ros.transport`), so a
-    recorder or live view started by hand is as safe to SIGKILL as one started here.
+    The recorder and the live view choose their DDS transport themselves (UDP loopback, no shared
+    memory, unless FASTDDS_BUILTIN_TRANSPORTS is set, e.g. by ``--dds-transport shm``:
+    :mod:`tf_ros.transport`), so a recorder or live view started by hand is as safe to SIGKILL as one
+    started here.
     """
 
     name: str
