@@ -29,7 +29,8 @@ what Fast DDS reads when the participant is created (so the process's own enviro
   rmw_fastrtps's LOCALHOST does; and ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` for this
   process, the range in which rmw_fastrtps leaves the participant to the profile. DDS stays on
   loopback (the profile's whitelist; every socket of the process is bound to 127.0.0.1) and the
-  process maps no ``/dev/shm/fastrtps_*`` segment at all.
+  process maps no ``/dev/shm/fastrtps_*`` segment at all. ``ROS_STATIC_PEERS`` does not reach such
+  an observer (SYSTEM_DEFAULT ignores it): it hears this host only.
 
 A transport or a profiles file set by the user (or ``tf-fly --dds-transport``) is an explicit
 choice and is left as it is: ``FASTDDS_BUILTIN_TRANSPORTS=SHM`` or ``DEFAULT`` brings the risk back.
