@@ -31,6 +31,7 @@ import numpy as np
 from .aircraft import Aircraft
 from .events import FlightEvent
 from .metrics import flight_metrics
+from .paper import PAPER_SCENARIOS
 from .protection import FlyUpMonitor, FlyUpParameters
 from .reference import ReferenceTable
 from .scenarios import Scenario, load_scenario
@@ -40,7 +41,9 @@ from .tf_law import LawParameters, critical_q_h
 from .units import LENGTH_SCALE_FT
 from .wind import SinusoidalVerticalWind
 
-PAPER_SCENARIOS = ("nominal", "case1", "case2", "model_error", "wind0", "wind600")
+SCORING_SCENARIOS = tuple(n for n in PAPER_SCENARIOS if n != "nominal")
+"""The default scoring set: every paper scenario but the nominal one, whose tracking is exact for any
+weights (the law returns r* where every error is zero)."""
 SEARCH_SPACE = {
     "delta": (1e-3, 2e-2),
     "q_h": (1e2, 1e7),
@@ -99,7 +102,7 @@ def dispersed_flights(count: int, seed: int = 14) -> list[TuningFlight]:
             dispersion=Dispersion(float(dy), float(dv), float(dg)),
             cl_alpha_factor=float(cla),
             cd0_factor=float(cd0),
-            wind=SinusoidalVerticalWind(float(w), 3500.0) if w > 0.0 else None,
+            wind=SinusoidalVerticalWind(float(w)) if w > 0.0 else None,  # Eq. 59's wavelength
         )
         out.append(TuningFlight(sc.name, sc))
     return out

@@ -26,7 +26,7 @@ from ..simulation import ControllerCore, simulate_sampled
 from ..stepper import simulate_batch
 from ..terrain import Terrain
 from .metrics import FlightStats
-from .spec import PARAMS, BatchSetup, CampaignSpec, load_campaign
+from .spec import PARAMS, BatchSetup, CampaignSpec, law_conflict, load_campaign
 
 FORMAT = "tf-campaign/1"
 
@@ -90,8 +90,8 @@ def with_options(
         law=law,
         nmpc=settings,
     )
-    if out.fly_up and out.law == "nmpc":
-        raise InputError("fly-up with law nmpc: the fly-up monitor wraps the paper's law (fly one of them)")
+    if (why := law_conflict(out.law, out.fly_up)) is not None:
+        raise InputError(f"fly-up on with law {out.law}: {why}")
     return out
 
 

@@ -336,6 +336,13 @@ class CampaignSpec:
         }
 
 
+def law_conflict(law: str, fly_up: bool) -> str | None:
+    """Why a campaign cannot fly this law with this fly-up setting (None: it can)."""
+    if fly_up and law == "nmpc":
+        return "only with law: predictive (the fly-up monitor wraps the paper's law)"
+    return None
+
+
 def campaign_from_section(sec: Section, base_dir: Path | None = None) -> CampaignSpec:
     name = sec.string("name")
     description = sec.string("description", "")
@@ -367,8 +374,8 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
     if law != "nmpc" and sec.has("nmpc"):
         raise sec.error("nmpc", "only with law: nmpc")
     fly_up = sec.boolean("fly_up", False)
-    if fly_up and law == "nmpc":
-        raise sec.error("fly_up", "only with law: predictive (the fly-up monitor wraps the paper's law)")
+    if (why := law_conflict(law, fly_up)) is not None:
+        raise sec.error("fly_up", why)
     sec.finish()
     return CampaignSpec(
         name,

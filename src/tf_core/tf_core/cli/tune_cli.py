@@ -167,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
     from ..reference import ReferenceGenerator
     from ..tf_law import LawParameters, critical_q_h
     from ..tuning import (
+        SCORING_SCENARIOS,
         SEARCH_SPACE,
         dispersed_flights,
         law_from_trial_params,
@@ -178,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     storage = args.storage or f"sqlite:///{(out / 'study.db').resolve()}"
     six = paper_flights()
-    chosen = args.scenario or [f.label for f in six if f.label != "nominal"]
+    chosen = args.scenario or list(SCORING_SCENARIOS)
     unknown = sorted(set(chosen) - {f.label for f in six})
     if unknown:
         raise TfCoreError(f"--scenario {unknown[0]!r}: choose from {', '.join(f.label for f in six)}")

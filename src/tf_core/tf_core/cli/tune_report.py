@@ -94,15 +94,19 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
 
 
 def _markdown(report: dict, args, n_campaign: int) -> str:
+    from ..parameters import SIMULATION
+    from ..tuning import SCORING_SCENARIOS
+
     t = report["tuned"]
     lines = [
         "# tf-tune report",
         "",
         f"Best of {report['trials']} trials (trial {report['best_trial']}); scoring set: "
-        f"{', '.join(args.scenario or ('case1', 'case2', 'model_error', 'wind0', 'wind600'))} "
+        f"{', '.join(args.scenario or SCORING_SCENARIOS)} "
         f"and {args.dispersed} dispersed flights in sampled mode "
         f"({args.substeps} RK4 sub-step(s) per period). "
-        f"This report re-flies at 100 Hz with {args.report_substeps or 10} RK4 sub-step(s) per period "
+        f"This report re-flies at {SIMULATION['rate_hz'].default:g} Hz with "
+        f"{args.report_substeps or SIMULATION['substeps'].default} RK4 sub-step(s) per period "
         "on the six scenarios "
         f"and on {n_campaign} dispersed flights of another seed "
         f"(`tuning.dispersed_flights`, seed {args.seed + 1000}).",
