@@ -21,7 +21,7 @@ what Fast DDS reads when the participant is created (so the process's own enviro
   overridden too). A profile can still keep the observer's input locators off shared memory, but
   that was not enough: with it, what the observer still sent over shared memory (its readers'
   acknowledgements, its graph and log messages, into the nodes' ports) was enough for a SIGKILLed
-  recorder to end a flight ``controller_timeout`` (1 of 11 flights; no node blocked in
+  recorder to end a flight ``controller_timeout`` (2 of 12 flights; no node blocked in
   ``publish``, the sim and the controller each waiting for the other's sample). So, where the
   transport is UDP and discovery is limited to this host, the observer takes
   :data:`OBSERVER_PROFILE` (``FASTRTPS_DEFAULT_PROFILES_FILE``, unless set): one UDPv4 transport
@@ -29,7 +29,8 @@ what Fast DDS reads when the participant is created (so the process's own enviro
   rmw_fastrtps's LOCALHOST does; and ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT`` for this
   process, the range in which rmw_fastrtps leaves the participant to the profile. DDS stays on
   loopback (the profile's whitelist; every socket of the process is bound to 127.0.0.1) and the
-  process maps no ``/dev/shm/fastrtps_*`` segment at all. ``ROS_STATIC_PEERS`` does not reach such
+  process maps no ``/dev/shm/fastrtps_*`` segment at all. With it, 20 of 20 tf-fly flights whose
+  recorder was SIGKILLed mid-flight reached ``x_final`` (load 6-13). ``ROS_STATIC_PEERS`` does not reach such
   an observer (SYSTEM_DEFAULT ignores it): it hears this host only.
 
 A transport or a profiles file set by the user (or ``tf-fly --dds-transport``) is an explicit
