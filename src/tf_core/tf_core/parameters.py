@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .errors import InputError
-from .units import FT_TO_M
+from .units import FT_TO_M, SPEED_OF_SOUND_FTPS
 
 DIMENSIONLESS = "1"
 _OWN = object()
@@ -154,23 +154,23 @@ class Field:
     def _unit(self, show: bool) -> str:
         return f" {self.unit}" if show and self.unit != DIMENSIONLESS else ""
 
-    def read(self, sec, default: Any = _OWN):
+    def read(self, sec, default: Any = _OWN, *, key: str = ""):
         """This field from a :class:`tf_core.schema.Section` (error: file, dotted field, range).
 
         ``default`` overrides the field's default (e.g. a base scenario's value; ``...``: required);
-        without one a field of default None is required.
+        without one a field of default None is required. ``key`` is the file's key where it is not the
+        field's name (``initial.speed_fps`` of the field ``initial_speed_fps``).
         """
+        key = key or self.name
         if default is _OWN:
             default = ... if self.default is None else self.default
         if self.kind == "bool":
-            return sec.boolean(self.name, default)
+            return sec.boolean(key, default)
         if self.kind == "str":
-            return sec.string(self.name, default, choices=self.choices or None)
+            return sec.string(key, default, choices=self.choices or None)
         if self.kind == "int":
-            return sec.integer(self.name, default, lo=self.lo, hi=self.hi)
-        return sec.number(
-            self.name, default, lo=self.lo, hi=self.hi, lo_open=self.lo_open, hi_open=self.hi_open
-        )
+            return sec.integer(key, default, lo=self.lo, hi=self.hi)
+        return sec.number(key, default, lo=self.lo, hi=self.hi, lo_open=self.lo_open, hi_open=self.hi_open)
 
     # -- SI ----------------------------------------------------------------------------------------
     @property
@@ -532,3 +532,195 @@ CAMPAIGN = group(
 )
 """A campaign's size (tf_core.campaign.spec; the sim node's ``campaign_flight`` index is below
 ``flights``)."""
+
+# --- the aircraft and its atmosphere (config/aircraft.yaml; Sec. IV, Eqs. 22-23, 41-44) ---------------
+AIRCRAFT = group(
+    Field("weight_lbf", 34_000.0, "lbf", "weight W, {unit} (paper: 34,000 lb)", lo=0.0, lo_open=True, hi=1e7),
+    Field(
+        "reference_area_ft2",
+        530.0,
+        "ft^2",
+        "wing reference area S, {unit} (substitute: the paper gives none)",
+        lo=0.0,
+        lo_open=True,
+        hi=1e5,
+    ),
+    Field(
+        "alpha_min_deg",
+        -10.0,
+        "deg",
+        "lower angle-of-attack bound, {unit} (Eq. 43)",
+        lo=-90.0,
+        hi=90.0,
+        lo_open=True,
+        hi_open=True,
+    ),
+    Field(
+        "alpha_max_deg",
+        20.0,
+        "deg",
+        "upper angle-of-attack bound, {unit} (Eq. 43)",
+        lo=-90.0,
+        hi=90.0,
+        lo_open=True,
+        hi_open=True,
+    ),
+    Field("eta_min", 0.0, description="lower throttle bound (Eq. 44)", lo=0.0, hi=1.0),
+    Field("eta_max", 1.0, description="upper throttle bound (Eq. 44)", lo=0.0, hi=1.0),
+)
+"""The aircraft's scalars (``config/aircraft.yaml``, :class:`tf_core.aircraft.Aircraft`, whose alpha
+bounds are these in rad); its model-error factors are :data:`PLANT_ERROR` (``aerodynamics.*``)."""
+
+ATMOSPHERE = group(
+    Field(
+        "sea_level_density_slug_ft3",
+        0.0023769,
+        "slug/ft^3",
+        "sea-level density rho0, {unit} (standard sea level)",
+        lo=0.0,
+        lo_open=True,
+        hi=1.0,
+    ),
+    Field(
+        "scale_height_ft",
+        23_800.0,
+        "ft",
+        "density scale height H, {unit} (paper: 23,800 ft)",
+        lo=0.0,
+        lo_open=True,
+        hi=1e6,
+    ),
+)
+"""The exponential atmosphere (``config/aircraft.yaml``'s ``atmosphere``,
+:class:`tf_core.atmosphere.ExponentialAtmosphere`, whose ``rho0_slug_ft3`` is the density here)."""
+
+# --- the reference problem (config/reference.yaml; Eqs. 24-27, 45-46) --------------------------------
+_BOUNDARY_ALTITUDE = dict(unit="ft", lo=-2000.0, hi=1e5)
+_BOUNDARY_GAMMA = dict(unit="deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True)
+_BOUNDARY_SPEED = dict(unit="ft/s", lo=0.0, lo_open=True, hi=1e4)
+
+REFERENCE = group(
+    Field(
+        "initial_altitude_ft",
+        None,
+        description="y(0), {unit}; left out: F(0) of the terrain",
+        **_BOUNDARY_ALTITUDE,
+    ),
+    Field(
+        "final_altitude_ft",
+        None,
+        description="y(x_f), {unit}; left out: F(x_f) of the terrain",
+        **_BOUNDARY_ALTITUDE,
+    ),
+    Field(
+        "initial_gamma_deg",
+        None,
+        description="gamma(0), {unit}; left out: atan F'(0)",
+        **_BOUNDARY_GAMMA,
+    ),
+    Field(
+        "final_gamma_deg",
+        None,
+        description="gamma(x_f), {unit}; left out: atan F'(x_f)",
+        **_BOUNDARY_GAMMA,
+    ),
+    Field("initial_speed_fps", 557.5, description="v(0), {unit} (paper: M 0.5)", **_BOUNDARY_SPEED),
+    Field("final_speed_fps", 1114.9, description="v(x_f), {unit} (paper: M 1.0)", **_BOUNDARY_SPEED),
+    Field("eta_low", 0.3, description="lower throttle of the reference's band (Eqs. 45-46)", lo=0.0, hi=1.0),
+    Field("eta_high", 0.7, description="upper throttle of the reference's band (Eqs. 45-46)", lo=0.0, hi=1.0),
+    Field(
+        "phi",
+        0.5,
+        description="weight of flight time in Eq. 27",
+        lo=0.0,
+        hi=1.0,
+        lo_open=True,
+        hi_open=True,
+    ),
+    dataclasses.replace(
+        SIMULATION["step"], description="largest RK4 step of the reference in dimensionless X (paper: 1e-4)"
+    ),
+    Field(
+        "boundary_tolerance_ft",
+        1e-6,
+        "ft",
+        "allowed mismatch of an explicit boundary altitude and F at that end, {unit}",
+        lo=0.0,
+        lo_open=True,
+        hi=1e3,
+    ),
+)
+"""The reference problem (:class:`tf_core.reference.ReferenceProblem`; ``config/reference.yaml`` keys
+``initial.altitude_ft`` ... ``final.speed_fps``, ``throttle_band.eta_low/eta_high``, ``phi``,
+``step``). ``step`` is the paper mode's step (:data:`SIMULATION`): one range for the reference, the
+paper-mode loop and Theorem 2's simulation."""
+
+# --- terrain (config/terrain.yaml, tf-terrain; tf_core.terrain) -------------------------------------
+_CURVATURE = dict(unit="1/ft", lo=0.0, lo_open=True, hi=1e-2)
+
+TERRAIN = group(
+    Field("x_final_ft", 65_000.0, "ft", "end of the profile x_f, {unit}", lo=0.0, lo_open=True, hi=1e7),
+    Field("clearance_ft", 200.0, "ft", "set clearance included in F, {unit}", lo=0.0, hi=1e5),
+    Field(
+        "rise_ft", 440.0, "ft", "analytic terrain's smoothstep rise over [0, x_f], {unit}", lo=-1e5, hi=1e5
+    ),
+    Field("height_ft", None, "ft", "height of an analytic bump, {unit}", lo=-1e5, hi=1e5),
+    Field(
+        "max_slope_deg",
+        8.0,
+        "deg",
+        "slope limit |atan F'|, {unit}",
+        lo=0.0,
+        hi=45.0,
+        lo_open=True,
+        hi_open=True,
+    ),
+    Field("max_curvature_per_ft", None, description="sampled terrain's |F''| limit, {unit}", **_CURVATURE),
+    Field("envelope_iterations", 10, description="sampled terrain's upper-envelope passes", lo=0, hi=100),
+    Field(
+        "knot_spacing_ft",
+        50.0,
+        "ft",
+        "B-spline knot spacing of the lowest safe profile, {unit}",
+        lo=1.0,
+        hi=1000.0,
+    ),
+    Field("pull_up_per_ft", None, description="largest F'' (pull-up), {unit}", **_CURVATURE),
+    Field("push_over_per_ft", None, description="largest -F'' (push-over), {unit}", **_CURVATURE),
+    Field(
+        "rate_per_ft2",
+        None,
+        "1/ft^2",
+        "limit on |F'''|, {unit} (optional)",
+        lo=0.0,
+        lo_open=True,
+        hi=1e-3,
+    ),
+    Field(
+        "speed_fps",
+        SPEED_OF_SOUND_FTPS,
+        "ft/s",
+        "flight speed the load factors are turned into curvature at, {unit} (default: M 1)",
+        lo=0.0,
+        lo_open=True,
+        hi=1e4,
+    ),
+    Field("pull_up_g", 3.0, "g", "pull-up normal load factor limit, {unit}", lo=1.0, lo_open=True, hi=15.0),
+    Field(
+        "push_over_g", 0.0, "g", "push-over normal load factor limit, {unit}", lo=-10.0, hi=1.0, hi_open=True
+    ),
+    Field(
+        "rate_g_per_s",
+        2.0,
+        "g/s",
+        "load-factor rate limit, {unit}: keeps the curvature from chattering between its limits",
+        lo=0.0,
+        lo_open=True,
+        hi=100.0,
+    ),
+)
+"""Terrain profiles (``config/terrain.yaml``: ``x_final_ft``, ``clearance_ft``, ``analytic.*``,
+``sampled.*``, ``profile.*`` with ``profile.curvature.*`` or ``profile.load_factors.*``; the
+dataclasses :class:`tf_core.terrain.AnalyticTerrain`, :class:`~tf_core.terrain.SampledTerrain`,
+:class:`~tf_core.terrain.ProfileLimits`; ``tf-terrain``'s options and defaults). A None default is
+required where it is read (the file's ``max_slope_deg`` too: the default 8 deg is tf-terrain's)."""
