@@ -288,7 +288,7 @@ def test_thrust_table_rejects_bad_data(kwargs, message):
 
 
 AIRCRAFT_ERRORS = [
-    pytest.param(dict(weight_lbf=0.0), r"weight_lbf = 0.0: allowed range \(0, inf\)", id="weight-zero"),
+    pytest.param(dict(weight_lbf=0.0), r"weight_lbf = 0.0: allowed range \(0, 1e\+07\]", id="weight-zero"),
     pytest.param(dict(reference_area_ft2=math.inf), r"reference_area_ft2 = inf is not finite", id="area-inf"),
     pytest.param(
         dict(alpha_min_rad=0.4, alpha_max_rad=0.3), r"alpha bounds \[0.4, 0.3\] rad: need", id="alpha"

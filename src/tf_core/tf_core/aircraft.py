@@ -23,6 +23,7 @@ import numpy as np
 
 from .atmosphere import ExponentialAtmosphere
 from .errors import InputError
+from .parameters import AIRCRAFT, PLANT_ERROR
 from .symbolic import casadi_ops, is_symbolic
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
@@ -286,18 +287,19 @@ class Aircraft:
         Multipliers on C_Lalpha and C_D0 for the model-error study (Eq. 55: 0.7 and 2.0); 1 nominally.
     """
 
-    weight_lbf: float = 34_000.0
-    reference_area_ft2: float = 530.0
+    # defaults, units and ranges: tf_core.parameters.AIRCRAFT and PLANT_ERROR
+    weight_lbf: float = AIRCRAFT["weight_lbf"].default
+    reference_area_ft2: float = AIRCRAFT["reference_area_ft2"].default
     atmosphere: ExponentialAtmosphere = field(default_factory=ExponentialAtmosphere)
     thrust: ThrustTable = field(default_factory=ThrustTable)
     cl_alpha_coeffs_per_rad: tuple[float, ...] = CL_ALPHA_COEFFS_PER_RAD
     cd0_coeffs: tuple[float, ...] = CD0_COEFFS
-    alpha_min_rad: float = math.radians(-10.0)
-    alpha_max_rad: float = math.radians(20.0)
-    eta_min: float = 0.0
-    eta_max: float = 1.0
-    cl_alpha_factor: float = 1.0
-    cd0_factor: float = 1.0
+    alpha_min_rad: float = math.radians(AIRCRAFT["alpha_min_deg"].default)
+    alpha_max_rad: float = math.radians(AIRCRAFT["alpha_max_deg"].default)
+    eta_min: float = AIRCRAFT["eta_min"].default
+    eta_max: float = AIRCRAFT["eta_max"].default
+    cl_alpha_factor: float = PLANT_ERROR["cl_alpha_factor"].default
+    cd0_factor: float = PLANT_ERROR["cd0_factor"].default
     # Derived constants, computed once.
     _qs_w_coeff: float = field(init=False, repr=False, compare=False)
     _cla: tuple[float, ...] = field(init=False, repr=False, compare=False)
@@ -305,10 +307,10 @@ class Aircraft:
     _last: tuple = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        _check_finite("weight_lbf", self.weight_lbf, lo=0.0, lo_open=True)
-        _check_finite("reference_area_ft2", self.reference_area_ft2, lo=0.0, lo_open=True)
-        _check_finite("cl_alpha_factor", self.cl_alpha_factor, lo=0.0, lo_open=True)
-        _check_finite("cd0_factor", self.cd0_factor, lo=0.0)
+        for f in (AIRCRAFT["weight_lbf"], AIRCRAFT["reference_area_ft2"], *PLANT_ERROR.values()):
+            value = getattr(self, f.name)
+            _check_finite(f.name, value)
+            f.check(value)  # the registry's range, as config/aircraft.yaml's reader has it
         for name in ("alpha_min_rad", "alpha_max_rad", "eta_min", "eta_max"):
             _check_finite(name, getattr(self, name))
         if not -math.pi / 2 < self.alpha_min_rad < self.alpha_max_rad < math.pi / 2:

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import InputError
+from .parameters import ATMOSPHERE
 from .units import LENGTH_SCALE_FT
 
 
@@ -22,19 +23,25 @@ class ExponentialAtmosphere:
     Parameters
     ----------
     rho0_slug_ft3 : float
-        Sea-level density, slug/ft^3 (> 0).
+        Sea-level density, slug/ft^3 (``config/aircraft.yaml``'s ``sea_level_density_slug_ft3``).
     scale_height_ft : float
-        Scale height H, ft (> 0).
+        Scale height H, ft.
+
+    Defaults and ranges: :data:`tf_core.parameters.ATMOSPHERE`.
     """
 
-    rho0_slug_ft3: float = 0.0023769
-    scale_height_ft: float = 23_800.0
+    rho0_slug_ft3: float = ATMOSPHERE["sea_level_density_slug_ft3"].default
+    scale_height_ft: float = ATMOSPHERE["scale_height_ft"].default
 
     def __post_init__(self) -> None:
-        for name in ("rho0_slug_ft3", "scale_height_ft"):
+        for name, key in (
+            ("rho0_slug_ft3", "sea_level_density_slug_ft3"),
+            ("scale_height_ft", "scale_height_ft"),
+        ):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
-                raise InputError(f"{name} = {value!r}: allowed range (0, inf)")
+            reason = ATMOSPHERE[key].problem(value)
+            if reason is not None:
+                raise InputError(f"{name} = {value!r}: {reason}")
 
     @property
     def h_per_scale_height(self) -> float:

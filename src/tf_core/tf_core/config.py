@@ -17,11 +17,11 @@ import yaml
 from .aircraft import Aircraft, ThrustTable
 from .atmosphere import ExponentialAtmosphere
 from .errors import ConfigError, InputError
+from .parameters import AIRCRAFT, ATMOSPHERE, PLANT_ERROR, REFERENCE, TERRAIN
 from .reference import ReferenceProblem
 from .schema import Section
 from .terrain import AnalyticTerrain, Bump, EnvelopeTerrain, ProfileLimits, RawGround, SampledTerrain, Terrain
-from .terrain.envelope import DEFAULT_KNOT_SPACING_FT
-from .terrain.profile import MAX_ENVELOPE_ITERATIONS, _FieldError, read_profile_csv
+from .terrain.profile import _FieldError, read_profile_csv
 
 AIRCRAFT_SUBSTITUTABLE = ("reference_area_ft2", "thrust")
 """Aircraft fields the paper leaves out; ``substitutes`` must list those taken from elsewhere."""
@@ -113,27 +113,27 @@ def parse_yaml(text: str, source: str) -> Any:
 
 def aircraft_from_section(sec: Section) -> Aircraft:
     """Build an :class:`Aircraft` from a mapping (schema: ``config/aircraft.yaml``)."""
-    weight = sec.number("weight_lbf", lo=0.0, lo_open=True, hi=1e7)
-    area = sec.number("reference_area_ft2", lo=0.0, lo_open=True, hi=1e5)
+    # defaults, units and ranges: tf_core.parameters.AIRCRAFT, ATMOSPHERE, PLANT_ERROR (required here)
+    weight = AIRCRAFT["weight_lbf"].read(sec, ...)
+    area = AIRCRAFT["reference_area_ft2"].read(sec, ...)
     atm = sec.section("atmosphere")
     atmosphere = ExponentialAtmosphere(
-        atm.number("sea_level_density_slug_ft3", lo=0.0, lo_open=True, hi=1.0),
-        atm.number("scale_height_ft", lo=0.0, lo_open=True, hi=1e6),
+        ATMOSPHERE["sea_level_density_slug_ft3"].read(atm, ...), ATMOSPHERE["scale_height_ft"].read(atm, ...)
     )
     atm.finish()
     aero = sec.section("aerodynamics")
     cla = aero.numbers("cl_alpha_per_rad_coeffs")
     cd0 = aero.numbers("cd0_coeffs")
-    cla_factor = aero.number("cl_alpha_factor", 1.0, lo=0.0, lo_open=True, hi=10.0)
-    cd0_factor = aero.number("cd0_factor", 1.0, lo=0.0, hi=10.0)
+    cla_factor = PLANT_ERROR["cl_alpha_factor"].read(aero)
+    cd0_factor = PLANT_ERROR["cd0_factor"].read(aero)
     aero.finish()
     bounds = sec.section("bounds")
-    a_min = bounds.number("alpha_min_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True)
-    a_max = bounds.number("alpha_max_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True)
+    a_min = AIRCRAFT["alpha_min_deg"].read(bounds, ...)
+    a_max = AIRCRAFT["alpha_max_deg"].read(bounds, ...)
     if not a_min < a_max:
         raise bounds.error("alpha_max_deg", f"{a_max:g} must be greater than alpha_min_deg = {a_min:g}")
-    e_min = bounds.number("eta_min", lo=0.0, hi=1.0)
-    e_max = bounds.number("eta_max", lo=0.0, hi=1.0)
+    e_min = AIRCRAFT["eta_min"].read(bounds, ...)
+    e_max = AIRCRAFT["eta_max"].read(bounds, ...)
     if not e_min < e_max:
         raise bounds.error("eta_max", f"{e_max:g} must be greater than eta_min = {e_min:g}")
     bounds.finish()
@@ -189,26 +189,26 @@ def reference_problem_from_section(sec: Section) -> ReferenceProblem:
     final = Section(sec.raw("final", expected="a mapping") or {}, sec.source, sec.field("final"))
     throttle = sec.section("throttle_band")
 
-    def terrain_default(sec: Section, key: str, **limits) -> float | None:
+    def terrain_default(sec: Section, name: str) -> float | None:
         # Left out (or `terrain`): the value is F or atan F' at that end (ReferenceProblem.resolved).
+        key = name.split("_", 1)[1]
         if not sec.has(key) or sec.data[key] == "terrain":
             sec.raw(key, None)
             return None
-        return sec.number(key, **limits)
+        return REFERENCE[name].read(sec, ..., key=key)
 
+    # units and ranges: tf_core.parameters.REFERENCE (every key but the step is required in the file)
     values = dict(
-        initial_altitude_ft=terrain_default(initial, "altitude_ft", lo=-2000.0, hi=1e5),
-        initial_gamma_deg=terrain_default(
-            initial, "gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True
-        ),
-        initial_speed_fps=initial.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
-        final_altitude_ft=terrain_default(final, "altitude_ft", lo=-2000.0, hi=1e5),
-        final_gamma_deg=terrain_default(final, "gamma_deg", lo=-90.0, hi=90.0, lo_open=True, hi_open=True),
-        final_speed_fps=final.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
-        eta_low=throttle.number("eta_low", lo=0.0, hi=1.0),
-        eta_high=throttle.number("eta_high", lo=0.0, hi=1.0),
-        phi=sec.number("phi", lo=0.0, hi=1.0, lo_open=True, hi_open=True),
-        step=sec.number("step", 1e-4, lo=0.0, hi=0.01, lo_open=True),
+        initial_altitude_ft=terrain_default(initial, "initial_altitude_ft"),
+        initial_gamma_deg=terrain_default(initial, "initial_gamma_deg"),
+        initial_speed_fps=REFERENCE["initial_speed_fps"].read(initial, ..., key="speed_fps"),
+        final_altitude_ft=terrain_default(final, "final_altitude_ft"),
+        final_gamma_deg=terrain_default(final, "final_gamma_deg"),
+        final_speed_fps=REFERENCE["final_speed_fps"].read(final, ..., key="speed_fps"),
+        eta_low=REFERENCE["eta_low"].read(throttle, ...),
+        eta_high=REFERENCE["eta_high"].read(throttle, ...),
+        phi=REFERENCE["phi"].read(sec, ...),
+        step=REFERENCE["step"].read(sec),
     )
     if not values["eta_low"] < values["eta_high"]:
         raise throttle.error(
@@ -231,28 +231,29 @@ def load_reference_problem(path: str | Path | None = None) -> ReferenceProblem:
 TERRAIN_KINDS: tuple[str, ...] = ("analytic", "sampled", "profile")
 """Values of the configuration key ``kind``."""
 
-_MAX_LENGTH_FT = 1.0e7
-_MAX_CLEARANCE_FT = 1.0e5
-_MAX_CURVATURE_PER_FT = 1.0e-2
-
 
 def terrain_from_section(section: Section, base_dir: Path) -> Terrain:
     """Build a terrain from a validated configuration mapping.
 
-    Keys (every one validated, unknown keys rejected by :meth:`Section.finish`, which this calls)::
+    Keys (every one validated, unknown keys rejected by :meth:`Section.finish`, which this calls; the
+    units, ranges and defaults are :data:`tf_core.parameters.TERRAIN`'s)::
 
-        kind: analytic | sampled
-        x_final_ft: (0, 1e7]                  # end of the profile, ft
-        clearance_ft: [0, 1e5]                # set clearance included in F, ft
+        kind: analytic | sampled | profile
+        x_final_ft                            # end of the profile, ft
+        clearance_ft                          # set clearance included in F, ft
         analytic:                             # required when kind is analytic
-          rise_ft: [-1e5, 1e5]
+          rise_ft
           bumps: list of {center_ft: [0, x_final_ft], half_width_ft: (0, min(c, x_final_ft - c)],
-                          height_ft: [-1e5, 1e5]}
+                          height_ft}
         sampled:                              # required when kind is sampled
           csv: path, relative to base_dir unless absolute
-          max_slope_deg: (0, 45)
-          max_curvature_per_ft: (0, 1e-2]
-          envelope_iterations: [0, 100]       # optional, default 10
+          max_slope_deg
+          max_curvature_per_ft
+          envelope_iterations                 # optional
+        profile:                              # required when kind is profile
+          csv, max_slope_deg, knot_spacing_ft (optional), and curvature {pull_up_per_ft,
+          push_over_per_ft[, rate_per_ft2]} or load_factors {speed_fps, pull_up_g, push_over_g[,
+          rate_g_per_s]}
 
     The section that ``kind`` does not select may be present; it is validated the same way (its CSV is
     not read), so a misspelt key there is still an error.
@@ -278,11 +279,11 @@ def terrain_from_section(section: Section, base_dir: Path) -> Terrain:
     if kind == "profile" and not section.has("x_final_ft"):
         x_final_ft = None  # the end of the samples
     else:
-        x_final_ft = section.number("x_final_ft", lo=0.0, lo_open=True, hi=_MAX_LENGTH_FT)
-    clearance_ft = section.number("clearance_ft", lo=0.0, hi=_MAX_CLEARANCE_FT)
+        x_final_ft = TERRAIN["x_final_ft"].read(section, ...)
+    clearance_ft = TERRAIN["clearance_ft"].read(section, ...)
     analytic = sampled = profile = None
     if kind == "analytic" or section.has("analytic"):
-        analytic = _analytic_params(section.section("analytic"), x_final_ft or _MAX_LENGTH_FT)
+        analytic = _analytic_params(section.section("analytic"), x_final_ft or TERRAIN["x_final_ft"].hi)
     if kind == "sampled" or section.has("sampled"):
         sampled = _sampled_params(section.section("sampled"), base_dir)
     if kind == "profile" or section.has("profile"):
@@ -315,7 +316,7 @@ def terrain_from_section(section: Section, base_dir: Path) -> Terrain:
 
 
 def _analytic_params(sec: Section, x_final_ft: float) -> tuple[float, tuple[Bump, ...]]:
-    rise_ft = sec.number("rise_ft", lo=-_MAX_CLEARANCE_FT, hi=_MAX_CLEARANCE_FT)
+    rise_ft = TERRAIN["rise_ft"].read(sec, ...)
     raw = sec.raw("bumps")
     if isinstance(raw, (str, bytes)) or not isinstance(raw, list):
         raise sec.error("bumps", f"expected a list of mappings, got {raw!r}")
@@ -329,7 +330,7 @@ def _analytic_params(sec: Section, x_final_ft: float) -> tuple[float, tuple[Bump
                 "center_ft", f"{center:g} leaves no room for a bump; allowed range (0, {x_final_ft:g})"
             )
         half_width = b.number("half_width_ft", lo=0.0, lo_open=True, hi=widest)
-        height = b.number("height_ft", lo=-_MAX_CLEARANCE_FT, hi=_MAX_CLEARANCE_FT)
+        height = TERRAIN["height_ft"].read(b)
         b.finish()
         bumps.append(Bump(center, half_width, height))
     sec.finish()
@@ -340,9 +341,9 @@ def _sampled_params(sec: Section, base_dir: Path) -> tuple[Path, float, float, i
     csv_name = sec.string("csv")
     if not csv_name.strip():
         raise sec.error("csv", "expected a file name, got an empty string")
-    max_slope_deg = sec.number("max_slope_deg", lo=0.0, hi=45.0, lo_open=True, hi_open=True)
-    max_curvature = sec.number("max_curvature_per_ft", lo=0.0, lo_open=True, hi=_MAX_CURVATURE_PER_FT)
-    envelope_iterations = sec.integer("envelope_iterations", 10, lo=0, hi=MAX_ENVELOPE_ITERATIONS)
+    max_slope_deg = TERRAIN["max_slope_deg"].read(sec, ...)
+    max_curvature = TERRAIN["max_curvature_per_ft"].read(sec)
+    envelope_iterations = TERRAIN["envelope_iterations"].read(sec)
     sec.finish()
     path = Path(csv_name)
     if not path.is_absolute():
@@ -354,8 +355,8 @@ def _profile_params(sec: Section, base_dir: Path, clearance_ft: float) -> tuple[
     csv_name = sec.string("csv")
     if not csv_name.strip():
         raise sec.error("csv", "expected a file name, got an empty string")
-    max_slope_deg = sec.number("max_slope_deg", lo=0.0, hi=45.0, lo_open=True, hi_open=True)
-    knot_spacing = sec.number("knot_spacing_ft", DEFAULT_KNOT_SPACING_FT, lo=1.0, hi=1000.0)
+    max_slope_deg = TERRAIN["max_slope_deg"].read(sec, ...)
+    knot_spacing = TERRAIN["knot_spacing_ft"].read(sec)
     given = [k for k in ("curvature", "load_factors") if sec.has(k)]
     if len(given) != 1:
         raise sec.error(
@@ -369,25 +370,19 @@ def _profile_params(sec: Section, base_dir: Path, clearance_ft: float) -> tuple[
             limits = ProfileLimits(
                 clearance_ft=clearance_ft,
                 max_slope_deg=max_slope_deg,
-                pull_up_curvature_per_ft=c.number(
-                    "pull_up_per_ft", lo=0.0, lo_open=True, hi=_MAX_CURVATURE_PER_FT
-                ),
-                push_over_curvature_per_ft=c.number(
-                    "push_over_per_ft", lo=0.0, lo_open=True, hi=_MAX_CURVATURE_PER_FT
-                ),
-                curvature_rate_per_ft2=c.number("rate_per_ft2", None, lo=0.0, lo_open=True, hi=1e-3)
-                if c.has("rate_per_ft2")
-                else None,
+                pull_up_curvature_per_ft=TERRAIN["pull_up_per_ft"].read(c),
+                push_over_curvature_per_ft=TERRAIN["push_over_per_ft"].read(c),
+                curvature_rate_per_ft2=TERRAIN["rate_per_ft2"].read(c) if c.has("rate_per_ft2") else None,
             )
         else:
             c = sec.section("load_factors")
             limits = ProfileLimits.from_load_factors(
                 clearance_ft=clearance_ft,
                 max_slope_deg=max_slope_deg,
-                speed_fps=c.number("speed_fps", lo=0.0, lo_open=True, hi=1e4),
-                pull_up_load_factor=c.number("pull_up_g", lo=1.0, lo_open=True, hi=15.0),
-                push_over_load_factor=c.number("push_over_g", lo=-10.0, hi=1.0, hi_open=True),
-                load_factor_rate_g_per_s=c.number("rate_g_per_s", lo=0.0, lo_open=True, hi=100.0)
+                speed_fps=TERRAIN["speed_fps"].read(c, ...),
+                pull_up_load_factor=TERRAIN["pull_up_g"].read(c, ...),
+                push_over_load_factor=TERRAIN["push_over_g"].read(c, ...),
+                load_factor_rate_g_per_s=TERRAIN["rate_g_per_s"].read(c, ...)
                 if c.has("rate_g_per_s")
                 else None,
             )

@@ -394,8 +394,7 @@ def simulate_paper(
         Called with the fraction of x_f flown, about 100 times per run.
     """
     check_state(initial, "initial")
-    if not 0.0 < step <= 0.01:
-        raise InputError(f"paper-mode step = {step!r}: allowed range (0, 0.01]")
+    parameters.SIMULATION["step"].check(step, "paper-mode")  # the registry's range
     grid = _paper_grid(reference, step)
     mids = 0.5 * (grid[:-1] + grid[1:])
     # X is the independent variable, so every RK4 stage point is known in advance.

@@ -457,8 +457,7 @@ def simulate_theorem2(
     wind : VerticalWind, optional
         Plant-only disturbance (Eqs. 56-58).
     """
-    if not 0.0 < step <= 0.01:
-        raise InputError(f"Theorem 2 simulation step = {step!r}: allowed range (0, 0.01]")
+    parameters.SIMULATION["step"].check(step, "Theorem 2 simulation")  # the paper mode's step range
     if not (math.isfinite(X0) and math.isfinite(X_end) and X_end > X0):
         raise InputError(f"Theorem 2 simulation: need finite X0 < X_end, got {X0!r}, {X_end!r}")
     n = int(math.ceil((X_end - X0) / step - 1e-9))

@@ -29,6 +29,7 @@ from ..aircraft import Aircraft
 from ..dynamics import dtau_dx, ops_for, path_rates
 from ..errors import InputError, TrajectoryError
 from ..numerics import cubic_hermite
+from ..parameters import REFERENCE
 from ..terrain import Terrain
 from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S, ft_to_dimensionless
 from .problem import ReferenceProblem
@@ -98,7 +99,8 @@ def _check_memory(n_steps: int, step: float, x_final: float) -> None:
         finest = x_final * GENERATION_BYTES_PER_STEP / limit
         raise InputError(
             f"reference step = {step:g}: {n_steps:,} RK4 steps would need about {need / 1e9:.1f} GB of "
-            f"memory (limit {limit / 1e9:.1f} GB); allowed range [{finest:.2g}, 0.01] (dimensionless X)"
+            f"memory (limit {limit / 1e9:.1f} GB); allowed range [{finest:.2g}, {REFERENCE['step'].hi:g}] "
+            "(dimensionless X)"
         )
 
 

@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, field, replace
 
 from ..errors import InputError, TrajectoryError
+from ..parameters import REFERENCE
 from ..terrain import Terrain
 
 BOUNDARY_FIELDS = {
@@ -47,17 +48,18 @@ class ReferenceProblem:
         The file the problem came from ("" if built in code), named in boundary errors.
     """
 
-    initial_altitude_ft: float | None = None
-    final_altitude_ft: float | None = None
-    initial_gamma_deg: float | None = None
-    final_gamma_deg: float | None = None
-    initial_speed_fps: float = 557.5
-    final_speed_fps: float = 1114.9
-    eta_low: float = 0.3
-    eta_high: float = 0.7
-    phi: float = 0.5
-    step: float = 1e-4
-    boundary_tolerance_ft: float = 1e-6
+    # defaults, units and ranges: tf_core.parameters.REFERENCE
+    initial_altitude_ft: float | None = REFERENCE["initial_altitude_ft"].default
+    final_altitude_ft: float | None = REFERENCE["final_altitude_ft"].default
+    initial_gamma_deg: float | None = REFERENCE["initial_gamma_deg"].default
+    final_gamma_deg: float | None = REFERENCE["final_gamma_deg"].default
+    initial_speed_fps: float = REFERENCE["initial_speed_fps"].default
+    final_speed_fps: float = REFERENCE["final_speed_fps"].default
+    eta_low: float = REFERENCE["eta_low"].default
+    eta_high: float = REFERENCE["eta_high"].default
+    phi: float = REFERENCE["phi"].default
+    step: float = REFERENCE["step"].default
+    boundary_tolerance_ft: float = REFERENCE["boundary_tolerance_ft"].default
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -66,25 +68,14 @@ class ReferenceProblem:
                 continue
             if not math.isfinite(value):
                 raise InputError(f"reference problem {name} = {value!r} is not finite")
-        if not 0.0 <= self.eta_low < self.eta_high <= 1.0:
+        for name, f in REFERENCE.items():
+            value = getattr(self, name)
+            if value is not None or name not in BOUNDARY_FIELDS:
+                f.check(value, "reference", unit=True)  # the registry's range, as reference.yaml's reader
+        if not self.eta_low < self.eta_high:
             raise InputError(
                 f"reference throttle band [{self.eta_low:g}, {self.eta_high:g}]: "
                 "need 0 <= eta_low < eta_high <= 1"
-            )
-        if not 0.0 < self.phi < 1.0:
-            raise InputError(f"reference phi = {self.phi:g}: allowed range (0, 1) (Eq. 27)")
-        if not 0.0 < self.step <= 0.01:
-            raise InputError(f"reference step = {self.step:g}: allowed range (0, 0.01] (dimensionless X)")
-        for name in ("initial_speed_fps", "final_speed_fps"):
-            if getattr(self, name) <= 0.0:
-                raise InputError(f"reference {name} = {getattr(self, name):g}: allowed range (0, inf) ft/s")
-        for name in ("initial_gamma_deg", "final_gamma_deg"):
-            value = getattr(self, name)
-            if value is not None and abs(value) >= 90.0:
-                raise InputError(f"reference {name} = {value:g}: allowed range (-90, 90) deg")
-        if self.boundary_tolerance_ft <= 0.0:
-            raise InputError(
-                f"reference boundary_tolerance_ft = {self.boundary_tolerance_ft:g}: allowed range (0, inf)"
             )
 
     def resolved(self, terrain: Terrain) -> ReferenceProblem:
