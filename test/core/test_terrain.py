@@ -273,8 +273,11 @@ def test_infeasible_limits_raise():
     ("kwargs", "match"),
     [
         ({"max_slope_deg": 45.0}, r"max_slope_deg: 45.0 is outside the allowed range \(0, 45\)"),
-        ({"max_curvature_per_ft": 0.0}, r"max_curvature_per_ft: 0.0 is outside the allowed range \(0, inf\)"),
-        ({"clearance_ft": -1.0}, r"clearance_ft: -1.0 is outside the allowed range \[0, inf\)"),
+        (
+            {"max_curvature_per_ft": 0.0},
+            r"max_curvature_per_ft: 0.0 is outside the allowed range \(0, 0.01\]",
+        ),
+        ({"clearance_ft": -1.0}, r"clearance_ft: -1.0 is outside the allowed range \[0, 100000\]"),
         ({"x_final_ft": 20000.0}, r"downrange_ft: samples span \[0, 10000\] ft but must cover \[0, 20000\]"),
         ({"envelope_iterations": 101}, r"envelope_iterations: 101 is outside the allowed range \[0, 100\]"),
     ],
@@ -290,7 +293,7 @@ def test_sampled_parameter_errors(kwargs, match):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"x_final_ft": 0.0}, r"x_final_ft: 0.0 is outside the allowed range \(0, inf\)"),
+        ({"x_final_ft": 0.0}, r"x_final_ft: 0.0 is outside the allowed range \(0, 1e\+07\]"),
         (
             {"bumps": [(100.0, 200.0, 1.0)]},
             r"bumps\[0\].half_width_ft: 200.0 is outside the allowed range \(0, 100\]",

@@ -5,10 +5,11 @@
                                       [--band 1] [--elevation-unit m|ft] [--fill-nodata] [--sea-surface]
     tf-terrain profile --csv FILE     (header downrange_ft,elevation_ft or downrange_m,elevation_m)
     tf-terrain sample-dem OUT.tif     (matplotlib's topobathy.npz real relief as a GeoTIFF)
-        common: --out DIR [--units ft|m] [--clearance-ft 200] [--max-slope-deg 8]
-                [--speed-fps 1114.9 --pull-up-g 3 --push-over-g 0
+        common: --out DIR [--units ft|m] [--clearance-ft FT] [--max-slope-deg DEG]
+                [--speed-fps V --pull-up-g N --push-over-g N [--load-factor-rate N]
                  | --pull-up-curvature K --push-over-curvature K]
-                [--knot-spacing-ft 50] [--lp-check] [--json]
+                [--knot-spacing-ft FT] [--lp-check] [--json]
+        (defaults and ranges of the limits: tf_core.parameters.TERRAIN, shown by --help)
 
 writes ``DIR/ground.csv`` (the raw ground, its source, units and datum in the header),
 ``DIR/terrain.yaml`` (``kind: profile``: fly it with ``tf-fly --terrain DIR/terrain.yaml``),
@@ -28,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TfCoreError
+from ..parameters import TERRAIN
 from ..terrain import EnvelopeTerrain, ProfileLimits, RawGround, lp_optimum, read_profile_csv
 from ..terrain.profile import _FieldError
 from ..units import FT_TO_M, SPEED_OF_SOUND_FTPS
@@ -75,31 +77,41 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--units", choices=("ft", "m"), default="ft", help="units of ground.csv (ft)")
-    p.add_argument("--clearance-ft", type=float, default=200.0, help="set clearance, ft (200)")
-    p.add_argument("--max-slope-deg", type=float, default=8.0, help="slope limit, deg (8)")
-    p.add_argument(
-        "--speed-fps",
-        type=float,
-        default=SPEED_OF_SOUND_FTPS,
-        help=f"flight speed for load factors, ft/s ({SPEED_OF_SOUND_FTPS:g}: M 1)",
-    )
-    p.add_argument("--pull-up-g", type=float, default=3.0, help="pull-up load factor limit, g (3)")
-    p.add_argument("--push-over-g", type=float, default=0.0, help="push-over load factor limit, g (0)")
-    p.add_argument(
-        "--load-factor-rate",
-        type=float,
-        default=2.0,
-        help="load-factor rate limit, g/s (2; 0: none): keeps the curvature from chattering between limits",
-    )
-    p.add_argument("--pull-up-curvature", type=float, help="pull-up curvature limit, 1/ft (instead of g)")
-    p.add_argument("--push-over-curvature", type=float, help="push-over curvature limit, 1/ft (instead of g)")
-    p.add_argument("--knot-spacing-ft", type=float, default=50.0, help="B-spline knot spacing, ft (50)")
+    # defaults, units and ranges: tf_core.parameters.TERRAIN (as config/terrain.yaml's profile.* keys)
+    for option, (key, note) in _OPTIONS.items():
+        f = TERRAIN[key]
+        shown = [] if f.default is None else [f"{f.default:g}"]
+        help_text = f"{f.text} ({'; '.join([*shown, *([note] if note else []), f.allowed()])})"
+        p.add_argument(option, type=float, default=f.default, help=help_text)
     p.add_argument("--lp-check", action="store_true", help="also solve the point-value LP on a 10 ft grid")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     return parser
 
 
+_OPTIONS = {
+    "--clearance-ft": ("clearance_ft", ""),
+    "--max-slope-deg": ("max_slope_deg", "default of tf-terrain only: config/terrain.yaml requires it"),
+    "--speed-fps": ("speed_fps", f"M {TERRAIN['speed_fps'].default / SPEED_OF_SOUND_FTPS:g}"),
+    "--pull-up-g": ("pull_up_g", ""),
+    "--push-over-g": ("push_over_g", ""),
+    "--load-factor-rate": ("rate_g_per_s", "0: none"),
+    "--pull-up-curvature": ("pull_up_per_ft", "instead of g"),
+    "--push-over-curvature": ("push_over_per_ft", "instead of g"),
+    "--knot-spacing-ft": ("knot_spacing_ft", ""),
+}
+"""tf-terrain's limit options: (registry field, note after the default)."""
+
+
+def _check_options(args) -> None:
+    """Each limit option in its registry range (one line, exit 2: ``--max-slope-deg 50.0: allowed ...``)."""
+    for option, (key, _) in _OPTIONS.items():
+        value = getattr(args, option[2:].replace("-", "_"))
+        if value is not None and not (key == "rate_g_per_s" and value == 0.0):
+            TERRAIN[key].check_option(option, value)
+
+
 def _limits(args) -> tuple[ProfileLimits, dict]:
+    _check_options(args)
     if (args.pull_up_curvature is None) != (args.push_over_curvature is None):
         raise _FieldError("--pull-up-curvature/--push-over-curvature", "give both or neither")
     if args.pull_up_curvature is not None:

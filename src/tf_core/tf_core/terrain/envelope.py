@@ -51,11 +51,20 @@ from scipy.interpolate import BSpline, PPoly
 from scipy.optimize import linprog
 
 from ..errors import InputError
+from ..parameters import TERRAIN
 from ..units import G_FTPS2
 from .ground import RawGround
-from .profile import _ARRAY, FloatOrArray, _FieldError, _PiecewiseCubic, _TerrainBase, held_outside
+from .profile import (
+    _ARRAY,
+    FloatOrArray,
+    _FieldError,
+    _PiecewiseCubic,
+    _range_error,
+    _TerrainBase,
+    held_outside,
+)
 
-DEFAULT_KNOT_SPACING_FT: float = 50.0
+DEFAULT_KNOT_SPACING_FT: float = TERRAIN["knot_spacing_ft"].default
 """Knot spacing of the profile's B-spline, ft (the LP has one unknown per knot)."""
 
 BIND_TOLERANCE: float = 1e-6
@@ -97,26 +106,24 @@ class ProfileLimits:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
                 raise _FieldError(name, f"{value!r} is not a finite number")
-        if not self.clearance_ft >= 0.0:
-            raise _FieldError(
-                "clearance_ft", f"{self.clearance_ft:g} is outside the allowed range [0, inf) ft"
-            )
-        if not 0.0 < self.max_slope_deg < 45.0:
-            raise _FieldError(
-                "max_slope_deg", f"{self.max_slope_deg:g} is outside the allowed range (0, 45) deg"
-            )
-        for name in ("pull_up_curvature_per_ft", "push_over_curvature_per_ft"):
-            if not 0.0 < getattr(self, name) <= 1e-2:
-                raise _FieldError(
-                    name, f"{getattr(self, name):g} is outside the allowed range (0, 0.01] 1/ft"
-                )
-        rate = self.curvature_rate_per_ft2
-        if rate is not None and not (
-            isinstance(rate, (int, float)) and math.isfinite(rate) and 0.0 < rate <= 1e-3
+        # ranges: tf_core.parameters.TERRAIN (config/terrain.yaml's profile.* keys)
+        for name, key in (
+            ("clearance_ft", "clearance_ft"),
+            ("max_slope_deg", "max_slope_deg"),
+            ("pull_up_curvature_per_ft", "pull_up_per_ft"),
+            ("push_over_curvature_per_ft", "push_over_per_ft"),
         ):
-            raise _FieldError(
-                "curvature_rate_per_ft2", f"{rate!r} is outside the allowed range (0, 0.001] 1/ft^2"
-            )
+            err = _range_error(key, getattr(self, name), f"{getattr(self, name):g}", name)
+            if err is not None:
+                raise err
+        rate = self.curvature_rate_per_ft2
+        err = (
+            None
+            if rate is None
+            else _range_error("rate_per_ft2", rate, f"{rate!r}", "curvature_rate_per_ft2")
+        )
+        if err is not None:
+            raise err
 
     @classmethod
     def from_load_factors(
@@ -131,23 +138,18 @@ class ProfileLimits:
     ) -> ProfileLimits:
         """Curvature limits from normal load factors at ``speed_fps``: ``(n - 1) g / v^2`` (see module);
         with a load-factor rate ``n'`` (g/s) also ``|F^(3)| <= n' g / v^3`` (d/dt = v d/dx)."""
-        if not (math.isfinite(speed_fps) and speed_fps > 0.0):
-            raise _FieldError("speed_fps", f"{speed_fps!r} is outside the allowed range (0, inf) ft/s")
-        if not (math.isfinite(pull_up_load_factor) and 1.0 < pull_up_load_factor <= 15.0):
-            raise _FieldError(
-                "pull_up_load_factor", f"{pull_up_load_factor!r} is outside the allowed range (1, 15] g"
-            )
-        if not (math.isfinite(push_over_load_factor) and -10.0 <= push_over_load_factor < 1.0):
-            raise _FieldError(
-                "push_over_load_factor", f"{push_over_load_factor!r} is outside the allowed range [-10, 1) g"
-            )
+        # ranges: tf_core.parameters.TERRAIN (config/terrain.yaml's profile.load_factors.* keys)
+        for name, key, value in (
+            ("speed_fps", "speed_fps", speed_fps),
+            ("pull_up_load_factor", "pull_up_g", pull_up_load_factor),
+            ("push_over_load_factor", "push_over_g", push_over_load_factor),
+            ("load_factor_rate_g_per_s", "rate_g_per_s", load_factor_rate_g_per_s),
+        ):
+            err = None if value is None else _range_error(key, value, f"{value!r}", name)
+            if err is not None:
+                raise err
         rate = None
         if load_factor_rate_g_per_s is not None:
-            if not (math.isfinite(load_factor_rate_g_per_s) and 0.0 < load_factor_rate_g_per_s <= 100.0):
-                raise _FieldError(
-                    "load_factor_rate_g_per_s",
-                    f"{load_factor_rate_g_per_s!r} is outside the allowed range (0, 100] g/s",
-                )
             rate = load_factor_rate_g_per_s * G_FTPS2 / speed_fps**3
         scale = G_FTPS2 / (speed_fps * speed_fps)
         return cls(
@@ -255,18 +257,18 @@ class EnvelopeTerrain(_PiecewiseCubic, _TerrainBase):
         xs = ground.downrange_ft
         if x_final_ft is None:
             x_final_ft = float(xs[-1])
-        if not (math.isfinite(x_final_ft) and x_final_ft > 0.0):
-            raise _FieldError("x_final_ft", f"{x_final_ft!r} is outside the allowed range (0, inf) ft")
+        err = _range_error("x_final_ft", x_final_ft, f"{x_final_ft!r}")
+        if err is not None:
+            raise err
         if xs[0] > 0.0 or xs[-1] < x_final_ft:
             raise _FieldError(
                 "downrange_ft",
                 f"samples span [{xs[0]:g}, {xs[-1]:g}] ft but must cover [0, {x_final_ft:g}] ft "
                 "(first downrange_ft <= 0, last >= x_final_ft)",
             )
-        if not (math.isfinite(knot_spacing_ft) and 1.0 <= knot_spacing_ft <= 1000.0):
-            raise _FieldError(
-                "knot_spacing_ft", f"{knot_spacing_ft!r} is outside the allowed range [1, 1000] ft"
-            )
+        err = _range_error("knot_spacing_ft", knot_spacing_ft, f"{knot_spacing_ft!r}")
+        if err is not None:
+            raise err
         self.ground = ground
         self.limits = limits
         self.x_final_ft = float(x_final_ft)

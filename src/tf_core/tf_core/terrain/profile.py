@@ -39,6 +39,7 @@ from scipy.interpolate import PPoly, make_smoothing_spline
 
 from .. import units
 from ..errors import ConfigError, InputError
+from ..parameters import TERRAIN
 
 FloatOrArray = float | npt.NDArray[np.float64]
 """A Python float (scalar fast path) or a numpy array of float64 (broadcast path)."""
@@ -52,7 +53,7 @@ CSV_HEADER_M: tuple[str, str] = ("downrange_m", "elevation_m")
 MIN_SAMPLES: int = 5
 """Fewest samples a profile may have (the cubic smoothing spline needs five)."""
 
-MAX_ENVELOPE_ITERATIONS: int = 100
+MAX_ENVELOPE_ITERATIONS: int = TERRAIN["envelope_iterations"].hi
 """Largest allowed number of upper-envelope passes of :class:`SampledTerrain`."""
 
 _HALF_PI = 0.5 * math.pi
@@ -221,18 +222,18 @@ class AnalyticTerrain(_TerrainBase):
 
     def __init__(
         self,
-        x_final_ft: float = 65000.0,
-        clearance_ft: float = 200.0,
-        rise_ft: float = 440.0,
+        x_final_ft: float = TERRAIN["x_final_ft"].default,
+        clearance_ft: float = TERRAIN["clearance_ft"].default,
+        rise_ft: float = TERRAIN["rise_ft"].default,
         bumps: tuple[Bump, ...] | list[tuple[float, float, float]] = DEFAULT_BUMPS,
     ) -> None:
         _require_finite("x_final_ft", x_final_ft)
         _require_finite("clearance_ft", clearance_ft)
         _require_finite("rise_ft", rise_ft)
-        if not x_final_ft > 0.0:
-            raise InputError(f"x_final_ft: {x_final_ft} is outside the allowed range (0, inf) ft")
-        if not clearance_ft >= 0.0:
-            raise InputError(f"clearance_ft: {clearance_ft} is outside the allowed range [0, inf) ft")
+        for name, value in (("x_final_ft", x_final_ft), ("clearance_ft", clearance_ft), ("rise_ft", rise_ft)):
+            err = _range_error(name, value, f"{value}")
+            if err is not None:
+                raise InputError(str(err))
         checked = []
         for i, bump in enumerate(bumps):
             b = Bump(*(float(v) for v in bump))
@@ -411,23 +412,20 @@ class SampledTerrain(_PiecewiseCubic, _TerrainBase):
         _require_finite("clearance_ft", clearance_ft)
         _require_finite("max_slope_deg", max_slope_deg)
         _require_finite("max_curvature_per_ft", max_curvature_per_ft)
-        if not x_final_ft > 0.0:
-            raise _FieldError("x_final_ft", f"{x_final_ft} is outside the allowed range (0, inf) ft")
-        if not clearance_ft >= 0.0:
-            raise _FieldError("clearance_ft", f"{clearance_ft} is outside the allowed range [0, inf) ft")
-        if not 0.0 < max_slope_deg < 45.0:
-            raise _FieldError("max_slope_deg", f"{max_slope_deg} is outside the allowed range (0, 45) deg")
-        if not max_curvature_per_ft > 0.0:
-            raise _FieldError(
-                "max_curvature_per_ft", f"{max_curvature_per_ft} is outside the allowed range (0, inf) 1/ft"
-            )
+        for name, value in (
+            ("x_final_ft", x_final_ft),
+            ("clearance_ft", clearance_ft),
+            ("max_slope_deg", max_slope_deg),
+            ("max_curvature_per_ft", max_curvature_per_ft),
+        ):
+            err = _range_error(name, value, f"{value}")
+            if err is not None:
+                raise err
         if isinstance(envelope_iterations, bool) or not isinstance(envelope_iterations, int):
             raise _FieldError("envelope_iterations", f"expected an integer, got {envelope_iterations!r}")
-        if not 0 <= envelope_iterations <= MAX_ENVELOPE_ITERATIONS:
-            raise _FieldError(
-                "envelope_iterations",
-                f"{envelope_iterations} is outside the allowed range [0, {MAX_ENVELOPE_ITERATIONS}]",
-            )
+        err = _range_error("envelope_iterations", envelope_iterations, f"{envelope_iterations}")
+        if err is not None:
+            raise err
         if x[0] > 0.0 or x[-1] < x_final_ft:
             raise _FieldError(
                 "downrange_ft",
@@ -568,7 +566,8 @@ class SampledTerrain(_PiecewiseCubic, _TerrainBase):
                         field,
                         "no smoothing meets the limits: the smoothest fit still has max slope "
                         f"{math.degrees(math.atan(slope)):.3f} deg and max curvature {curvature:.3e} 1/ft, "
-                        f"against limits max_slope_deg {self.max_slope_deg:g} in (0, 45) and "
+                        f"against limits max_slope_deg {self.max_slope_deg:g} in "
+                        f"{TERRAIN['max_slope_deg'].range()} and "
                         f"max_curvature_per_ft {curvature_limit:g} (> 0); raise the limits or check the "
                         "profile's overall gradient",
                     )
@@ -607,6 +606,15 @@ class _FieldError(InputError):
         self.field = field
         self.message = message
         super().__init__(f"{field}: {message}")
+
+
+def _range_error(key: str, value, shown: str, name: str = "") -> _FieldError | None:
+    """The error for ``value`` outside ``TERRAIN[key]``'s range (named ``name``, else ``key``), else None."""
+    f = TERRAIN[key]
+    if f.problem(value) is None:
+        return None
+    unit = "" if f.unit == "1" else f" {f.unit}"
+    return _FieldError(name or key, f"{shown} is outside the allowed range {f.range()}{unit}")
 
 
 def _require_finite(name: str, value: float) -> None:
