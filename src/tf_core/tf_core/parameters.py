@@ -700,7 +700,7 @@ TERRAIN = group(
         "speed_fps",
         SPEED_OF_SOUND_FTPS,
         "ft/s",
-        "flight speed the load factors are turned into curvature at, {unit} (default: M 1)",
+        "flight speed the load factors are turned into curvature at, {unit}",
         lo=0.0,
         lo_open=True,
         hi=1e4,

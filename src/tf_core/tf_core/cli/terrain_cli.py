@@ -90,7 +90,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 _OPTIONS = {
     "--clearance-ft": ("clearance_ft", ""),
-    "--max-slope-deg": ("max_slope_deg", "default of tf-terrain only: config/terrain.yaml requires it"),
+    "--max-slope-deg": ("max_slope_deg", "config/terrain.yaml has no default"),
     "--speed-fps": ("speed_fps", f"M {TERRAIN['speed_fps'].default / SPEED_OF_SOUND_FTPS:g}"),
     "--pull-up-g": ("pull_up_g", ""),
     "--push-over-g": ("push_over_g", ""),
