@@ -298,6 +298,12 @@ PLANT_ERROR = group(
 )
 """The plant's model error (Eq. 55; the controller keeps the nominal model)."""
 
+PLANT_FACTORS = group(
+    Field("thrust_factor", 1.0, description="maximum-thrust factor", lo=0.0, lo_open=True, hi=10.0),
+    Field("weight_factor", 1.0, description="weight factor", lo=0.0, lo_open=True, hi=10.0),
+)
+"""A dispersed plant's thrust and weight beyond the model error (campaigns, ``FlightPlant``)."""
+
 WIND = group(
     Field(
         "amplitude_fps",

@@ -59,7 +59,6 @@ import numpy as np
 from . import parameters
 from .aircraft import Aircraft, StateTerms
 from .dynamics import time_rates
-from .errors import InputError
 from .events import FlightEvent
 from .held_ops import HeldOps
 from .numerics import rk4_step
@@ -110,11 +109,9 @@ class PlantModel:
             self.aircraft = ac
             self._scale = None if (np.all(kt == 1.0) and np.all(kw == 1.0)) else (kt / kw, 1.0 / kw)
         else:
-            for name, value in zip(
-                ("cl_alpha_factor", "cd0_factor", "thrust_factor", "weight_factor"), self.factors, strict=True
-            ):
-                if not (math.isfinite(value) and value > 0.0 or (name == "cd0_factor" and value == 0.0)):
-                    raise InputError(f"plant {name} = {value!r}: allowed range (0, inf)")
+            fields = (*parameters.PLANT_ERROR.values(), *parameters.PLANT_FACTORS.values())
+            for f, value in zip(fields, self.factors, strict=True):
+                f.check(value, "plant")  # the ranges are declared there
             same = cl_alpha_factor == base.cl_alpha_factor and cd0_factor == base.cd0_factor
             self.aircraft = base if same else base.with_model_error(cl_alpha_factor, cd0_factor)
             kt, kw = thrust_factor, weight_factor

@@ -51,7 +51,18 @@ import numpy as np
 from ..aircraft import Aircraft
 from ..config import config_dir, read_yaml
 from ..errors import ConfigError, InputError
-from ..parameters import CAMPAIGN, DISPERSION, FLIGHT, NMPC, PLANT_ERROR, RUN, SIMULATION, WIND, Field
+from ..parameters import (
+    CAMPAIGN,
+    DISPERSION,
+    FLIGHT,
+    NMPC,
+    PLANT_ERROR,
+    PLANT_FACTORS,
+    RUN,
+    SIMULATION,
+    WIND,
+    Field,
+)
 from ..reference import ReferenceTable
 from ..scenarios import GROUND_CONTACT_MODES, Scenario, load_scenario
 from ..schema import Section
@@ -108,11 +119,7 @@ def _params(group: str, *fields: Field) -> tuple[Param, ...]:
 PARAMS: tuple[Param, ...] = (
     *_params("initial", *DISPERSION.values()),
     *_params("plant", *PLANT_ERROR.values()),
-    *_params(
-        "plant",
-        Field("thrust_factor", 1.0, description="maximum-thrust factor", lo=0.0, lo_open=True, hi=10.0),
-        Field("weight_factor", 1.0, description="weight factor", lo=0.0, lo_open=True, hi=10.0),
-    ),
+    *_params("plant", *PLANT_FACTORS.values()),
     *_params(
         "wind",
         replace(WIND["amplitude_fps"], default=0.0),
