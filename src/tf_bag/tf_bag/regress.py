@@ -3,9 +3,11 @@
 A regression check of the controller: the recorded ``/tf/reference`` and then every recorded
 ``/tf/state`` message, in order, go to a new controller node, the installed ``tf_controller_node``
 executable started in lock-step mode in a process of its own, as ``tf-fly`` starts it (found as
-``ros2 run`` finds it: ``lib/tf_controller_node/`` under its ament prefix, else on ``PATH``). Each
-state's command is awaited before the next state is sent, so the controller sees exactly the recorded
-sequence and its warm starts evolve as they did in flight. Its commands are compared with the recorded
+``ros2 run`` finds it: ``lib/tf_controller_node/`` under its ament prefix, else on ``PATH``). The
+states go out as their recorded CDR bytes, at most :data:`IN_FLIGHT` ahead of their commands (fewer
+than the controller's state reader keeps), so the controller sees exactly the recorded sequence, every
+state once and in order, and its warm starts evolve as they did in flight, while the round trips
+overlap. Its commands are compared with the recorded
 ``/tf/command`` stamp by stamp. With the same code and parameters they are identical, bit for bit;
 otherwise the report says where they first differ and by how much.
 
@@ -27,6 +29,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import deque
 from pathlib import Path
 
 import yaml
@@ -60,6 +63,9 @@ NODE_NAME = "tf_regress_controller"
 START_TIMEOUT_S = 120.0
 """Longest wait for the started controller's parameter services, s (imports and a core's build)."""
 STOP_TIMEOUT_S = 10.0
+IN_FLIGHT = 4
+"""States sent ahead of their commands; below the controller's state reader history
+(tf_ros.qos.LATEST_HISTORY), so that the controller receives every one."""
 
 
 def controller_command() -> list[str]:
@@ -90,39 +96,54 @@ def controller_command() -> list[str]:
     return [found]
 
 
-def _read_flight(bag: Path) -> tuple[list, dict[int, tuple[float, float]], object, int]:
-    """The usable recorded states, the recorded commands by stamp, the reference and the states skipped."""
+def _read_flight(bag: Path) -> tuple[list[tuple[int, bytes]], dict[int, tuple[float, float]], object, int]:
+    """The usable recorded states (stamp, CDR as recorded), the recorded commands by stamp, the reference
+    and the states skipped.
+
+    States and commands are read with :mod:`tf_ros.wire` (the lock-step loop's CDR reader: the same
+    checks as ``state_from_msg`` / ``command_from_msg``) and the states are sent on as the recorded
+    bytes: building rclpy message objects for them cost about 0.5 ms a state to decode and 0.1 ms to
+    publish again, most of a replay's time.
+    """
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
     from tf_core.errors import TfCoreError
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
+    from tf_ros import wire
     from tf_ros.guards import StampGuard
-    from tf_ros.messages import StateError, command_from_msg, state_from_msg
+    from tf_ros.messages import StateError
 
     states, recorded, reference = [], {}, None
     with Reader(bag) as reader:
-        # The same recovery as tf-bag report: damaged chunks and undecodable messages are skipped.
-        for m in reader.decoded([TOPIC_STATE, TOPIC_COMMAND, TOPIC_REFERENCE], recover=True):
+        # The same recovery as tf-bag report: damaged chunks are skipped.
+        for m in reader.messages([TOPIC_STATE, TOPIC_COMMAND, TOPIC_REFERENCE], recover=True):
             if m.topic == TOPIC_STATE:
-                states.append(m.message)
+                states.append(bytes(m.data))
             elif m.topic == TOPIC_COMMAND:
                 try:
-                    ns, c = command_from_msg(m.message)
+                    ns, c = wire.decode_command(m.data)
                 except TfCoreError:
                     continue
                 recorded.setdefault(ns, (c.eta, c.alpha_rad))
             elif reference is None:
-                reference = m.message
-    # The states a controller node rejects (non-finite, impossible, not newer: see ControllerNode.on_state)
-    # get no command in flight either; skip them here the same way instead of waiting for an answer.
+                try:
+                    reference = deserialize_message(bytes(m.data), Float64MultiArray)
+                except Exception:  # noqa: BLE001, S112 - rclpy raises bare exceptions on bad CDR: skipped
+                    continue
+    # The states a controller node rejects (non-finite, impossible, malformed, not newer: see
+    # ControllerNode.on_state) get no command in flight either; skip them here the same way instead of
+    # waiting for an answer.
     usable, skipped, stamps = [], 0, StampGuard(now=lambda: 0.0)
-    for msg in states:
+    for data in states:
         try:
-            ns, _ = state_from_msg(msg)
+            ns, _ = wire.decode_state(data)
             stamps.check(ns)
         except StateError:
             skipped += 1
             continue
         stamps.accept(ns)
-        usable.append(msg)
+        usable.append((ns, data))
     return usable, recorded, reference, skipped
 
 
@@ -189,15 +210,16 @@ def regress(
         parameters (an unknown name, a bad scenario or value), or does not answer a state.
     """
     import rclpy
+    from nav_msgs.msg import Odometry
     from rcl_interfaces.srv import ListParameters
     from rclpy.context import Context
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
+    from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
-    from tf_ros import qos
-    from tf_ros.messages import command_from_msg, state_from_msg
+    from tf_ros import qos, wire
 
     # The controller waits this long for the reference; it starts before the bag is read (its imports
     # and set-up overlap the reading), so it must not give up while a long bag is decoded.
@@ -245,27 +267,42 @@ def regress(
                 listed = ", ".join(sorted(known))
                 raise BagError(f"-p {', '.join(unknown)}: no such controller parameter (known: {listed})")
             ref_pub = feeder.create_publisher(type(reference), TOPIC_REFERENCE, qos.LATCHED)
-            state_pub = feeder.create_publisher(type(states[0]), TOPIC_STATE, qos.STREAM_PUB)
+            state_pub = feeder.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
 
-            def on_command(msg: JointState) -> None:
-                ns, c = command_from_msg(msg)
+            def on_command(data: bytes) -> None:
+                ns, c = wire.decode_command(data)
                 replayed[ns] = (c.eta, c.alpha_rad)
 
-            feeder.create_subscription(JointState, TOPIC_COMMAND, on_command, qos.STREAM_RECORD_SUB)
+            feeder.create_subscription(JointState, TOPIC_COMMAND, on_command, qos.STREAM_RECORD_SUB, raw=True)
             ref_pub.publish(reference)
             if not spin_until(lambda: state_pub.get_subscription_count() > 0, START_TIMEOUT_S):
                 raise BagError(
                     "the fresh controller did not subscribe to /tf/state (reference refused?): "
                     f"{controller.failure() or 'still running'}"
                 )
-            for msg in states:
-                ns, _ = state_from_msg(msg)
-                state_pub.publish(msg)
-                if not spin_until(lambda ns=ns: ns in replayed, COMMAND_TIMEOUT_S):
+            # Up to IN_FLIGHT states are sent ahead of their commands: the controller takes them in
+            # order and solves each in turn (its warm starts as in flight), and its state reader keeps
+            # more than that, so none is dropped; the round trips overlap instead of adding up.
+            waiting: deque[int] = deque()
+
+            def await_oldest() -> None:
+                ns = waiting[0]
+                if not spin_until(lambda: ns in replayed, COMMAND_TIMEOUT_S):
                     raise BagError(
                         f"no command from the fresh controller for the state stamped {ns} ns"
                         + (f" (it {why})" if (why := controller.failure()) else "")
                     )
+                waiting.popleft()
+
+            for ns, data in states:
+                while len(waiting) >= IN_FLIGHT:
+                    await_oldest()
+                state_pub.publish(data)
+                waiting.append(ns)
+                while waiting and waiting[0] in replayed:
+                    waiting.popleft()
+            while waiting:
+                await_oldest()
             executor.remove_node(feeder)
             feeder.destroy_node()
         finally:
@@ -281,7 +318,8 @@ def regress(
     first = None
     if bad:
         ns = bad[0][0]
-        x_m = next(m.pose.pose.position.x for m in states if state_from_msg(m)[0] == ns)
+        data = next(d for s, d in states if s == ns)
+        x_m = deserialize_message(data, Odometry).pose.pose.position.x
         first = {
             "stamp_ns": ns,
             "t_s": ns / 1e9,
