@@ -40,6 +40,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hostload import cpu_times  # benchmarks/hostload.py, beside this script
+
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_BASE = "0906d97"
 SAMPLE_BAG = Path("bags") / "case1_50hz" / "bag"
@@ -214,16 +216,6 @@ def parse(bench: Bench, out: str, wall_s: float) -> dict[str, float]:
                 raise ValueError(f"{bench.name}: no {metric.label!r} ({metric.pattern!r}) in the output")
             values[metric.label] = float(m.group(1)) * metric.scale
     return values
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs (/proc/stat; (0, 0) where there is none)."""
-    try:
-        with open("/proc/stat") as f:
-            fields = [int(v) for v in f.readline().split()[1:]]
-    except (OSError, ValueError):
-        return 0, 0
-    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
 
 
 @dataclass

@@ -23,6 +23,8 @@ import shutil
 import subprocess
 import sys
 
+from hostload import cpu_times, steal_share  # benchmarks/hostload.py, beside this script
+
 
 def fly(*args: str) -> dict:
     exe = shutil.which("tf-fly")
@@ -33,23 +35,6 @@ def fly(*args: str) -> dict:
     if proc.returncode != 0 or not lines:
         sys.exit(f"bench_nodes: tf-fly {' '.join(args)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
     return json.loads(lines[0])
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs from /proc/stat ((0, 0) where there is none)."""
-    try:
-        with open("/proc/stat") as f:
-            fields = [int(v) for v in f.readline().split()[1:]]
-    except (OSError, ValueError):
-        return 0, 0
-    # user nice system idle iowait irq softirq steal [guest guest_nice: already in user]
-    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
-
-
-def steal_share(before: tuple[int, int], after: tuple[int, int]) -> float | None:
-    """Share of CPU time the hypervisor gave to other guests between two cpu_times() readings."""
-    total = after[1] - before[1]
-    return (after[0] - before[0]) / total if total > 0 else None
 
 
 def plant_step_us(steps: int = 300) -> float:

@@ -36,20 +36,11 @@ import time
 from pathlib import Path
 
 import numpy as np
+from hostload import cpu_times, steal_share  # benchmarks/hostload.py, beside this script
 
 TARGET_P999_MS = 2.0
 TARGET_MAX_MS = 5.0
 LOOPS = (("controller", "tf_controller_node", "controller_"), ("sim", "tf_sim_node", "sim_loop_"))
-
-
-def cpu_times() -> tuple[int, int]:
-    """(steal, total) jiffies of all CPUs from /proc/stat ((0, 0) where there is none)."""
-    try:
-        with open("/proc/stat") as f:
-            fields = [int(v) for v in f.readline().split()[1:]]
-    except (OSError, ValueError):
-        return 0, 0
-    return (fields[7] if len(fields) > 7 else 0), sum(fields[:8])
 
 
 def _f(value) -> float | None:
@@ -222,7 +213,6 @@ def main() -> None:
     wall = time.monotonic() - t0
     load_after, steal1 = os.getloadavg(), cpu_times()
     shutil.rmtree(work, ignore_errors=True)
-    total = steal1[1] - steal0[1]
     period_ns = round(1e9 / args.rate)
     figures = {key: loop_figures(flights, traces[name], prefix, period_ns) for key, name, prefix in LOOPS}
 
@@ -247,7 +237,7 @@ def main() -> None:
         "failed_flights": failures,
         "load_before": list(load_before),
         "load_after": list(load_after),
-        "cpu_steal_share": (steal1[0] - steal0[0]) / total if total > 0 else None,
+        "cpu_steal_share": steal_share(steal0, steal1),
         **figures,
         "stale_events": sum(int(s.get("stale_events") or 0) for s in flights),
         "targets_met": {k: met(x) for k, x in figures.items()},

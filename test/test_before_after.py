@@ -18,6 +18,9 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+sys.path.insert(0, str(REPO / "benchmarks"))  # before_after imports its sibling hostload.py
+
+
 def _module():
     spec = importlib.util.spec_from_file_location("before_after", REPO / "benchmarks" / "before_after.py")
     mod = importlib.util.module_from_spec(spec)
