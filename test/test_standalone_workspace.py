@@ -42,19 +42,21 @@ def _colcon(ws: Path, *args: str, timeout: float = BUILD_TIMEOUT_S) -> subproces
     )
 
 
+WORKSPACE_ARGS = (
+    "--base-paths",
+    "src",
+    "--build-base",
+    "build",
+    "--install-base",
+    "install",
+    "--event-handlers",
+    "console_cohesion+",
+)
+"""The workspace layout that colcon build and colcon test both take."""
+
+
 def _build(ws: Path) -> subprocess.CompletedProcess:
-    return _colcon(
-        ws,
-        "build",
-        "--base-paths",
-        "src",
-        "--build-base",
-        "build",
-        "--install-base",
-        "install",
-        "--event-handlers",
-        "console_cohesion+",
-    )
+    return _colcon(ws, "build", *WORKSPACE_ARGS)
 
 
 def _sourced(ws: Path, command: list[str]) -> list[str]:
@@ -213,18 +215,7 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
 
 
 def test_colcon_test_runs_every_packages_own_tests(workspace):
-    done = _colcon(
-        workspace,
-        "test",
-        "--base-paths",
-        "src",
-        "--build-base",
-        "build",
-        "--install-base",
-        "install",
-        "--event-handlers",
-        "console_cohesion+",
-    )
+    done = _colcon(workspace, "test", *WORKSPACE_ARGS)
     assert done.returncode == 0, done.stdout[-4000:]
     result = _colcon(workspace, "test-result", "--test-result-base", "build", "--all", timeout=60)
     summary = re.search(r"Summary: (\d+) tests, (\d+) errors, (\d+) failures, (\d+) skipped", result.stdout)

@@ -9,7 +9,6 @@ reference and above the ground with the flight's row in ``DIR/flights.parquet`` 
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -54,16 +53,17 @@ def _as_flown(args, run: CampaignRun, spec) -> list[str]:
             "would not be this flight; leave --fly-up out"
         )
     args.fly_up = flew
-    options = json.loads((run.out / "run.json").read_text()).get("options", {})
-    params = [f"tf_controller_node:{k}:={v!r}" for k, v in options.get("controller_overlay", {}).items()]
+    overlay = run.options().get("controller_overlay", {})
+    params = [f"tf_controller_node:{k}:={v!r}" for k, v in overlay.items()]
     if spec.fly_up:
-        from tf_core.protection import SI_FIELDS
+        from tf_core.protection import SI_FIELDS, FlyUpParameters
         from tf_core.protection_batch import campaign_fly_up_parameters
 
-        flown = campaign_fly_up_parameters(spec)
-        for f in SI_FIELDS:
-            if f.field in ("alpha_lag_s", "engine_lag_s"):  # seconds: the same number in SI
-                params.append(f"tf_controller_node:{f.name}:={getattr(flown, f.field)!r}")
+        flown, default = campaign_fly_up_parameters(spec), FlyUpParameters()
+        for f in SI_FIELDS:  # what the campaign's monitor sets apart from the node's defaults
+            value = getattr(flown, f.field)
+            if value != getattr(default, f.field):
+                params.append(f"tf_controller_node:{f.name}:={value * f.to_si!r}")
     if spec.law == "nmpc":
         args.law = "nmpc"
         args.rate, substeps = spec.scenario.simulation.at_rate(spec.nmpc["rate_hz"])

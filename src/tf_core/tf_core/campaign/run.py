@@ -345,10 +345,14 @@ class CampaignRun:
 
         doc, source = read_yaml(path)
         spec = campaign_from_section(Section(doc, source))
-        meta_path = self.out / "run.json"
-        options = json.loads(meta_path.read_text()).get("options", {}) if meta_path.is_file() else {}
-        o = options.get
+        o = self.options().get
         return with_options(spec, o("fly_up"), o("controller_overlay"), o("law"), o("nmpc"))
+
+    def options(self) -> dict:
+        """The run's options as ``run.json`` keeps them (``fly_up``, ``controller_overlay``, and for
+        another law than the paper's ``law`` and ``nmpc``); empty where there is no ``run.json``."""
+        meta_path = self.out / "run.json"
+        return json.loads(meta_path.read_text()).get("options", {}) if meta_path.is_file() else {}
 
     def chunk_path(self, first: int) -> Path:
         return self.chunk_dir / f"flights-{first:09d}.parquet"
