@@ -262,6 +262,139 @@ def _clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
 
+class _OneFlight:
+    """The decision's selections for one flight (floats): a subset is the flight itself or nothing."""
+
+    value = float
+    maximum = max
+
+    @staticmethod
+    def where(c, a, b):
+        return a if c else b
+
+    @staticmethod
+    def both(a, b):
+        return a and b
+
+    @staticmethod
+    def negate(c):
+        return not c
+
+    any = staticmethod(bool)
+
+    @staticmethod
+    def select(_mask):
+        return None
+
+    @staticmethod
+    def take(v, _idx):
+        return v
+
+    @staticmethod
+    def put(_base, _idx, v):
+        return v
+
+
+class _Flights:
+    """The decision's selections for a batch (arrays): a subset is an index array into the batch."""
+
+    value = staticmethod(np.asarray)
+    maximum = staticmethod(np.maximum)
+    where = staticmethod(np.where)
+    both = staticmethod(np.logical_and)
+    negate = staticmethod(np.logical_not)
+
+    @staticmethod
+    def any(c):
+        return bool(np.any(c))
+
+    @staticmethod
+    def select(mask):
+        return np.nonzero(mask)[0]
+
+    @staticmethod
+    def take(v, idx):
+        return np.asarray(v)[idx]
+
+    @staticmethod
+    def put(base, idx, v):
+        out = base.copy()
+        out[idx] = v
+        return out
+
+
+class Decision(NamedTuple):
+    """One control period of the monitor (one flight: floats; a batch: arrays over its flights)."""
+
+    result: object
+    """The LawResult to apply: the law's own object while no flight is in a fly-up, else with the
+    applied eta and alpha."""
+    blend: float | np.ndarray
+    """Share of the recovery command after this period, [0, 1]."""
+    clearance_ft: float | np.ndarray
+    """Lowest clearance of the recovery predicted from the law's command, ft."""
+    started: bool | np.ndarray
+    """A fly-up starts in this period."""
+
+
+def decide(monitor: FlyUpMonitor, X, h, V, gamma, law, was, dt_s: float) -> Decision:
+    """The monitor's rule for one period: trigger, hand-back and re-engagement, then the blend.
+
+    The one statement of the rule, for one flight (floats, :meth:`FlyUpMonitor.step`) and for a
+    batch (arrays, :class:`tf_core.protection_batch.ProtectedController`). ``was`` is the blend
+    before this period. A fly-up starts when the recovery predicted from the law's command passes
+    below the minimum clearance. In a fly-up, the blend steps toward the law's command when the
+    command one blend step nearer the law's, held ``release_hold_s``, leaves a recovery clearing the
+    minimum by the margin; otherwise it holds, or returns to the full recovery when even the command
+    applied now would not clear the minimum. The selections (which flights are in a fly-up, which
+    still blend) run through ``_OneFlight`` or ``_Flights``; the arithmetic is the same for both.
+    """
+    xp = _Flights if isinstance(was, np.ndarray) else _OneFlight
+    p = monitor.params
+    ac = monitor.aircraft
+    pred = monitor.predict(X, h, V, gamma, law.eta, law.alpha, need=p.min_clearance_ft)
+    clearance = xp.value(pred.min_clearance_ft)
+    idle = was == 0.0
+    started = xp.both(idle, clearance < p.min_clearance_ft)
+    blend = xp.where(started, 1.0, was)
+    a_rec = None
+    engaged = xp.negate(idle)
+    if xp.any(engaged):
+        a_rec = monitor.recovery_alpha(h, V, gamma)
+        e = xp.select(engaged)
+        Xe, he, Ve, ge, le, la, re, we = (
+            xp.take(v, e) for v in (X, h, V, gamma, law.eta, law.alpha, a_rec, was)
+        )
+        step = 1.0 if p.release_time_s <= dt_s else dt_s / p.release_time_s
+        b_next = xp.maximum(0.0, we - step)
+        eta_n, alpha_n = _mix(le, la, ac.eta_max, re, b_next)
+        margin = p.min_clearance_ft + p.release_margin_ft
+        c_next = xp.value(
+            monitor.predict(Xe, he, Ve, ge, eta_n, alpha_n, release=True, need=margin).min_clearance_ft
+        )
+        release = c_next >= margin
+        new = xp.where(release, b_next, we)
+        partial = xp.both(xp.negate(release), we < 1.0)
+        if xp.any(partial):
+            q = xp.select(partial)
+            lq, aq, rq, wq = (xp.take(v, q) for v in (le, la, re, we))
+            eta_b, alpha_b = _mix(lq, aq, ac.eta_max, rq, wq)
+            c_b = xp.value(
+                monitor.predict(
+                    *(xp.take(v, q) for v in (Xe, he, Ve, ge)), eta_b, alpha_b, need=p.min_clearance_ft
+                ).min_clearance_ft
+            )
+            new = xp.put(new, q, xp.where(c_b < p.min_clearance_ft, 1.0, xp.take(new, q)))
+        blend = xp.put(blend, e, new)
+    if not xp.any(blend > 0.0):
+        return Decision(law, blend, clearance, started)
+    if a_rec is None:
+        a_rec = monitor.recovery_alpha(h, V, gamma)
+    # The recovery command at this state (no delay: the fly-up flies now), blended with the law's.
+    eta, alpha = _mix(law.eta, law.alpha, ac.eta_max, a_rec, blend)
+    return Decision(law._replace(eta=eta, alpha=alpha), blend, clearance, started)
+
+
 class FlyUpMonitor:
     """The ground-collision monitor and fly-up of one flight (see the module docstring).
 
@@ -597,58 +730,32 @@ class FlyUpMonitor:
         """One control period: the command to apply, given the law's result ``law`` (LawResult).
 
         Returns ``(result, FlyUpCommand)``: ``result`` is ``law`` itself while the monitor stays out
-        (so the flight is bit-for-bit the law's), else ``law`` with the applied eta and alpha.
+        (so the flight is bit-for-bit the law's), else ``law`` with the applied eta and alpha. The
+        rule is :func:`decide`; this keeps the flight's events and counts.
         """
         f = self._f
-        p = self.params
-        ac = self.aircraft
-        pred = self.predict(X, h, V, gamma, law.eta, law.alpha, need=p.min_clearance_ft)
-        clearance = float(pred.min_clearance_ft)
+        was = f.blend
+        d = decide(self, X, h, V, gamma, law, was, dt_s)
+        clearance = d.clearance_ft
         f.periods += 1
         f.min_predicted_ft = min(f.min_predicted_ft, clearance)
         x_ft = X * LENGTH_SCALE_FT
         event = None
-        a_rec = None
-        if f.blend == 0.0:
-            if clearance < p.min_clearance_ft:
-                f.events.append(FlyUpEvent(x_ft, t_s))
-                event = _FLY_UP
-                f.blend = 1.0
-        else:
-            # Hand-back test: the command one blend step nearer the law's, held release_hold_s, must
-            # leave a recovery that clears the minimum by the margin; else hold the blend, or go back
-            # to the full recovery when even the command applied now would not clear the minimum.
-            a_rec = self.recovery_alpha(h, V, gamma)
-            b_next = 0.0 if p.release_time_s <= dt_s else max(0.0, f.blend - dt_s / p.release_time_s)
-            eta_n, alpha_n = _mix(law.eta, law.alpha, ac.eta_max, a_rec, b_next)
-            margin = p.min_clearance_ft + p.release_margin_ft
-            c_next = float(
-                self.predict(X, h, V, gamma, eta_n, alpha_n, release=True, need=margin).min_clearance_ft
-            )
-            if c_next >= margin:
-                f.blend = b_next
-                if f.blend == 0.0:
-                    ev = f.events[-1]
-                    ev.end_x_ft, ev.end_t_s = x_ft, t_s
-                    event = _FLY_UP_END
-            elif f.blend < 1.0:
-                eta_b, alpha_b = _mix(law.eta, law.alpha, ac.eta_max, a_rec, f.blend)
-                c_b = self.predict(X, h, V, gamma, eta_b, alpha_b, need=p.min_clearance_ft).min_clearance_ft
-                if float(c_b) < p.min_clearance_ft:
-                    f.blend = 1.0
+        if d.started:
+            f.events.append(FlyUpEvent(x_ft, t_s))
+            event = _FLY_UP
+        elif was > 0.0 and d.blend == 0.0:
+            ev = f.events[-1]
+            ev.end_x_ft, ev.end_t_s = x_ft, t_s
+            event = _FLY_UP_END
+        f.blend = d.blend
         if f.events and (f.events[-1].end_x_ft is None or event == _FLY_UP_END):
             f.events[-1].min_predicted_clearance_ft = min(f.events[-1].min_predicted_clearance_ft, clearance)
-        if f.blend == 0.0:
-            f.applied = (law.eta, law.alpha)
-            return law, FlyUpCommand(law.eta, law.alpha, 0.0, clearance, event)
-        f.engaged_periods += 1
-        # The recovery command at this state (no delay: the fly-up flies now), blended with the law's.
-        if a_rec is None:
-            a_rec = self.recovery_alpha(h, V, gamma)
-        b = f.blend
-        eta, alpha = _mix(law.eta, law.alpha, ac.eta_max, a_rec, b)
-        f.applied = (eta, alpha)
-        return law._replace(eta=eta, alpha=alpha), FlyUpCommand(eta, alpha, b, clearance, event)
+        res = d.result
+        f.applied = (res.eta, res.alpha)
+        if d.blend > 0.0:
+            f.engaged_periods += 1
+        return res, FlyUpCommand(res.eta, res.alpha, d.blend, clearance, event)
 
     def recovery_alpha(self, h, V, gamma):
         """The recovery's angle of attack now (floats or arrays): the pull to the climb angle from the

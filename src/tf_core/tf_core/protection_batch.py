@@ -2,16 +2,16 @@
 
 :class:`ProtectedController` wraps a :class:`~tf_core.simulation.ControllerCore` so that
 :func:`tf_core.stepper.simulate_batch` flies every flight of a batch with the fly-up monitor of
-:mod:`tf_core.protection`: the same recovery prediction (on arrays), the same trigger, hand-back and
-blend as :meth:`FlyUpMonitor.step`, flight by flight. A campaign flies with it through
-``tf_core.campaign.run.fly_chunk`` (``fly_up: true`` or ``tf-campaign run --fly-up on``).
+:mod:`tf_core.protection`: the same recovery prediction (on arrays) and the same rule,
+:func:`tf_core.protection.decide`, as :meth:`FlyUpMonitor.step`, flight by flight. A campaign flies
+with it through ``tf_core.campaign.run.fly_chunk`` (``fly_up: true`` or ``tf-campaign run --fly-up on``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .protection import FlyUpMonitor, FlyUpParameters, _mix
+from .protection import FlyUpMonitor, FlyUpParameters, decide
 from .simulation import ControllerCore
 from .tf_law import LawResult
 
@@ -41,55 +41,16 @@ class ProtectedController:
         self.blend = self.blend[keep]
 
     def solve(self, X, h, V, gamma) -> LawResult:
+        """The law's solve, then :func:`tf_core.protection.decide` on every flight of the batch."""
         law = self.core.solve(X, h, V, gamma)
-        mon, p = self.monitor, self.monitor.params
-        ac = mon.aircraft
-        clearance = np.asarray(
-            mon.predict(X, h, V, gamma, law.eta, law.alpha, need=p.min_clearance_ft).min_clearance_ft
-        )
+        d = decide(self.monitor, X, h, V, gamma, law, self.blend, self.dt_s)
         ids = self.ids
-        np.minimum.at(self.min_predicted_ft, ids, clearance)
-        was = self.blend
-        starts = (was == 0.0) & (clearance < p.min_clearance_ft)
-        self.fly_ups[ids[starts]] += 1
-        blend = np.where(starts, 1.0, was)
-        engaged = was > 0.0
-        a_rec = None
-        if engaged.any():
-            # The hand-back test of FlyUpMonitor.step, on the flights in a fly-up only.
-            a_rec = mon.recovery_alpha(h, V, gamma)
-            e = np.nonzero(engaged)[0]
-            Xe, he, Ve, ge = (np.asarray(v)[e] for v in (X, h, V, gamma))
-            le, la, re, we = np.asarray(law.eta)[e], np.asarray(law.alpha)[e], a_rec[e], was[e]
-            step = 1.0 if p.release_time_s <= self.dt_s else self.dt_s / p.release_time_s
-            b_next = np.maximum(0.0, we - step)
-            eta_n, alpha_n = _mix(le, la, ac.eta_max, re, b_next)
-            margin = p.min_clearance_ft + p.release_margin_ft
-            c_next = np.asarray(
-                mon.predict(Xe, he, Ve, ge, eta_n, alpha_n, release=True, need=margin).min_clearance_ft
-            )
-            release = c_next >= margin
-            new = np.where(release, b_next, we)
-            partial = ~release & (we < 1.0)
-            if partial.any():
-                q = np.nonzero(partial)[0]
-                eta_b, alpha_b = _mix(le[q], la[q], ac.eta_max, re[q], we[q])
-                c_b = np.asarray(
-                    mon.predict(
-                        Xe[q], he[q], Ve[q], ge[q], eta_b, alpha_b, need=p.min_clearance_ft
-                    ).min_clearance_ft
-                )
-                new[q] = np.where(c_b < p.min_clearance_ft, 1.0, new[q])
-            blend = blend.copy()
-            blend[e] = new
-        self.blend = blend
-        if not (blend > 0.0).any():
-            return law
-        self.engaged_periods[ids[blend > 0.0]] += 1
-        if a_rec is None:
-            a_rec = mon.recovery_alpha(h, V, gamma)
-        eta, alpha = _mix(law.eta, law.alpha, ac.eta_max, a_rec, blend)
-        return law._replace(eta=eta, alpha=alpha)
+        np.minimum.at(self.min_predicted_ft, ids, d.clearance_ft)
+        self.fly_ups[ids[d.started]] += 1
+        self.blend = d.blend
+        if d.result is not law:
+            self.engaged_periods[ids[d.blend > 0.0]] += 1
+        return d.result
 
 
 def campaign_fly_up_parameters(spec) -> FlyUpParameters:
