@@ -54,7 +54,7 @@ from tf_core.schema import Section
 from tf_core.stepper import check_rate
 from tf_core.terrain import AnalyticTerrain, EnvelopeTerrain, ProfileLimits, RawGround, SampledTerrain
 from tf_core.terrain.envelope import DEFAULT_KNOT_SPACING_FT
-from tf_core.terrain.profile import MAX_ENVELOPE_ITERATIONS
+from tf_core.terrain.sampled import MAX_ENVELOPE_ITERATIONS
 from tf_core.tf_law import LawParameters
 from tf_core.theorem2 import Theorem2Parameters
 

@@ -21,7 +21,8 @@ from .parameters import AIRCRAFT, ATMOSPHERE, PLANT_ERROR, REFERENCE, TERRAIN
 from .reference import ReferenceProblem
 from .schema import Section
 from .terrain import AnalyticTerrain, Bump, EnvelopeTerrain, ProfileLimits, RawGround, SampledTerrain, Terrain
-from .terrain.profile import _FieldError, read_profile_csv
+from .terrain.profile_csv import read_profile_csv
+from .terrain.validation import _FieldError
 
 AIRCRAFT_SUBSTITUTABLE = ("reference_area_ft2", "thrust")
 """Aircraft fields the paper leaves out; ``substitutes`` must list those taken from elsewhere."""

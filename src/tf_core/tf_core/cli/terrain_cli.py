@@ -31,7 +31,7 @@ import numpy as np
 from ..errors import TfCoreError
 from ..parameters import TERRAIN
 from ..terrain import EnvelopeTerrain, ProfileLimits, RawGround, lp_optimum, read_profile_csv
-from ..terrain.profile import _FieldError
+from ..terrain.validation import _FieldError
 from ..units import SPEED_OF_SOUND_FTPS, ft_to_m
 
 

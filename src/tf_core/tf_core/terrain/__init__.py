@@ -4,9 +4,14 @@ The paper's reference altitude is the terrain plus a set clearance, ``h* = F(X)`
 package keeps the two apart: the *raw ground* a user supplies (:mod:`.ground`), which clearance and
 ground contact are measured against, and the smooth profile F that the reference follows:
 
-* :mod:`.profile`: the :class:`Terrain` protocol, the analytic default of NOTES.md
-  (:class:`AnalyticTerrain`, ground = F - clearance exactly) and the smoothing-spline
-  :class:`SampledTerrain`; the profile CSV reader;
+* :mod:`.base`: the :class:`Terrain` protocol, the scalar and array evaluation paths, the shared
+  bases (dimensionless views, piecewise-cubic evaluation);
+* :mod:`.analytic`: the analytic default of NOTES.md (:class:`AnalyticTerrain`, ground = F - clearance
+  exactly);
+* :mod:`.sampled`: the smoothing-spline :class:`SampledTerrain`, fitted to slope and curvature limits;
+* :mod:`.ground`: the raw ground samples (:class:`RawGround`) and their validation;
+* :mod:`.profile_csv`: the profile CSV reader (:func:`read_profile_csv`);
+* :mod:`.validation`: the constructors' argument checks (errors name the field and the range);
 * :mod:`.envelope`: the lowest safe profile over a raw ground (:class:`EnvelopeTerrain`: a linear
   programme on a C^2 B-spline) and the independent point-value LP optimum (:func:`lp_optimum`);
 * :mod:`.dem`: a downrange profile cut from a GeoTIFF along a geodesic ground track;
@@ -14,21 +19,12 @@ ground contact are measured against, and the smooth profile F that the reference
   :func:`tf_core.config.load_terrain` (:func:`tf_core.config.terrain_from_section`).
 """
 
+from .analytic import DEFAULT_BUMPS, AnalyticTerrain, Bump
+from .base import FloatOrArray, Terrain
 from .envelope import EnvelopeTerrain, ProfileLimits, lp_optimum
-from .ground import HIGHEST_ELEVATION_FT, LOWEST_ELEVATION_FT, PublishedTerrain, RawGround
-from .profile import (
-    CSV_HEADER,
-    CSV_HEADER_M,
-    DEFAULT_BUMPS,
-    MAX_ENVELOPE_ITERATIONS,
-    MIN_SAMPLES,
-    AnalyticTerrain,
-    Bump,
-    FloatOrArray,
-    SampledTerrain,
-    Terrain,
-    read_profile_csv,
-)
+from .ground import HIGHEST_ELEVATION_FT, LOWEST_ELEVATION_FT, MIN_SAMPLES, PublishedTerrain, RawGround
+from .profile_csv import CSV_HEADER, CSV_HEADER_M, read_profile_csv
+from .sampled import MAX_ENVELOPE_ITERATIONS, SampledTerrain
 
 
 def is_default_terrain(terrain) -> bool:

@@ -53,16 +53,9 @@ from scipy.optimize import linprog
 from ..errors import InputError
 from ..parameters import TERRAIN
 from ..units import G_FTPS2
+from .base import _ARRAY, FloatOrArray, _PiecewiseCubic, _TerrainBase, held_outside
 from .ground import RawGround
-from .profile import (
-    _ARRAY,
-    FloatOrArray,
-    _FieldError,
-    _PiecewiseCubic,
-    _range_error,
-    _TerrainBase,
-    held_outside,
-)
+from .validation import _FieldError, _range_error
 
 DEFAULT_KNOT_SPACING_FT: float = TERRAIN["knot_spacing_ft"].default
 """Knot spacing of the profile's B-spline, ft (the LP has one unknown per knot)."""

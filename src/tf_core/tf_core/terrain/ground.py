@@ -15,7 +15,11 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from .profile import MIN_SAMPLES, FloatOrArray, _FieldError
+from .base import FloatOrArray
+from .validation import _FieldError
+
+MIN_SAMPLES: int = 5
+"""Fewest samples a profile may have (the cubic smoothing spline needs five)."""
 
 LOWEST_ELEVATION_FT: float = -36200.0
 """Lowest plausible elevation, ft: below the Challenger Deep (-10,935 m, about -35,876 ft)."""
