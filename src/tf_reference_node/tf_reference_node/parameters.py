@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from tf_core.reference.paths import PATH_POSES
 from tf_ros.params import ParamSpec
 
 
@@ -24,12 +25,5 @@ def specs() -> list[ParamSpec]:
             "reference problem YAML (empty: config/reference.yaml)",
             read_only=True,
         ),
-        ParamSpec(
-            "path_poses",
-            500,
-            "poses in each of the two visualisation paths",
-            lo=2,
-            hi=100_000,
-            read_only=True,
-        ),
+        ParamSpec.from_field(PATH_POSES, read_only=True),
     ]

@@ -8,7 +8,8 @@ so late subscribers get it too:
 * ``/tf/reference``: ``std_msgs/Float64MultiArray``, the whole table in SI (:mod:`tf_core.interface`);
 * ``/tf/reference_path``, ``/tf/terrain_path``: ``nav_msgs/Path`` in frame ``terrain`` with
   ``path_poses`` poses, for visualisation; the terrain path is the raw ground (for a sampled ground
-  every sample as well, so a bag holds the ground the flight was measured against).
+  every sample as well, so a bag holds the ground the flight was measured against); the points are
+  :func:`tf_core.reference.path_points`'s.
 
 The reference carries what it was built from (terrain and aircraft files and content hashes,
 :func:`tf_core.flight_files.provenance`); the sim and the controller refuse to fly on another.
@@ -16,7 +17,6 @@ The reference carries what it was built from (terrain and aircraft files and con
 
 from __future__ import annotations
 
-import numpy as np
 from nav_msgs.msg import Path
 from std_msgs.msg import Float64MultiArray
 
@@ -24,8 +24,8 @@ from tf_core.config import load_aircraft, load_reference_problem, load_terrain
 from tf_core.errors import TfCoreError
 from tf_core.flight_files import provenance
 from tf_core.interface import LENGTH_M, TOPIC_REFERENCE, TOPIC_REFERENCE_PATH, TOPIC_TERRAIN_PATH
-from tf_core.reference import ReferenceGenerator, ReferenceTable
-from tf_core.units import dimensionless_to_ft, ft_to_m
+from tf_core.reference import ReferenceGenerator, ReferenceTable, path_points
+from tf_core.units import ft_to_m
 from tf_ros import qos
 from tf_ros.loop import FlightNode
 from tf_ros.messages import path_msg, reference_msg
@@ -60,32 +60,20 @@ class ReferenceNode(FlightNode):
         except (TfCoreError, OSError) as exc:
             raise ParameterError(f"reference: {exc}") from None
         t = self.table
-        x = np.linspace(t.X[0], t.x_final, p["path_poses"])
-        ref = t.at(x)
-        # The raw ground: every sample of a sampled ground inside the flight (so a bag holds the
-        # ground itself, which tf-bag report measures clearance against), else path_poses points.
-        x_ground = ground_path_x(terrain, dimensionless_to_ft(x))
-        ground_m = ft_to_m(terrain.ground_ft(x_ground))
+        points = path_points(t, terrain, p["path_poses"])
+        ref = t.at(points.reference_X)
+        ground_m = ft_to_m(terrain.ground_ft(points.ground_x_ft))
         self.provenance = provenance(terrain, aircraft, p["terrain_file"], p["aircraft_file"])
         self.reference_pub = self.create_publisher(Float64MultiArray, TOPIC_REFERENCE, qos.LATCHED)
         self.reference_path_pub = self.create_publisher(Path, TOPIC_REFERENCE_PATH, qos.LATCHED)
         self.terrain_path_pub = self.create_publisher(Path, TOPIC_TERRAIN_PATH, qos.LATCHED)
         self.reference_pub.publish(reference_msg(t, self.provenance))
-        self.reference_path_pub.publish(path_msg(x * LENGTH_M, ref.h * LENGTH_M, ref.gamma))
-        self.terrain_path_pub.publish(path_msg(ft_to_m(x_ground), ground_m))
+        self.reference_path_pub.publish(path_msg(points.reference_X * LENGTH_M, ref.h * LENGTH_M, ref.gamma))
+        self.terrain_path_pub.publish(path_msg(ft_to_m(points.ground_x_ft), ground_m))
         self.get_logger().info(
             f"reference published ({source}): {len(t.X)} rows, x_f = {t.x_final * LENGTH_M:.1f} m, "
             f"flight time {t.flight_time_s:.2f} s"
         )
-
-
-def ground_path_x(terrain, x_ft: np.ndarray) -> np.ndarray:
-    """Downrange (ft) of the /tf/terrain_path poses: ``x_ft`` plus every raw ground sample within it."""
-    ground = getattr(terrain, "ground", None)
-    if ground is None:
-        return x_ft
-    xs = ground.downrange_ft
-    return np.union1d(x_ft, xs[(xs > x_ft[0]) & (xs < x_ft[-1])])
 
 
 def main(args: list[str] | None = None) -> int:
