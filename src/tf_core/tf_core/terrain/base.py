@@ -58,7 +58,7 @@ class Terrain(Protocol):
 
 
 class _TerrainBase:
-    """Dimensionless and ground views shared by both terrain kinds, built on ``profile_ft``."""
+    """Dimensionless and ground views shared by the terrain kinds, built on ``profile_ft``."""
 
     # Each subclass sets these and defines profile_ft (F, dF/dx, d2F/dx2 in ft units).
     x_final_ft: float
