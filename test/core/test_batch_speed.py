@@ -16,7 +16,41 @@ from tf_core.aircraft import ThrustTable
 from tf_core.dynamics import time_rates
 from tf_core.held_ops import HeldOps
 from tf_core.reference import ReferencePoint
-from tf_core.tf_law import LawParameters, TerrainFollowingLaw
+from tf_core.tf_law import LawParameters, LawResult, TerrainFollowingLaw
+from tf_core.units import LENGTH_SCALE_FT
+
+# The law's former ``_solve_masked``, its code unchanged, kept here as the reference: every element
+# iterating in place to the last one's end, which the batch path (compacted, ravelled) must equal.
+
+
+def _every_element_iterating(law, terms, h, V, gamma, ref, eta, alpha) -> LawResult:
+    """Every element iterates in place (any broadcast shape) until all have converged or failed."""
+    ac = law.aircraft
+    p = law.params
+    shape = eta.shape
+    iterations = np.zeros(shape, dtype=int)
+    converged = np.zeros(shape, dtype=bool)
+    failed = np.zeros(shape, dtype=bool)
+    sat_e = np.zeros(shape, dtype=bool)
+    sat_a = np.zeros(shape, dtype=bool)
+    for k in range(1, p.max_iterations + 1):
+        e_raw, a_raw, _ = law.rho(terms, h, V, gamma, ref, eta, alpha)
+        active = ~(converged | failed)
+        finite = np.isfinite(e_raw) & np.isfinite(a_raw)
+        failed |= active & ~finite  # NaN: the flight keeps its last iterate, flagged not converged
+        update = active & finite
+        e_new = np.clip(e_raw, ac.eta_min, ac.eta_max)
+        a_new = np.clip(a_raw, ac.alpha_min_rad, ac.alpha_max_rad)
+        small = (np.abs(e_new - eta) < p.tolerance) & (np.abs(a_new - alpha) < p.tolerance)
+        sat_e = np.where(update, (e_raw < ac.eta_min) | (e_raw > ac.eta_max), sat_e)
+        sat_a = np.where(update, (a_raw < ac.alpha_min_rad) | (a_raw > ac.alpha_max_rad), sat_a)
+        eta = np.where(update, e_new, eta)
+        alpha = np.where(update, a_new, alpha)
+        iterations = np.where(active, k, iterations)
+        converged |= update & small
+        if (converged | failed).all():
+            break
+    return LawResult(eta, alpha, iterations, converged, sat_e, sat_a)
 
 
 def _scalar_lookup(table, mach, alt):
@@ -110,9 +144,66 @@ def test_law_iterating_only_unconverged_flights_equals_every_flight_iterating(ai
     alpha0 = np.clip(ref.alpha, aircraft.alpha_min_rad, aircraft.alpha_max_rad)
     with np.errstate(all="ignore"):
         fast = law._solve_batch(terms, h, V, gamma, ref, ref.eta, ref.alpha)
-        full = law._solve_masked(terms, h, V, gamma, ref, eta0, alpha0)
+        full = _every_element_iterating(law, terms, h, V, gamma, ref, eta0, alpha0)
     for a, b in zip(fast, full, strict=True):
         assert np.array_equal(a, b, equal_nan=True)
     its = np.asarray(fast.iterations)
     assert its.min() < its.max()  # flights left the iteration at different counts
     assert not np.all(fast.converged) and np.any(fast.converged)
+
+
+def _grid_states(rng, shape):
+    h = rng.uniform(0.005, 0.02, shape)
+    V = rng.uniform(0.5, 1.3, shape)
+    gamma = rng.uniform(-0.4, 0.4, shape)
+    ref = ReferencePoint(
+        h + rng.normal(0, 0.002, shape),
+        V + rng.normal(0, 0.05, shape),
+        gamma + rng.normal(0, 0.05, shape),
+        rng.uniform(0, 1, shape),
+        rng.uniform(-0.05, 0.2, shape),
+        rng.normal(0, 0.1, shape),
+        rng.normal(0, 0.1, shape),
+        rng.normal(0, 1.0, shape),
+        rng.normal(0, 1.0, shape),
+    )
+    return h, V, gamma, ref
+
+
+@pytest.mark.parametrize("shape", [(), (1,), (7, 9), (3, 4, 5), (0, 3)])
+def test_law_on_any_shape_equals_every_element_iterating(aircraft, shape):
+    """A shape other than (n,) is solved as a batch of its elements: the same bits as in place."""
+    law = TerrainFollowingLaw(aircraft, LawParameters(max_iterations=12))
+    rng = np.random.default_rng(11)
+    h, V, gamma, ref = _grid_states(rng, shape)
+    if h.size > 3:
+        V.flat[:3] = [np.nan, 1e-300, np.inf]  # failures, as above
+    with np.errstate(all="ignore"):
+        got = law.solve(h, V, gamma, ref)
+        terms = aircraft.state_terms(h, V)
+        eta0 = np.clip(np.broadcast_to(ref.eta, shape), aircraft.eta_min, aircraft.eta_max)
+        alpha0 = np.clip(np.broadcast_to(ref.alpha, shape), aircraft.alpha_min_rad, aircraft.alpha_max_rad)
+        want = _every_element_iterating(law, terms, h, V, gamma, ref, eta0, alpha0)
+    for a, b in zip(got, want, strict=True):
+        assert isinstance(a, np.ndarray) and a.shape == shape and a.dtype == b.dtype
+        assert np.array_equal(a, b, equal_nan=True)
+
+
+def test_law_on_a_broadcast_grid_equals_every_element_iterating(aircraft, reference_table):
+    """States on a grid (h down a column, gamma along a row) against one reference point of floats."""
+    law = TerrainFollowingLaw(aircraft)
+    r = reference_table.at(0.4)
+    h = r.h + np.linspace(-600.0, 600.0, 13)[:, None] / LENGTH_SCALE_FT  # +-600 ft
+    V = np.float64(r.V) + np.zeros((1, 1))
+    gamma = r.gamma + np.radians(np.linspace(-10.0, 10.0, 11))[None, :]
+    warm = (0.5, 0.02)
+    got = law.solve(h, V, gamma, r, warm)
+    shape = (13, 11)
+    terms = aircraft.state_terms(h, V)
+    eta0 = np.clip(np.broadcast_to(warm[0], shape), aircraft.eta_min, aircraft.eta_max)
+    alpha0 = np.clip(np.broadcast_to(warm[1], shape), aircraft.alpha_min_rad, aircraft.alpha_max_rad)
+    want = _every_element_iterating(law, terms, h, V, gamma, r, eta0, alpha0)
+    for a, b in zip(got, want, strict=True):
+        assert a.shape == shape and np.array_equal(a, b)
+    its = np.asarray(got.iterations)
+    assert its.min() < its.max() and np.all(got.converged)

@@ -16,8 +16,9 @@ with the sensitivities G = d(f_V, f_g)/d(eta, alpha) of Eqs. 50-51. It is solved
 iteration u_k = sat(rho(u_{k-1})) of Eqs. 15-16. The paper's Eqs. 47-48 are garbled in the source; the
 restatement is checked to 1e-12 against the general machinery of :mod:`tf_core.predictive`.
 
-One code path serves one flight (Python floats) and a batch of flights (numpy arrays): in a batch the
-iteration runs until every flight has converged or hit the cap, converged flights holding their value.
+One flight (Python floats) and a batch of flights (numpy arrays, any broadcast shape) share rho and the
+rules of a step (:func:`_saturated_step`); in a batch the iteration runs until every flight has
+converged or hit the cap, converged flights holding their value.
 """
 
 from __future__ import annotations
@@ -106,6 +107,39 @@ def _as_shape(v, shape) -> np.ndarray:
     return np.broadcast_to(np.asarray(v, float), shape)
 
 
+def _clip_float(x, lo, hi):
+    """``x`` clipped to [lo, hi], one float (np.clip's values; a NaN stays NaN)."""
+    return lo if x < lo else (hi if x > hi else x)
+
+
+def _saturated_step(e_raw, a_raw, eta, alpha, box, tol, clip, isfinite) -> tuple:
+    """The one copy of the rules of a step u_k = sat(rho(u_{k-1})) (Eqs. 14-16), floats or arrays.
+
+    ``(e_raw, a_raw)`` is rho(u_{k-1}), ``(eta, alpha)`` is u_{k-1}, ``box`` the bounds
+    ``(eta_min, eta_max, alpha_min, alpha_max)`` (alpha in rad) and ``tol`` the tolerance on both
+    controls; ``clip`` and ``isfinite`` are the elementary functions of the argument kind
+    (:func:`_clip_float` and ``math.isfinite``, or ``np.clip`` and ``np.isfinite``). Returns
+    ``(finite, eta_k, alpha_k, small, sat_eta, sat_alpha)``:
+
+    * ``finite``: rho is finite; where it is not, the caller keeps the last iterate and its saturation
+      flags and reports the flight not converged (a NaN state is a flag, never an exception);
+    * ``eta_k, alpha_k``: rho clipped to the bounds (Eq. 14);
+    * ``small``: both controls changed by less than ``tol`` (Eq. 16): converged;
+    * ``sat_eta, sat_alpha``: rho asked for a control outside its bounds.
+    """
+    lo_e, hi_e, lo_a, hi_a = box
+    e_new = clip(e_raw, lo_e, hi_e)
+    a_new = clip(a_raw, lo_a, hi_a)
+    return (
+        isfinite(e_raw) & isfinite(a_raw),
+        e_new,
+        a_new,
+        (abs(e_new - eta) < tol) & (abs(a_new - alpha) < tol),
+        (e_raw < lo_e) | (e_raw > hi_e),
+        (a_raw < lo_a) | (a_raw > hi_a),
+    )
+
+
 class TerrainFollowingLaw:
     """The problem object of the aircraft law: built once from the model and the weights.
 
@@ -167,16 +201,27 @@ class TerrainFollowingLaw:
 
         Parameters
         ----------
-        h, V, gamma : float or ndarray, shape (n,)
-            Dimensionless altitude, speed (Mach) and flight-path angle (rad) of the plant.
+        h, V, gamma : float or ndarray
+            Dimensionless altitude, speed (Mach) and flight-path angle (rad) of the plant: floats (one
+            flight), arrays of shape (n,) (a batch of flights), or arrays of any broadcast shape (each
+            element iterates as a flight of its own).
         ref : ReferencePoint
-            Reference at the plant's current X (floats, or arrays of shape (n,)).
+            Reference at the plant's current X (floats, or arrays broadcasting to the state's shape).
         warm_start : (eta, alpha), optional
             Initial iterate u^0; defaults to the reference control r* (Theorem 1 takes u^0 near r*).
 
         Returns
         -------
         LawResult
+
+        Notes
+        -----
+        One flight in floats has its own loop beside the array path, for speed: the same flights
+        through the array path (arrays of shape (1,)) took 20x as long (median over the 4,600 solves
+        of case 1's nodes, interleaved in one run on the shared 2-core host: 1.3 ms against 63 us per
+        solve). Both loops take the rules of a step (saturation, convergence, NaN) from
+        :func:`_saturated_step`, which cost the float loop nothing measurable (0.97-1.02x the loop
+        that wrote them inline, same runs; the results are the same bits).
         """
         ac = self.aircraft
         p = self.params
@@ -184,21 +229,19 @@ class TerrainFollowingLaw:
         eta, alpha = (ref.eta, ref.alpha) if warm_start is None else warm_start
         if isinstance(h, np.ndarray) or isinstance(V, np.ndarray):
             return self._solve_batch(terms, h, V, gamma, ref, eta, alpha)
-        lo_e, hi_e, lo_a, hi_a = ac.eta_min, ac.eta_max, ac.alpha_min_rad, ac.alpha_max_rad
+        box = (ac.eta_min, ac.eta_max, ac.alpha_min_rad, ac.alpha_max_rad)
         tol = p.tolerance
-        eta, alpha = min(max(eta, lo_e), hi_e), min(max(alpha, lo_a), hi_a)
+        eta, alpha = _clip_float(eta, box[0], box[1]), _clip_float(alpha, box[2], box[3])
         sat_e = sat_a = False
         for k in range(1, p.max_iterations + 1):
             e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha, MATH_OPS)
-            if not (math.isfinite(e_raw) and math.isfinite(a_raw)):  # keep the last iterate, report failure
+            finite, e_new, a_new, small, se, sa = _saturated_step(
+                e_raw, a_raw, eta, alpha, box, tol, _clip_float, math.isfinite
+            )
+            if not finite:  # keep the last iterate and its flags, report failure
                 return LawResult(eta, alpha, k, False, sat_e, sat_a)
-            sat_e = e_raw < lo_e or e_raw > hi_e
-            sat_a = a_raw < lo_a or a_raw > hi_a
-            e_new = lo_e if e_raw < lo_e else (hi_e if e_raw > hi_e else e_raw)
-            a_new = lo_a if a_raw < lo_a else (hi_a if a_raw > hi_a else a_raw)
-            done = abs(e_new - eta) < tol and abs(a_new - alpha) < tol
-            eta, alpha = e_new, a_new
-            if done:
+            eta, alpha, sat_e, sat_a = e_new, a_new, se, sa
+            if small:
                 return LawResult(eta, alpha, k, True, sat_e, sat_a)
         return LawResult(eta, alpha, p.max_iterations, False, sat_e, sat_a)
 
@@ -210,17 +253,31 @@ class TerrainFollowingLaw:
         ac = self.aircraft
         p = self.params
         shape = np.broadcast(h, V, gamma).shape
-        if len(shape) != 1:  # the general broadcast (not a batch of flights): every element iterates
-            eta = np.clip(np.broadcast_to(np.asarray(eta, float), shape), ac.eta_min, ac.eta_max)
-            alpha = np.clip(
-                np.broadcast_to(np.asarray(alpha, float), shape), ac.alpha_min_rad, ac.alpha_max_rad
+        if len(shape) != 1:
+            # Any other broadcast shape (0-d, a grid of states): its elements as a batch of flights,
+            # the results in that shape again. Elementwise the same arithmetic, so the same bits as
+            # every element iterating in place (test_batch_speed.py).
+            n = math.prod(shape)
+
+            def flat(v):
+                return _as_shape(v, shape).reshape(n)
+
+            res = self._solve_batch(
+                StateTerms(*(flat(v) for v in terms)),
+                flat(h),
+                flat(V),
+                flat(gamma),
+                ReferencePoint(*(flat(v) for v in ref)),
+                flat(eta),
+                flat(alpha),
             )
-            return self._solve_masked(terms, h, V, gamma, ref, eta, alpha)
+            return LawResult(*(v.reshape(shape) for v in res))
         h, V, gamma = (_as_shape(v, shape) for v in (h, V, gamma))
         t_ = StateTerms(*(_as_shape(v, shape) for v in terms))
         r_ = ReferencePoint(*(_as_shape(v, shape) for v in ref))
-        e_ = np.clip(_as_shape(eta, shape), ac.eta_min, ac.eta_max)
-        a_ = np.clip(_as_shape(alpha, shape), ac.alpha_min_rad, ac.alpha_max_rad)
+        box = (ac.eta_min, ac.eta_max, ac.alpha_min_rad, ac.alpha_max_rad)
+        e_ = np.clip(_as_shape(eta, shape), box[0], box[1])
+        a_ = np.clip(_as_shape(alpha, shape), box[2], box[3])
         h_, v_, g_ = h, V, gamma
         out = None  # full-size results, once the iteration has left some flights behind
         idx = None  # indices (into the batch) of the flights iterated (None: all of them)
@@ -230,13 +287,10 @@ class TerrainFollowingLaw:
         ops = HeldOps(g_, r_.gamma)
         for k in range(1, p.max_iterations + 1):
             e_raw, a_raw, _ = self.rho(t_, h_, v_, g_, r_, e_, a_, ops)
-            finite = np.isfinite(e_raw) & np.isfinite(a_raw)
-            e_new = np.clip(e_raw, ac.eta_min, ac.eta_max)
-            a_new = np.clip(a_raw, ac.alpha_min_rad, ac.alpha_max_rad)
-            small = (np.abs(e_new - e_) < p.tolerance) & (np.abs(a_new - a_) < p.tolerance)
-            se = (e_raw < ac.eta_min) | (e_raw > ac.eta_max)
-            sa = (a_raw < ac.alpha_min_rad) | (a_raw > ac.alpha_max_rad)
-            # NaN: the flight keeps its last iterate and its flags, reported not converged
+            finite, e_new, a_new, small, se, sa = _saturated_step(
+                e_raw, a_raw, e_, a_, box, p.tolerance, np.clip, np.isfinite
+            )
+            # a failed flight (not finite) keeps its last iterate and its flags, reported not converged
             upd = finite if live is None else finite & live
             if it_ is None:
                 it_ = np.full(len(e_), k)
@@ -276,35 +330,6 @@ class TerrainFollowingLaw:
         for o, v in zip(out, (e_, a_, it_, conv_, se_, sa_), strict=True):
             o[idx] = v
         return LawResult(*out)
-
-    def _solve_masked(self, terms, h, V, gamma, ref, eta, alpha) -> LawResult:
-        """Every element iterates until all have converged or failed (any broadcast shape)."""
-        ac = self.aircraft
-        p = self.params
-        shape = eta.shape
-        iterations = np.zeros(shape, dtype=int)
-        converged = np.zeros(shape, dtype=bool)
-        failed = np.zeros(shape, dtype=bool)
-        sat_e = np.zeros(shape, dtype=bool)
-        sat_a = np.zeros(shape, dtype=bool)
-        for k in range(1, p.max_iterations + 1):
-            e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha)
-            active = ~(converged | failed)
-            finite = np.isfinite(e_raw) & np.isfinite(a_raw)
-            failed |= active & ~finite  # NaN: the flight keeps its last iterate, flagged not converged
-            update = active & finite
-            e_new = np.clip(e_raw, ac.eta_min, ac.eta_max)
-            a_new = np.clip(a_raw, ac.alpha_min_rad, ac.alpha_max_rad)
-            small = (np.abs(e_new - eta) < p.tolerance) & (np.abs(a_new - alpha) < p.tolerance)
-            sat_e = np.where(update, (e_raw < ac.eta_min) | (e_raw > ac.eta_max), sat_e)
-            sat_a = np.where(update, (a_raw < ac.alpha_min_rad) | (a_raw > ac.alpha_max_rad), sat_a)
-            eta = np.where(update, e_new, eta)
-            alpha = np.where(update, a_new, alpha)
-            iterations = np.where(active, k, iterations)
-            converged |= update & small
-            if (converged | failed).all():
-                break
-        return LawResult(eta, alpha, iterations, converged, sat_e, sat_a)
 
     def predicted_errors(self, h, V, gamma, ref: ReferencePoint, eta, alpha) -> PredictedErrors:
         """(e_h, e_V, e_gamma) one horizon ahead at controls (eta, alpha)."""
