@@ -17,7 +17,15 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from tf_core import units
-from tf_core.dynamics import downrange_rates, forces, path_rates, time_rates
+from tf_core.dynamics import (
+    control_sensitivities,
+    downrange_rates,
+    forces,
+    path_rates,
+    specific_forces,
+    time_rates,
+)
+from tf_core.elementary import MATH_OPS
 from tf_core.wind import SinusoidalVerticalWind
 
 WIND = SinusoidalVerticalWind(60.0, 3500.0)  # Eq. 59 with the paper's w0 = 60 ft/s, 3,500 ft
@@ -232,3 +240,26 @@ def test_integration_detects_a_wrong_wind_term(aircraft):
     with_wind, _ = _integrate_both(aircraft, WIND, X_end, y0)
     without_gradient, _ = _integrate_both(aircraft, NoGradient(), X_end, y0)
     assert abs(with_wind.sol(X_end)[1] - without_gradient.sol(X_end)[1]) > 1e-4
+
+
+def test_control_sensitivities_eqs_50_51_against_central_differences(aircraft):
+    """G = d(f_V, f_gamma)/d(eta, alpha) of Eqs. 50-51 against differences of Eqs. 18-19 (path_rates)."""
+    rng = np.random.default_rng(50)
+    for _ in range(40):
+        h, V = float(rng.uniform(0.002, 0.03)), float(rng.uniform(0.5, 1.6))
+        g, eta, alpha = (
+            float(rng.uniform(-0.5, 0.5)),
+            float(rng.uniform(0, 1)),
+            float(rng.uniform(-0.17, 0.35)),
+        )
+        terms = aircraft.state_terms(h, V)
+        a_t, _, _, ca, sa, cg, _, _, _ = specific_forces(terms, g, eta, alpha, MATH_OPS)
+        G = np.array(control_sensitivities(terms, alpha, a_t, ca, sa, V * cg, V * V * cg)).reshape(2, 2)
+        num = np.empty((2, 2))
+        for j, step in enumerate((1e-6, 1e-7)):
+            du = np.zeros(2)
+            du[j] = step
+            hi = path_rates(terms, V, g, eta + du[0], alpha + du[1])
+            lo = path_rates(terms, V, g, eta - du[0], alpha - du[1])
+            num[:, j] = (np.array(hi) - np.array(lo)) / (2 * step)
+        np.testing.assert_allclose(G, num, rtol=1e-6, atol=1e-8 * np.abs(G).max())

@@ -8,37 +8,23 @@ Two equivalent forms of the same model:
   state (X, h, V, gamma), obtained by multiplying the downrange form by ``dX/dtau = V cos(gamma)``.
 
 Every function accepts Python floats (one flight, the fast path) or numpy arrays broadcasting over
-flights, with a single copy of each equation: :func:`ops_for` picks ``math`` or ``numpy``
-elementary functions from the argument types. CasADi expressions are a third kind of argument
+flights, with a single copy of each equation: :func:`tf_core.elementary.ops_for` picks ``math`` or
+``numpy`` elementary functions from the argument types. CasADi expressions are a third kind of argument
 (:mod:`tf_core.symbolic`): the same equations then build the NMPC peer's symbolic model.
 """
 
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 from typing import NamedTuple
 
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-from .symbolic import casadi_ops, is_symbolic
+
+# NUMPY_OPS and ops_for are also imported from here (tf_core.protection, tf_core.reference.generator)
+from .elementary import MATH_OPS, NUMPY_OPS, ops_for  # noqa: F401
 from .wind import VerticalWind
-
-MATH_OPS = SimpleNamespace(sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, sqrt=math.sqrt)
-NUMPY_OPS = SimpleNamespace(sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, sqrt=np.sqrt)
-
-
-def ops_for(*values) -> SimpleNamespace:
-    """Elementary functions for these arguments: numpy's if any is an array, CasADi's if any is a
-    CasADi expression, else ``math``'s."""
-    for value in values:
-        if type(value) is not float:
-            if isinstance(value, np.ndarray):
-                return NUMPY_OPS
-            if is_symbolic(value):
-                return casadi_ops()
-    return MATH_OPS
 
 
 def specific_forces(terms: StateTerms, gamma, eta, alpha, ops) -> tuple:
@@ -64,6 +50,24 @@ def specific_forces(terms: StateTerms, gamma, eta, alpha, ops) -> tuple:
     ca, sa = ops.cos(alpha), ops.sin(alpha)
     cg, sg = ops.cos(gamma), ops.sin(gamma)
     return a_t, a_l, a_d, ca, sa, cg, sg, a_t * ca - a_d - sg, a_t * sa + a_l - cg
+
+
+def control_sensitivities(terms: StateTerms, alpha, a_t, ca, sa, v_cg, v2_cg) -> tuple:
+    """The one copy of Eqs. 50-51: G = d(f_V, f_gamma)/d(eta, alpha), as ``(G11, G12, G21, G22)``.
+
+    ``G11 = A_Tmax cos(alpha) / (V cos gamma)``, ``G12 = -(A_T sin(alpha) + 2 (qS/W) C_Lalpha alpha) /
+    (V cos gamma)``, ``G21 = A_Tmax sin(alpha) / (V^2 cos gamma)``, ``G22 = (A_T cos(alpha) +
+    (qS/W) C_Lalpha) / (V^2 cos gamma)`` (alpha in rad, all dimensionless). Takes ``a_t``, cos and sin
+    alpha as :func:`specific_forces` returns them for the same point, and ``v_cg = V cos gamma``,
+    ``v2_cg = V^2 cos gamma``, so that the law's map rho evaluates nothing twice.
+    """
+    qs_cla = terms.qs_w * terms.cl_alpha
+    return (
+        terms.a_tmax * ca / v_cg,
+        -(a_t * sa + 2.0 * qs_cla * alpha) / v_cg,
+        terms.a_tmax * sa / v2_cg,
+        (a_t * ca + qs_cla) / v2_cg,
+    )
 
 
 class Forces(NamedTuple):

@@ -25,6 +25,7 @@ import numpy as np
 
 from . import parameters
 from .aircraft import Aircraft
+from .dynamics import control_sensitivities
 from .errors import InputError
 from .metrics import SETTLE_FRACTION, flight_metrics
 from .reference import ReferenceTable
@@ -389,9 +390,12 @@ def _speed_mismatch_lbf(run: ScenarioRun, aircraft: Aircraft, dv_fps: float) -> 
     """
     a = run.log.arrays()
     h, V, g = float(a["h"][-1]), float(a["V"][-1]), float(a["gamma"][-1])
-    alpha = float(a["alpha"][-1])
+    eta, alpha = float(a["eta"][-1]), float(a["alpha"][-1])
     terms = aircraft.state_terms(h, V)
-    g11 = terms.a_tmax * math.cos(alpha) / (V * math.cos(g))
+    v_cg = V * math.cos(g)
+    g11 = control_sensitivities(
+        terms, alpha, eta * terms.a_tmax, math.cos(alpha), math.sin(alpha), v_cg, V * v_cg
+    )[0]  # Eq. 50
     p = run.scenario.law
     dv = dv_fps / SPEED_OF_SOUND_FTPS
     mismatch = p.delta / p.r_eta * p.q_v * g11 * g11 * dv

@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-from .dynamics import MATH_OPS, ops_for, specific_forces
+from .dynamics import MATH_OPS, control_sensitivities, ops_for, specific_forces
 from .held_ops import HeldOps
 from .parameters import LAW, check_all
 from .reference import ReferencePoint
@@ -183,12 +183,7 @@ class TerrainFollowingLaw:
         )
         e_v = (V - ref.V) + d * (f_v - ref.dV)
         e_g = (gamma - ref.gamma) + d * (f_g - ref.dgamma)
-        # Eqs. 50-51
-        qs_cla = terms.qs_w * terms.cl_alpha
-        g11 = terms.a_tmax * ca / v_cg
-        g12 = -(a_t * sa + 2.0 * qs_cla * alpha) / v_cg
-        g21 = terms.a_tmax * sa / v2_cg
-        g22 = (a_t * ca + qs_cla) / v2_cg
+        g11, g12, g21, g22 = control_sensitivities(terms, alpha, a_t, ca, sa, v_cg, v2_cg)  # Eqs. 50-51
         P = 0.5 * d * p.q_h * e_h / cg2
         qv_ev = p.q_v * e_v
         qg_eg = p.q_gamma * e_g
