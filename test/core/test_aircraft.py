@@ -305,3 +305,68 @@ AIRCRAFT_ERRORS = [
 def test_aircraft_rejects_bad_parameters(kwargs, message):
     with pytest.raises(InputError, match=message):
         Aircraft(**kwargs)
+
+
+# ---------------------------------------------------------------------------------------------------
+# One copy of exp(-y/H) and of Eq. 55's factors (issue #9)
+# ---------------------------------------------------------------------------------------------------
+
+
+def test_density_ratio_eq_23_for_floats_arrays_and_casadi():
+    import casadi
+
+    from tf_core.atmosphere import ExponentialAtmosphere
+    from tf_core.elementary import MATH_OPS, NUMPY_OPS
+    from tf_core.symbolic import casadi_ops
+
+    atm = ExponentialAtmosphere()
+    ys = [0.0, 5000.0, 23_800.0, 65_000.0]
+    for y in ys:
+        assert atm.density_ratio(y) == pytest.approx(math.exp(-y / 23_800.0), rel=1e-15)
+        assert atm.density_slug_ft3(y) == pytest.approx(0.0023769 * math.exp(-y / 23_800.0), rel=1e-15)
+    assert atm.density_ratio(23_800.0) == pytest.approx(1.0 / math.e, rel=1e-15)  # one scale height
+    arr = atm.density_ratio(np.array(ys), NUMPY_OPS)
+    assert arr.tolist() == pytest.approx([atm.density_ratio(y, MATH_OPS) for y in ys], rel=1e-15)
+    assert atm.density_slug_ft3(np.array(ys)).tolist() == pytest.approx(
+        [atm.density_slug_ft3(y) for y in ys], rel=1e-15
+    )
+    y = casadi.SX.sym("y")
+    f = casadi.Function("rho", [y], [atm.density_slug_ft3(y), atm.density_ratio(y, casadi_ops())])
+    for v in ys:
+        rho, ratio = (float(o) for o in f(v))
+        assert rho == pytest.approx(atm.density_slug_ft3(v), rel=1e-15)
+        assert ratio == pytest.approx(atm.density_ratio(v), rel=1e-15)
+
+
+def test_state_terms_take_the_atmospheres_density_ratio_bit_for_bit(aircraft):
+    """The float path writes exp(-y/H) out for speed: the same bits as the atmosphere's definition."""
+    from tf_core.elementary import NUMPY_OPS
+
+    rng = np.random.default_rng(3)
+    h = rng.uniform(-0.01, 0.06, 200)
+    V = rng.uniform(0.3, 1.9, 200)
+    coeff = 0.5 * aircraft.atmosphere.rho0_slug_ft3 * units.SPEED_OF_SOUND_FTPS**2
+    coeff = coeff * aircraft.reference_area_ft2 / aircraft.weight_lbf
+    arr = aircraft.state_terms(h, V)
+    ratio = aircraft.atmosphere.density_ratio(h * units.LENGTH_SCALE_FT, NUMPY_OPS)
+    assert np.array_equal(arr.qs_w, coeff * ratio * V * V)
+    for i in range(len(h)):
+        hi, Vi = float(h[i]), float(V[i])
+        want = coeff * aircraft.atmosphere.density_ratio(hi * units.LENGTH_SCALE_FT) * Vi * Vi
+        assert aircraft.state_terms(hi, Vi).qs_w == want
+
+
+def test_model_error_coefficients_are_eq_55_on_floats_and_per_flight_arrays(aircraft):
+    cla, cd0 = aircraft.model_error_coefficients(0.7, 2.0)
+    plant = aircraft.with_model_error(0.7, 2.0)
+    assert (plant._cla, plant._cd0) == (cla, cd0)
+    assert cla == tuple(0.7 * c for c in CL_ALPHA_NOTES.coef) and cd0 == tuple(
+        2.0 * c for c in CD0_NOTES.coef
+    )
+    # a batch's per-flight factors: each flight's coefficients are that flight's aircraft's, bit for bit
+    f_cla, f_cd0 = np.array([0.7, 1.0, 1.1]), np.array([2.0, 1.0, 0.9])
+    cla_a, cd0_a = plant.model_error_coefficients(f_cla, f_cd0)  # from the unscaled coefficients
+    for i in range(3):
+        one = aircraft.with_model_error(float(f_cla[i]), float(f_cd0[i]))
+        assert tuple(float(c[i]) for c in cla_a) == one._cla
+        assert tuple(float(c[i]) for c in cd0_a) == one._cd0

@@ -22,6 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .atmosphere import ExponentialAtmosphere
+from .elementary import NUMPY_OPS
 from .errors import InputError
 from .parameters import AIRCRAFT, PLANT_ERROR
 from .symbolic import casadi_ops, is_symbolic
@@ -331,10 +332,9 @@ class Aircraft:
             / self.weight_lbf
         )
         object.__setattr__(self, "_qs_w_coeff", coeff)
-        object.__setattr__(
-            self, "_cla", tuple(c * self.cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad)
-        )
-        object.__setattr__(self, "_cd0", tuple(c * self.cd0_factor for c in self.cd0_coeffs))
+        cla, cd0 = self.model_error_coefficients(self.cl_alpha_factor, self.cd0_factor)
+        object.__setattr__(self, "_cla", cla)
+        object.__setattr__(self, "_cd0", cd0)
         object.__setattr__(self, "_last", (math.nan, math.nan, None))
 
     @property
@@ -352,6 +352,19 @@ class Aircraft:
         from dataclasses import replace
 
         return replace(self, cl_alpha_factor=cl_alpha_factor, cd0_factor=cd0_factor)
+
+    def model_error_coefficients(self, cl_alpha_factor, cd0_factor) -> tuple[tuple, tuple]:
+        """The one application of Eq. 55's factors: the coefficients of Eqs. 41-42 times them.
+
+        Returns ``(C_Lalpha coefficients, C_D0 coefficients)``, lowest power first, from this aircraft's
+        unscaled ones (its own factors are not applied). The factors are floats (this aircraft's, or
+        :meth:`with_model_error`'s) or arrays of per-flight factors (a batch plant,
+        :class:`tf_core.stepper.PlantModel`), so Horner's rule then runs the float path's arithmetic.
+        """
+        return (
+            tuple(c * cl_alpha_factor for c in self.cl_alpha_coeffs_per_rad),
+            tuple(c * cd0_factor for c in self.cd0_coeffs),
+        )
 
     def cl_alpha(self, mach):
         """C_Lalpha(M) per rad, Eq. 41 (times ``cl_alpha_factor``)."""
@@ -373,6 +386,13 @@ class Aircraft:
         -------
         StateTerms
             A_Tmax, qS/W, C_Lalpha, C_D0 and the thrust-clamp flag.
+
+        Notes
+        -----
+        The density ratio exp(-y/H) is :meth:`ExponentialAtmosphere.density_ratio` for arrays and
+        CasADi expressions; the float path writes it out, for speed: calling the method made a
+        float evaluation 1.02-1.03x as long (timeit of 100 new states, three runs, each interleaved
+        with the written-out form). test_aircraft.py checks that both give the same bits.
         """
         scalar = type(h) is float and type(V) is float
         if scalar:
@@ -387,13 +407,14 @@ class Aircraft:
             # The plant's and the law's hot path (40 calls per 10 ms plant step): straight to the
             # scalar look-up, and positional fields below, which build the tuples faster.
             thrust = self.thrust._lookup_scalar(V, altitude_ft)
+            # ExponentialAtmosphere.density_ratio written out, for speed (docstring)
             density_ratio = math.exp(-altitude_ft / self.atmosphere.scale_height_ft)
         elif is_symbolic(h) or is_symbolic(V):
             thrust = self.thrust(V, altitude_ft)
-            density_ratio = casadi_ops().exp(-altitude_ft / self.atmosphere.scale_height_ft)
+            density_ratio = self.atmosphere.density_ratio(altitude_ft, casadi_ops())
         else:
             thrust = self.thrust(V, altitude_ft)
-            density_ratio = np.exp(-altitude_ft / self.atmosphere.scale_height_ft)
+            density_ratio = self.atmosphere.density_ratio(altitude_ft, NUMPY_OPS)
         terms = StateTerms(
             thrust.thrust_lbf / self.weight_lbf,  # a_tmax
             self._qs_w_coeff * density_ratio * V * V,  # qs_w

@@ -6,11 +6,9 @@ NOTES.md takes ``rho0 = 0.0023769 slug/ft^3`` (standard sea level).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from .elementary import MATH_OPS, ops_for
 from .errors import InputError
 from .parameters import ATMOSPHERE
 from .units import LENGTH_SCALE_FT
@@ -48,8 +46,14 @@ class ExponentialAtmosphere:
         """Dimensionless altitude h per scale height: ``L / H`` with ``L = v_s^2 / g``."""
         return LENGTH_SCALE_FT / self.scale_height_ft
 
+    def density_ratio(self, altitude_ft, ops=MATH_OPS):
+        """The one copy of ``rho(y) / rho0 = exp(-y / H)`` (below Eq. 23), altitude ``y`` in ft.
+
+        ``ops`` holds the elementary functions of the argument kind (:mod:`tf_core.elementary`:
+        ``MATH_OPS`` for floats, ``NUMPY_OPS`` for arrays, ``casadi_ops()`` for CasADi expressions).
+        """
+        return ops.exp(-altitude_ft / self.scale_height_ft)
+
     def density_slug_ft3(self, altitude_ft):
-        """Density at altitude ``y`` (ft), slug/ft^3; floats or numpy arrays."""
-        if isinstance(altitude_ft, np.ndarray):
-            return self.rho0_slug_ft3 * np.exp(-altitude_ft / self.scale_height_ft)
-        return self.rho0_slug_ft3 * math.exp(-altitude_ft / self.scale_height_ft)
+        """Density at altitude ``y`` (ft), slug/ft^3; floats, numpy arrays or CasADi expressions."""
+        return self.rho0_slug_ft3 * self.density_ratio(altitude_ft, ops_for(altitude_ft))

@@ -104,8 +104,9 @@ class PlantModel:
             ac = replace(base, cl_alpha_factor=1.0, cd0_factor=1.0)
             # Per-flight coefficients (c_k times the factor), so Horner's rule runs the float path's
             # arithmetic on arrays (Aircraft.state_terms is the one copy of Eqs. 21-23, 41-42).
-            object.__setattr__(ac, "_cla", tuple(c * cla for c in base.cl_alpha_coeffs_per_rad))
-            object.__setattr__(ac, "_cd0", tuple(c * cd0 for c in base.cd0_coeffs))
+            cla_c, cd0_c = base.model_error_coefficients(cla, cd0)  # Eq. 55
+            object.__setattr__(ac, "_cla", cla_c)
+            object.__setattr__(ac, "_cd0", cd0_c)
             self.aircraft = ac
             self._scale = None if (np.all(kt == 1.0) and np.all(kw == 1.0)) else (kt / kw, 1.0 / kw)
         else:
