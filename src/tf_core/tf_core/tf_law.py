@@ -212,11 +212,12 @@ class TerrainFollowingLaw:
         Notes
         -----
         One flight in floats has its own loop beside the array path, for speed: the same flights
-        through the array path (arrays of shape (1,)) took 20x as long (median over the 4,600 solves
-        of case 1's nodes, interleaved in one run on the shared 2-core host: 1.3 ms against 63 us per
-        solve). Both loops take the rules of a step (saturation, convergence, NaN) from
-        :func:`_saturated_step`, which cost the float loop nothing measurable (0.97-1.02x the loop
-        that wrote them inline, same runs; the results are the same bits).
+        through the array path (arrays of shape (1,)) took 16-20x as long (case 1's node states,
+        the two interleaved in one run, CPU time, on the shared 2-core host). Both loops take the rules
+        of a step (saturation, convergence, NaN) from :func:`_saturated_step` and rho takes Eqs. 50-51
+        from :func:`tf_core.dynamics.control_sensitivities`; against the former loop that wrote both
+        inline, one float solve takes 1.02x as long (1,011 states of case 1, paired rounds) and a
+        paper-mode flight of case 1 0.99x, with the same bits.
         """
         ac = self.aircraft
         p = self.params
