@@ -36,6 +36,7 @@ import math
 import os
 import shutil
 import tempfile
+import threading
 import time
 import warnings
 from dataclasses import asdict, dataclass
@@ -171,7 +172,8 @@ class NmpcSolution(NamedTuple):
 
 
 class NmpcProblem:
-    """The NMPC's NLP, built once from the core's model; :meth:`solve` per control sample.
+    """The NMPC's NLP from the core's model (its solver built once per process, :func:`shared_nlp`);
+    :meth:`solve` per control sample.
 
     Parameters
     ----------
@@ -193,123 +195,12 @@ class NmpcProblem:
         if p.clearance and terrain is None:
             raise InputError("nmpc clearance = true needs a terrain (the ground of the constraint)")
         n = p.horizon_steps
-        sx = casadi.SX
-
-        # One RK4 interval of the core's downrange equations (Eqs. 17-19), in scaled variables.
-        z = sx.sym("z", 3)  # (h / H_SCALE, V, gamma)
-        u = sx.sym("u", 2)  # (eta, alpha)
-        x_pos = sx.sym("X")
-
-        hstep = p.step / p.substeps
-        zz, XX = [z[0], z[1], z[2]], x_pos
-        for _ in range(p.substeps):
-            stage_x = (XX, XX + 0.5 * hstep, XX + 0.5 * hstep, XX + hstep)
-
-            def rates(i, y, stage_x=stage_x):
-                d = downrange_rates(aircraft, stage_x[i], y[0] * H_SCALE, y[1], y[2], u[0], u[1])
-                return d.dh / H_SCALE, d.dv, d.dgamma
-
-            zz = rk4_step(rates, zz, hstep)
-            XX = XX + hstep
-        self._step_fn = casadi.Function("rk4_interval", [x_pos, z, u], [casadi.vertcat(*zz)])
-
-        # Decision variables, node by node: z_0, u_0, z_1, u_1, ..., z_N, then the slacks s_1..s_N.
-        Z = [sx.sym(f"z{k}", 3) for k in range(n + 1)]
-        U = [sx.sym(f"u{k}", 2) for k in range(n)]
-        # One slack per clearance point: every node k = 1..N and the midpoint of every interval.
-        S = [sx.sym(f"s{j}", 1) for j in range(1, 2 * n + 1)] if p.clearance else []
-        # Parameters: initial state, X_0, reference states at nodes 1..N, reference controls, floors.
-        z_init = sx.sym("z_init", 3)
-        x0 = sx.sym("X0")
-        z_ref = sx.sym("z_ref", 3, n)
-        u_ref = sx.sym("u_ref", 2, n)
-        floor = sx.sym("floor", 2 * n) if p.clearance else sx(0, 1)
-        h2 = H_SCALE * H_SCALE
-        cost = 0
-        g = [Z[0] - z_init]
-        for k in range(n):
-            g.append(self._step_fn(x0 + k * p.step, Z[k], U[k]) - Z[k + 1])
-            e = Z[k + 1] - z_ref[:, k]
-            du = U[k] - u_ref[:, k]
-            cost += p.q_h * h2 * e[0] ** 2 + p.q_v * e[1] ** 2 + p.q_gamma * e[2] ** 2
-            cost += p.r_eta * du[0] ** 2 + p.r_alpha * du[1] ** 2
-        cost = cost / n
         n_eq = 3 * (n + 1)
-        if p.clearance:
-            for k in range(n):
-                # Between two nodes a pull-out's path dips below both, so the midpoint is held too:
-                # the cubic Hermite of h with h' = tan(gamma) at the ends (Eq. 17), O(step^4).
-                za, zb = Z[k], Z[k + 1]
-                mid = 0.5 * (za[0] + zb[0]) + p.step / (8.0 * H_SCALE) * (
-                    casadi.tan(za[2]) - casadi.tan(zb[2])
-                )
-                # Altitude plus slack above the floor, in kft (the constraint's rows are O(1) too).
-                g.append(mid + S[2 * k] - floor[2 * k])
-                g.append(zb[0] + S[2 * k + 1] - floor[2 * k + 1])
-            for sj in S:
-                # Exact L1 penalty, plus a small quadratic term that keeps every QP strictly convex.
-                cost += p.slack_weight * H_SCALE * sj + 1e-3 * sj**2
-        w = []
-        for k in range(n):
-            w += [Z[k], U[k]]
-        w.append(Z[n])
-        w += S
-        w = casadi.vertcat(*w)
-        par = casadi.vertcat(z_init, x0, casadi.vec(z_ref), casadi.vec(u_ref), floor)
-        nlp = {"x": w, "p": par, "f": cost, "g": casadi.vertcat(*g)}
-        # Gauss-Newton Hessian: the cost's own (constant, diagonal), the constraints' curvature left
-        # out, as tracking NMPC usually does; it is positive semi-definite, so no convexification, and
-        # costs nothing per iteration (the exact Hessian through the model was most of a solve).
-        lam_f = sx.sym("lam_f")
-        lam_g = sx.sym("lam_g", nlp["g"].shape[0])
-        hess = lam_f * casadi.hessian(cost, w)[0]
-        if p.solver == "ipopt":
-            hess = casadi.triu(hess)  # IPOPT takes the upper triangle, sqpmethod the whole matrix
-        hess_lag = casadi.Function(
-            "nlp_hess_l", [w, par, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
-        )
-        if p.solver == "ipopt":
-            opts = {
-                "ipopt.print_level": 0,
-                "ipopt.sb": "yes",
-                "print_time": False,
-                "ipopt.tol": p.tolerance,
-                "ipopt.max_iter": p.max_iterations,
-                "ipopt.warm_start_init_point": "yes",
-                "ipopt.warm_start_bound_push": 1e-9,
-                "ipopt.warm_start_mult_bound_push": 1e-9,
-                "ipopt.mu_init": 1e-4,
-                "hess_lag": hess_lag,
-            }
-        else:
-            opts = {
-                "qpsol": "qrqp",
-                "qpsol_options": {
-                    "print_iter": False,
-                    "print_header": False,
-                    "print_info": False,
-                    "error_on_fail": False,
-                },
-                "print_header": False,
-                "print_iteration": False,
-                "print_status": False,
-                "print_time": False,
-                "max_iter": p.max_iterations,
-                "tol_du": p.tolerance,
-                "tol_pr": p.tolerance,
-                "error_on_fail": False,
-                "hess_lag": hess_lag,
-            }
-        plugin = "ipopt" if p.solver == "ipopt" else "sqpmethod"
-        self._nlp_plugin, self._nlp_opts = plugin, opts
-        self.jit_active = False
-        if p.jit:
-            self._solver = _jit_nlpsol(plugin, nlp, opts)
-            self.jit_active = self._solver is not None
-        if not self.jit_active:
-            self._solver = casadi.nlpsol("nmpc", plugin, nlp, opts)
-        self._n_w = int(w.shape[0])
-        self._n_g = int(nlp["g"].shape[0])
+        n_slack = 2 * n if p.clearance else 0
+        # Built once per process for each (model, settings), not per problem: see shared_nlp().
+        nlp = shared_nlp(aircraft, p)
+        self._solver, self.jit_active, self._n_w, self._n_g = nlp.solver, nlp.jit_active, nlp.n_w, nlp.n_g
+        self._solver_lock = nlp.lock
         # Bounds: controls (Eqs. 43-44), a state box keeping the model meaningful (V > 0, |gamma| < 80 deg).
         lbw, ubw = [], []
         big = 1e3
@@ -319,8 +210,8 @@ class NmpcProblem:
             ubw += z_hi + [aircraft.eta_max, aircraft.alpha_max_rad]
         lbw += z_lo
         ubw += z_hi
-        lbw += [0.0] * len(S)
-        ubw += [math.inf] * len(S)
+        lbw += [0.0] * n_slack
+        ubw += [math.inf] * n_slack
         self._lbw, self._ubw = np.array(lbw), np.array(ubw)
         self._lbg = np.zeros(self._n_g)
         self._ubg = np.zeros(self._n_g)
@@ -417,8 +308,9 @@ class NmpcProblem:
         if lam_x is not None:
             args["lam_x0"] = lam_x
             args["lam_g0"] = lam_g
-        out = self._solver(**args)
-        stats = self._solver.stats()
+        with self._solver_lock:  # the solver may be shared (shared_nlp): its stats are of the last call
+            out = self._solver(**args)
+            stats = self._solver.stats()
         w = np.asarray(out["x"]).ravel()
         states, controls, slack = self._unpack(w)
         finite = bool(np.all(np.isfinite(w)))
@@ -440,13 +332,178 @@ class NmpcProblem:
         )
 
 
+class _Nlp(NamedTuple):
+    """A built NLP: its CasADi solver and sizes (what depends only on the model and the settings)."""
+
+    solver: object
+    """The ``casadi.nlpsol`` Function."""
+    jit_active: bool
+    n_w: int
+    """Decision variables."""
+    n_g: int
+    """Constraint rows."""
+    lock: threading.Lock
+    """Held around a call and its ``stats()``, so problems sharing the solver on threads get their own."""
+
+
+_NLPS: dict[tuple, _Nlp] = {}
+_NLPS_LOCK = threading.Lock()
+NLP_BUILDS = 0
+"""NLPs (CasADi solvers) built in this process; :func:`shared_nlp` builds each problem once."""
+
+
+def shared_nlp(aircraft: Aircraft, params: NmpcParameters) -> _Nlp:
+    """The NLP and solver of ``params`` on ``aircraft``, built on the first call in this process and
+    returned again for every later problem with an equal model and settings.
+
+    Why: a campaign builds an :class:`NmpcProblem` for every flight. Building one costs about 1 s
+    interpreted (a minute with the JIT, whose shared library stays loaded: a dlopen'ed library is
+    never unloaded), and a solver kept alive by anything that outlives the flight holds its memory
+    (about 15 MB each, interpreted); ``benchmarks/compare_nmpc.py``'s dask workers held two per flight
+    and grew by about 28 MB per flight until dask paused them (README, NMPC section). Keyed on the
+    values that define the NLP: the frozen, hashable :class:`~tf_core.aircraft.Aircraft` and
+    :class:`NmpcParameters`, and with the JIT the C compiler it would use (the terrain only enters
+    through the floor parameters of each solve). A solve starts from its own x0, multipliers and
+    parameters, so a shared solver gives the results a fresh one gives (test_nmpc checks it).
+    """
+    global NLP_BUILDS
+    key = (aircraft, params, _jit_compiler() if params.jit else None)
+    with _NLPS_LOCK:
+        nlp = _NLPS.get(key)
+        if nlp is None:
+            nlp = _NLPS[key] = _build_nlp(aircraft, params)
+            NLP_BUILDS += 1
+    return nlp
+
+
+def _jit_compiler() -> str | None:
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def _build_nlp(aircraft: Aircraft, p: NmpcParameters) -> _Nlp:
+    """The NLP of ``p`` on ``aircraft``'s model and its CasADi solver (see the module docstring)."""
+    import casadi
+
+    n = p.horizon_steps
+    sx = casadi.SX
+
+    # One RK4 interval of the core's downrange equations (Eqs. 17-19), in scaled variables.
+    z = sx.sym("z", 3)  # (h / H_SCALE, V, gamma)
+    u = sx.sym("u", 2)  # (eta, alpha)
+    x_pos = sx.sym("X")
+
+    hstep = p.step / p.substeps
+    zz, XX = [z[0], z[1], z[2]], x_pos
+    for _ in range(p.substeps):
+        stage_x = (XX, XX + 0.5 * hstep, XX + 0.5 * hstep, XX + hstep)
+
+        def rates(i, y, stage_x=stage_x):
+            d = downrange_rates(aircraft, stage_x[i], y[0] * H_SCALE, y[1], y[2], u[0], u[1])
+            return d.dh / H_SCALE, d.dv, d.dgamma
+
+        zz = rk4_step(rates, zz, hstep)
+        XX = XX + hstep
+    step_fn = casadi.Function("rk4_interval", [x_pos, z, u], [casadi.vertcat(*zz)])
+
+    # Decision variables, node by node: z_0, u_0, z_1, u_1, ..., z_N, then the slacks s_1..s_N.
+    Z = [sx.sym(f"z{k}", 3) for k in range(n + 1)]
+    U = [sx.sym(f"u{k}", 2) for k in range(n)]
+    # One slack per clearance point: every node k = 1..N and the midpoint of every interval.
+    S = [sx.sym(f"s{j}", 1) for j in range(1, 2 * n + 1)] if p.clearance else []
+    # Parameters: initial state, X_0, reference states at nodes 1..N, reference controls, floors.
+    z_init = sx.sym("z_init", 3)
+    x0 = sx.sym("X0")
+    z_ref = sx.sym("z_ref", 3, n)
+    u_ref = sx.sym("u_ref", 2, n)
+    floor = sx.sym("floor", 2 * n) if p.clearance else sx(0, 1)
+    h2 = H_SCALE * H_SCALE
+    cost = 0
+    g = [Z[0] - z_init]
+    for k in range(n):
+        g.append(step_fn(x0 + k * p.step, Z[k], U[k]) - Z[k + 1])
+        e = Z[k + 1] - z_ref[:, k]
+        du = U[k] - u_ref[:, k]
+        cost += p.q_h * h2 * e[0] ** 2 + p.q_v * e[1] ** 2 + p.q_gamma * e[2] ** 2
+        cost += p.r_eta * du[0] ** 2 + p.r_alpha * du[1] ** 2
+    cost = cost / n
+    if p.clearance:
+        for k in range(n):
+            # Between two nodes a pull-out's path dips below both, so the midpoint is held too:
+            # the cubic Hermite of h with h' = tan(gamma) at the ends (Eq. 17), O(step^4).
+            za, zb = Z[k], Z[k + 1]
+            mid = 0.5 * (za[0] + zb[0]) + p.step / (8.0 * H_SCALE) * (casadi.tan(za[2]) - casadi.tan(zb[2]))
+            # Altitude plus slack above the floor, in kft (the constraint's rows are O(1) too).
+            g.append(mid + S[2 * k] - floor[2 * k])
+            g.append(zb[0] + S[2 * k + 1] - floor[2 * k + 1])
+        for sj in S:
+            # Exact L1 penalty, plus a small quadratic term that keeps every QP strictly convex.
+            cost += p.slack_weight * H_SCALE * sj + 1e-3 * sj**2
+    w = []
+    for k in range(n):
+        w += [Z[k], U[k]]
+    w.append(Z[n])
+    w += S
+    w = casadi.vertcat(*w)
+    par = casadi.vertcat(z_init, x0, casadi.vec(z_ref), casadi.vec(u_ref), floor)
+    nlp = {"x": w, "p": par, "f": cost, "g": casadi.vertcat(*g)}
+    # Gauss-Newton Hessian: the cost's own (constant, diagonal), the constraints' curvature left
+    # out, as tracking NMPC usually does; it is positive semi-definite, so no convexification, and
+    # costs nothing per iteration (the exact Hessian through the model was most of a solve).
+    lam_f = sx.sym("lam_f")
+    lam_g = sx.sym("lam_g", nlp["g"].shape[0])
+    hess = lam_f * casadi.hessian(cost, w)[0]
+    if p.solver == "ipopt":
+        hess = casadi.triu(hess)  # IPOPT takes the upper triangle, sqpmethod the whole matrix
+    hess_lag = casadi.Function(
+        "nlp_hess_l", [w, par, lam_f, lam_g], [hess], ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"]
+    )
+    if p.solver == "ipopt":
+        opts = {
+            "ipopt.print_level": 0,
+            "ipopt.sb": "yes",
+            "print_time": False,
+            "ipopt.tol": p.tolerance,
+            "ipopt.max_iter": p.max_iterations,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.warm_start_bound_push": 1e-9,
+            "ipopt.warm_start_mult_bound_push": 1e-9,
+            "ipopt.mu_init": 1e-4,
+            "hess_lag": hess_lag,
+        }
+    else:
+        opts = {
+            "qpsol": "qrqp",
+            "qpsol_options": {
+                "print_iter": False,
+                "print_header": False,
+                "print_info": False,
+                "error_on_fail": False,
+            },
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "print_time": False,
+            "max_iter": p.max_iterations,
+            "tol_du": p.tolerance,
+            "tol_pr": p.tolerance,
+            "error_on_fail": False,
+            "hess_lag": hess_lag,
+        }
+    plugin = "ipopt" if p.solver == "ipopt" else "sqpmethod"
+    solver = _jit_nlpsol(plugin, nlp, opts) if p.jit else None
+    jit_active = solver is not None
+    if not jit_active:
+        solver = casadi.nlpsol("nmpc", plugin, nlp, opts)
+    return _Nlp(solver, jit_active, int(w.shape[0]), int(nlp["g"].shape[0]), threading.Lock())
+
+
 def _jit_nlpsol(plugin: str, nlp: dict, opts: dict):
     """The NLP solver with its functions compiled by the system C compiler, or None (and
     :data:`JIT_FALLBACK` set, reported once per process) when that is not possible here."""
     import casadi
 
     global JIT_FALLBACK, _JIT_REPORTED
-    compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+    compiler = _jit_compiler()
     reason = None
     solver = None
     if compiler is None:
