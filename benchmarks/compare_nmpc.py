@@ -146,8 +146,19 @@ def fly(job: tuple, init: tuple) -> dict:
         "times_s": ctl.times,
         "failures": getattr(ctl.inner, "failures", int(np.sum(~a["solve_converged"]))),
         "held": getattr(ctl.inner, "held", 0),
+        # The flying process and its resident memory after the flight: a worker's memory per flight
+        # (test_compare_nmpc_memory; README, NMPC section).
+        "worker_pid": os.getpid(),
+        "worker_rss_mib": _rss_mib(),
     }
     return out
+
+
+def _rss_mib() -> float:
+    """This process's resident set size, MiB (psutil, a dask dependency)."""
+    import psutil
+
+    return psutil.Process().memory_info().rss / 2**20
 
 
 def campaign_jobs(kinds, n: int, seed: int, time_s: float, nmpc_rate: float, plant_ms: float) -> list[tuple]:
@@ -271,8 +282,16 @@ def fly_all(args, out: Path, jobs, order, results, ref_csv: Path, overlay, tqdm)
         ) as cluster,
         Client(cluster) as client,
     ):
+        # ``fly`` by reference: this file imported as the module compare_nmpc on the workers (its
+        # directory is on their sys.path), not pickled by value as __main__'s. A by-value function
+        # brings its own copy of the module's globals with every task, so _W was empty on every
+        # flight (two NMPC problems, the terrain and the reference built per flight), and each
+        # finished task's copy stayed on the worker while its future was held: ~28 MB per flight,
+        # both workers at 9.4-9.9 GiB after 690 flights (README, NMPC section).
+        import compare_nmpc as worker
+
         futures = {
-            client.submit(fly, jobs[i], init, pure=False, priority=len(order) - rank): i
+            client.submit(worker.fly, jobs[i], init, pure=False, priority=len(order) - rank): i
             for rank, i in enumerate(order)
         }
         # Each flight's row as it arrives, so an interrupted run leaves them (--from-rows tabulates them).
@@ -281,7 +300,7 @@ def fly_all(args, out: Path, jobs, order, results, ref_csv: Path, overlay, tqdm)
                 if r is not None:
                     rows_file.write(json.dumps({"job": i, **r}) + "\n")
             for f in tqdm(as_completed(futures), total=len(futures), desc="flights", unit="flight"):
-                i = futures[f]
+                i = futures.pop(f)  # released: the worker forgets the task once its row is here
                 results[i] = f.result()
                 rows_file.write(json.dumps({"job": i, **results[i]}) + "\n")
                 rows_file.flush()
