@@ -8,7 +8,8 @@ and each finished task's copy stayed on the worker while the client held its fut
 the end): about 28 MB per flight and worker. ``tf-campaign run --law nmpc`` built one problem per
 flight and freed it (0.37 MiB per flight of growth in one process, 0.01 after the fix).
 
-Fixed at the source: :func:`tf_core.nmpc.shared_nlp` builds each (model, settings) once per process,
+Fixed at the source: :func:`tf_core.nmpc.shared_nlp` builds each (model, settings) once per process
+(a bounded number of them),
 and the benchmark submits its function by reference and releases each future once its row is in.
 No wall time is asserted.
 """
@@ -18,6 +19,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from collections import OrderedDict
 from pathlib import Path
 
 import casadi
@@ -78,6 +80,23 @@ def test_campaign_flights_in_one_process_build_the_nlp_once(monkeypatch, aircraf
     wider = NmpcParameters(clearance=True, clearance_margin_ft=MARGIN_FT + 1.0)
     other = NmpcProblem(aircraft, wider, terrain)
     assert other._solver is not a._solver and len(calls) == 2
+
+
+def test_the_process_keeps_a_bounded_number_of_nlps(monkeypatch, aircraft, terrain):
+    """A sweep over NMPC settings does not keep every solver: beyond ``NLP_CACHE_SIZE`` the least
+    recently used is dropped (and built again when asked for)."""
+    monkeypatch.setattr(nmpc_module, "_NLPS", OrderedDict())
+    monkeypatch.setattr(nmpc_module, "NLP_CACHE_SIZE", 2)
+    p = [NmpcParameters(horizon_steps=4, clearance=True, clearance_margin_ft=m) for m in (10.0, 20.0, 30.0)]
+    builds = nmpc_module.NLP_BUILDS
+    first = NmpcProblem(aircraft, p[0], terrain)._solver
+    NmpcProblem(aircraft, p[1], terrain)
+    assert NmpcProblem(aircraft, p[0], terrain)._solver is first  # used again: now the most recent
+    NmpcProblem(aircraft, p[2], terrain)  # drops p[1], the least recently used
+    assert len(nmpc_module._NLPS) == 2 and nmpc_module.NLP_BUILDS == builds + 3
+    assert NmpcProblem(aircraft, p[0], terrain)._solver is first
+    NmpcProblem(aircraft, p[1], terrain)
+    assert nmpc_module.NLP_BUILDS == builds + 4
 
 
 def test_a_shared_solver_flies_what_a_private_one_flies(aircraft, terrain, reference_table):

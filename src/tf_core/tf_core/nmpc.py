@@ -39,6 +39,7 @@ import tempfile
 import threading
 import time
 import warnings
+from collections import OrderedDict
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
 
@@ -346,7 +347,11 @@ class _Nlp(NamedTuple):
     """Held around a call and its ``stats()``, so problems sharing the solver on threads get their own."""
 
 
-_NLPS: dict[tuple, _Nlp] = {}
+NLP_CACHE_SIZE = 8
+"""Built NLPs :func:`shared_nlp` keeps per process (the least recently used beyond it are dropped,
+freed once no problem holds them): a sweep over NMPC settings must not keep every solver."""
+
+_NLPS: OrderedDict[tuple, _Nlp] = OrderedDict()
 _NLPS_LOCK = threading.Lock()
 NLP_BUILDS = 0
 """NLPs (CasADi solvers) built in this process; :func:`shared_nlp` builds each problem once."""
@@ -357,14 +362,14 @@ def shared_nlp(aircraft: Aircraft, params: NmpcParameters) -> _Nlp:
     returned again for every later problem with an equal model and settings.
 
     Why: a campaign builds an :class:`NmpcProblem` for every flight. Building one costs about 1 s
-    interpreted (a minute with the JIT, whose shared library stays loaded: a dlopen'ed library is
-    never unloaded), and a solver kept alive by anything that outlives the flight holds its memory
-    (about 15 MB each, interpreted); ``benchmarks/compare_nmpc.py``'s dask workers held two per flight
+    interpreted (a minute with the JIT, which compiles and loads a new shared library each time),
+    and a solver kept alive by anything that outlives the flight holds its memory (about 15 MB each,
+    interpreted); ``benchmarks/compare_nmpc.py``'s dask workers held two per flight
     and grew by about 28 MB per flight until dask paused them (README, NMPC section). Keyed on the
     values that define the NLP: the frozen, hashable :class:`~tf_core.aircraft.Aircraft` and
     :class:`NmpcParameters`, and with the JIT the C compiler it would use (the terrain only enters
     through the floor parameters of each solve). A solve starts from its own x0, multipliers and
-    parameters, so a shared solver gives the results a fresh one gives (test_nmpc checks it).
+    parameters, so a shared solver gives the results a fresh one gives (test_nmpc_memory checks it).
     """
     global NLP_BUILDS
     key = (aircraft, params, _jit_compiler() if params.jit else None)
@@ -373,6 +378,10 @@ def shared_nlp(aircraft: Aircraft, params: NmpcParameters) -> _Nlp:
         if nlp is None:
             nlp = _NLPS[key] = _build_nlp(aircraft, params)
             NLP_BUILDS += 1
+            while len(_NLPS) > NLP_CACHE_SIZE:
+                _NLPS.popitem(last=False)
+        else:
+            _NLPS.move_to_end(key)
     return nlp
 
 
