@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 
 from tf_core.parameters import FLIGHT, RUN, SIMULATION, Field
-
-LIVE_VIEW_PORT = 8765
+from tf_live_view.address import DEFAULT_PORT as LIVE_VIEW_PORT
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -125,6 +124,7 @@ def check_arguments(args: argparse.Namespace) -> None:
     RATE.check_option("--rate", args.rate)
     TIMEOUT.check_option("--timeout", args.timeout)
     MAX_FLIGHT_TIME.check_option("--max-flight-time", args.max_flight_time)
+    # The node also takes 0 (any free port); tf-fly prints the port it asked for, so it must name one.
     if args.foxglove is not None and not 1 <= args.foxglove <= 65535:
         raise InputError(f"--foxglove {args.foxglove}: allowed range [1, 65535]")
     if args.out:

@@ -380,42 +380,12 @@ NMPC = group(
         hi=0.1,
     ),
     Field("substeps", 1, description="RK4 steps per interval in the shooting constraints", lo=1, hi=20),
-    Field(
-        "q_h",
-        LAW["q_h"].default,
-        description="altitude error weight at every node, dimensionless",
-        lo=0.0,
-        hi=1e12,
-    ),
-    Field(
-        "q_v",
-        LAW["q_v"].default,
-        description="speed error weight at every node, dimensionless",
-        lo=0.0,
-        hi=1e12,
-    ),
-    Field(
-        "q_gamma",
-        LAW["q_gamma"].default,
-        description="flight-path error weight at every node, dimensionless",
-        lo=0.0,
-        hi=1e12,
-    ),
-    Field(
-        "r_eta",
-        LAW["r_eta"].default,
-        description="throttle weight (departure from eta*), dimensionless",
-        lo=0.0,
-        lo_open=True,
-        hi=1e12,
-    ),
-    Field(
-        "r_alpha",
-        LAW["r_alpha"].default,
-        description="angle-of-attack weight (departure from alpha*), dimensionless",
-        lo=0.0,
-        lo_open=True,
-        hi=1e12,
+    dataclasses.replace(LAW["q_h"], description="altitude error weight at every node, dimensionless"),
+    dataclasses.replace(LAW["q_v"], description="speed error weight at every node, dimensionless"),
+    dataclasses.replace(LAW["q_gamma"], description="flight-path error weight at every node, dimensionless"),
+    dataclasses.replace(LAW["r_eta"], description="throttle weight (departure from eta*), dimensionless"),
+    dataclasses.replace(
+        LAW["r_alpha"], description="angle-of-attack weight (departure from alpha*), dimensionless"
     ),
     Field("clearance", False, description="hold h >= ground + margin over the horizon"),
     Field(
@@ -730,3 +700,50 @@ TERRAIN = group(
 dataclasses :class:`tf_core.terrain.AnalyticTerrain`, :class:`~tf_core.terrain.SampledTerrain`,
 :class:`~tf_core.terrain.ProfileLimits`; ``tf-terrain``'s options and defaults). A None default is
 required where it is read (the file's ``max_slope_deg`` too: the default 8 deg is tf-terrain's)."""
+
+TURBULENCE = group(
+    Field("sigma_fps", 0.0, "ft/s", "vertical gust RMS (Dryden), {unit}", lo=0.0, hi=100.0),
+    Field("length_ft", 1750.0, "ft", "Dryden scale length, {unit}", lo=0.0, lo_open=True, hi=1e5),
+)
+"""A campaign's Dryden vertical turbulence (not in the paper; :mod:`tf_core.campaign.wind`)."""
+
+SENSORS = group(
+    Field("altitude_bias_ft", 0.0, "ft", "altitude bias, {unit}", lo=-1000.0, hi=1000.0),
+    Field("altitude_noise_ft", 0.0, "ft", "altitude noise (1 sigma per sample), {unit}", lo=0.0, hi=1000.0),
+    Field("speed_bias_fps", 0.0, "ft/s", "speed bias, {unit}", lo=-500.0, hi=500.0),
+    Field("speed_noise_fps", 0.0, "ft/s", "speed noise, {unit}", lo=0.0, hi=500.0),
+    Field("gamma_bias_deg", 0.0, "deg", "flight-path angle bias, {unit}", lo=-10.0, hi=10.0),
+    Field("gamma_noise_deg", 0.0, "deg", "flight-path angle noise, {unit}", lo=0.0, hi=10.0),
+)
+"""Errors on the state the controller sees, in a campaign (:class:`tf_core.stepper.SensorErrors`)."""
+
+ACTUATORS = group(
+    Field(
+        "alpha_frequency_rad_s",
+        0.0,
+        "rad/s",
+        "alpha inner-loop natural frequency, {unit} (0: off)",
+        lo=0.0,
+        hi=1000.0,
+    ),
+    Field("alpha_damping", 0.7, description="alpha inner-loop damping ratio", lo=0.0, lo_open=True, hi=10.0),
+    Field("engine_lag_s", 0.0, "s", "engine thrust time constant, {unit} (0: off)", lo=0.0, hi=100.0),
+    Field(
+        "alpha_rate_limit_deg_s",
+        0.0,
+        "deg/s",
+        "alpha command rate limit, {unit} (0: off)",
+        lo=0.0,
+        hi=1000.0,
+    ),
+    Field(
+        "throttle_rate_limit_per_s",
+        0.0,
+        "1/s",
+        "throttle command rate limit, {unit} (0: off)",
+        lo=0.0,
+        hi=100.0,
+    ),
+)
+"""The dynamics the point-mass model leaves out, as a campaign draws them (the paper's open question of
+a stability augmentation system; :class:`tf_core.stepper.Actuators`)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .parameters import ACTUATORS, FLY_UP
 from .protection import FlyUpMonitor, FlyUpParameters, decide
 from .simulation import ControllerCore
 from .tf_law import LawResult
@@ -69,11 +70,13 @@ def campaign_fly_up_parameters(spec) -> FlyUpParameters:
         return float(pick(dist.a - 3.0 * dist.b, dist.a + 3.0 * dist.b))  # normal: 3 sigma
 
     omega = worst("actuators.alpha_frequency_rad_s", min)
-    zeta = worst("actuators.alpha_damping", max) or 0.7
+    zeta = worst("actuators.alpha_damping", max) or ACTUATORS["alpha_damping"].default
     engine = worst("actuators.engine_lag_s", max)
+    # A campaign may draw lags beyond what the monitor's prediction takes (its engine up to 100 s):
+    # the prediction then flies its longest lag.
     kw = {}
     if omega:
-        kw["alpha_lag_s"] = min(20.0, 2.0 * zeta / omega)
+        kw["alpha_lag_s"] = min(FLY_UP["alpha_lag_s"].hi, 2.0 * zeta / omega)
     if engine:
-        kw["engine_lag_s"] = min(20.0, engine)
+        kw["engine_lag_s"] = min(FLY_UP["engine_lag_s"].hi, engine)
     return FlyUpParameters(**kw)

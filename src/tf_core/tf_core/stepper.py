@@ -151,7 +151,7 @@ class Actuators(NamedTuple):
     """
 
     alpha_wn_rad_s: float | np.ndarray = 0.0
-    alpha_zeta: float | np.ndarray = 0.7
+    alpha_zeta: float | np.ndarray = parameters.ACTUATORS["alpha_damping"].default
     engine_tau_s: float | np.ndarray = 0.0
     alpha_rate_limit_rad_s: float | np.ndarray = 0.0
     eta_rate_limit_per_s: float | np.ndarray = 0.0

@@ -27,12 +27,10 @@ from tf_ros.params import ParameterError, ParamSpec, declare
 from tf_ros.runner import run
 from tf_ros.transport import use_observer_transport
 
+from .address import DEFAULT_PORT, HOST
 from .topics import LATCHED, TOPICS
 
 NODE_NAME = "tf_live_view"
-HOST = "127.0.0.1"
-"""Only loopback: a flight's data never leaves the machine unless the user forwards the port."""
-DEFAULT_PORT = 8765
 PARAMETERS = [
     ParamSpec(
         "port",

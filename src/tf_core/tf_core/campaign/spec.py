@@ -52,6 +52,7 @@ from ..aircraft import Aircraft
 from ..config import config_dir, read_yaml
 from ..errors import ConfigError, InputError
 from ..parameters import (
+    ACTUATORS,
     CAMPAIGN,
     DISPERSION,
     FLIGHT,
@@ -59,7 +60,9 @@ from ..parameters import (
     PLANT_ERROR,
     PLANT_FACTORS,
     RUN,
+    SENSORS,
     SIMULATION,
+    TURBULENCE,
     WIND,
     Field,
 )
@@ -126,56 +129,13 @@ PARAMS: tuple[Param, ...] = (
         WIND["wavelength_ft"],
         Field("phase_deg", 0.0, "deg", "Eq. 59 phase, {unit}", lo=-360.0, hi=360.0),
     ),
-    *_params(
-        "turbulence",
-        Field("sigma_fps", 0.0, "ft/s", "vertical gust RMS (Dryden), {unit}", lo=0.0, hi=100.0),
-        Field("length_ft", 1750.0, "ft", "Dryden scale length, {unit}", lo=0.0, lo_open=True, hi=1e5),
-    ),
-    *_params(
-        "sensors",
-        Field("altitude_bias_ft", 0.0, "ft", "altitude bias, {unit}", lo=-1000.0, hi=1000.0),
-        Field(
-            "altitude_noise_ft", 0.0, "ft", "altitude noise (1 sigma per sample), {unit}", lo=0.0, hi=1000.0
-        ),
-        Field("speed_bias_fps", 0.0, "ft/s", "speed bias, {unit}", lo=-500.0, hi=500.0),
-        Field("speed_noise_fps", 0.0, "ft/s", "speed noise, {unit}", lo=0.0, hi=500.0),
-        Field("gamma_bias_deg", 0.0, "deg", "flight-path angle bias, {unit}", lo=-10.0, hi=10.0),
-        Field("gamma_noise_deg", 0.0, "deg", "flight-path angle noise, {unit}", lo=0.0, hi=10.0),
-    ),
-    *_params(
-        "actuators",
-        Field(
-            "alpha_frequency_rad_s",
-            0.0,
-            "rad/s",
-            "alpha inner-loop natural frequency, {unit} (0: off)",
-            lo=0.0,
-            hi=1000.0,
-        ),
-        Field(
-            "alpha_damping", 0.7, description="alpha inner-loop damping ratio", lo=0.0, lo_open=True, hi=10.0
-        ),
-        Field("engine_lag_s", 0.0, "s", "engine thrust time constant, {unit} (0: off)", lo=0.0, hi=100.0),
-        Field(
-            "alpha_rate_limit_deg_s",
-            0.0,
-            "deg/s",
-            "alpha command rate limit, {unit} (0: off)",
-            lo=0.0,
-            hi=1000.0,
-        ),
-        Field(
-            "throttle_rate_limit_per_s",
-            0.0,
-            "1/s",
-            "throttle command rate limit, {unit} (0: off)",
-            lo=0.0,
-            hi=100.0,
-        ),
-    ),
+    *_params("turbulence", *TURBULENCE.values()),
+    *_params("sensors", *SENSORS.values()),
+    *_params("actuators", *ACTUATORS.values()),
 )
 """Every dispersible parameter; those a scenario also has (initial state, Eq. 55 and Eq. 59's wind) are
-the scenario's fields of :mod:`tf_core.parameters`, the rest are declared here once."""
+the scenario's fields of :mod:`tf_core.parameters`, the rest its campaign-only groups (TURBULENCE,
+SENSORS, ACTUATORS); only the wind's phase is declared here."""
 PARAM_BY_KEY = {p.key: p for p in PARAMS}
 GROUPS = tuple(dict.fromkeys(p.group for p in PARAMS))
 

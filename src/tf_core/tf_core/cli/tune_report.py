@@ -93,11 +93,45 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
     return report
 
 
+_WEIGHT_NAMES = {
+    "delta": "delta",
+    "q_h": "Q_h",
+    "q_v": "Q_V",
+    "q_gamma": "Q_gamma",
+    "r_eta": "R1",
+    "r_alpha": "R2",
+}
+"""The law's weights in the report's columns, with the paper's symbols."""
+
+
+def _paper_exceptions() -> str:
+    """The paper scenarios whose weights differ from Eq. 52's, as read from their files (e.g. the
+    wind cases' delta 0.0025, Q_h 5e5, Q_gamma 2)."""
+    from ..paper import PAPER_SCENARIOS
+    from ..scenarios import load_scenario
+    from ..tf_law import LawParameters
+
+    base = LawParameters()
+    groups: dict[str, list[str]] = {}
+    for name in PAPER_SCENARIOS:
+        law = load_scenario(name).law
+        diff = ", ".join(
+            f"{sym} {getattr(law, k):g}"
+            for k, sym in _WEIGHT_NAMES.items()
+            if getattr(law, k) != getattr(base, k)
+        )
+        if diff:
+            groups.setdefault(diff, []).append(name)
+    return "".join(f"; {', '.join(names)}: {diff}" for diff, names in groups.items())
+
+
 def _markdown(report: dict, args, n_campaign: int) -> str:
     from ..parameters import SIMULATION
+    from ..tf_law import LawParameters
     from ..tuning import SCORING_SCENARIOS
 
     t = report["tuned"]
+    paper = LawParameters()
     lines = [
         "# tf-tune report",
         "",
@@ -113,8 +147,9 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         "",
         "| weights | delta | Q_h | Q_V | Q_gamma | R1 | R2 | Q_h / Q_h,crit (Eq. 38) |",
         "| --- | --- | --- | --- | --- | --- | --- | --- |",
-        "| paper (Eq. 52; the wind cases: delta 0.0025, Q_h 5e5, Q_gamma 2; model error Q_gamma 2) "
-        f"| 0.005 | 30000 | 1 | 1 | 0.001 | 0.2 | {report['paper_q_h_over_critical']:.3f} |",
+        f"| paper (Eq. 52{_paper_exceptions()}) | "
+        + " | ".join(f"{getattr(paper, k):g}" for k in _WEIGHT_NAMES)
+        + f" | {report['paper_q_h_over_critical']:.3f} |",
         f"| tuned (one set for all) | {t['delta']:.4g} | {t['q_h']:.4g} | {t['q_v']:.4g} "
         f"| {t['q_gamma']:.4g} | {t['r_eta']:.4g} | {t['r_alpha']:.4g} "
         f"| {report['tuned_q_h_over_critical']:.3f} |",
