@@ -370,6 +370,81 @@ def _paper_grid(reference: ReferenceTable, step: float) -> np.ndarray:
     return grid[keep]
 
 
+def fly_downrange(
+    plant: Aircraft,
+    wind: VerticalWind | None,
+    xs: list[float],
+    X: float,
+    state: tuple[float, float, float, float],
+    controls: Callable,
+    node: Callable,
+    valid: Callable | None = None,
+    report: Callable[[float], None] | None = None,
+    every: int = 1,
+) -> FlightEvent:
+    """THE downrange loop (paper mode and Theorem 2): RK4 in X on Eqs. 17-19 (56-58), a solve per stage.
+
+    From ``X`` (= ``xs[0]``, dimensionless) and ``state = (h, V, gamma, tau)`` (gamma in rad, tau the
+    dimensionless time g t / v_s) the loop steps to each node of ``xs`` in turn, the plant being
+    :func:`~tf_core.dynamics.downrange_rates` of ``plant`` in ``wind`` beside dtau/dX
+    (:func:`~tf_core.dynamics.dtau_dx`). The caller supplies the law and the record:
+
+    * ``controls(k, stage, X, h, V, gamma) -> u`` solves the law at ``stage`` 0 (node k), 1 and 2 (the
+      midpoint) and 3 (node k + 1) of step k; ``u.eta``, ``u.alpha`` (rad) drive the plant. At the
+      last node (``k = len(xs) - 1``) it is called once more, stage 0, for the record;
+    * ``node(k, X, h, V, gamma, tau, u) -> event or None`` records node k with its stage-0 controls
+      ``u``, before the step from it (and the last node after the last step); a returned event ends
+      the flight there (its return at the last node is ignored);
+    * ``valid(X, h, V, gamma) -> bool`` after each step (e.g. :func:`state_is_valid`); False ends the
+      flight as diverged. ``report(X)`` is called after every ``every``-th step.
+
+    Returns the event that ended the flight: the node's, :attr:`FlightEvent.DIVERGED` or
+    :attr:`FlightEvent.X_FINAL` (the last node reached).
+
+    The RK4 step is :func:`tf_core.numerics.rk4_step` unrolled by hand (the same operations in the same
+    order, so the same bits; test_theorem2 checks it against the generic step): with the generic step
+    the whole paper-mode flight measured 1.23x the time of this one (case 1, interleaved, one run).
+    """
+    h, V, g, tau = state
+    n = len(xs)
+    for k in range(n - 1):
+        u = controls(k, 0, X, h, V, g)
+        stop = node(k, X, h, V, g, tau, u)
+        if stop is not None:
+            return stop
+        # numerics.rk4_step unrolled (same bits; the ratio is in the docstring)
+        s = xs[k + 1] - X
+        k1 = downrange_rates(plant, X, h, V, g, u.eta, u.alpha, wind)
+        t1 = dtau_dx(V, g)
+        hs = 0.5 * s
+        Xm = X + hs
+        h2, V2, g2 = h + hs * k1[0], V + hs * k1[1], g + hs * k1[2]
+        u = controls(k, 1, Xm, h2, V2, g2)
+        k2 = downrange_rates(plant, Xm, h2, V2, g2, u.eta, u.alpha, wind)
+        t2 = dtau_dx(V2, g2)
+        h3, V3, g3 = h + hs * k2[0], V + hs * k2[1], g + hs * k2[2]
+        u = controls(k, 2, Xm, h3, V3, g3)
+        k3 = downrange_rates(plant, Xm, h3, V3, g3, u.eta, u.alpha, wind)
+        t3 = dtau_dx(V3, g3)
+        X4 = xs[k + 1]
+        h4, V4, g4 = h + s * k3[0], V + s * k3[1], g + s * k3[2]
+        u = controls(k, 3, X4, h4, V4, g4)
+        k4 = downrange_rates(plant, X4, h4, V4, g4, u.eta, u.alpha, wind)
+        t4 = dtau_dx(V4, g4)
+        c = s / 6.0
+        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
+        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
+        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
+        tau += c * (t1 + 2.0 * (t2 + t3) + t4)
+        X = X4
+        if valid is not None and not valid(X, h, V, g):
+            return FlightEvent.DIVERGED
+        if report is not None and k % every == 0:
+            report(X)
+    node(n - 1, X, h, V, g, tau, controls(n - 1, 0, X, h, V, g))
+    return FlightEvent.X_FINAL
+
+
 def simulate_paper(
     plant: Aircraft,
     law: TerrainFollowingLaw,
@@ -383,9 +458,8 @@ def simulate_paper(
 ) -> FlightLog:
     """Paper mode: RK4 in X, the law solved at every right-hand-side evaluation (Sec. IV).
 
-    The RK4 step is :func:`tf_core.numerics.rk4_step` unrolled by hand (the same operations, so the
-    same bits): the generic step measured 1.23x the time of the whole paper-mode flight (case 1,
-    interleaved, one run).
+    The loop is :func:`fly_downrange` (Theorem 2's too); this function gives it the law's solves with
+    their warm starts, the reference at every stage and the flight's record.
 
     Parameters
     ----------
@@ -413,6 +487,13 @@ def simulate_paper(
     ref_mids = reference.at(mids)
     rn = [ReferencePoint(*vals) for vals in zip(*(c.tolist() for c in ref_nodes), strict=True)]
     rm = [ReferencePoint(*vals) for vals in zip(*(c.tolist() for c in ref_mids), strict=True)]
+    xs = grid.tolist()
+    # Left limits at the switches: the stage-4 evaluation at a switch belongs to the arc before it.
+    r_end = rn[1:]
+    for xsw in set(reference.switch_points.tolist()):
+        if xsw in xs[1:]:
+            r_end[xs.index(xsw) - 1] = _left_reference(reference, xsw)
+    stage_refs = (rn, rm, rm, r_end)  # the reference at stage i of step k: stage_refs[i][k]
     log = FlightLog("paper")
     ground = GroundMonitor(terrain)
     # One warm-start offset per RK4 stage: the intermediate stage states sit off the trajectory by
@@ -421,67 +502,36 @@ def simulate_paper(
     # first fixed-point iterate nearly exact (one iteration, and no tolerance-sized bias on the reference).
     offsets = [[0.0, 0.0] for _ in range(4)]
     solve = law.solve
-    xs = grid.tolist()
-    n = len(xs)
-    # Left limits at the switches: the stage-4 evaluation at a switch belongs to the arc before it.
-    switch_set = set(reference.switch_points.tolist())
-    left_at = {}
-    for xsw in switch_set:
-        k = xs.index(xsw) if xsw in xs else None
-        if k is not None:
-            left_at[k] = _left_reference(reference, xsw)
-    every = max(1, n // 100)
+    state_terms = plant.state_terms
 
-    def controls(X, h, V, g, ref, stage):
+    def controls(k, stage, X, h, V, g):
+        ref = stage_refs[stage][k]
         offset = offsets[stage]
         res = solve(h, V, g, ref, (ref.eta + offset[0], ref.alpha + offset[1]))
         offset[0], offset[1] = res.eta - ref.eta, res.alpha - ref.alpha
         log.record_solve(X, res)
         return res
 
-    def rates(X, h, V, g, res):
-        d = downrange_rates(plant, X, h, V, g, res.eta, res.alpha, wind)
-        return d[0], d[1], d[2], dtau_dx(V, g)
+    def node(k, X, h, V, g, tau, res):
+        s = PlantState(X, h, V, g, tau * TIME_SCALE_S)
+        log.record_node(s, res, state_terms(h, V).thrust_clamped)
+        if ground.check(s) and stop_on_ground_contact:
+            return FlightEvent.GROUND_CONTACT
+        return None
 
-    X, h, V, g = initial.X, initial.h, initial.V, initial.gamma
-    tau = initial.t_s / TIME_SCALE_S
-    for k in range(n - 1):
-        s = xs[k + 1] - X
-        r1 = controls(X, h, V, g, rn[k], 0)
-        log.record_node(
-            PlantState(X, h, V, g, tau * TIME_SCALE_S), r1, plant.state_terms(h, V).thrust_clamped
-        )
-        if ground.check(PlantState(X, h, V, g, tau * TIME_SCALE_S)) and stop_on_ground_contact:
-            log.ended = FlightEvent.GROUND_CONTACT
-            break
-        # numerics.rk4_step unrolled (same bits; the ratio is in the docstring)
-        k1 = rates(X, h, V, g, r1)
-        hs = 0.5 * s
-        Xm = X + hs
-        r2 = controls(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], rm[k], 1)
-        k2 = rates(Xm, h + hs * k1[0], V + hs * k1[1], g + hs * k1[2], r2)
-        r3 = controls(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], rm[k], 2)
-        k3 = rates(Xm, h + hs * k2[0], V + hs * k2[1], g + hs * k2[2], r3)
-        ref4 = left_at.get(k + 1, rn[k + 1])
-        X4 = xs[k + 1]
-        r4 = controls(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], ref4, 3)
-        k4 = rates(X4, h + s * k3[0], V + s * k3[1], g + s * k3[2], r4)
-        c = s / 6.0
-        h += c * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0])
-        V += c * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1])
-        g += c * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2])
-        tau += c * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3])
-        X = X4
-        if not state_is_valid(X, h, V, g):
-            log.ended = FlightEvent.DIVERGED
-            break
-        if progress is not None and k % every == 0:
-            progress(X / reference.x_final)
-    else:
-        final = PlantState(X, h, V, g, tau * TIME_SCALE_S)
-        res = controls(X, h, V, g, rn[-1], 0)
-        log.record_node(final, res, plant.state_terms(h, V).thrust_clamped)
-        ground.check(final)
+    x_final = reference.x_final
+    log.ended = fly_downrange(
+        plant,
+        wind,
+        xs,
+        initial.X,
+        (initial.h, initial.V, initial.gamma, initial.t_s / TIME_SCALE_S),
+        controls,
+        node,
+        state_is_valid,
+        None if progress is None else (lambda X: progress(X / x_final)),
+        max(1, len(xs) // 100),
+    )
     log.ground_contact = ground.contact
     if progress is not None:
         progress(1.0)

@@ -47,11 +47,10 @@ import numpy as np
 
 from . import parameters
 from .aircraft import Aircraft, StateTerms
-from .dynamics import downrange_rates, dtau_dx
 from .errors import InputError
-from .numerics import rk4_step
 from .predictive import PredictiveController, PredictiveSystem, ReferenceSample
 from .reference import ReferencePoint
+from .simulation import fly_downrange
 from .tf_law import critical_q_h
 from .units import TIME_SCALE_S
 from .wind import VerticalWind
@@ -438,6 +437,8 @@ def simulate_theorem2(
 ) -> Theorem2Flight:
     """Theorem 2 in closed loop: RK4 in X on Eqs. 17-19, the law evaluated at every stage.
 
+    The loop is paper mode's, :func:`tf_core.simulation.fly_downrange`; the law here is Theorem 2's.
+
     The plant integrates the *physical* model with the recovered (eta, alpha), so the test of
     Eqs. 35-37 exercises the whole chain: Eqs. 33-34, the Newton recovery and the aircraft model.
 
@@ -462,51 +463,26 @@ def simulate_theorem2(
         raise InputError(f"Theorem 2 simulation: need finite X0 < X_end, got {X0!r}, {X_end!r}")
     n = int(math.ceil((X_end - X0) / step - 1e-9))
     grid = [X0 + k * step for k in range(n)] + [X_end]
-    h, V, g = (float(v) for v in state0)
-    tau = 0.0
-    warm = [None, None, None, None]
+    warm = [None, None, None, None]  # each RK4 stage warm-starts from its own last solution
     rows = []
+    saturated = []
     all_converged = True
 
-    def stage(i, X, hh, VV, gg):
+    def controls(k, stage, X, h, V, g):
         nonlocal all_converged
-        ref = reference(X)
-        res = law.solve(hh, VV, gg, ref, warm[i])
-        warm[i] = (res.eta, res.alpha)
+        res = law.solve(h, V, g, reference(X), warm[stage])
+        warm[stage] = (res.eta, res.alpha)
         all_converged &= res.converged
-        rates = downrange_rates(plant, X, hh, VV, gg, res.eta, res.alpha, wind)
-        return res, (rates[0], rates[1], rates[2], dtau_dx(VV, gg))
+        if stage and (res.eta_saturated or res.alpha_saturated):
+            saturated[k] = True  # any stage of the step from node k
+        return res
 
-    for k in range(len(grid) - 1):
-        X, s = grid[k], grid[k + 1] - grid[k]
-        stage_x = (X, X + 0.5 * s, X + 0.5 * s, grid[k + 1])
-        results = []
+    def node(k, X, h, V, g, tau, res):
+        rows.append((X, tau * TIME_SCALE_S, h, V, g, res.eta, res.alpha, res.u1, res.u2))
+        saturated.append(res.eta_saturated or res.alpha_saturated)
 
-        def rates(i, y, stage_x=stage_x, results=results):
-            res, k_i = stage(i, stage_x[i], y[0], y[1], y[2])
-            results.append(res)
-            return k_i
-
-        node = (X, tau * TIME_SCALE_S, h, V, g)
-        h, V, g, tau = rk4_step(rates, (h, V, g, tau), s)
-        r1 = results[0]
-        sat = any(r.eta_saturated or r.alpha_saturated for r in results)
-        rows.append((*node, r1.eta, r1.alpha, r1.u1, r1.u2, sat))
-    r_end, _ = stage(0, grid[-1], h, V, g)
-    rows.append(
-        (
-            grid[-1],
-            tau * TIME_SCALE_S,
-            h,
-            V,
-            g,
-            r_end.eta,
-            r_end.alpha,
-            r_end.u1,
-            r_end.u2,
-            r_end.eta_saturated or r_end.alpha_saturated,
-        )
-    )
+    h, V, g = (float(v) for v in state0)
+    fly_downrange(plant, wind, grid, X0, (h, V, g, 0.0), controls, node)
     cols = list(zip(*rows, strict=True))
-    arr = [np.asarray(c, float) for c in cols[:9]]
-    return Theorem2Flight(*arr, saturated=np.asarray(cols[9], bool), recovery_converged=all_converged)
+    arr = [np.asarray(c, float) for c in cols]
+    return Theorem2Flight(*arr, saturated=np.asarray(saturated, bool), recovery_converged=all_converged)
