@@ -23,7 +23,7 @@ import numpy as np
 
 from .aircraft import Aircraft, StateTerms
 from .symbolic import casadi_ops, is_symbolic
-from .wind import VerticalWind
+from .wind import VerticalWind, eqs56_58
 
 MATH_OPS = SimpleNamespace(sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, sqrt=math.sqrt)
 NUMPY_OPS = SimpleNamespace(sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, sqrt=np.sqrt)
@@ -107,9 +107,10 @@ def path_rates(terms: StateTerms, V, gamma, eta, alpha) -> PathRates:
 
 def path_wind_terms(V, gamma, w, w_x, ops=MATH_OPS) -> tuple:
     """What a vertical wind (W, W_X; Eq. 59) adds to d(h, V, gamma)/dX: the extra terms of Eqs. 56-58,
-    ``(W / (V cos gamma), -W_X sin gamma, -W_X cos gamma / V)``."""
+    ``(W / (V cos gamma), -W_X sin gamma, -W_X cos gamma / V)``, by :func:`tf_core.wind.eqs56_58`."""
     cg = ops.cos(gamma)
-    return w / (V * cg), -w_x * ops.sin(gamma), -w_x * cg / V
+    w_h, w_v, w_g = eqs56_58(w, w_x, cg, ops.sin(gamma), 1.0, V * cg)  # per unit X: dX/dtau = V cos gamma
+    return w_h, -w_v, -w_g
 
 
 class DownrangeRates(NamedTuple):
@@ -163,7 +164,8 @@ def time_rates(
     divide them by dX/dtau (multiplying the path rates back by it would only add a rounding).
 
     In dimensional terms: dx/dt = v cos(gamma), dy/dt = v sin(gamma) + w,
-    dv/dt = g (A_T cos(alpha) - A_D - sin(gamma)) - ..., the wind terms following Eqs. 56-58.
+    dv/dt = g (A_T cos(alpha) - A_D - sin(gamma)) - ..., the wind terms those of Eqs. 56-58 per unit
+    tau (:func:`tf_core.wind.eqs56_58`, which also gives the downrange form's).
     Singular only at gamma = +-90 deg, like the downrange form. ``ops`` (elementary functions for
     the argument kinds) may be given by a caller that knows them, e.g. a batch plant's
     :class:`tf_core.held_ops.HeldOps` that evaluates the held command's trig once per period.
@@ -177,8 +179,8 @@ def time_rates(
     dv = along  # f_V dX/dtau (Eq. 18)
     dgamma = normal / V  # f_gamma dX/dtau (Eq. 19)
     if wind is not None:
-        w, w_x = wind(X)
-        dh = dh + w
-        dv = dv - dx * w_x * sg
-        dgamma = dgamma - w_x * cg * cg
+        w_h, w_v, w_g = eqs56_58(*wind(X), cg, sg, dx)  # Eqs. 56-58 per unit tau
+        dh = dh + w_h
+        dv = dv - w_v
+        dgamma = dgamma - w_g
     return TimeRates(dx, dh, dv, dgamma)

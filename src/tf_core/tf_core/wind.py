@@ -2,7 +2,8 @@
 
 A wind model returns the dimensionless vertical wind speed ``W = w / v_s`` (positive up) and its
 downrange gradient ``W_X = dW/dX`` at dimensionless downrange X. The controller is never told the
-wind (Sec. IV): only the plant uses it.
+wind (Sec. IV): only the plant uses it. :func:`eqs56_58` is what the wind adds to the equations of
+motion, written once for both the path (d/dX) and the time (d/dtau) forms of :mod:`tf_core.dynamics`.
 """
 
 from __future__ import annotations
@@ -40,6 +41,32 @@ def eq59(w0, k, arg, sin, cos):
     sinusoids of the same form.
     """
     return w0 * sin(arg), w0 * k * cos(arg)
+
+
+def eqs56_58(w, w_x, cos_gamma, sin_gamma, dx_ds, ds_dtau=None) -> tuple:
+    """The one copy of the wind's terms of Eqs. 56-58, per unit of the independent variable s.
+
+    A vertical wind W (positive up, Eq. 59) adds ``W dtau/ds`` to dh/ds, and, as the air the aircraft
+    flies in changes at dW/ds = W_X dX/ds (chain rule), takes ``dW/ds sin(gamma)`` from dV/ds and
+    ``(dW/dtau) cos(gamma) / V dtau/ds = W_X cos^2(gamma) dtau/ds`` from dgamma/ds (dX/dtau = V cos gamma).
+    Returns ``(added to dh/ds, taken from dV/ds, taken from dgamma/ds)``, dimensionless:
+
+    * time form, s = tau (``dx_ds = dX/dtau = V cos gamma``, ``ds_dtau`` None):
+      ``(W, W_X V cos gamma sin gamma, W_X cos^2 gamma)``;
+    * path form, s = X (``dx_ds = 1``, ``ds_dtau = dX/dtau``): the time form over dX/dtau, which is
+      Eqs. 56-58 as printed, ``(W / (V cos gamma), W_X sin gamma, W_X cos gamma / V)``.
+
+    The path form is the time form divided by dX/dtau, the rule :mod:`tf_core.dynamics` follows for the
+    aircraft's forces; the chain rule's factor dX/ds keeps dV's term free of that division. The time
+    form's operations are those of the separate copies this replaces (the same bits); the path form's
+    dgamma term is now (W_X cos^2 gamma) / (V cos gamma) instead of W_X cos gamma / V, equal up to
+    the last bits. Floats, arrays or CasADi expressions.
+    """
+    dw_ds = dx_ds * w_x  # dW/ds = W_X dX/ds
+    dh, dv, dgamma = w, dw_ds * sin_gamma, w_x * cos_gamma * cos_gamma  # per unit tau but dv: per s
+    if ds_dtau is None:
+        return dh, dv, dgamma
+    return dh / ds_dtau, dv, dgamma / ds_dtau  # dtau/ds = 1 / (ds/dtau)
 
 
 @dataclass(frozen=True)
