@@ -1,9 +1,10 @@
 """Numerical building blocks written once: the classical RK4 step and the cubic Hermite basis.
 
-Every integrator of the project (the plant in time, paper mode and Theorem 2 in downrange, the
-reference's speed passes, the fly-up prediction, the actuator states) takes its steps through
-:func:`rk4_step`; the few hand-unrolled copies kept in hot loops say so in their docstrings, with the
-measured speed-up, and are tested to give the same bits.
+Every integrator of the project (the plant in time, the downrange loop of paper mode and Theorem 2,
+the reference's speed passes, the fly-up prediction, the actuator states) takes its steps through
+:func:`rk4_step`; the few hand-unrolled copies kept in hot loops (:meth:`tf_core.simulation.Plant._rk4`,
+:func:`tf_core.simulation.fly_downrange`, the fly-up's one-flight prediction) say so in their
+docstrings, with the measured speed-up, and are tested to give the same bits.
 """
 
 from __future__ import annotations
