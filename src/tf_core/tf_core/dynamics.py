@@ -179,7 +179,8 @@ def time_rates(
     dv = along  # f_V dX/dtau (Eq. 18)
     dgamma = normal / V  # f_gamma dX/dtau (Eq. 19)
     if wind is not None:
-        w_h, w_v, w_g = eqs56_58(*wind(X), cg, sg, dx)  # Eqs. 56-58 per unit tau
+        w, w_x = wind(X)
+        w_h, w_v, w_g = eqs56_58(w, w_x, cg, sg, dx)  # Eqs. 56-58 per unit tau
         dh = dh + w_h
         dv = dv - w_v
         dgamma = dgamma - w_g

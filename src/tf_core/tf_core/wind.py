@@ -62,11 +62,10 @@ def eqs56_58(w, w_x, cos_gamma, sin_gamma, dx_ds, ds_dtau=None) -> tuple:
     dgamma term is now (W_X cos^2 gamma) / (V cos gamma) instead of W_X cos gamma / V, equal up to
     the last bits. Floats, arrays or CasADi expressions.
     """
-    dw_ds = dx_ds * w_x  # dW/ds = W_X dX/ds
-    dh, dv, dgamma = w, dw_ds * sin_gamma, w_x * cos_gamma * cos_gamma  # per unit tau but dv: per s
+    # dv: dW/ds = W_X dX/ds times sin(gamma); dh and dgamma per unit tau, then times dtau/ds
     if ds_dtau is None:
-        return dh, dv, dgamma
-    return dh / ds_dtau, dv, dgamma / ds_dtau  # dtau/ds = 1 / (ds/dtau)
+        return w, dx_ds * w_x * sin_gamma, w_x * cos_gamma * cos_gamma
+    return w / ds_dtau, dx_ds * w_x * sin_gamma, w_x * cos_gamma * cos_gamma / ds_dtau
 
 
 @dataclass(frozen=True)
