@@ -402,8 +402,11 @@ def fly_downrange(
     :attr:`FlightEvent.X_FINAL` (the last node reached).
 
     The RK4 step is :func:`tf_core.numerics.rk4_step` unrolled by hand (the same operations in the same
-    order, so the same bits; test_theorem2 checks it against the generic step): with the generic step
-    the whole paper-mode flight measured 1.23x the time of this one (case 1, interleaved, one run).
+    order, so the same bits; test_fly_downrange checks it against the generic step): this loop on the
+    generic step made the whole case-1 paper-mode flight 1.06x, 1.14x and 1.09x the time of this one
+    (medians of the per-round ratios in three runs of 9-12 interleaved rounds, CPU time, shared host;
+    1.23x before the loop was shared). Against the loop paper mode had before it was shared the ratio
+    was 1.005, 1.014 and 0.957 in the same runs (no difference within the host's noise).
     """
     h, V, g, tau = state
     n = len(xs)
