@@ -49,7 +49,7 @@ from . import parameters
 from .aircraft import Aircraft
 from .dynamics import downrange_rates
 from .errors import InputError
-from .numerics import rk4_step
+from .numerics import cubic_hermite, rk4_step
 from .reference import ReferenceTable
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT
@@ -440,7 +440,7 @@ def _build_nlp(aircraft: Aircraft, p: NmpcParameters) -> _Nlp:
             # Between two nodes a pull-out's path dips below both, so the midpoint is held too:
             # the cubic Hermite of h with h' = tan(gamma) at the ends (Eq. 17), O(step^4).
             za, zb = Z[k], Z[k + 1]
-            mid = 0.5 * (za[0] + zb[0]) + p.step / (8.0 * H_SCALE) * (casadi.tan(za[2]) - casadi.tan(zb[2]))
+            mid = cubic_hermite(0.5, p.step / H_SCALE, za[0], casadi.tan(za[2]), zb[0], casadi.tan(zb[2]))
             # Altitude plus slack above the floor, in kft (the constraint's rows are O(1) too).
             g.append(mid + S[2 * k] - floor[2 * k])
             g.append(zb[0] + S[2 * k + 1] - floor[2 * k + 1])
