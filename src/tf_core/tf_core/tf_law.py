@@ -173,8 +173,10 @@ class TerrainFollowingLaw:
         cg2 = cg * cg
         v_cg = V * cg
         v2_cg = V * v_cg
-        f_v = along / v_cg  # Eq. 18
-        f_g = normal / v2_cg  # Eq. 19
+        # Eqs. 18-19: dynamics.path_rates' division, written here because v_cg and v2_cg serve
+        # Eqs. 50-51 below too (a call to path_rates would redo specific_forces).
+        f_v = along / v_cg
+        f_g = normal / v2_cg
         cgs = ops.cos(ref.gamma)
         e_h = (
             (h - ref.h)
