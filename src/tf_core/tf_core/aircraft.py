@@ -24,7 +24,7 @@ import numpy as np
 from .atmosphere import ExponentialAtmosphere
 from .elementary import NUMPY_OPS
 from .errors import InputError
-from .parameters import AIRCRAFT, PLANT_ERROR
+from .parameters import AIRCRAFT, PLANT_ERROR, in_range
 from .symbolic import casadi_ops, is_symbolic
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
@@ -51,9 +51,19 @@ CD0_COEFFS = (0.0065, -0.0022187, -0.01649, 0.043848, -0.028402, 0.005493)  # Eq
 def _check_finite(name: str, value: float, lo: float | None = None, lo_open: bool = False) -> None:
     if not math.isfinite(value):
         raise InputError(f"{name} = {value!r} is not finite")
-    if lo is not None and (value <= lo if lo_open else value < lo):
+    if not in_range(value, lo, None, lo_open):
         bracket = "(" if lo_open else "["
         raise InputError(f"{name} = {value!r}: allowed range {bracket}{lo:g}, inf)")
+
+
+_ALPHA_BOUNDS = (AIRCRAFT["alpha_min_deg"].si(), AIRCRAFT["alpha_max_deg"].si())
+"""The alpha bounds' fields in rad (``alpha_min_rad``, ``alpha_max_rad``: the registry's, converted)."""
+_ETA_BOUNDS = (AIRCRAFT["eta_min"], AIRCRAFT["eta_max"])
+
+
+def _outside(obj, fields) -> bool:
+    """Whether any of ``fields`` on ``obj`` is outside its registry range."""
+    return any(f.problem(getattr(obj, f.name)) is not None for f in fields)
 
 
 def polyval(coeffs: tuple[float, ...], x):
@@ -314,12 +324,13 @@ class Aircraft:
             f.check(value)  # the registry's range, as config/aircraft.yaml's reader has it
         for name in ("alpha_min_rad", "alpha_max_rad", "eta_min", "eta_max"):
             _check_finite(name, getattr(self, name))
-        if not -math.pi / 2 < self.alpha_min_rad < self.alpha_max_rad < math.pi / 2:
+        # each bound inside the registry's range, then ordered (the one rule not in the registry)
+        if _outside(self, _ALPHA_BOUNDS) or not self.alpha_min_rad < self.alpha_max_rad:
             raise InputError(
                 f"alpha bounds [{self.alpha_min_rad:g}, {self.alpha_max_rad:g}] rad: need "
                 "-pi/2 < alpha_min_rad < alpha_max_rad < pi/2"
             )
-        if not 0.0 <= self.eta_min < self.eta_max <= 1.0:
+        if _outside(self, _ETA_BOUNDS) or not self.eta_min < self.eta_max:
             raise InputError(
                 f"throttle bounds [{self.eta_min:g}, {self.eta_max:g}]: need 0 <= eta_min < eta_max <= 1"
             )

@@ -48,6 +48,15 @@ def range_text(lo, hi, lo_open: bool = False, hi_open: bool = False) -> str:
     return f"{'(' if lo_open else '['}{lo_text}, {hi_text}{')' if hi_open else ']'}"
 
 
+def in_range(value, lo, hi, lo_open: bool = False, hi_open: bool = False) -> bool:
+    """Whether ``value`` lies inside ``[lo, hi]`` (an end open where ``lo_open``/``hi_open``; None: no
+    end). The one range rule: fields, the config reader, node parameters and the aircraft's tables
+    all ask it. Finiteness is the caller's check (a NaN passes here)."""
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        return False
+    return not (hi is not None and (value > hi or (hi_open and value == hi)))
+
+
 @dataclass(frozen=True)
 class Field:
     """One parameter: name, default, unit, allowed values, description.
@@ -130,9 +139,7 @@ class Field:
         return None if ok else f"allowed {self.allowed()}"
 
     def _in_range(self, v) -> bool:
-        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
-            return False
-        return not (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi)))
+        return in_range(v, self.lo, self.hi, self.lo_open, self.hi_open)
 
     def check(self, value, label: str = "", *, unit: bool = False):
         """``value`` if allowed, else InputError ``<label> <name> = <value>: allowed ...`` (with the

@@ -11,7 +11,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 from .errors import ConfigError
-from .parameters import range_text
+from .parameters import in_range, range_text
 
 
 class Section:
@@ -87,7 +87,7 @@ class Section:
         value = self.raw(key, default, f"an integer in {_range_text(lo, hi, False, False)}")
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(key, f"expected an integer, got {value!r}")
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
+        if not in_range(value, lo, hi):
             raise self.error(key, f"{value} is outside the allowed range {_range_text(lo, hi, False, False)}")
         return value
 
@@ -174,8 +174,6 @@ def check_number(
     allowed = _range_text(lo, hi, lo_open, hi_open)
     if not math.isfinite(value):
         raise ConfigError(source, field, f"{value} is not finite (allowed range {allowed})")
-    too_low = lo is not None and (value <= lo if lo_open else value < lo)
-    too_high = hi is not None and (value >= hi if hi_open else value > hi)
-    if too_low or too_high:
+    if not in_range(value, lo, hi, lo_open, hi_open):
         raise ConfigError(source, field, f"{value:g} is outside the allowed range {allowed}")
     return value

@@ -21,7 +21,7 @@ from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValu
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from tf_core.parameters import Field, range_text
+from tf_core.parameters import Field, in_range, range_text
 
 _FIELD = object()
 """Default of :meth:`ParamSpec.from_field`'s ``value``: the field's own default."""
@@ -128,9 +128,7 @@ class ParamSpec:
             return None
         if isinstance(value, float) and not math.isfinite(value):
             return self._reason(value)
-        if self.lo is not None and (value < self.lo or (self.lo_open and value == self.lo)):
-            return self._reason(value)
-        if self.hi is not None and (value > self.hi or (self.hi_open and value == self.hi)):
+        if not in_range(value, self.lo, self.hi, self.lo_open, self.hi_open):
             return self._reason(value)
         return None
 
