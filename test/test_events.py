@@ -1,5 +1,7 @@
 """The flight events written once (:mod:`tf_core.events`): their wire text, which of them end a flight,
-and no module under ``src/`` that writes one as a loose string (an AST scan, so a new literal fails)."""
+and no module under ``src/`` that writes one as a loose string (an AST scan, so a new literal fails).
+Likewise the parameter choices (:mod:`tf_core.parameters`: Law, TimeMode, GroundContact): their text,
+and no module under ``src/`` that compares with one written as a string."""
 
 from __future__ import annotations
 
@@ -9,8 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from tf_core import events
+from tf_core import events, parameters
 from tf_core.events import ControllerEvent, FlightEvent, Unfinished, is_final
+from tf_core.parameters import RUN, SIMULATION, GroundContact, Law, TimeMode
 from tf_core.stepper import END_ORDER, end_of_flight
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -283,3 +286,104 @@ def test_the_nodes_publish_events_of_the_enums_only():
                     assert isinstance(arg, ast.Name) and arg.id == "event", where
                 checked += 1
     assert checked >= 10  # the sim node's waiting, flying, ... and the controller's fly-up
+
+
+# --- the parameter choices (tf_core.parameters): no comparison with a loose string under src/ -------------
+
+PARAMETERS_MODULE = SRC / "tf_core" / "tf_core" / "parameters.py"
+# The text in YAML, on the ROS parameters and in argparse: retyped, not imported (as WIRE_TEXT above).
+CHOICE_TEXT = {
+    "Law": ("predictive", "nmpc"),
+    "TimeMode": ("lockstep", "realtime"),
+    "GroundContact": ("stop", "continue"),
+}
+CHOICE_VALUES = {v for values in CHOICE_TEXT.values() for v in values}
+
+
+def test_the_choice_text_is_unchanged():
+    for enum in (Law, TimeMode, GroundContact):
+        assert tuple(m.value for m in enum) == CHOICE_TEXT[enum.__name__]
+    # the tuples every reader (Field.choices, argparse, tf_core.scenarios) uses are the plain values
+    for name, enum in (("LAWS", Law), ("TIME_MODES", TimeMode), ("GROUND_CONTACT_MODES", GroundContact)):
+        tup = getattr(parameters, name)
+        assert tup == CHOICE_TEXT[enum.__name__] and all(type(v) is str for v in tup)
+    assert RUN["law"].choices == parameters.LAWS and RUN["mode"].choices == parameters.TIME_MODES
+    assert SIMULATION["ground_contact"].choices == parameters.GROUND_CONTACT_MODES
+    assert [parameters.ground_contact_mode(s) for s in (True, False)] == ["stop", "continue"]
+    assert all(type(parameters.ground_contact_mode(s)) is str for s in (True, False))
+
+
+@pytest.mark.parametrize("member", [*Law, *TimeMode, *GroundContact])
+def test_a_choice_reads_and_serialises_as_its_text(member):
+    text = member.value
+    assert member == text and str(member) == text and f"{member}" == text and f"{member!r}" == repr(text)
+    assert json.dumps({"law": member}) == json.dumps({"law": text}) and hash(member) == hash(text)
+
+
+def _is_choice_const(node) -> bool:
+    return isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in CHOICE_VALUES
+
+
+def loose_choices(source: str) -> list[tuple[int, str]]:
+    """(line, text) of every choice value written as a string literal in a comparison (``==``, ``!=``,
+    ``is``, ``in (...)``, through ``a if c else b`` / ``a or b``) or chosen between as
+    ``"a" if c else "b"``."""
+    found: set[tuple[int, int, str]] = set()
+
+    def flag(node) -> None:
+        found.update((v.lineno, v.col_offset, v.value) for v in _branches(node) if _is_choice_const(v))
+
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Compare):
+            operands = [node.left, *node.comparators]
+            for op, left, right in zip(node.ops, operands[:-1], operands[1:], strict=True):
+                if isinstance(op, ast.Eq | ast.NotEq | ast.Is | ast.IsNot):
+                    flag(left)
+                    flag(right)
+                elif isinstance(op, ast.In | ast.NotIn) and isinstance(right, ast.Tuple | ast.List | ast.Set):
+                    found.update((e.lineno, e.col_offset, e.value) for e in right.elts if _is_choice_const(e))
+        elif isinstance(node, ast.IfExp) and _is_choice_const(node.body) and _is_choice_const(node.orelse):
+            flag(node)
+    return [(line, text) for line, _, text in sorted(found)]
+
+
+def test_the_scan_finds_loose_choices():
+    loose = """
+if law == "nmpc" or spec.law != "predictive":
+    lockstep = args.mode == "lockstep"
+stop = p["ground_contact"] in ("stop",)
+mode = "realtime" if fast else "lockstep"
+gc = "stop" if stop else "continue"
+ok = "nmpc" is law
+"""
+    assert [t for _, t in loose_choices(loose)] == [
+        "nmpc",
+        "predictive",
+        "lockstep",
+        "stop",
+        "realtime",
+        "lockstep",
+        "stop",
+        "continue",
+        "nmpc",
+    ]
+    keys_and_names = """
+n = sec.section("nmpc", {})
+if "nmpc" in run.metrics and sec.has("nmpc"):
+    entry["nmpc"] = run.metrics["nmpc"]
+solver = casadi.nlpsol("nmpc", plugin, nlp, opts)
+raise sec.error("nmpc", "only with law: nmpc")
+"""
+    assert loose_choices(keys_and_names) == []
+
+
+def test_no_module_compares_with_a_choice_as_a_string():
+    """Every comparison with a law, a time mode or a ground-contact mode uses the members of
+    tf_core.parameters (Law, TimeMode, GroundContact); a string literal equal to one fails here."""
+    sources = [p for p in _sources() if p != PARAMETERS_MODULE]
+    offenders = [
+        f"{p.relative_to(ROOT)}:{line}: {text!r}"
+        for p in sources
+        for line, text in loose_choices(p.read_text(encoding="utf-8"))
+    ]
+    assert not offenders, "choices compared as strings (use tf_core.parameters):\n" + "\n".join(offenders)

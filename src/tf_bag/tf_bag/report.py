@@ -24,6 +24,7 @@ from tf_bag.reader import Reader
 def flight_report(flight: RecordedFlight, terrain) -> dict:
     """Metrics of a recorded flight (:func:`tf_core.metrics.flight_metrics`) plus controller timing."""
     from tf_core.metrics import flight_metrics
+    from tf_core.parameters import TimeMode
 
     rec = flight.record
     if rec.reference is None:
@@ -42,7 +43,7 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
     metrics.update(
         {
             "bag": str(flight.path),
-            "mode": "lockstep" if lockstep else "realtime",
+            "mode": (TimeMode.LOCKSTEP if lockstep else TimeMode.REALTIME).value,
             "deadline_misses": int(last["deadline_misses"]) if "deadline_misses" in last else None,
             "rejected_messages": int(last["rejected_messages"]) if "rejected_messages" in last else None,
             "solve_time_us_median": float(np.median(solve_us)) if solve_us.size else None,

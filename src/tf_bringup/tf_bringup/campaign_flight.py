@@ -17,7 +17,7 @@ from tf_core.campaign.run import CampaignRun, World, campaign_flight_plant, repl
 from tf_core.config import load_aircraft
 from tf_core.errors import InputError
 from tf_core.metrics import compare_logs
-from tf_core.parameters import NMPC
+from tf_core.parameters import NMPC, Law, ground_contact_mode
 from tf_core.reference import ReferenceTable
 from tf_core.simulation import ground_clearance_ft
 from tf_core.units import dimensionless_to_ft
@@ -37,7 +37,7 @@ def apply_campaign(args) -> None:
     args.scenario = spec.scenario.name
     args.rate = spec.scenario.simulation.rate_hz
     args.max_flight_time = spec.max_flight_time_s
-    args.ground_contact = "stop" if spec.stop_on_ground_contact else "continue"
+    args.ground_contact = ground_contact_mode(spec.stop_on_ground_contact)
     args.params = [*args.params, *_as_flown(args, run, spec)]
 
 
@@ -64,8 +64,8 @@ def _as_flown(args, run: CampaignRun, spec) -> list[str]:
             value = getattr(flown, f.field)
             if value != getattr(default, f.field):
                 params.append(f"tf_controller_node:{f.name}:={value * f.to_si!r}")
-    if spec.law == "nmpc":
-        args.law = "nmpc"
+    if spec.law == Law.NMPC:
+        args.law = Law.NMPC.value
         args.rate, substeps = spec.scenario.simulation.at_rate(spec.nmpc["rate_hz"])
         params.append(f"tf_sim_node:substeps:={substeps}")
         if spec.nmpc["clearance"]:

@@ -38,6 +38,7 @@ from tf_core.interface import (
     TOPIC_STATE,
     TOPIC_TERRAIN_PATH,
 )
+from tf_core.parameters import TimeMode
 from tf_ros.flight_record import FlightRecord
 from tf_ros.runner import is_interrupted_take
 from tf_ros.transport import TRANSPORT_VARIABLE
@@ -139,7 +140,7 @@ def node_commands(args: argparse.Namespace) -> list[Child]:
     else:
         campaign_ref = []
     py = [sys.executable, "-m"]
-    lockstep = args.mode == "lockstep"
+    lockstep = args.mode == TimeMode.LOCKSTEP
     recorder = []
     if args.out and not args.no_record:
         bag = Path(args.out) / "bag"

@@ -19,6 +19,7 @@ import numpy as np
 from tf_core.config import load_aircraft
 from tf_core.events import NORMAL_ENDS, Unfinished
 from tf_core.metrics import compare_logs, flight_metrics
+from tf_core.parameters import Law, TimeMode
 from tf_core.simulation import simulate_sampled
 from tf_core.terrain import terrain_summary
 from tf_ros.messages import LEVEL_ERROR
@@ -48,7 +49,7 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
         summary["error"] = died or "no reference or no state received"
         summary["node_exit_codes"] = codes
         return summary, EXIT_FAILURE
-    lockstep = args.mode == "lockstep"
+    lockstep = args.mode == TimeMode.LOCKSTEP
     arrays = record.arrays(lockstep)
     reference = record.reference
     plant = scenario.plant_aircraft(aircraft)
@@ -188,7 +189,7 @@ def _input_guards(record, diag: dict, final: dict, writer_alarms: list[str]) -> 
 def _compare_with_core(scenario, args, reference, terrain, arrays, aircraft=None) -> dict:
     """Fly the core's sampled mode on the same reference and compare every sample."""
     aircraft = aircraft or load_aircraft()
-    if getattr(args, "law", "predictive") == "nmpc":
+    if getattr(args, "law", Law.PREDICTIVE) == Law.NMPC:
         from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
 
         controller = NmpcController(NmpcProblem(aircraft, NmpcParameters(), terrain), reference)

@@ -46,7 +46,7 @@ from tf_core.interface import (
     TOPIC_STATE,
 )
 from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
-from tf_core.parameters import NMPC
+from tf_core.parameters import NMPC, Law
 from tf_core.protection import FlyUpMonitor, parameters_from_si
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
@@ -105,7 +105,7 @@ class ControllerNode(FlightNode):
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
         self.law = p["law"]
-        self.nmpc_problem = nmpc_problem(self.aircraft, p, terrain_file) if self.law == "nmpc" else None
+        self.nmpc_problem = nmpc_problem(self.aircraft, p, terrain_file) if self.law == Law.NMPC else None
         self.driver = DRIVERS[self.mode](self)
         self.core: ControllerCore | NmpcController | None = None
         self.latest: tuple[int, object] | None = None  # (stamp ns, PlantState) of the newest good state
@@ -134,7 +134,7 @@ class ControllerNode(FlightNode):
         changed = {k: v for k, v in changes.items() if k in LAW_FIELDS}
         if not changed:
             return None
-        if self.law == "nmpc":
+        if self.law == Law.NMPC:
             return f"{', '.join(changed)}: weights of law predictive; this node flies law nmpc"
         try:
             params = LawParameters(**{**self.law_params.as_dict(), **changed})

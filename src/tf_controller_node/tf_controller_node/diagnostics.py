@@ -4,6 +4,7 @@ fly-up (``/tf/flight_status``), in SI units."""
 from __future__ import annotations
 
 from tf_core.events import ControllerEvent
+from tf_core.parameters import Law
 from tf_core.units import ft_to_m
 from tf_ros.messages import LEVEL_OK, LEVEL_WARN
 
@@ -37,7 +38,7 @@ def solve_diagnostics(node, res, solve_s: float, fly) -> tuple[int, str, dict]:
         core = node.core
         values.update(
             {
-                "law": "nmpc",
+                "law": Law.NMPC.value,
                 "nmpc_status": res.status,
                 "nmpc_held": bool(res.held),
                 "nmpc_failures": core.failures,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 
+from tf_core.parameters import TimeMode
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
 
 
@@ -117,5 +118,5 @@ class Realtime:
         """Nothing of its own: the timer is the loop's (:meth:`tf_ros.loop.NodeLoop.close`)."""
 
 
-DRIVERS = {"lockstep": Lockstep, "realtime": Realtime}
+DRIVERS = {TimeMode.LOCKSTEP: Lockstep, TimeMode.REALTIME: Realtime}
 """The driver of each ``mode``."""

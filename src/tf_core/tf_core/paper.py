@@ -124,9 +124,9 @@ def run_scenario(
     import time
 
     sc = load_scenario(scenario) if isinstance(scenario, str) else scenario
-    if law == "nmpc":
+    if law == parameters.Law.NMPC:
         return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
-    if law != "predictive":
+    if law != parameters.Law.PREDICTIVE:
         raise InputError(f"law = {law!r}: allowed {' or '.join(parameters.RUN['law'].choices)}")
     t0 = time.perf_counter()
     log = simulate_paper(
@@ -172,7 +172,7 @@ def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_t
     metrics["wall_time_s"] = elapsed
     metrics.update(transient_notes(log, aircraft, sc))
     metrics["nmpc"] = {**ctl.statistics(), "rate_hz": rate, "plant_substeps": substeps}
-    return ScenarioRun(sc, log, metrics, elapsed, "nmpc")
+    return ScenarioRun(sc, log, metrics, elapsed, parameters.Law.NMPC.value)
 
 
 def transient_notes(log: FlightLog, aircraft: Aircraft, scenario: Scenario) -> dict[str, Any]:
@@ -415,7 +415,7 @@ def write_report(
     m = {n: r.metrics for n, r in runs.items()}
     # Every fact of the data below is read from it (scenarios, reference, aircraft, terrain), not written.
     laws = [r.scenario.law for r in runs.values()]
-    law_runs = [r for r in runs.values() if r.law == "predictive"] or list(runs.values())
+    law_runs = [r for r in runs.values() if r.law == parameters.Law.PREDICTIVE] or list(runs.values())
     steps = _distinct([r.scenario.simulation.step for r in law_runs])
     x_final_ft = dimensionless_to_ft(reference.x_final)
     clearance_ft = (terrain if terrain is not None else AnalyticTerrain()).clearance_ft  # None: the default
@@ -634,7 +634,7 @@ def _switches_text(reference: ReferenceTable) -> str:
 
 def _nmpc_note(runs: dict[str, ScenarioRun]) -> list[str]:
     """The report's statement that (some) flights are the NMPC peer's, not the paper's law's."""
-    nmpc = {n: r.metrics["nmpc"] for n, r in runs.items() if r.law == "nmpc"}
+    nmpc = {n: r.metrics["nmpc"] for n, r in runs.items() if r.law == parameters.Law.NMPC}
     if not nmpc:
         return []
     lines = [

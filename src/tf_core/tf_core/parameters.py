@@ -22,6 +22,7 @@ import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
+from enum import StrEnum
 from typing import Any
 
 from .errors import InputError
@@ -326,7 +327,32 @@ WIND = group(
 """Eq. 59's sinusoidal vertical wind (a scenario's ``wind`` of kind sinusoidal requires the amplitude;
 3500 ft is the paper's wavelength)."""
 
-GROUND_CONTACT_MODES = ("stop", "continue")
+
+class Choice(StrEnum):
+    """One value of a choice field, written once: a member is a ``str`` equal to its value and formats,
+    ``repr``s and serialises (JSON) as it, so YAML, ROS parameters, argparse and reports carry the same
+    text; the ``choices`` tuples below hold the plain values. ``test/test_events.py`` checks that no
+    module under ``src/`` compares with one of these values written as a string."""
+
+    def __repr__(self) -> str:
+        return repr(self._value_)
+
+
+class GroundContact(Choice):
+    """What a flight does at the first ground contact (a scenario's ``simulation.ground_contact``)."""
+
+    STOP = "stop"
+    """The flight ends there (``ground_contact`` is its end event)."""
+    CONTINUE = "continue"
+    """The flight flies on to x_f, as the paper's runs do."""
+
+
+def ground_contact_mode(stop: bool) -> str:
+    """The ``ground_contact`` text of a flight that stops (or not) at ground contact."""
+    return (GroundContact.STOP if stop else GroundContact.CONTINUE).value
+
+
+GROUND_CONTACT_MODES = tuple(m.value for m in GroundContact)
 
 SIMULATION = group(
     Field(
@@ -510,9 +536,28 @@ FLY_UP = group(
 """The fly-up monitor's settings (:class:`tf_core.protection.FlyUpParameters`; the controller node's
 ``fly_up_*`` in SI, :data:`tf_core.protection.SI_FIELDS`)."""
 
+
 # --- how a flight is run: the law, the time mode, a campaign's size ---------------------------------
-LAWS = ("predictive", "nmpc")
-TIME_MODES = ("lockstep", "realtime")
+class Law(Choice):
+    """The controller's law (``law`` of the controller node, a campaign, ``tf-fly``/``tf-paper --law``)."""
+
+    PREDICTIVE = "predictive"
+    """The paper's nonlinear continuous predictive law (Eqs. 47-52)."""
+    NMPC = "nmpc"
+    """The CasADi NMPC peer (:mod:`tf_core.nmpc`)."""
+
+
+class TimeMode(Choice):
+    """The nodes' time mode (``mode`` of the sim and controller nodes, ``tf-fly --mode``)."""
+
+    LOCKSTEP = "lockstep"
+    """Simulated time on ``/clock``, each step waiting for its command."""
+    REALTIME = "realtime"
+    """The wall clock."""
+
+
+LAWS = tuple(m.value for m in Law)
+TIME_MODES = tuple(m.value for m in TimeMode)
 
 RUN = group(
     Field(

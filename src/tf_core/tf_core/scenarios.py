@@ -27,7 +27,7 @@ from .aircraft import Aircraft
 from .config import config_dir, read_yaml
 from .errors import ConfigError, InputError
 from .flight_files import FlightFiles, flight_files_from_value
-from .parameters import DISPERSION, LAW, PLANT_ERROR, SIMULATION, WIND
+from .parameters import DISPERSION, LAW, PLANT_ERROR, SIMULATION, WIND, GroundContact
 from .reference import ReferenceTable
 from .schema import Section
 from .simulation import ControllerCore, Dispersion, Plant, PlantState
@@ -98,7 +98,7 @@ class Scenario:
 
     @property
     def stop_on_ground_contact(self) -> bool:
-        return self.simulation.ground_contact == "stop"
+        return self.simulation.ground_contact == GroundContact.STOP
 
     def plant_aircraft(self, aircraft: Aircraft) -> Aircraft:
         """The plant: the nominal aircraft with this scenario's model error (Eq. 55)."""

@@ -25,6 +25,7 @@ from tf_core.interface import (
     TOPIC_REFERENCE,
     TOPIC_STATE,
 )
+from tf_core.parameters import TimeMode
 from tf_core.reference import ReferenceTable
 from tf_core.units import m_to_ft
 from tf_ros.guards import CommandEnvelope, same_reference
@@ -211,5 +212,5 @@ class FlightRecord:
         """Whether the flight was flown in lock-step (from the sim node's status; default True)."""
         for s in self.statuses:
             if "mode" in s:
-                return s["mode"] == "lockstep"
+                return s["mode"] == TimeMode.LOCKSTEP
         return True

@@ -12,6 +12,7 @@ import time
 
 from tf_core.events import FlightEvent as Ev
 from tf_core.interface import TOPIC_COMMAND
+from tf_core.parameters import TimeMode
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN, stamp_ns
 from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
 from tf_ros.wire import encode_clock, encode_state
@@ -218,5 +219,5 @@ class Realtime:
             node.loop.period(node.flight.state.t_s, release_ns, start_ns, node.stepped_ns, published_ns)
 
 
-DRIVERS = {"lockstep": Lockstep, "realtime": Realtime}
+DRIVERS = {TimeMode.LOCKSTEP: Lockstep, TimeMode.REALTIME: Realtime}
 """The driver of each ``mode``."""

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from tf_core.aircraft import Aircraft
-from tf_core.parameters import DISPERSION, WIND
+from tf_core.parameters import DISPERSION, WIND, GroundContact
 from tf_core.reference import ReferenceTable
 from tf_core.scenarios import Scenario
 from tf_core.simulation import Dispersion, PlantState
@@ -160,6 +160,6 @@ class Flight(SampledFlight):
 
             run, k = p["campaign_dir"], p["campaign_flight"]
             plant, initial = campaign_flight_plant(run, k, aircraft, reference)
-        stop = p["ground_contact"] == "stop"
+        stop = p["ground_contact"] == GroundContact.STOP
         settings = (p["rate_hz"], p["substeps"], stop, p["max_flight_time_s"])
         return cls(scenario, aircraft, terrain, reference, *settings, plant, initial)

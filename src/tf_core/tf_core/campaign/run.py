@@ -20,7 +20,7 @@ import numpy as np
 
 from ..aircraft import Aircraft
 from ..errors import InputError
-from ..parameters import NMPC, RUN, SIMULATION
+from ..parameters import NMPC, RUN, SIMULATION, Law
 from ..reference import ReferenceTable
 from ..simulation import ControllerCore, simulate_sampled
 from ..stepper import simulate_batch
@@ -69,7 +69,7 @@ def with_options(
     law = spec.law if law is None else law
     RUN["law"].check(law)
     settings = {}
-    if law == "nmpc":
+    if law == Law.NMPC:
         settings = {
             "rate_hz": None,
             "clearance": NMPC["clearance"].default,
@@ -108,7 +108,7 @@ def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress
     With ``law: nmpc`` the flights are flown one after another on the scalar path (the NMPC cannot
     batch): the same columns, plus its solve times and counts.
     """
-    if spec.law == "nmpc":
+    if spec.law == Law.NMPC:
         return _fly_chunk_scalar(spec, world, first, count)
     flights = [spec.flight(k) for k in range(first, first + count)]
     setup = BatchSetup(world.aircraft, world.reference, flights)
@@ -188,7 +188,7 @@ def _fly_chunk_scalar(spec: CampaignSpec, world: World, first: int, count: int) 
 def _controller(spec: CampaignSpec, world: World):
     """The campaign's controller and its rate (Hz): the scenario's law, or the NMPC peer."""
     sc = spec.scenario
-    if spec.law != "nmpc":
+    if spec.law != Law.NMPC:
         return ControllerCore(sc.controller_law(world.aircraft), world.reference), sc.simulation.rate_hz
     from ..nmpc import NmpcController, NmpcParameters, NmpcProblem
 
@@ -294,7 +294,7 @@ class CampaignRun:
         run = cls(out)
         spec = with_options(load_campaign(spec_path), fly_up, controller, law, nmpc)
         options = {"fly_up": spec.fly_up, "controller_overlay": dict(controller or {})}
-        if spec.law != "predictive":  # (the paper's law is what a run without the key flew)
+        if spec.law != Law.PREDICTIVE:  # (the paper's law is what a run without the key flew)
             options.update(law=spec.law, nmpc=spec.nmpc)
         digest = spec_digest(Path(spec_path))
         meta_path = run.out / "run.json"
@@ -307,7 +307,7 @@ class CampaignRun:
                     "use a new --out directory"
                 )
             had = meta.get("options", {"fly_up": False, "controller_overlay": {}})
-            if "law" not in had and meta.get("spec", {}).get("law", "predictive") != "predictive":
+            if "law" not in had and meta.get("spec", {}).get("law", Law.PREDICTIVE.value) != Law.PREDICTIVE:
                 # a run directory from before the law was an option flew the file's law
                 had = {**had, "law": meta["spec"]["law"], "nmpc": meta["spec"].get("nmpc", {})}
             if had != options:

@@ -62,6 +62,9 @@ from ..parameters import (
     SIMULATION,
     WIND,
     Field,
+    GroundContact,
+    Law,
+    ground_contact_mode,
 )
 from ..reference import ReferenceTable
 from ..scenarios import GROUND_CONTACT_MODES, Scenario, load_scenario
@@ -336,16 +339,16 @@ class CampaignSpec:
             "seed": self.seed,
             "batch_size": self.batch_size,
             "max_flight_time_s": self.max_flight_time_s,
-            "ground_contact": "stop" if self.stop_on_ground_contact else "continue",
+            "ground_contact": ground_contact_mode(self.stop_on_ground_contact),
             "distributions": {k: d.describe() for k, d in self.distributions.items() if d.dispersed},
-            **({"law": self.law, "nmpc": self.nmpc} if self.law != "predictive" else {}),
+            **({"law": self.law, "nmpc": self.nmpc} if self.law != Law.PREDICTIVE else {}),
             "fly_up": self.fly_up,
         }
 
 
 def law_conflict(law: str, fly_up: bool) -> str | None:
     """Why a campaign cannot fly this law with this fly-up setting (None: it can)."""
-    if fly_up and law == "nmpc":
+    if fly_up and law == Law.NMPC:
         return "only with law: predictive (the fly-up monitor wraps the paper's law)"
     return None
 
@@ -378,7 +381,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
         "clearance_margin_ft": NMPC["clearance_margin_ft"].read(n),
     }
     n.finish()
-    if law != "nmpc" and sec.has("nmpc"):
+    if law != Law.NMPC and sec.has("nmpc"):
         raise sec.error("nmpc", "only with law: nmpc")
     fly_up = sec.boolean("fly_up", False)
     if (why := law_conflict(law, fly_up)) is not None:
@@ -392,11 +395,11 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
         seed,
         batch_size,
         max_t,
-        gc == "stop",
+        gc == GroundContact.STOP,
         dists,
         sec.source,
         law=law,
-        nmpc=nmpc if law == "nmpc" else {},
+        nmpc=nmpc if law == Law.NMPC else {},
         fly_up=fly_up,
     )
 

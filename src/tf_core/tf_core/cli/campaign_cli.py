@@ -32,7 +32,7 @@ import numpy as np
 
 from ..config import load_aircraft, load_reference_problem, load_terrain
 from ..errors import TfCoreError
-from ..parameters import NMPC, RUN, SIMULATION
+from ..parameters import NMPC, RUN, SIMULATION, Law
 from ..reference import ReferenceGenerator
 
 
@@ -88,7 +88,7 @@ def cmd_run(args) -> int:
         nmpc["rate_hz"] = SIMULATION["rate_hz"].check_option("--nmpc-rate", args.nmpc_rate)
     if args.nmpc_clearance:
         nmpc["clearance"] = True
-    if nmpc and (args.law or load_campaign(path).law) != "nmpc":
+    if nmpc and (args.law or load_campaign(path).law) != Law.NMPC:
         raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc (or a file's law: nmpc)")
     run, spec, world = CampaignRun.prepare(
         path, Path(args.out), _world_factory, fly_up, controller, args.law, nmpc or None

@@ -22,7 +22,7 @@ from pathlib import Path
 from ..errors import TfCoreError
 from ..flight_files import resolve
 from ..paper import PAPER_SCENARIOS, run_scenarios, summary, write_outputs
-from ..parameters import NMPC, RUN, SIMULATION
+from ..parameters import NMPC, RUN, SIMULATION, Law
 from ..reference import ReferenceGenerator
 from ..scenarios import list_scenarios
 
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     names = args.scenario or list(PAPER_SCENARIOS)
     # The controller's options first, so a bad combination costs nothing and prints one line.
     law = {}
-    if args.law == "nmpc":
+    if args.law == Law.NMPC:
         from ..nmpc import NmpcParameters
 
         if args.overlay:
@@ -68,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
         if args.nmpc_rate is not None:
             SIMULATION["rate_hz"].check_option("--nmpc-rate", args.nmpc_rate)
         nmpc = NmpcParameters(clearance=args.nmpc_clearance)
-        law = {"law": "nmpc", "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
+        law = {"law": Law.NMPC.value, "nmpc": nmpc, "nmpc_rate_hz": args.nmpc_rate}
     elif args.nmpc_clearance or args.nmpc_rate is not None:
         raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc")
     known = list_scenarios()
