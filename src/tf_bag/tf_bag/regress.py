@@ -219,13 +219,14 @@ def regress(
     from sensor_msgs.msg import JointState
 
     from tf_core.interface import TOPIC_COMMAND, TOPIC_REFERENCE, TOPIC_STATE
+    from tf_core.parameters import TimeMode
     from tf_ros import qos, wire
 
     # The controller waits this long for the reference; it starts before the bag is read (its imports
     # and set-up overlap the reading), so it must not give up while a long bag is decoded.
     params = {
         "scenario": scenario,
-        "mode": "lockstep",
+        "mode": TimeMode.LOCKSTEP.value,
         "reference_timeout_s": START_TIMEOUT_S,
         **(overrides or {}),
     }

@@ -79,7 +79,7 @@ class ScenarioRun:
     log: FlightLog
     metrics: dict[str, Any]
     elapsed_s: float
-    law: str = "predictive"
+    law: str = parameters.RUN["law"].default
     """``predictive`` (the paper's law, paper mode) or ``nmpc`` (the NMPC peer, sampled mode)."""
 
     @property
@@ -93,7 +93,7 @@ def run_scenario(
     terrain: Terrain,
     reference: ReferenceTable,
     progress: Callable[[float], None] | None = None,
-    law: str = "predictive",
+    law: str = parameters.RUN["law"].default,
     nmpc=None,
     nmpc_rate_hz: float | None = None,
     max_time_s: float = parameters.FLIGHT["max_flight_time_s"].default,

@@ -367,7 +367,7 @@ SIMULATION = group(
     Field("substeps", 10, description="RK4 sub-steps of the plant per control period", lo=1, hi=1000),
     Field(
         "ground_contact",
-        "stop",
+        GroundContact.STOP.value,
         description="at ground contact: stop the flight, or continue to x_f (the paper)",
         choices=GROUND_CONTACT_MODES,
     ),
@@ -562,13 +562,13 @@ TIME_MODES = tuple(m.value for m in TimeMode)
 RUN = group(
     Field(
         "law",
-        "predictive",
+        Law.PREDICTIVE.value,
         description="predictive (the paper's law, Eqs. 47-52) or nmpc (the CasADi NMPC peer, tf_core.nmpc)",
         choices=LAWS,
     ),
     Field(
         "mode",
-        "lockstep",
+        TimeMode.LOCKSTEP.value,
         description="time mode: lockstep (simulated time, /clock) or realtime (wall clock)",
         choices=TIME_MODES,
     ),

@@ -305,7 +305,7 @@ class CampaignSpec:
     distributions: dict = field(default_factory=dict)
     """Parameter key -> Distribution, for every parameter (the scenario's value where not given)."""
     source: str = ""
-    law: str = "predictive"
+    law: str = RUN["law"].default
     """``predictive`` (the paper's law, in batches) or ``nmpc`` (:mod:`tf_core.nmpc`, flight by flight)."""
     nmpc: dict = field(default_factory=dict)
     """Law nmpc: ``rate_hz`` (None: the scenario's), ``clearance``, ``clearance_margin_ft``."""
