@@ -140,6 +140,18 @@ def _branches(node):
         yield node
 
 
+def _scan_compare(node: ast.Compare, flag, is_const, found: set) -> None:
+    """A comparison's constants: both sides of ``==``/``!=``/``is`` go to ``flag`` (which follows
+    ``a if c else b`` and ``a or b``), the literal elements of ``in (...)`` straight into ``found``."""
+    operands = [node.left, *node.comparators]
+    for op, left, right in zip(node.ops, operands[:-1], operands[1:], strict=True):
+        if isinstance(op, ast.Eq | ast.NotEq | ast.Is | ast.IsNot):
+            flag(left)
+            flag(right)
+        elif isinstance(op, ast.In | ast.NotIn) and isinstance(right, ast.Tuple | ast.List | ast.Set):
+            found.update((e.lineno, e.col_offset, e.value) for e in right.elts if is_const(e))
+
+
 def _event_set(node) -> bool:
     """A tuple, list or set literal of event strings only (a set of events, not a list of columns)."""
     return (
@@ -164,13 +176,7 @@ def loose_events(source: str) -> list[tuple[int, str]]:
 
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Compare):
-            operands = [node.left, *node.comparators]
-            for op, left, right in zip(node.ops, operands[:-1], operands[1:], strict=True):
-                if isinstance(op, ast.Eq | ast.NotEq | ast.Is | ast.IsNot):
-                    flag(left)
-                    flag(right)
-                elif isinstance(op, ast.In | ast.NotIn) and isinstance(right, ast.Tuple | ast.List | ast.Set):
-                    found.update((e.lineno, e.col_offset, e.value) for e in right.elts if _is_event_const(e))
+            _scan_compare(node, flag, _is_event_const, found)
         elif isinstance(node, ast.Assign | ast.AnnAssign | ast.AugAssign | ast.NamedExpr | ast.Return):
             if node.value is not None:
                 flag(node.value)
@@ -335,13 +341,7 @@ def loose_choices(source: str) -> list[tuple[int, str]]:
 
     for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Compare):
-            operands = [node.left, *node.comparators]
-            for op, left, right in zip(node.ops, operands[:-1], operands[1:], strict=True):
-                if isinstance(op, ast.Eq | ast.NotEq | ast.Is | ast.IsNot):
-                    flag(left)
-                    flag(right)
-                elif isinstance(op, ast.In | ast.NotIn) and isinstance(right, ast.Tuple | ast.List | ast.Set):
-                    found.update((e.lineno, e.col_offset, e.value) for e in right.elts if _is_choice_const(e))
+            _scan_compare(node, flag, _is_choice_const, found)
         elif isinstance(node, ast.IfExp) and _is_choice_const(node.body) and _is_choice_const(node.orelse):
             flag(node)
     return [(line, text) for line, _, text in sorted(found)]

@@ -122,22 +122,7 @@ def test_time_rates_with_held_ops_equal_the_dispatching_call(aircraft):
 @pytest.mark.parametrize("tolerance", [1e-4, 1e-9])
 def test_law_iterating_only_unconverged_flights_equals_every_flight_iterating(aircraft, tolerance):
     law = TerrainFollowingLaw(aircraft, LawParameters(tolerance=tolerance, max_iterations=12))
-    rng = np.random.default_rng(7)
-    n = 300
-    h = rng.uniform(0.005, 0.02, n)
-    V = rng.uniform(0.5, 1.3, n)
-    gamma = rng.uniform(-0.4, 0.4, n)
-    ref = ReferencePoint(
-        h + rng.normal(0, 0.002, n),
-        V + rng.normal(0, 0.05, n),
-        gamma + rng.normal(0, 0.05, n),
-        rng.uniform(0, 1, n),
-        rng.uniform(-0.05, 0.2, n),
-        rng.normal(0, 0.1, n),
-        rng.normal(0, 0.1, n),
-        rng.normal(0, 1.0, n),
-        rng.normal(0, 1.0, n),
-    )
+    h, V, gamma, ref = _grid_states(np.random.default_rng(7), 300)
     V[:3] = [np.nan, 1e-300, np.inf]  # failures: keep their last iterate, not converged
     terms = aircraft.state_terms(h, V)
     eta0 = np.clip(ref.eta, aircraft.eta_min, aircraft.eta_max)

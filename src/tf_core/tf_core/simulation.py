@@ -71,16 +71,18 @@ def check_state_fields(where: str, fields, speed: str, speed_unit: str, gamma: s
 
     ``fields``: (name, value) pairs, each must be finite; the field named ``speed`` must be > 0 and the
     one named ``gamma`` in (-pi/2, pi/2) rad (where the model is defined). The message names the field
-    as ``{where}.{name}`` with its allowed range. :func:`state_is_valid` is the same test as a flag.
+    as ``{where}.{name}`` with its allowed range. The domain is :func:`state_is_valid`'s test.
     """
     values = dict(fields)
     for name, value in values.items():
         if not math.isfinite(value):
             raise InputError(f"{where}.{name} = {value!r} is not finite")
-    if values[speed] <= 0.0:
-        raise InputError(f"{where}.{speed} = {values[speed]!r}: allowed range (0, inf){speed_unit}")
-    if not abs(values[gamma]) < 0.5 * math.pi:
-        raise InputError(f"{where}.{gamma} = {values[gamma]!r}{gamma_unit}: allowed range (-pi/2, pi/2)")
+    v, g = values[speed], values[gamma]
+    if state_is_valid(0.0, 0.0, v, g):  # the domain's rule, written there once
+        return
+    if not state_is_valid(0.0, 0.0, v, 0.0):
+        raise InputError(f"{where}.{speed} = {v!r}: allowed range (0, inf){speed_unit}")
+    raise InputError(f"{where}.{gamma} = {g!r}{gamma_unit}: allowed range (-pi/2, pi/2)")
 
 
 def check_state(state: PlantState, where: str = "state") -> None:
