@@ -238,7 +238,7 @@ def test_a_recorder_killed_mid_flight_is_reported_and_the_flight_goes_on(tmp_pat
     assert killed is not None, "the recorder was not found"
     assert proc.returncode == 1, stderr
     summary = json.loads(stdout.strip().splitlines()[-1])
-    assert summary["ended"] == "x_final", summary
+    assert summary["ended"] == "x_final", f"{summary}\n{stderr[-4000:]}"
     assert "tf_bag_recorder exited with status -9" in summary["recorder_error"]
     assert summary["max_rel_diff_vs_core"] < 1e-9
     assert (out / "summary.json").is_file() and (out / "flight.csv").is_file()
