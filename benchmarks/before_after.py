@@ -40,7 +40,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hostload import cpu_times  # benchmarks/hostload.py, beside this script
+from hostload import cpu_times, steal_share  # benchmarks/hostload.py, beside this script
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_BASE = "0906d97"
@@ -434,12 +434,11 @@ def main(argv: list[str] | None = None) -> int:
                 stderr=subprocess.DEVNULL,
             )
             subprocess.run(["git", "-C", str(REPO), "worktree", "prune"], check=False)
-    total = steal1[1] - steal0[1]
     print()
     print(
         f"{args.rounds} round(s), base and head alternately, {time.perf_counter() - t_start:.0f} s; "
         f"load average at the end {' '.join(f'{v:.2f}' for v in os.getloadavg())}; CPU steal over the run "
-        f"{_share((steal1[0] - steal0[0]) / total if total else None)}"
+        f"{_share(steal_share(steal0, steal1))}"
     )
     print(load_line(base))
     print(load_line(head))

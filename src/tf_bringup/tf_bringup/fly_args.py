@@ -6,6 +6,7 @@ import argparse
 
 from tf_core.parameters import FLIGHT, RUN, SIMULATION, Field
 from tf_live_view.address import DEFAULT_PORT as LIVE_VIEW_PORT
+from tf_live_view.address import HOST as LIVE_VIEW_HOST
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
         const=LIVE_VIEW_PORT,
         default=None,
         metavar="PORT",
-        help=f"serve the flight live to Foxglove on ws://127.0.0.1:PORT (default {LIVE_VIEW_PORT})",
+        help=f"serve the flight live to Foxglove on ws://{LIVE_VIEW_HOST}:PORT (default {LIVE_VIEW_PORT})",
     )
     parser.add_argument(
         "--overlay",

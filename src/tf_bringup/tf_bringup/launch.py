@@ -39,6 +39,7 @@ from tf_core.interface import (
     TOPIC_TERRAIN_PATH,
 )
 from tf_core.parameters import TimeMode
+from tf_live_view.address import HOST as LIVE_VIEW_HOST
 from tf_ros.flight_record import FlightRecord
 from tf_ros.runner import is_interrupted_take
 from tf_ros.transport import TRANSPORT_VARIABLE
@@ -268,7 +269,7 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
         if getattr(args, "foxglove", None) is not None:
-            print(f"tf-fly: live view for Foxglove on ws://127.0.0.1:{args.foxglove}", file=sys.stderr)
+            print(f"tf-fly: live view for Foxglove on ws://{LIVE_VIEW_HOST}:{args.foxglove}", file=sys.stderr)
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))
         record = monitor.record
         while record.final is None and not watch.stop and not interrupts.received:

@@ -7,7 +7,7 @@ table); they are marked as such in ``config/aircraft.yaml``.
 
 Everything here evaluates either one flight (Python floats: the fast path of a control loop) or many
 flights at once (numpy arrays that broadcast), with a single copy of each formula: see
-:func:`tf_core.dynamics.ops_for`. CasADi expressions are the third kind of argument
+:func:`tf_core.elementary.ops_for`. CasADi expressions are the third kind of argument
 (:mod:`tf_core.symbolic`): the same formulas, and the thrust table's one copy of its data, then build
 the NMPC peer's symbolic model.
 """

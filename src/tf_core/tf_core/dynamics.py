@@ -21,9 +21,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-
-# NUMPY_OPS and ops_for are also imported from here (tf_core.protection, tf_core.reference.generator)
-from .elementary import MATH_OPS, NUMPY_OPS, ops_for  # noqa: F401
+from .elementary import MATH_OPS, ops_for
 from .wind import VerticalWind, eqs56_58
 
 

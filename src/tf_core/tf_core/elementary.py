@@ -32,3 +32,8 @@ def ops_for(*values) -> SimpleNamespace:
             if is_symbolic(value):
                 return casadi_ops()
     return MATH_OPS
+
+
+def clip_float(x: float, lo: float, hi: float) -> float:
+    """``x`` clipped to [lo, hi], one float (``np.clip``'s values; a NaN stays NaN)."""
+    return lo if x < lo else (hi if x > hi else x)

@@ -102,10 +102,10 @@ class NmpcParameters:
     tolerance : float
         Solver tolerance (IPOPT ``tol``; sqpmethod ``tol_du`` and ``tol_pr``).
     jit : bool
-        Compile the NLP's functions to C with CasADi's JIT (the system C compiler, ``-O0``: about a
-        minute per problem here, for solves about twice as fast). The problem is the same; without a
-        compiler, or if compiling fails, the problem is built interpreted and :data:`JIT_FALLBACK`
-        says why (reported once per process).
+        Compile the NLP's functions to C with CasADi's JIT (the system C compiler, ``-O0``: about a minute per
+        build here, once per process for each aircraft and settings, :func:`shared_nlp`; solves about twice as
+        fast). The problem is the same; without a compiler, or if compiling fails, the problem is built
+        interpreted and :data:`JIT_FALLBACK` says why (reported once per process).
     """
 
     horizon_steps: int = parameters.NMPC["horizon_steps"].default
@@ -364,12 +364,13 @@ def shared_nlp(aircraft: Aircraft, params: NmpcParameters) -> _Nlp:
     Why: a campaign builds an :class:`NmpcProblem` for every flight. Building one costs about 1 s
     interpreted (a minute with the JIT, which compiles and loads a new shared library each time),
     and a solver kept alive by anything that outlives the flight holds its memory (about 15 MB each,
-    interpreted); ``benchmarks/compare_nmpc.py``'s dask workers held two per flight
-    and grew by about 28 MB per flight until dask paused them (README, NMPC section). Keyed on the
-    values that define the NLP: the frozen, hashable :class:`~tf_core.aircraft.Aircraft` and
-    :class:`NmpcParameters`, and with the JIT the C compiler it would use (the terrain only enters
-    through the floor parameters of each solve). A solve starts from its own x0, multipliers and
-    parameters, so a shared solver gives the results a fresh one gives (test_nmpc_memory checks it).
+    interpreted); ``benchmarks/compare_nmpc.py``'s dask workers held two per flight and grew by about 28 MB
+    per flight until dask paused them (README, NMPC section). Keyed on the values that define the NLP: the
+    frozen, hashable :class:`~tf_core.aircraft.Aircraft` and the whole :class:`NmpcParameters` (its clearance
+    margin and back-off only enter the floors of each solve, so a sweep over them builds again), and with the
+    JIT the C compiler it would use (the terrain only enters through the floor parameters of each solve). A
+    solve starts from its own x0, multipliers and parameters, so a shared solver gives the results a fresh one
+    gives (test_nmpc_memory checks it).
     """
     global NLP_BUILDS
     key = (aircraft, params, _jit_compiler() if params.jit else None)

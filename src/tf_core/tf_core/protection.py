@@ -32,7 +32,8 @@ import numpy as np
 
 from . import parameters
 from .aircraft import Aircraft, polyval
-from .dynamics import NUMPY_OPS, ops_for, time_rates
+from .dynamics import time_rates
+from .elementary import NUMPY_OPS, clip_float, ops_for
 from .events import ControllerEvent
 from .numerics import rk4_step
 from .terrain import Terrain
@@ -259,7 +260,7 @@ def _mix(eta_law, alpha_law, eta_rec, alpha_rec, b):
 def _clip(x, lo, hi):
     if isinstance(x, np.ndarray):
         return np.clip(x, lo, hi)
-    return lo if x < lo else (hi if x > hi else x)
+    return clip_float(x, lo, hi)
 
 
 class _OneFlight:

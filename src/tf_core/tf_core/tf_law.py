@@ -30,7 +30,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .aircraft import Aircraft, StateTerms
-from .dynamics import MATH_OPS, control_sensitivities, ops_for, specific_forces
+from .dynamics import control_sensitivities, specific_forces
+from .elementary import MATH_OPS, clip_float, ops_for
 from .held_ops import HeldOps
 from .parameters import LAW, check_all
 from .reference import ReferencePoint
@@ -107,18 +108,13 @@ def _as_shape(v, shape) -> np.ndarray:
     return np.broadcast_to(np.asarray(v, float), shape)
 
 
-def _clip_float(x, lo, hi):
-    """``x`` clipped to [lo, hi], one float (np.clip's values; a NaN stays NaN)."""
-    return lo if x < lo else (hi if x > hi else x)
-
-
 def _saturated_step(e_raw, a_raw, eta, alpha, box, tol, clip, isfinite) -> tuple:
     """The one copy of the rules of a step u_k = sat(rho(u_{k-1})) (Eqs. 14-16), floats or arrays.
 
     ``(e_raw, a_raw)`` is rho(u_{k-1}), ``(eta, alpha)`` is u_{k-1}, ``box`` the bounds
     ``(eta_min, eta_max, alpha_min, alpha_max)`` (alpha in rad) and ``tol`` the tolerance on both
     controls; ``clip`` and ``isfinite`` are the elementary functions of the argument kind
-    (:func:`_clip_float` and ``math.isfinite``, or ``np.clip`` and ``np.isfinite``). Returns
+    (:func:`clip_float` and ``math.isfinite``, or ``np.clip`` and ``np.isfinite``). Returns
     ``(finite, eta_k, alpha_k, small, sat_eta, sat_alpha)``:
 
     * ``finite``: rho is finite; where it is not, the caller keeps the last iterate and its saturation
@@ -229,12 +225,12 @@ class TerrainFollowingLaw:
             return self._solve_batch(terms, h, V, gamma, ref, eta, alpha)
         box = (ac.eta_min, ac.eta_max, ac.alpha_min_rad, ac.alpha_max_rad)
         tol = p.tolerance
-        eta, alpha = _clip_float(eta, box[0], box[1]), _clip_float(alpha, box[2], box[3])
+        eta, alpha = clip_float(eta, box[0], box[1]), clip_float(alpha, box[2], box[3])
         sat_e = sat_a = False
         for k in range(1, p.max_iterations + 1):
             e_raw, a_raw, _ = self.rho(terms, h, V, gamma, ref, eta, alpha, MATH_OPS)
             finite, e_new, a_new, small, se, sa = _saturated_step(
-                e_raw, a_raw, eta, alpha, box, tol, _clip_float, math.isfinite
+                e_raw, a_raw, eta, alpha, box, tol, clip_float, math.isfinite
             )
             if not finite:  # keep the last iterate and its flags, report failure
                 return LawResult(eta, alpha, k, False, sat_e, sat_a)

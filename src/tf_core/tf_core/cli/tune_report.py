@@ -145,14 +145,14 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         f"and on {n_campaign} dispersed flights of another seed "
         f"(`tuning.dispersed_flights`, seed {args.seed + 1000}).",
         "",
-        "| weights | delta | Q_h | Q_V | Q_gamma | R1 | R2 | Q_h / Q_h,crit (Eq. 38) |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| weights | " + " | ".join(_WEIGHT_NAMES.values()) + " | Q_h / Q_h,crit (Eq. 38) |",
+        "|" + " --- |" * (len(_WEIGHT_NAMES) + 2),
         f"| paper (Eq. 52{_paper_exceptions()}) | "
         + " | ".join(f"{getattr(paper, k):g}" for k in _WEIGHT_NAMES)
         + f" | {report['paper_q_h_over_critical']:.3f} |",
-        f"| tuned (one set for all) | {t['delta']:.4g} | {t['q_h']:.4g} | {t['q_v']:.4g} "
-        f"| {t['q_gamma']:.4g} | {t['r_eta']:.4g} | {t['r_alpha']:.4g} "
-        f"| {report['tuned_q_h_over_critical']:.3f} |",
+        "| tuned (one set for all) | "
+        + " | ".join(f"{t[k]:.4g}" for k in _WEIGHT_NAMES)
+        + f" | {report['tuned_q_h_over_critical']:.3f} |",
         "",
         "## The six scenarios",
         "",

@@ -26,7 +26,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ..aircraft import Aircraft
-from ..dynamics import dtau_dx, ops_for, path_rates
+from ..dynamics import dtau_dx, path_rates
+from ..elementary import ops_for
 from ..errors import InputError, TrajectoryError
 from ..numerics import cubic_hermite
 from ..parameters import REFERENCE
