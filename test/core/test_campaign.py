@@ -142,6 +142,55 @@ def test_replay_equals_the_campaign_row(world):
             assert (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-6, key
 
 
+def test_control_effort_columns_are_the_flights_rms_departure_from_the_reference(world, reference_table):
+    """eta_rms and alpha_rms_deg of a row: the rms over the samples of the command minus the
+    reference's controls at the sample's X, computed here from the replay's time history; the batch
+    row gives the same to rounding."""
+    spec = _spec()
+    cols = fly_chunk(spec, world, 0, 4)["columns"]
+    for k in (0, 2):
+        log, row = replay_flight(spec, world, k)
+        a = log.arrays()
+        r = reference_table.at(a["X"])
+        eta = math.sqrt(float(np.mean((a["eta"] - r.eta) ** 2)))
+        alpha = math.degrees(math.sqrt(float(np.mean((a["alpha"] - r.alpha) ** 2))))
+        assert eta > 1e-3 and alpha > 0.1  # dispersed flights: the law works off the reference
+        assert row["eta_rms"] == pytest.approx(eta, rel=1e-12)
+        assert row["alpha_rms_deg"] == pytest.approx(alpha, rel=1e-12)
+        assert cols["eta_rms"][k] == pytest.approx(eta, rel=1e-9)
+        assert cols["alpha_rms_deg"][k] == pytest.approx(alpha, rel=1e-9)
+
+
+def test_solve_times_record_every_controller_call_and_its_flights(world):
+    """SolveTimes: one entry per control period; a batch's call counts the flights still flying,
+    so the entries' flights add up to the samples of every flight."""
+    from tf_core.stepper import SolveTimes
+
+    spec = _spec(max_flight_time_s=0.5, ground_contact="stop")
+    times = SolveTimes()
+    cols = fly_chunk(spec, world, 0, 4, solve_times=times)["columns"]
+    assert times.flights[0] == 4 and bool(np.all(np.diff(times.flights) <= 0))
+    assert sum(times.flights) == int(np.sum(cols["samples"]))
+    assert len(times.times_s) == int(np.max(cols["samples"]))
+    assert all(t > 0.0 for t in times.times_s)
+    np.testing.assert_allclose(times.per_flight_s(), np.array(times.times_s) / np.array(times.flights))
+    one = SolveTimes()
+    sc = load_scenario("case1")
+    log = simulate_sampled(
+        sc.plant(world.aircraft),
+        sc.controller(world.aircraft, world.reference),
+        world.terrain,
+        sc.initial_state(world.reference),
+        100.0,
+        2,
+        False,
+        0.3,
+        solve_times=one,
+    )
+    n = len(log.arrays()["X"])
+    assert n == 31 and one.flights == [1] * n and len(one.times_s) == n
+
+
 def _same_table(a, b):
     """Equal column by column, bit for bit (NaN where no value: a flight that did not reach x_f)."""
     assert a.column_names == b.column_names and a.num_rows == b.num_rows

@@ -568,6 +568,7 @@ def simulate_sampled(
     progress: Callable[[float], None] | None = None,
     protection: FlyUpMonitor | None = None,
     sensors=None,
+    solve_times=None,
 ) -> FlightLog:
     """Sampled mode: controller at ``rate_hz`` with zero-order hold, plant RK4 in time (what the nodes run).
 
@@ -578,7 +579,7 @@ def simulate_sampled(
     (:class:`tf_core.stepper.SensorErrors`) make the controller see a measured state.
     With ``protection`` (a :class:`tf_core.protection.FlyUpMonitor`, as the controller node runs it)
     the monitor may replace the law's command; without it, or while it stays out, the flight is the
-    law's alone.
+    law's alone. ``solve_times`` (:class:`tf_core.stepper.SolveTimes`) records each solve's wall time.
     """
     from .stepper import SampledFlight, fly_sampled  # the loop, written once with the batch's
 
@@ -622,7 +623,7 @@ def simulate_sampled(
                 last[0] = int(100 * f.state.X / x_final)
                 progress(f.state.X / x_final)
 
-    fly_sampled(flight, controller, sensors, observe, protect, report)
+    fly_sampled(flight, controller, sensors, observe, protect, report, solve_times)
     log.ended = flight.ended
     log.ground_contact = flight.ground.contact
     if protection is not None:

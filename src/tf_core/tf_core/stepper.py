@@ -22,7 +22,8 @@ Batch API (stable; used by campaigns and by other modules that fly many flights 
   no wind and no actuators it integrates exactly the arithmetic of :class:`tf_core.simulation.Plant`.
   ``plant.take(idx)`` is the plant of a subset, ``plant.item(i)`` the scalar plant of flight i.
 - :func:`simulate_batch` ``(plant, controller, terrain, initial, rate_hz, substeps,
-  stop_on_ground_contact, max_time_s, sensors=None, observer=None, progress=None) -> BatchOutcome``
+  stop_on_ground_contact, max_time_s, sensors=None, observer=None, progress=None, solve_times=None)
+  -> BatchOutcome``
   flies n flights together: ``initial`` is a :class:`~tf_core.simulation.PlantState` of arrays, the
   controller a :class:`~tf_core.simulation.ControllerCore` (its law's batch path solves all flights
   at once). Flights that end (each on its own) are dropped from the arrays and stop costing time.
@@ -51,6 +52,7 @@ foot (see ``test/core/test_stepper.py`` for the measured bounds).
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import replace
 from typing import NamedTuple
 
@@ -615,14 +617,36 @@ class BatchOutcome(NamedTuple):
     steps: int
 
 
-def fly_sampled(stepper, controller, sensors=None, observer=None, protect=None, progress=None) -> int:
+class SolveTimes:
+    """Wall time of every controller call of a sampled loop, and how many flights it solved.
+
+    One entry per control period: ``times_s[i]`` (s, ``time.perf_counter``) around
+    ``controller.solve`` alone, ``flights[i]`` the flights in that call (1 for one flight; the
+    flights still flying for a batch). A batch's cost per flight and period is
+    :meth:`per_flight_s`; one flight's is its call's time.
+    """
+
+    def __init__(self) -> None:
+        self.times_s: list[float] = []
+        self.flights: list[int] = []
+
+    def per_flight_s(self) -> np.ndarray:
+        """Each call's time divided by its flights, s."""
+        return np.asarray(self.times_s, float) / np.maximum(np.asarray(self.flights, float), 1.0)
+
+
+def fly_sampled(
+    stepper, controller, sensors=None, observer=None, protect=None, progress=None, solve_times=None
+) -> int:
     """THE sampled loop: one flight (:class:`SampledFlight`) or a batch (:class:`SampledBatch`).
 
     Every ``1 / rate_hz`` s, until no flight flies on: the controller solves on the state it sees
     (``sensors.measure``), ``protect(seen, result) -> result`` may replace its command (one flight's
     fly-up monitor), ``observer(idx, state, result, step)`` sees the sample, and the stepper applies
     the command (``stepper.command``: end checks, plant step, divergence). Flights that end are dropped
-    from the controller and the sensors too. Returns the number of samples.
+    from the controller and the sensors too. Returns the number of samples. ``solve_times``
+    (:class:`SolveTimes`) records each controller call's wall time; the loop times it itself so that
+    one flight, a batch and either law are timed alike.
 
     The reference at the sample and its clearance are computed once per step and shared by the
     controller (a :class:`~tf_core.simulation.ControllerCore`), the observer (if it
@@ -642,11 +666,16 @@ def fly_sampled(stepper, controller, sensors=None, observer=None, protect=None, 
         ref = table.at(s.X) if (core or shared) else None
         # the sensors leave X as it is (the same object): the reference is the true X's
         args = (seen.X, seen.h, seen.V, seen.gamma, ref if seen.X is s.X else None) if core else seen[:4]
+        if solve_times is not None:
+            t0 = time.perf_counter()
         if batched:
             with np.errstate(all="ignore"):  # flights about to be dropped may hold inf or NaN
                 res = controller.solve(*args)
         else:
             res = controller.solve(*args)
+        if solve_times is not None:
+            solve_times.times_s.append(time.perf_counter() - t0)
+            solve_times.flights.append(stepper.active.size if batched else 1)
         if protect is not None:
             res = protect(seen, res)
         clearance = ground_clearance_ft(terrain, s.X, s.h)
@@ -678,6 +707,7 @@ def simulate_batch(
     sensors=None,
     observer=None,
     progress=None,
+    solve_times: SolveTimes | None = None,
 ) -> BatchOutcome:
     """n sampled flights together (see the module docstring): :func:`fly_sampled` on a batch."""
     batch = SampledBatch(
@@ -692,7 +722,7 @@ def simulate_batch(
     )
     ref0 = controller.reference.at(batch.state.X)
     batch.start_actuators(ref0.eta, ref0.alpha)
-    k = fly_sampled(batch, controller, sensors, observer, progress=progress)
+    k = fly_sampled(batch, controller, sensors, observer, progress=progress, solve_times=solve_times)
     return BatchOutcome(batch.ended, batch.contact, batch.final_state, k)
 
 

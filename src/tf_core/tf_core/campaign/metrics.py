@@ -3,9 +3,11 @@
 :class:`FlightStats` is an observer of :func:`tf_core.stepper.simulate_batch`: it sees every sample
 of every flight still flying and keeps, per flight, what :func:`tf_core.metrics.flight_metrics`
 reports for one flight (same definitions: samples of the sampled loop, the reference at the sample's
-X, the clearance of :func:`tf_core.simulation.ground_clearance_ft`), plus the altitude at fixed
-downrange stations for the fan chart. A scalar flight (a replay) is scored by the same class with
-arrays of one flight, so the campaign's row and the replay's row come from one piece of code.
+X, the clearance of :func:`tf_core.simulation.ground_clearance_ft`), the control effort (rms over
+the samples of the command's departure from the reference's controls at the sample's X, η − η* and
+α − α*), plus the altitude at fixed downrange stations for the fan chart. A scalar flight (a
+replay) is scored by the same class with arrays of one flight, so the campaign's row and the
+replay's row come from one piece of code.
 """
 
 from __future__ import annotations
@@ -41,6 +43,8 @@ METRIC_COLUMNS = (
     "fp_iterations_max",
     "fp_not_converged",
     "thrust_clamped_samples",
+    "eta_rms",
+    "alpha_rms_deg",
     "samples",
     "flight_time_s",
     "final_x_ft",
@@ -66,6 +70,8 @@ class FlightStats:
         self.iters_max = np.zeros(n, int)
         self.not_conv = np.zeros(n, int)
         self.clamped = np.zeros(n, int)
+        self.sq_eta = np.zeros(n)  # sums of squared departures from the reference controls
+        self.sq_alpha = np.zeros(n)
         self.samples = np.zeros(n, int)
         self.last = np.full((n, 5), np.nan)  # X, h, V, gamma, t_s of the last sample
         self.stations = np.linspace(float(reference.X[0]), reference.x_final, PROFILE_STATIONS)
@@ -96,6 +102,9 @@ class FlightStats:
         self.not_conv[idx] += ~np.asarray(res.converged, bool)
         # clamping depends on (M, y) only, not on the plant's factors
         self.clamped[idx] += np.asarray(self.thrust(np.asarray(s.V), h * LENGTH_SCALE_FT).clamped, bool)
+        # control effort: the command's departure from the reference's controls at the sample's X
+        self.sq_eta[idx] += (np.asarray(res.eta) - ref.eta) ** 2
+        self.sq_alpha[idx] += (np.asarray(res.alpha) - ref.alpha) ** 2
         self.samples[idx] += 1
         self.last[idx] = np.column_stack([X, h, np.asarray(s.V), np.asarray(s.gamma), np.asarray(s.t_s)])
         # altitude at the stations this flight passed since its last sample (linear between samples)
@@ -148,6 +157,8 @@ class FlightStats:
             "fp_iterations_max": self.iters_max,
             "fp_not_converged": self.not_conv,
             "thrust_clamped_samples": self.clamped,
+            "eta_rms": np.sqrt(self.sq_eta / np.maximum(self.samples, 1)),
+            "alpha_rms_deg": np.degrees(np.sqrt(self.sq_alpha / np.maximum(self.samples, 1))),
             "samples": self.samples,
             "flight_time_s": self.last[:, 4],
             "final_x_ft": self.last[:, 0] * LENGTH_SCALE_FT,

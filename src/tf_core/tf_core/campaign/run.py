@@ -102,14 +102,18 @@ def _monitor(spec: CampaignSpec, world: World):
     return FlyUpMonitor(world.aircraft, world.terrain, campaign_fly_up_parameters(spec))
 
 
-def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress=None) -> dict:
+def fly_chunk(
+    spec: CampaignSpec, world: World, first: int, count: int, progress=None, solve_times=None
+) -> dict:
     """Fly flights first .. first + count - 1 as one batch; returns their table columns and profiles.
 
     With ``law: nmpc`` the flights are flown one after another on the scalar path (the NMPC cannot
-    batch): the same columns, plus its solve times and counts.
+    batch): the same columns, plus its solve times and counts. ``solve_times``
+    (:class:`tf_core.stepper.SolveTimes`) records every controller call of the chunk: one per period
+    for the batch (with the flights in it), one per solve for the NMPC's flights.
     """
     if spec.law == Law.NMPC:
-        return _fly_chunk_scalar(spec, world, first, count)
+        return _fly_chunk_scalar(spec, world, first, count, solve_times)
     flights = [spec.flight(k) for k in range(first, first + count)]
     setup = BatchSetup(world.aircraft, world.reference, flights)
     sc = spec.scenario
@@ -132,6 +136,7 @@ def fly_chunk(spec: CampaignSpec, world: World, first: int, count: int, progress
         setup.sensors,
         stats,
         progress,
+        solve_times,
     )
     cols = {"flight": np.arange(first, first + count)}
     for p in PARAMS:
@@ -159,10 +164,10 @@ NMPC_COLUMNS = (
 """The extra Parquet columns of a ``law: nmpc`` campaign (per flight)."""
 
 
-def _fly_chunk_scalar(spec: CampaignSpec, world: World, first: int, count: int) -> dict:
+def _fly_chunk_scalar(spec: CampaignSpec, world: World, first: int, count: int, solve_times=None) -> dict:
     rows, profiles = [], []
     for k in range(first, first + count):
-        _log, row, stats, ctl = _fly_scalar(spec, world, k)
+        _log, row, stats, ctl = _fly_scalar(spec, world, k, solve_times)
         st = ctl.statistics()
         row.update(
             nmpc_solves=st["solves"],
@@ -205,7 +210,7 @@ def replay_flight(spec: CampaignSpec, world: World, k: int):
     return log, row
 
 
-def _fly_scalar(spec: CampaignSpec, world: World, k: int):
+def _fly_scalar(spec: CampaignSpec, world: World, k: int, solve_times=None):
     setup = BatchSetup(world.aircraft, world.reference, [spec.flight(k)], scalar=True)
     sc = spec.scenario
     ctl, rate = _controller(spec, world)
@@ -221,13 +226,18 @@ def _fly_scalar(spec: CampaignSpec, world: World, k: int):
         spec.max_flight_time_s,
         sensors=setup.sensors,
         protection=_monitor(spec, world) if spec.fly_up else None,
+        solve_times=solve_times,
     )
     stats = FlightStats(1, world.reference, world.terrain, rate, world.aircraft)
     a = log.arrays()
     idx = np.array([0])
-    from ..simulation import PlantState
+    from ..simulation import PlantState, ground_clearance_ft
     from ..tf_law import LawResult
 
+    # The reference and the clearance of every sample in one look-up each (elementwise: the values a
+    # look-up per sample gives, at a fraction of the cost), handed to the observer as the batch does.
+    refs = world.reference.at(a["X"])
+    clearance = ground_clearance_ft(world.terrain, a["X"], a["h"])
     for j in range(len(a["X"])):
         s = PlantState(*(np.array([a[c][j]]) for c in ("X", "h", "V", "gamma", "t_s")))
         res = LawResult(
@@ -238,7 +248,8 @@ def _fly_scalar(spec: CampaignSpec, world: World, k: int):
             np.array([a["eta_saturated"][j]]),
             np.array([a["alpha_saturated"][j]]),
         )
-        stats(idx, s, res, j)
+        ref = type(refs)(*(v[j : j + 1] for v in refs))
+        stats(idx, s, res, j, ref=ref, clearance_ft=clearance[j : j + 1])
     row = stats.rows([log.ended], [log.ground_contact])
     row = {k2: (v[0] if not isinstance(v, list) else v[0]) for k2, v in row.items()}
     rep = log.protection or {}
@@ -381,7 +392,8 @@ class CampaignRun:
             return None, None
         tables = [pq.read_table(p) for p in paths]
         profiles = np.concatenate([np.load(p.with_suffix(".npy")) for p in paths])
-        table = pa.concat_tables(tables)
+        # chunks of a run resumed with a newer version may carry more columns: the older ones get nulls
+        table = pa.concat_tables(tables, promote_options="default")
         order = np.argsort(table.column("flight").to_numpy(), kind="stable")
         table = table.take(pa.array(order))
         profiles = profiles[order]

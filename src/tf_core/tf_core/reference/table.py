@@ -86,8 +86,10 @@ class ReferenceTable:
                 )
             ],
         )
-        # The same columns as arrays, for the batch path (converting the lists per call cost ms).
+        # The same columns as arrays, for the batch path (converting the lists per call cost ms),
+        # and the segment lengths (np.diff of the whole table cost 55 us per call).
         object.__setattr__(self, "_cols_array", [np.asarray(c) for c in self._cols])
+        object.__setattr__(self, "_seg_len", np.diff(self.X))
 
     @property
     def x_final(self) -> float:
@@ -130,7 +132,7 @@ class ReferenceTable:
     def _at_array(self, X: np.ndarray) -> ReferencePoint:
         X = np.clip(np.asarray(X, float), self.X[0], self.X[-1])
         seg_start = self.X[:-1]
-        seg_len = np.diff(self.X)
+        seg_len = self._seg_len
         k = np.searchsorted(self.X, X, side="right") - 1
         k = np.clip(k, 0, len(self.X) - 2)
         k = np.where(seg_len[k] == 0.0, k - 1, k)
