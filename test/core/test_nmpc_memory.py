@@ -123,10 +123,11 @@ def test_a_shared_solver_flies_what_a_private_one_flies(aircraft, terrain, refer
 @pytest.mark.slow
 def test_compare_nmpc_workers_memory_stays_flat(tmp_path):
     """``benchmarks/compare_nmpc.py`` run as a script (its function from ``__main__``) on two dask
-    workers: 24 short flights; each row records its worker's RSS after the flight. From a worker's 3rd
-    flight to its last the RSS may grow by less than 40 MiB.
+    workers: 16 short NMPC flights, one per task (and the law's 8 as one batch); each record holds its
+    worker's RSS after the task. From a worker's 3rd NMPC flight to its last the RSS may grow by less
+    than 40 MiB.
 
-    Measured with this test's command (12 flights per worker): before the fix each worker grew by
+    Measured with this test's command (then 12 flights per worker, one row each): before the fix each worker grew by
     250 MiB from its 3rd flight to its 12th (27.8 MiB per flight, 223 -> 474 MiB), after it by
     0.2 MiB (160.1 -> 160.3 MiB). With 5-s flights (60 per worker): before 24 -> 1824 MiB per
     worker, after 160 -> 166 MiB.
@@ -143,6 +144,8 @@ def test_compare_nmpc_workers_memory_stays_flat(tmp_path):
         "10",
         "--plant-step-ms",
         "5",
+        "--nmpc-chunk",
+        "1",
         "--workers",
         "2",
         "--realtime-s",
@@ -152,11 +155,16 @@ def test_compare_nmpc_workers_memory_stays_flat(tmp_path):
         str(out),
     ]
     subprocess.run(cmd, check=True, cwd=tmp_path, capture_output=True, timeout=900)
-    rows = [json.loads(line) for line in (out / "flights.jsonl").read_text().splitlines()]
-    assert len(rows) == 24  # 8 flights by law/paper, nmpc and nmpc+clr
+    records = [json.loads(line) for line in (out / "flights.jsonl").read_text().splitlines()]
+    # law/paper: the 8 flights as one batch; nmpc and nmpc+clr: one flight per task (--nmpc-chunk 1)
+    assert (
+        sorted((r["kind"], len(r["rows"])) for r in records)
+        == [("law/paper", 8)] + [("nmpc", 1)] * 8 + [("nmpc+clr", 1)] * 8
+    )
     by_worker: dict[int, list[float]] = {}
-    for r in rows:  # in the order they arrived; a worker runs one flight at a time
-        by_worker.setdefault(r["worker_pid"], []).append(r["worker_rss_mib"])
+    for r in records:  # in the order they arrived; a worker runs one task at a time
+        if r["kind"].startswith("nmpc"):
+            by_worker.setdefault(r["worker_pid"], []).append(r["worker_rss_mib"])
     assert len(by_worker) == 2
     for pid, rss in by_worker.items():
         print(f"worker {pid}: {len(rss)} flights, RSS {rss[0]:.1f} .. {rss[-1]:.1f} MiB")
