@@ -410,6 +410,7 @@ def main() -> None:
     else:
         init = (str(ref_csv.resolve()), args.overlay)
         fly_all(args, out, jobs, order, results, init, tqdm)
+    t_flights = time.perf_counter() - t_start
     missing = sum(r is None for r in results)
     paper_rows: dict = {}
     for r in results[:n_paper]:
@@ -480,6 +481,7 @@ def main() -> None:
             )
         )
     rt = {}
+    t_rt = time.perf_counter()
     if args.realtime_s > 0:
         for law in ("predictive", "nmpc"):
             rt[law] = realtime(law, args.realtime_s)
@@ -506,7 +508,9 @@ def main() -> None:
     elapsed = time.perf_counter() - t_start
     md.append("")
     md.append(
-        f"Wall time of the run: {elapsed:.0f} s on {os.cpu_count()} cores, {args.workers} dask workers; "
+        f"Wall time of the run: {elapsed:.0f} s ({t_flights:.0f} s set-up and flights, "
+        f"{time.perf_counter() - t_rt:.0f} s the real-time node flights) on {os.cpu_count()} cores, "
+        f"{args.workers} dask workers; "
         f"load average (1/5/15 min) {'/'.join(f'{v:.1f}' for v in load_start)} at the start, "
         f"{'/'.join(f'{v:.1f}' for v in os.getloadavg())} at the end."
     )
@@ -517,6 +521,7 @@ def main() -> None:
         "campaign": camp_stats,
         "realtime": rt,
         "elapsed_s": elapsed,
+        "flights_s": t_flights,
     }
     (out / "compare_nmpc.json").write_text(json.dumps(dump, indent=1))
     print(text)

@@ -85,6 +85,21 @@ def test_shipped_campaign_loads():
     assert "initial.altitude_ft" in spec.dispersed and "actuators.engine_lag_s" in spec.dispersed
 
 
+def test_nmpc_comparison_campaign_loads():
+    """The NMPC comparison's flights (benchmarks/compare_nmpc.py): 200 flights of 15 s about the
+    nominal scenario, initial errors and plant factors dispersed, nothing else."""
+    spec = load_campaign("nmpc_comparison")
+    assert (spec.flights, spec.max_flight_time_s, spec.scenario.name) == (200, 15.0, "nominal")
+    assert spec.stop_on_ground_contact
+    assert set(spec.dispersed) == {
+        "initial.altitude_ft",
+        "initial.speed_fps",
+        "initial.gamma_deg",
+        "plant.cl_alpha_factor",
+        "plant.cd0_factor",
+    }
+
+
 def test_flight_values_depend_on_the_root_seed_and_index_only():
     a, b = _spec(flights=4), _spec(flights=1000, batch_size=7)
     for k in range(4):
