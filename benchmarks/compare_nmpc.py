@@ -43,16 +43,16 @@ import numpy as np
 from tf_core.campaign.run import World, fly_chunk, with_options
 from tf_core.campaign.spec import CampaignSpec, load_campaign
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
+from tf_core.errors import InputError
 from tf_core.metrics import flight_metrics
 from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
 from tf_core.overlay import apply_overlay, load_overlay
-from tf_core.parameters import CAMPAIGN, FLIGHT, Law
+from tf_core.parameters import CAMPAIGN, FLIGHT, NMPC, SIMULATION, Law
 from tf_core.reference import ReferenceGenerator, ReferenceTable
 from tf_core.scenarios import list_scenarios, load_scenario
 from tf_core.simulation import ControllerCore, simulate_sampled
 from tf_core.stepper import SolveTimes
 
-MARGIN_FT = 100.0  # NMPC clearance margin over the ground (the reference flies 200 ft above it)
 CAMPAIGN_FILE = Path(__file__).resolve().parents[1] / "config" / "campaigns" / "nmpc_comparison.yaml"
 
 _W: dict = {}  # per-process (per dask worker): the world and the campaign specs
@@ -66,16 +66,11 @@ def _init(reference_csv: str) -> World:
     return _W["world"]
 
 
-def substeps_for(rate_hz: float, plant_step_ms: float) -> int:
-    """RK4 sub-steps per control period for a plant step of about ``plant_step_ms``."""
-    return max(1, round(1000.0 / (plant_step_ms * rate_hz)))
-
-
 def fly(job: tuple, init: tuple) -> dict:
-    """One paper scenario in full: (controller kind, scenario, rate Hz, plant RK4 step ms); ``init``
-    (reference CSV, overlay path or None)."""
+    """One paper scenario in full: (controller kind, scenario, rate Hz, plant RK4 step s, NMPC clearance
+    margin ft); ``init`` (reference CSV, overlay path or None)."""
     world = _init(init[0])
-    kind, name, rate_hz, plant_step_ms = job
+    kind, name, rate_hz, plant_step_s, margin_ft = job
     sc = load_scenario(name)
     ac, ref, terrain = world.aircraft, world.reference, world.terrain
     if kind == "law/paper":
@@ -83,60 +78,52 @@ def fly(job: tuple, init: tuple) -> dict:
     elif kind == "law/tuned":
         ctl = ControllerCore(apply_overlay(sc, load_overlay(init[1], name)).controller_law(ac), ref)
     else:
-        params = NmpcParameters(clearance=kind == "nmpc+clr", clearance_margin_ft=MARGIN_FT)
+        params = NmpcParameters(clearance=kind == "nmpc+clr", clearance_margin_ft=margin_ft)
         ctl = NmpcController(NmpcProblem(ac, params, terrain), ref)
+    rate, substeps = sc.simulation.with_plant_step(plant_step_s).at_rate(rate_hz)
     times = SolveTimes()
     log = simulate_sampled(
         sc.plant(ac),
         ctl,
         terrain,
         sc.initial_state(ref),
-        rate_hz,
-        substeps_for(rate_hz, plant_step_ms),
+        rate,
+        substeps,
         sc.stop_on_ground_contact,
         600.0,
         solve_times=times,
     )
-    a = log.arrays()
-    m = flight_metrics(a, ref, terrain, log.ended, log.ground_contact)
-    r = ref.at(a["X"])
+    m = flight_metrics(log.arrays(), ref, terrain, log.ended, log.ground_contact)
     row = {
         "ended": log.ended,
         "crashed": m["crashed"],
         "min_dh_ft": m["min_dh_ft"],
         "min_clearance_ft": m["min_ground_clearance_ft"],
-        "dy_f_ft": m["dy_f_ft"],
-        "dv_f_fps": m["dv_f_fps"],
-        "dgamma_f_deg": m["dgamma_f_deg"],
-        "eta_rms": float(np.sqrt(np.mean((a["eta"] - r.eta) ** 2))),
-        "alpha_rms_deg": float(np.degrees(np.sqrt(np.mean((a["alpha"] - r.alpha) ** 2)))),
-        "failures": getattr(ctl, "failures", int(np.sum(~a["solve_converged"]))),
+        **{k: m[k] for k in ("dy_f_ft", "dv_f_fps", "dgamma_f_deg", "eta_rms", "alpha_rms_deg")},
+        "failures": getattr(ctl, "failures", m["fp_not_converged"]),
         "held": getattr(ctl, "held", 0),
     }
-    return _record(kind, name, [row], times.times_s)
+    return _record(kind, name, [row], times.times_s, batched=False)
 
 
-def campaign_spec(args_or_dict, kind: str) -> CampaignSpec:
+def campaign_spec(options: dict, kind: str) -> CampaignSpec:
     """The comparison campaign as ``kind`` flies it: the file with the run's flights, flight time and
     plant step, and the kind's controller (the tuned overlay's entry for the file's scenario, or the
     NMPC at its rate with or without the clearance constraint)."""
-    o = args_or_dict
+    o = options
     spec = load_campaign(o["campaign"])
     sc = spec.scenario
-    sim = dataclasses.replace(sc.simulation, substeps=substeps_for(sc.simulation.rate_hz, o["plant_step_ms"]))
     spec = dataclasses.replace(
         spec,
-        flights=CAMPAIGN["flights"].check_option("--flights", o["flights"] or spec.flights),
-        max_flight_time_s=FLIGHT["max_flight_time_s"].check_option(
-            "--campaign-time", o["campaign_time"] or spec.max_flight_time_s
-        ),
-        scenario=dataclasses.replace(sc, simulation=sim),
+        flights=spec.flights if o["flights"] is None else o["flights"],
+        max_flight_time_s=spec.max_flight_time_s if o["campaign_time"] is None else o["campaign_time"],
+        scenario=dataclasses.replace(sc, simulation=sc.simulation.with_plant_step(o["plant_step_s"])),
     )
     if kind == "law/paper":
         return with_options(spec)
     if kind == "law/tuned":
         return with_options(spec, controller=load_overlay(o["overlay"], sc.name))
-    nmpc = {"rate_hz": o["nmpc_rate"], "clearance": kind == "nmpc+clr", "clearance_margin_ft": MARGIN_FT}
+    nmpc = {"rate_hz": o["nmpc_rate"], "clearance": kind == "nmpc+clr", "clearance_margin_ft": o["margin_ft"]}
     return with_options(spec, law=Law.NMPC, nmpc=nmpc)
 
 
@@ -153,7 +140,7 @@ def fly_campaign_chunk(job: tuple, init: tuple) -> dict:
 
         def col(key, i=i):
             v = cols[key][i]
-            return v if isinstance(v, str) else v.item()
+            return v.item() if isinstance(v, np.generic) else v
 
         rows.append(
             {
@@ -169,8 +156,12 @@ def fly_campaign_chunk(job: tuple, init: tuple) -> dict:
                 "held": col("nmpc_held") if nmpc else 0,
             }
         )
-    # one flight per NMPC call; a batch's call solves all flights still flying: its cost per flight
-    return _record(kind, "campaign", rows, times.per_flight_s().tolist(), first=first, batched=not nmpc)
+    # one flight per NMPC call; a batch's call solves all flights still flying: its cost per flight,
+    # with the flights of each call (summarise weights by them)
+    extra = {} if nmpc else {"flights": times.flights}
+    return _record(
+        kind, "campaign", rows, times.per_flight_s().tolist(), first=first, batched=not nmpc, **extra
+    )
 
 
 def _none_if_nan(v):
@@ -202,11 +193,30 @@ def _fmt(v, spec=".1f"):
     return "–" if v is None or (isinstance(v, float) and math.isnan(v)) else format(v, spec)
 
 
+def weighted_times_s(record: dict) -> np.ndarray:
+    """A record's solve times, s, each repeated once per flight of its call (a batch's call solved
+    ``flights`` flights at the stored time per flight; a scalar call one)."""
+    return np.repeat(np.asarray(record["times_s"], float), record.get("flights", 1))
+
+
 def summarise(records: list[dict]) -> dict:
-    """One controller's figures over its records (flights and their solve times)."""
+    """One controller's figures over its records (flights and their solve times).
+
+    A batch's record holds one time per call, already divided by its flights; the median and
+    percentiles weight each call by its flights (every flight-period counts once).
+    """
     rows = [r for rec in records for r in rec["rows"]]
-    t = np.concatenate([np.asarray(rec["times_s"], float) for rec in records]) * 1e6
+    t = (
+        np.concatenate(
+            [
+                np.repeat(np.asarray(rec["times_s"], float), rec.get("flights", [1] * len(rec["times_s"])))
+                for rec in records
+            ]
+        )
+        * 1e6
+    )
     done = [r for r in rows if r["dy_f_ft"] is not None]
+    effort = np.array([[r["eta_rms"], r["alpha_rms_deg"]] for r in rows], float)
     return {
         "flights": len(rows),
         "worst_undershoot_ft": float(min(r["min_dh_ft"] for r in rows)),
@@ -215,35 +225,43 @@ def summarise(records: list[dict]) -> dict:
         "max_abs_dy_f_ft": float(max(abs(r["dy_f_ft"]) for r in done)) if done else None,
         "max_abs_dv_f_fps": float(max(abs(r["dv_f_fps"]) for r in done)) if done else None,
         "max_abs_dgamma_f_deg": float(max(abs(r["dgamma_f_deg"]) for r in done)) if done else None,
-        "eta_rms": float(np.mean([r["eta_rms"] for r in rows])),
-        "alpha_rms_deg": float(np.mean([r["alpha_rms_deg"] for r in rows])),
+        # a flight that diverged has a non-finite command in its last sample: left out, and counted
+        "eta_rms": float(np.nanmean(effort[:, 0])),
+        "alpha_rms_deg": float(np.nanmean(effort[:, 1])),
+        "effort_nonfinite": int(np.sum(~np.isfinite(effort).all(axis=1))),
         "solve_median_us": float(np.median(t)),
         "solve_p99_us": float(np.percentile(t, 99)),
         "solve_max_us": float(t.max()),
         "solves": int(t.size),
-        "batched": any(rec.get("batched", False) for rec in records),
+        "batched": any(rec["batched"] for rec in records),
         "failures": int(sum(r["failures"] for r in rows)),
         "held": int(sum(r["held"] for r in rows)),
     }
 
 
 def table(title: str, stats: dict[str, dict], base: str = "law/paper") -> str:
+    """The side-by-side table; the solve-time ratio is against ``base``'s median, and only between
+    per-solve figures (a batched law's cost per flight and period is not a solve's latency)."""
     head = (
         "| controller | flights | worst undershoot: lowest dh ft | min clearance over ground ft | contacts "
         "| max abs dy_f ft | max abs dv_f ft/s | max abs dgamma_f deg | rms eta - eta* "
         "| rms alpha - alpha* deg | solve median / p99 / max us | solve ratio (median) | not solved (held) |"
     )
     lines = [f"**{title}**", "", head, "|" + " --- |" * 13]
+    b = stats.get(base)
     for k, s in stats.items():
-        ratio = s["solve_median_us"] / stats[base]["solve_median_us"] if base in stats else None
+        ratio = (
+            s["solve_median_us"] / b["solve_median_us"] if b and not (b["batched"] or s["batched"]) else None
+        )
         batched = " (batched: per flight and period)" if s["batched"] else ""
+        nonfinite = f" ({s['effort_nonfinite']} non-finite left out)" if s["effort_nonfinite"] else ""
         lines.append(
             f"| {k} | {s['flights']} | {_fmt(s['worst_undershoot_ft'])} | {_fmt(s['min_clearance_ft'])} | "
             f"{s['contacts']} | {_fmt(s['max_abs_dy_f_ft'], '.2g')} | {_fmt(s['max_abs_dv_f_fps'], '.2g')} | "
             f"{_fmt(s['max_abs_dgamma_f_deg'], '.2g')} | {_fmt(s['eta_rms'], '.3f')} | "
-            f"{_fmt(s['alpha_rms_deg'], '.2f')} | {_fmt(s['solve_median_us'], '.1f')} / "
+            f"{_fmt(s['alpha_rms_deg'], '.2f')}{nonfinite} | {_fmt(s['solve_median_us'], '.1f')} / "
             f"{_fmt(s['solve_p99_us'], '.0f')} / {_fmt(s['solve_max_us'], '.0f')}{batched} | "
-            f"{_fmt(ratio, '.0f')}× | {s['failures']} ({s['held']}) |"
+            f"{_fmt(ratio, '.0f') + '×' if ratio is not None else '–'} | {s['failures']} ({s['held']}) |"
         )
     return "\n".join(lines)
 
@@ -270,7 +288,7 @@ def realtime(law: str, seconds: float) -> dict:
     return {k: s.get(k) for k in keys}
 
 
-def figure(path: Path, per_kind: dict[str, list[dict]]) -> None:
+def figure(path: Path, per_kind: dict[str, list[dict]], margin_ft: float) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -278,16 +296,19 @@ def figure(path: Path, per_kind: dict[str, list[dict]]) -> None:
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4))
     kinds = list(per_kind)
-    a1.boxplot([np.concatenate([rec["times_s"] for rec in per_kind[k]]) * 1e6 for k in kinds], whis=(1, 99))
-    labels = [k + ("\n(batched)" if k.startswith("law") else "") for k in kinds]
+    a1.boxplot(
+        [np.concatenate([weighted_times_s(r) for r in per_kind[k]]) * 1e6 for k in kinds],
+        whis=(1, 99),
+    )
+    labels = [k + ("\n(batched)" if any(r["batched"] for r in per_kind[k]) else "") for k in kinds]
     a1.set_xticks(range(1, len(kinds) + 1), labels)
     a1.set_yscale("log")
-    a1.set_ylabel("solve time per flight and period, µs (whiskers p1-p99)")
+    a1.set_ylabel("solve time per solve or per flight and period, µs\n(whiskers p1-p99)")
     a1.set_title("solve time (campaign)")
     for k in kinds:
         a2.plot(sorted(r["min_clearance_ft"] for rec in per_kind[k] for r in rec["rows"]), label=k)
     a2.axhline(0.0, color="k", lw=0.8)
-    a2.axhline(MARGIN_FT, color="grey", ls=":", lw=0.8, label=f"NMPC margin {MARGIN_FT:g} ft")
+    a2.axhline(margin_ft, color="grey", ls=":", lw=0.8, label=f"NMPC margin {margin_ft:g} ft")
     a2.set_xlabel("flight (sorted)")
     a2.set_ylabel("lowest height over the ground, ft")
     a2.set_title("minimum clearance per campaign flight")
@@ -330,6 +351,52 @@ def fly_all(args, out: Path, jobs, order, results, init: tuple, tqdm) -> None:
                 rows_file.flush()
 
 
+def _job_key(kind: str, job: tuple) -> tuple:
+    """What identifies a job's record across runs: (paper, controller, scenario) or (campaign,
+    controller, first flight)."""
+    return ("paper", job[0], job[1]) if kind == "paper" else ("campaign", job[0], job[1])
+
+
+def _record_key(rec: dict) -> tuple:
+    if rec["scenario"] == "campaign":
+        return ("campaign", rec["kind"], rec["rows"][0]["flight"])
+    return ("paper", rec["kind"], rec["scenario"])
+
+
+def _checked_options(ap, args) -> dict:
+    """The run's options, each checked against its range (exit 2 naming the option otherwise)."""
+    try:
+        if args.flights is not None:
+            CAMPAIGN["flights"].check_option("--flights", args.flights)
+        if args.campaign_time is not None:
+            FLIGHT["max_flight_time_s"].check_option("--campaign-time", args.campaign_time)
+        SIMULATION["rate_hz"].check_option("--nmpc-rate", args.nmpc_rate)
+        SIMULATION["rate_hz"].check_option("--campaign-nmpc-rate", args.campaign_nmpc_rate)
+        NMPC["clearance_margin_ft"].check_option("--nmpc-margin-ft", args.nmpc_margin_ft)
+        if not (math.isfinite(args.plant_step_ms) and 0.0 < args.plant_step_ms <= 1000.0):
+            raise InputError(f"--plant-step-ms {args.plant_step_ms!r}: allowed range (0, 1000] ms")
+        if args.nmpc_chunk < 1:
+            raise InputError(f"--nmpc-chunk {args.nmpc_chunk!r}: allowed range [1, inf) flights")
+        if args.workers < 1:
+            raise InputError(f"--workers {args.workers!r}: allowed range [1, inf)")
+        unknown = [s for s in args.scenarios if s not in list_scenarios()]
+        if unknown:
+            raise InputError(
+                f"--scenarios {' '.join(unknown)}: not a scenario ({', '.join(list_scenarios())})"
+            )
+    except InputError as exc:
+        ap.error(str(exc))
+    return {
+        "campaign": args.campaign,
+        "flights": args.flights,
+        "campaign_time": args.campaign_time,
+        "plant_step_s": args.plant_step_ms / 1000.0,
+        "overlay": args.overlay,
+        "nmpc_rate": args.campaign_nmpc_rate,
+        "margin_ft": args.nmpc_margin_ft,
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--campaign", default=str(CAMPAIGN_FILE), help="the campaign file of dispersed flights")
@@ -339,6 +406,9 @@ def main() -> None:
     )
     ap.add_argument("--nmpc-rate", type=float, default=20.0, help="NMPC control rate, paper scenarios, Hz")
     ap.add_argument("--campaign-nmpc-rate", type=float, default=10.0, help="NMPC rate in the campaign, Hz")
+    ap.add_argument(
+        "--nmpc-margin-ft", type=float, default=100.0, help="nmpc+clr: clearance margin over the ground, ft"
+    )
     ap.add_argument(
         "--plant-step-ms",
         type=float,
@@ -352,7 +422,11 @@ def main() -> None:
     ap.add_argument("--nmpc-chunk", type=int, default=5, help="NMPC campaign flights per task")
     ap.add_argument("--realtime-s", type=float, default=10.0, help="real-time node flights, s (0: skip)")
     ap.add_argument("--out", default="out/compare_nmpc")
-    ap.add_argument("--from-rows", default=None, help="tabulate a run's flights.jsonl instead of flying")
+    ap.add_argument(
+        "--from-rows",
+        default=None,
+        help="tabulate a run's flights.jsonl (and its realtime.json) instead of flying; the run's options",
+    )
     ap.add_argument(
         "--scenarios",
         nargs="*",
@@ -360,30 +434,23 @@ def main() -> None:
         help="paper scenarios to fly in full",
     )
     args = ap.parse_args()
+    options = _checked_options(ap, args)
     from tqdm import tqdm
 
     t_start = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     load_start = os.getloadavg()
-    options = {
-        "campaign": args.campaign,
-        "flights": args.flights,
-        "campaign_time": args.campaign_time,
-        "plant_step_ms": args.plant_step_ms,
-        "overlay": args.overlay,
-        "nmpc_rate": args.campaign_nmpc_rate,
-    }
     kinds = ["law/paper", *(["law/tuned"] if args.overlay else []), "nmpc", "nmpc+clr"]
-    specs = {k: campaign_spec(options, k) for k in kinds}  # checked here, before any worker starts
+    try:
+        specs = {k: campaign_spec(options, k) for k in kinds}  # checked here, before any worker starts
+    except InputError as exc:
+        ap.error(str(exc))
     spec = specs["law/paper"]
-    ac, terrain = load_aircraft(), load_terrain()
-    reference = ReferenceGenerator(ac, terrain, load_reference_problem()).generate()
-    ref_csv = out / "reference.csv"
-    reference.save(ref_csv)
-    scen = [s for s in args.scenarios if s in list_scenarios()]
+    scen = list(args.scenarios)
+    plant_step_s, margin = options["plant_step_s"], options["margin_ft"]
     jobs = [
-        ("paper", (k, s, 100.0 if k.startswith("law") else args.nmpc_rate, args.plant_step_ms))
+        ("paper", (k, s, 100.0 if k.startswith("law") else args.nmpc_rate, plant_step_s, margin))
         for s in scen
         for k in kinds
     ]
@@ -403,13 +470,27 @@ def main() -> None:
 
     order = sorted(range(len(jobs)), key=rank)
     results: list = [None] * len(jobs)
+    rt: dict = {}
     if args.from_rows:
-        for line in Path(args.from_rows).read_text().splitlines():
-            r = json.loads(line)
-            results[r.pop("job")] = r
+        index = {_job_key(*job): i for i, job in enumerate(jobs)}
+        rows_path = Path(args.from_rows)
+        for line in rows_path.read_text().splitlines():
+            rec = json.loads(line)
+            rec.pop("job", None)
+            key = _record_key(rec)
+            if key not in index:
+                ap.error(
+                    f"--from-rows {rows_path}: record {key} is not a job of this run; use the run's options"
+                )
+            results[index[key]] = rec
+        if (rows_path.parent / "realtime.json").is_file():
+            rt = json.loads((rows_path.parent / "realtime.json").read_text())
     else:
-        init = (str(ref_csv.resolve()), args.overlay)
-        fly_all(args, out, jobs, order, results, init, tqdm)
+        ac, terrain = load_aircraft(), load_terrain()
+        reference = ReferenceGenerator(ac, terrain, load_reference_problem()).generate()
+        ref_csv = out / "reference.csv"
+        reference.save(ref_csv)
+        fly_all(args, out, jobs, order, results, (str(ref_csv.resolve()), args.overlay), tqdm)
     t_flights = time.perf_counter() - t_start
     missing = sum(r is None for r in results)
     paper_rows: dict = {}
@@ -419,11 +500,11 @@ def main() -> None:
     # With --from-rows of an interrupted run: the scenarios every controller finished,
     scen = [s for s in scen if len(paper_rows.get(s, {})) == len(kinds)]
     # and the campaign flights every controller finished.
-    flown: dict[str, dict[int, tuple]] = {k: {} for k in kinds}
+    flown: dict[str, dict[int, dict]] = {k: {} for k in kinds}
     for rec in results[n_paper:]:
         if rec is not None:
-            for j, row in enumerate(rec["rows"]):
-                flown[rec["kind"]][row["flight"]] = (rec, j)
+            for row in rec["rows"]:
+                flown[rec["kind"]][row["flight"]] = rec
     complete = sorted(set.intersection(*(set(v) for v in flown.values())))
     camp = {k: _records_of(flown[k], complete) for k in kinds}
     md = [f"Run: `python benchmarks/compare_nmpc.py {' '.join(sys.argv[1:])}`", ""]
@@ -435,8 +516,8 @@ def main() -> None:
         f"Paper scenarios: `simulate_sampled`, the law at 100 Hz, the NMPC at {args.nmpc_rate:g} Hz. "
         f"Campaign `{Path(args.campaign).name}` (seed {spec.seed}): `fly_chunk`, the law in batches of "
         f"{spec.batch_size}, the NMPC at {args.campaign_nmpc_rate:g} Hz flight by flight, the first "
-        f"{spec.max_flight_time_s:g} s of each flight. Interpreted CasADi functions; the plant's RK4 "
-        f"step {args.plant_step_ms:g} ms for every controller.",
+        f"{spec.max_flight_time_s:g} s of each flight. NMPC clearance margin {margin:g} ft. Interpreted "
+        f"CasADi functions; the plant's RK4 step {args.plant_step_ms:g} ms for every controller.",
         "",
     ]
     if scen:
@@ -480,14 +561,16 @@ def main() -> None:
                 camp_stats,
             )
         )
-    rt = {}
     t_rt = time.perf_counter()
-    if args.realtime_s > 0:
+    if args.realtime_s > 0 and not args.from_rows:
         for law in ("predictive", "nmpc"):
             rt[law] = realtime(law, args.realtime_s)
+        (out / "realtime.json").write_text(json.dumps(rt, indent=1))
+    if rt:
         md.append("")
         md.append(
-            f"Real time at 100 Hz through the nodes (tf-fly --mode realtime, case 1, {args.realtime_s:g} s):"
+            "Real time at 100 Hz through the nodes (tf-fly --mode realtime, case 1, its defaults: the "
+            "fly-up monitor on for both laws):"
         )
         md.append("")
         md.append(
@@ -504,16 +587,19 @@ def main() -> None:
                 f"{_fmt(s['controller_latency_p99_us'], '.0f')} | {s['stale_events']} |"
             )
     if complete:
-        figure(out / "compare_nmpc.png", camp)
+        figure(out / "compare_nmpc.png", camp, margin)
     elapsed = time.perf_counter() - t_start
     md.append("")
-    md.append(
-        f"Wall time of the run: {elapsed:.0f} s ({t_flights:.0f} s set-up and flights, "
-        f"{time.perf_counter() - t_rt:.0f} s the real-time node flights) on {os.cpu_count()} cores, "
-        f"{args.workers} dask workers; "
-        f"load average (1/5/15 min) {'/'.join(f'{v:.1f}' for v in load_start)} at the start, "
-        f"{'/'.join(f'{v:.1f}' for v in os.getloadavg())} at the end."
-    )
+    if args.from_rows:
+        md.append(f"Tabulated from `{args.from_rows}` (the run's wall time is in its own compare_nmpc.md).")
+    else:
+        md.append(
+            f"Wall time of the run: {elapsed:.0f} s ({t_flights:.0f} s set-up and flights, "
+            f"{time.perf_counter() - t_rt:.0f} s the real-time node flights) on {os.cpu_count()} cores, "
+            f"{args.workers} dask workers; "
+            f"load average (1/5/15 min) {'/'.join(f'{v:.1f}' for v in load_start)} at the start, "
+            f"{'/'.join(f'{v:.1f}' for v in os.getloadavg())} at the end."
+        )
     text = "\n".join(md)
     (out / "compare_nmpc.md").write_text(text + "\n")
     dump = {
@@ -527,11 +613,11 @@ def main() -> None:
     print(text)
 
 
-def _records_of(flown: dict[int, tuple], flights: list[int]) -> list[dict]:
+def _records_of(flown: dict[int, dict], flights: list[int]) -> list[dict]:
     """The records holding ``flights``, their rows cut to those (an interrupted run: the flights every
     controller finished); a record's solve times are its whole chunk's (a batch's cannot be split)."""
     out, wanted = [], set(flights)
-    for rec in {id(rec): rec for rec, _j in flown.values()}.values():
+    for rec in {id(rec): rec for rec in flown.values()}.values():
         rows = [r for r in rec["rows"] if r["flight"] in wanted]
         if rows:
             out.append({**rec, "rows": rows})

@@ -52,7 +52,7 @@ setup(
         "rasterio",
         "pyproj",
         "tqdm",
-        "pyarrow",
+        "pyarrow>=14",  # concat_tables(promote_options=...): chunks of an older run assemble
         "distributed",
         "optuna",
         "casadi",

@@ -157,36 +157,38 @@ def test_replay_equals_the_campaign_row(world):
             assert (math.isnan(a) and math.isnan(b)) or abs(a - b) <= 1e-6, key
 
 
-def test_control_effort_columns_are_the_flights_rms_departure_from_the_reference(world, reference_table):
-    """eta_rms and alpha_rms_deg of a row: the rms over the samples of the command minus the
-    reference's controls at the sample's X, computed here from the replay's time history; the batch
-    row gives the same to rounding."""
+def test_control_effort_columns_equal_flight_metrics(world, reference_table, terrain):
+    """eta_rms and alpha_rms_deg of a row (FlightStats' running sums, sample by sample) equal
+    tf_core.metrics.control_effort over the replay's time history (whole arrays), and the batch row
+    the replay's to rounding."""
+    from tf_core.metrics import flight_metrics
+
     spec = _spec()
     cols = fly_chunk(spec, world, 0, 4)["columns"]
     for k in (0, 2):
         log, row = replay_flight(spec, world, k)
-        a = log.arrays()
-        r = reference_table.at(a["X"])
-        eta = math.sqrt(float(np.mean((a["eta"] - r.eta) ** 2)))
-        alpha = math.degrees(math.sqrt(float(np.mean((a["alpha"] - r.alpha) ** 2))))
-        assert eta > 1e-3 and alpha > 0.1  # dispersed flights: the law works off the reference
-        assert row["eta_rms"] == pytest.approx(eta, rel=1e-12)
-        assert row["alpha_rms_deg"] == pytest.approx(alpha, rel=1e-12)
-        assert cols["eta_rms"][k] == pytest.approx(eta, rel=1e-9)
-        assert cols["alpha_rms_deg"][k] == pytest.approx(alpha, rel=1e-9)
+        m = flight_metrics(log.arrays(), reference_table, terrain, log.ended, log.ground_contact)
+        assert m["eta_rms"] > 1e-3 and m["alpha_rms_deg"] > 0.1  # dispersed: the law works off r*
+        assert row["eta_rms"] == pytest.approx(m["eta_rms"], rel=1e-12)
+        assert row["alpha_rms_deg"] == pytest.approx(m["alpha_rms_deg"], rel=1e-12)
+        assert cols["eta_rms"][k] == pytest.approx(m["eta_rms"], rel=1e-9)
+        assert cols["alpha_rms_deg"][k] == pytest.approx(m["alpha_rms_deg"], rel=1e-9)
 
 
 def test_solve_times_record_every_controller_call_and_its_flights(world):
-    """SolveTimes: one entry per control period; a batch's call counts the flights still flying,
-    so the entries' flights add up to the samples of every flight."""
+    """SolveTimes: one entry per control period; a batch's call counts the flights still flying
+    (here two of four start below the ground and stop at their first sample), so the entries'
+    flights add up to the samples of every flight."""
     from tf_core.stepper import SolveTimes
 
-    spec = _spec(max_flight_time_s=0.5, ground_contact="stop")
+    low = {"altitude_ft": {"dist": "uniform", "low": -420.0, "high": 300.0}}
+    spec = _spec(max_flight_time_s=0.5, ground_contact="stop", initial=low)
     times = SolveTimes()
     cols = fly_chunk(spec, world, 0, 4, solve_times=times)["columns"]
-    assert times.flights[0] == 4 and bool(np.all(np.diff(times.flights) <= 0))
-    assert sum(times.flights) == int(np.sum(cols["samples"]))
-    assert len(times.times_s) == int(np.max(cols["samples"]))
+    samples = np.asarray(cols["samples"])
+    assert set(samples.tolist()) == {1, 51}, samples  # two contacts at the first sample, two flew 0.5 s
+    assert times.flights[0] == 4 and times.flights[1] == 2 and bool(np.all(np.diff(times.flights) <= 0))
+    assert sum(times.flights) == int(samples.sum()) and len(times.times_s) == int(samples.max())
     assert all(t > 0.0 for t in times.times_s)
     np.testing.assert_allclose(times.per_flight_s(), np.array(times.times_s) / np.array(times.flights))
     one = SolveTimes()
@@ -204,6 +206,25 @@ def test_solve_times_record_every_controller_call_and_its_flights(world):
     )
     n = len(log.arrays()["X"])
     assert n == 31 and one.flights == [1] * n and len(one.times_s) == n
+
+
+def test_a_run_with_chunks_of_an_older_version_still_assembles(tmp_path, world):
+    """Chunks written before a column was added (here the control effort) assemble with the newer
+    ones: the older rows get nulls in that column, nothing is lost."""
+    import pyarrow as pa
+
+    path = _write(tmp_path)
+    run, spec, _ = CampaignRun.prepare(path, tmp_path / "run", lambda: world)
+    for first, count in ((0, 2), (2, 2)):
+        result = fly_chunk(spec, world, first, count)
+        if first == 0:
+            result = {**result, "columns": {k: v for k, v in result["columns"].items() if "rms" not in k}}
+        run.write_chunk(first, result)
+    table, profiles = run.assemble()
+    assert table.num_rows == 4 and profiles.shape[0] == 4
+    eta = table.column("eta_rms")
+    assert eta.null_count == 2 and pa.compute.min(eta.slice(2)).as_py() > 0.0
+    assert table.column("flight").to_pylist() == [0, 1, 2, 3]
 
 
 def _same_table(a, b):

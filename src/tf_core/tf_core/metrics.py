@@ -102,7 +102,8 @@ def flight_metrics(
         ``fp_one_iteration_share``, ``fp_max_iterations``, ``fp_max_iterations_x_ft``,
         ``fp_not_converged``, ``saturation_intervals_ft`` ({"eta": [...], "alpha": [...]}),
         ``thrust_table_clamped_samples`` (samples where the plant left the T_max table and its edge
-        value was used), the fly-up keys of :func:`fly_up_metrics`,
+        value was used), ``eta_rms`` and ``alpha_rms_deg`` (control effort, :func:`control_effort`;
+        None without command columns), the fly-up keys of :func:`fly_up_metrics`,
         ``flight_time_s``, ``final_x_ft``, ``samples``, ``solves``, ``ended``.
     """
     X = np.asarray(arrays["X"], float)
@@ -148,6 +149,7 @@ def flight_metrics(
             "alpha": intervals(x_ft, arrays.get("alpha_saturated", np.zeros(len(X), bool))),
         },
         "thrust_table_clamped_samples": _clamped_samples(arrays, aircraft, h, V),
+        **control_effort(arrays, ref),
         **fly_up_metrics(x_ft, arrays),
         "flight_time_s": float(t_s[-1] - t_s[0]),
         "final_x_ft": float(x_ft[-1]),
@@ -156,6 +158,26 @@ def flight_metrics(
         "ended": ended,
     }
     return out
+
+
+def control_effort(arrays: dict[str, np.ndarray], ref) -> dict[str, float | None]:
+    """The control effort of a flight: the rms over its samples of the command's departure from the
+    reference's controls at the sample's X, ``eta_rms`` (throttle, dimensionless) and ``alpha_rms_deg``.
+
+    ``ref`` is the reference at the samples' X. Both None where the arrays carry no command per sample
+    (a flight collected from topics). :class:`tf_core.campaign.metrics.FlightStats` keeps the same
+    figure as running sums, sample by sample.
+    """
+    n = len(ref.eta)
+    eta, alpha = arrays.get("eta"), arrays.get("alpha")
+    if eta is None or alpha is None or len(eta) != n or len(alpha) != n:
+        return {"eta_rms": None, "alpha_rms_deg": None}
+    d_eta = np.asarray(eta, float) - ref.eta
+    d_alpha = np.asarray(alpha, float) - ref.alpha
+    return {
+        "eta_rms": float(np.sqrt(np.mean(d_eta * d_eta))),
+        "alpha_rms_deg": float(np.degrees(np.sqrt(np.mean(d_alpha * d_alpha)))),
+    }
 
 
 def fly_up_metrics(x_ft: np.ndarray, arrays: dict[str, np.ndarray]) -> dict[str, Any]:

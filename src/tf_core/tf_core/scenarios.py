@@ -20,7 +20,8 @@ declared once in :mod:`tf_core.parameters`)::
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .aircraft import Aircraft
@@ -67,6 +68,13 @@ class SimulationSettings:
         rate = float(rate_hz or self.rate_hz)
         SIMULATION["rate_hz"].check(rate, "controller", unit=True)
         return rate, max(1, round(self.substeps * self.rate_hz / rate))
+
+    def with_plant_step(self, step_s: float) -> SimulationSettings:
+        """These settings with the plant's RK4 step as near ``step_s`` (s, > 0) as whole sub-steps of a
+        control period allow (at least one per period)."""
+        if not (isinstance(step_s, (int, float)) and math.isfinite(step_s) and step_s > 0.0):
+            raise InputError(f"plant step {step_s!r} s: allowed range (0, inf) s")
+        return replace(self, substeps=max(1, round(1.0 / (step_s * self.rate_hz))))
 
 
 @dataclass(frozen=True)

@@ -620,10 +620,12 @@ class BatchOutcome(NamedTuple):
 class SolveTimes:
     """Wall time of every controller call of a sampled loop, and how many flights it solved.
 
-    One entry per control period: ``times_s[i]`` (s, ``time.perf_counter``) around
-    ``controller.solve`` alone, ``flights[i]`` the flights in that call (1 for one flight; the
-    flights still flying for a batch). A batch's cost per flight and period is
-    :meth:`per_flight_s`; one flight's is its call's time.
+    One entry per control period: ``times_s[i]`` (s, ``time.perf_counter``) around the controller's
+    solve with its reference look-up (for a :class:`~tf_core.simulation.ControllerCore` the loop
+    looks the reference up and hands it over; any other controller, the NMPC, looks it up inside
+    its call), ``flights[i]`` the flights in that call (1 for one flight; the flights still flying
+    for a batch). A batch's cost per flight and period is :meth:`per_flight_s`; one flight's is its
+    call's time.
     """
 
     def __init__(self) -> None:
@@ -663,10 +665,14 @@ def fly_sampled(
     while stepper.flying:
         s = stepper.state
         seen = sensors.measure(stepper.active, s, k) if sensors is not None else s
+        if solve_times is not None and core:
+            # the law's reference look-up is part of its solve (a ControllerCore would do it itself;
+            # the NMPC does its own inside the call), so it is timed with it
+            t0 = time.perf_counter()
         ref = table.at(s.X) if (core or shared) else None
         # the sensors leave X as it is (the same object): the reference is the true X's
         args = (seen.X, seen.h, seen.V, seen.gamma, ref if seen.X is s.X else None) if core else seen[:4]
-        if solve_times is not None:
+        if solve_times is not None and not core:
             t0 = time.perf_counter()
         if batched:
             with np.errstate(all="ignore"):  # flights about to be dropped may hold inf or NaN
