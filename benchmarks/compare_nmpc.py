@@ -17,10 +17,11 @@ of them alone. Then real time at 100 Hz through the nodes (tf-fly --mode realtim
 deadline misses.
 
 Solve times are wall time around each controller call, timed by the sampled loop itself
-(:class:`tf_core.stepper.SolveTimes`, the same for both laws), on whatever the host is doing: the
-ratio printed is of the same run. A batch's call solves every flight still flying, so the law's
-campaign figure is per flight and period (the call's time over its flights); its per-solve latency
-is the paper scenarios' (scalar) and the real-time run's.
+(:class:`tf_core.stepper.SolveTimes`, the same for both laws, the law's reference look-up included),
+on whatever the host is doing: the ratio printed is of the same run. A batch's call solves every
+flight still flying, so the law's campaign figure is per flight and period (the call's time over its
+flights) and the campaign table gives no ratio; the law's per-solve latency is the paper scenarios'
+(scalar) and the real-time run's.
 
     python benchmarks/compare_nmpc.py [--overlay config/overlays/tuned.yaml] [--out out/compare_nmpc]
 """
@@ -55,7 +56,7 @@ from tf_core.stepper import SolveTimes
 
 CAMPAIGN_FILE = Path(__file__).resolve().parents[1] / "config" / "campaigns" / "nmpc_comparison.yaml"
 
-_W: dict = {}  # per-process (per dask worker): the world and the campaign specs
+_W: dict = {}  # per-process (per dask worker): the aircraft, terrain and reference
 
 
 def _init(reference_csv: str) -> World:
