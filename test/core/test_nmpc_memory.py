@@ -127,10 +127,10 @@ def test_compare_nmpc_workers_memory_stays_flat(tmp_path):
     worker's RSS after the task. From a worker's 3rd NMPC flight to its last the RSS may grow by less
     than 40 MiB.
 
-    Measured with this test's command (then 12 flights per worker, one row each): before the fix each worker grew by
-    250 MiB from its 3rd flight to its 12th (27.8 MiB per flight, 223 -> 474 MiB), after it by
-    0.2 MiB (160.1 -> 160.3 MiB). With 5-s flights (60 per worker): before 24 -> 1824 MiB per
-    worker, after 160 -> 166 MiB.
+    Measured with this test's command as it was then (12 flights per worker, one row each): before
+    the fix each worker grew by 250 MiB from its 3rd flight to its 12th (27.8 MiB per flight,
+    223 -> 474 MiB), after it by 0.2 MiB (160.1 -> 160.3 MiB). With 5-s flights (60 per worker):
+    before 24 -> 1824 MiB per worker, after 160 -> 166 MiB.
     """
     out = tmp_path / "cmp"
     cmd = [
