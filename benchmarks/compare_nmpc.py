@@ -91,7 +91,7 @@ def fly(job: tuple, init: tuple) -> dict:
         rate,
         substeps,
         sc.stop_on_ground_contact,
-        600.0,
+        FLIGHT["max_flight_time_s"].default,
         solve_times=times,
     )
     m = flight_metrics(log.arrays(), ref, terrain, log.ended, log.ground_contact)

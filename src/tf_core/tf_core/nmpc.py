@@ -102,10 +102,11 @@ class NmpcParameters:
     tolerance : float
         Solver tolerance (IPOPT ``tol``; sqpmethod ``tol_du`` and ``tol_pr``).
     jit : bool
-        Compile the NLP's functions to C with CasADi's JIT (the system C compiler, ``-O0``: about a minute per
-        build here, once per process for each aircraft and settings, :func:`shared_nlp`; solves about twice as
-        fast). The problem is the same; without a compiler, or if compiling fails, the problem is built
-        interpreted and :data:`JIT_FALLBACK` says why (reported once per process).
+        Compile the NLP's functions to C with CasADi's JIT (the system C compiler, ``-O0``: about a
+        minute per build here, once per process for each aircraft and settings, :func:`shared_nlp`;
+        solves 1.3-1.5x as fast in the README's measurement, NMPC section). The problem is the same;
+        without a compiler, or if compiling fails, the problem is built interpreted and
+        :data:`JIT_FALLBACK` says why (reported once per process).
     """
 
     horizon_steps: int = parameters.NMPC["horizon_steps"].default
@@ -233,8 +234,9 @@ class NmpcProblem:
     def reference_at(self, reference: ReferenceTable, X0: float):
         """Node positions, reference states (3, N) at nodes X_0 + k step (k = 1..N), controls (2, N)."""
         xs = X0 + self._offsets
-        # Point by point: the table's scalar look-up is much cheaper than its array path for a few
-        # dozen points (that one converts the whole table on every call).
+        # Point by point: for the horizon's 20 points the table's scalar look-up is cheaper than its
+        # array path, whose hundred-odd numpy calls cost microseconds each (2026-12-17, quiet host:
+        # 261-323 us against 377-557 us in three timeit rounds).
         at = reference.at
         nodes = np.array([at(x)[:3] for x in xs[1:].tolist()])  # h, V, gamma
         z_ref = nodes.T.copy()
