@@ -52,6 +52,10 @@ WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
 RECORDER = "tf_bag_recorder"
 RECORDER_DRAIN_S = 1.0
+DRAIN_S = 0.3
+"""After the final status: the monitor takes messages this long in any case, s."""
+DRAIN_MAX_S = 15.0
+"""... and on, until its record is complete, at most this long, s (:func:`_drain`)."""
 LIVE_VIEW = "tf_live_view"
 _TRANSPORT_ENV = {"shm": "SHM", "udp": "UDPv4"}
 BAG_TOPICS = (
@@ -274,10 +278,8 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
         record = monitor.record
         while record.final is None and not watch.stop and not interrupts.received:
             executor.spin_once()
-        # Let the last samples in flight reach the monitor (not when told to stop: that is at once).
-        end = time.monotonic() + (0.0 if interrupts.received else 0.3)
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+        if not interrupts.received:  # (told to stop: at once)
+            _drain(executor, monitor, watch)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     except RuntimeError as exc:
@@ -302,6 +304,21 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
         monitor.final_wall,
         monitor.writer_alarms,
     )
+
+
+def _drain(executor, monitor: FlightMonitor, watch: _Watch) -> None:
+    """Let the flight's last messages reach the monitor: for :data:`DRAIN_S`, and on until the record
+    holds everything the final status describes (:meth:`FlightRecord.missing`), for at most
+    :data:`DRAIN_MAX_S`, while the nodes (and so their writers' history) live.
+
+    A short flight can end before discovery has matched every writer with the monitor's readers;
+    those messages arrive on matching, seconds later on a slow host."""
+    now = time.monotonic()
+    end, give_up = now + DRAIN_S, now + DRAIN_MAX_S
+    while (now := time.monotonic()) < end or (
+        now < give_up and not watch.stop and monitor.record.final is not None and monitor.record.missing()
+    ):
+        executor.spin_once(timeout_sec=0.05)
 
 
 class _Watch:

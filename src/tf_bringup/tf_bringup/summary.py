@@ -24,7 +24,7 @@ from tf_core.simulation import simulate_sampled
 from tf_core.terrain import terrain_summary
 from tf_ros.messages import LEVEL_ERROR
 
-from .launch import RECORDER, NodeRun
+from .launch import DRAIN_MAX_S, RECORDER, NodeRun
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -45,12 +45,14 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     if run.interrupted:
         summary["error"] = Unfinished.INTERRUPTED
         return summary, run.exit_status
-    if record.reference is None or not record.states:
-        summary["error"] = died or "no reference or no state received"
+    lockstep = args.mode == TimeMode.LOCKSTEP
+    missing = record.missing() if record.final is not None else []
+    arrays = record.arrays(lockstep)
+    if record.reference is None or len(arrays["X"]) == 0:
+        # Nothing to score: no reference, or (lock-step) no state with the command that answered it.
+        summary["error"] = died or _lacking(missing) or "no state with the command that answered it"
         summary["node_exit_codes"] = codes
         return summary, EXIT_FAILURE
-    lockstep = args.mode == TimeMode.LOCKSTEP
-    arrays = record.arrays(lockstep)
     reference = record.reference
     plant = scenario.plant_aircraft(aircraft)
     summary.update(flight_metrics(arrays, reference, terrain, ended, record.ground_contact, plant))
@@ -77,6 +79,8 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
         summary["error"] = f"input refused: {summary['rejected_by_kind']}"
     summary["status_events"] = [s.get("event") for s in record.statuses]
     reasons = _failure_reasons(summary, ended, final, died, codes, lost, record.errors)
+    if missing:
+        reasons.append(f"{_lacking(missing)} ({DRAIN_MAX_S:g} s after the final status)")
     if reasons:
         # Every failed flight says why (a flight that reached x_final can still fail: a node that did
         # not exit cleanly, a monitor that could not read a message, a bag left incomplete).
@@ -91,6 +95,11 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_FAILURE if reasons else EXIT_OK
+
+
+def _lacking(missing: list[str]) -> str:
+    """:meth:`FlightRecord.missing` as one line (empty if nothing is missing)."""
+    return "the monitor's record lacks " + "; ".join(missing) if missing else ""
 
 
 def _timing(summary: dict, arrays, diag: dict, final: dict, run: NodeRun) -> float:

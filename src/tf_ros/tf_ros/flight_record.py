@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from tf_core.errors import TfCoreError
-from tf_core.events import Unfinished
+from tf_core.events import NORMAL_ENDS, Unfinished
 from tf_core.interface import (
     TOPIC_COMMAND,
     TOPIC_DIAGNOSTICS,
@@ -130,6 +130,30 @@ class FlightRecord:
         self._screened = True
 
     # --- after the flight ------------------------------------------------------------------------------
+    def missing(self) -> list[str]:
+        """What the record still lacks of the flight that its final status describes (empty: nothing).
+
+        The sim publishes the state at the start and one after each of its ``steps`` periods (a
+        diverged one excepted); in lock-step each is answered by its command, the last too when the
+        flight ended normally (:data:`~tf_core.events.NORMAL_ENDS`). A subscriber that matched a
+        writer late still receives the writer's kept history on matching (:mod:`tf_ros.qos`), so what
+        is missing while the nodes run may still be on its way.
+        """
+        if self.final is None:
+            return ["the final status"]
+        self.screen()
+        out = [] if self.reference is not None else ["the reference"]
+        steps = int(float(self.final.get("steps", 0)))
+        normal = self.final.get("event") in NORMAL_ENDS
+        need = steps + 1 if normal else steps
+        if len(self.states) < need:
+            out.append(f"states: {len(self.states)} of {need}")
+        if self.final.get("mode", TimeMode.LOCKSTEP) == TimeMode.LOCKSTEP:
+            answered = sum(ns in self.commands for ns in self.states)
+            if answered < need:
+                out.append(f"commands answering the states: {answered} of {need}")
+        return out
+
     @property
     def ended(self) -> str:
         """Why the flight ended: the final status event, or "incomplete" if none was received."""
