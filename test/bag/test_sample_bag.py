@@ -116,6 +116,7 @@ def test_report_reproduces_the_shipped_report(tmp_path):
     # The case-1 numbers of the paper-mode reproduction (test_simulation) hold for the recorded flight too.
     assert abs(report["dy_f_ft"]) <= 0.1 and abs(report["dgamma_f_deg"]) <= 0.001
     assert report["ended"] == "x_final" and not report["crashed"]
+    assert report["incomplete"] == []  # every state and command its final status counts
 
 
 def test_truncated_sample_still_reports_what_it_holds(tmp_path):
@@ -137,6 +138,7 @@ def test_truncated_sample_still_reports_what_it_holds(tmp_path):
     assert 0 < report["samples"] < shipped["samples"]
     assert report["dy_f_ft"] is None and report["ended"] == "incomplete"  # never reached x_f in the bag
     assert math.isfinite(report["min_dh_ft"])
+    assert report["incomplete"] == ["the final status"]
 
 
 def test_cli_info_and_report(tmp_path):

@@ -85,3 +85,24 @@ def test_tf_fly_scores_no_flight_from_a_record_without_an_answered_state(receive
     summary, status = summarise(args, scenario, None, None, NodeRun(rec, codes, False, 0))
     assert status == EXIT_FAILURE
     assert summary["error"] == "the monitor's record lacks commands answering the states: 0 of 21"
+
+
+def test_tf_fly_names_a_bag_that_holds_less_of_the_flight_than_its_final_status_counts(
+    received_reference, tmp_path
+):
+    """The recorder's readers can match late as the monitor's can: tf-fly compares the bag's counts
+    (from its summary) with the flight's and fails the flight on a shortfall."""
+    from tf_bag import Writer
+    from tf_bringup.summary import bag_gaps
+
+    rec = _record(received_reference, 21, 21, FlightEvent.TIME_LIMIT, 20)
+    bag = tmp_path / "bag"
+    with Writer(bag) as w:
+        w.add_topic("/tf/state", "nav_msgs/msg/Odometry")
+        w.add_topic("/tf/command", "sensor_msgs/msg/JointState")
+        for k in range(21):
+            w.write("/tf/state", state_msg(_state(k)), 1_000 + k)
+        for k in range(17):
+            w.write("/tf/command", command_msg(stamp_ns(k * DT_S), 0.5, 0.05), 2_000 + k)
+    assert bag_gaps(bag, rec) == [f"the bag {bag} holds 17 /tf/command messages of the flight's 21"]
+    assert bag_gaps(tmp_path / "absent", rec)[0].startswith(f"the bag {tmp_path / 'absent'} cannot be read")

@@ -34,9 +34,10 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
     lockstep = rec.lockstep()
     from tf_core.config import load_aircraft
 
-    metrics = flight_metrics(
-        rec.arrays(lockstep), rec.reference, terrain, rec.ended, rec.ground_contact, load_aircraft()
-    )
+    arrays = rec.arrays(lockstep)
+    if len(arrays["X"]) == 0:
+        raise BagError(f"{flight.path}: no /tf/state with the /tf/command that answered it")
+    metrics = flight_metrics(arrays, rec.reference, terrain, rec.ended, rec.ground_contact, load_aircraft())
     solve_us = rec.solve_times_us()
     solve_us = solve_us[np.isfinite(solve_us)]
     last = rec.last_diagnostics()
@@ -52,6 +53,9 @@ def flight_report(flight: RecordedFlight, terrain) -> dict:
             "unusable_messages": len(rec.errors),
             "rejected_by_kind": dict(rec.rejected),
             "damage": [d.message() for d in flight.damage],
+            # What the flight's final status counts and the bag does not hold (a truncated bag, a
+            # recorder that matched late or stopped early).
+            "incomplete": rec.missing(),
             "metadata_disagreements": list(flight.disagreements),
             "compromised": (rec.final or {}).get("compromised") == "true",
             "writer_alarms": [a for a in (rec.final or {}).get("writer_alarms", "").split(" | ") if a],
@@ -193,6 +197,8 @@ def run(args: argparse.Namespace) -> int:
         print(f"  refused messages: {report['rejected_by_kind']} sim: {report['rejected_commands_by_sim']}")
     for text in report["damage"] + report["metadata_disagreements"]:
         print(f"  DAMAGE: {text}")
+    if report["incomplete"]:
+        print(f"  INCOMPLETE: the bag lacks {'; '.join(report['incomplete'])}")
     return 0
 
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from tf_core.config import load_aircraft
 from tf_core.events import NORMAL_ENDS, Unfinished
+from tf_core.interface import TOPIC_COMMAND, TOPIC_STATE
 from tf_core.metrics import compare_logs, flight_metrics
 from tf_core.parameters import Law, TimeMode
 from tf_core.simulation import simulate_sampled
@@ -81,6 +82,8 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     reasons = _failure_reasons(summary, ended, final, died, codes, lost, record.errors)
     if missing:
         reasons.append(f"{_lacking(missing)} ({DRAIN_MAX_S:g} s after the final status)")
+    if args.out and not args.no_record and not lost and not missing:
+        reasons.extend(bag_gaps(Path(args.out) / "bag", record))
     if reasons:
         # Every failed flight says why (a flight that reached x_final can still fail: a node that did
         # not exit cleanly, a monitor that could not read a message, a bag left incomplete).
@@ -95,6 +98,31 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     if args.out:
         _write_outputs(Path(args.out), summary, arrays, reference, terrain, scenario.name)
     return summary, EXIT_FAILURE if reasons else EXIT_OK
+
+
+def bag_gaps(bag: Path, record) -> list[str]:
+    """Whether the recorder kept the whole flight: the bag's count of states, and in lock-step of
+    commands, against :meth:`FlightRecord.expected`; one line per shortfall (empty: none).
+
+    The recorder's readers match the nodes' writers as the monitor's do, possibly after a short flight
+    is over; the counts come from the bag's summary, so the check reads no message."""
+    from tf_bag.errors import BagError
+    from tf_bag.reader import Reader
+
+    expected = record.expected()
+    if expected is None:
+        return []
+    try:
+        with Reader(bag) as reader:
+            topics = reader.topics
+    except (BagError, OSError) as exc:
+        return [f"the bag {bag} cannot be read: {exc}"]
+    out = []
+    for topic, need in zip((TOPIC_STATE, TOPIC_COMMAND), expected, strict=True):
+        have = topics[topic].message_count if topic in topics else 0
+        if need is not None and have < need:
+            out.append(f"the bag {bag} holds {have} {topic} messages of the flight's {need}")
+    return out
 
 
 def _lacking(missing: list[str]) -> str:

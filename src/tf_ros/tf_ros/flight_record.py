@@ -130,28 +130,39 @@ class FlightRecord:
         self._screened = True
 
     # --- after the flight ------------------------------------------------------------------------------
-    def missing(self) -> list[str]:
-        """What the record still lacks of the flight that its final status describes (empty: nothing).
+    def expected(self) -> tuple[int, int | None] | None:
+        """How many states, and (lock-step) commands answering them, the flight that the final status
+        describes consists of, at least; None before the final status.
 
         The sim publishes the state at the start and one after each of its ``steps`` periods (a
         diverged one excepted); in lock-step each is answered by its command, the last too when the
-        flight ended normally (:data:`~tf_core.events.NORMAL_ENDS`). A subscriber that matched a
-        writer late still receives the writer's kept history on matching (:mod:`tf_ros.qos`), so what
-        is missing while the nodes run may still be on its way.
+        flight ended normally (:data:`~tf_core.events.NORMAL_ENDS`).
         """
         if self.final is None:
+            return None
+        steps = int(float(self.final.get("steps", 0)))
+        need = steps + 1 if self.final.get("event") in NORMAL_ENDS else steps
+        lockstep = self.final.get("mode", TimeMode.LOCKSTEP) == TimeMode.LOCKSTEP
+        return need, need if lockstep else None
+
+    def missing(self) -> list[str]:
+        """What the record still lacks of the flight of :meth:`expected` (empty: nothing).
+
+        A subscriber that matched a writer late still receives the writer's kept history on matching
+        (:mod:`tf_ros.qos`), so what is missing while the nodes run may still be on its way.
+        """
+        expected = self.expected()
+        if expected is None:
             return ["the final status"]
         self.screen()
         out = [] if self.reference is not None else ["the reference"]
-        steps = int(float(self.final.get("steps", 0)))
-        normal = self.final.get("event") in NORMAL_ENDS
-        need = steps + 1 if normal else steps
-        if len(self.states) < need:
-            out.append(f"states: {len(self.states)} of {need}")
-        if self.final.get("mode", TimeMode.LOCKSTEP) == TimeMode.LOCKSTEP:
+        states, commands = expected
+        if len(self.states) < states:
+            out.append(f"states: {len(self.states)} of {states}")
+        if commands is not None:
             answered = sum(ns in self.commands for ns in self.states)
-            if answered < need:
-                out.append(f"commands answering the states: {answered} of {need}")
+            if answered < commands:
+                out.append(f"commands answering the states: {answered} of {commands}")
         return out
 
     @property
