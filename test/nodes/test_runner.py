@@ -111,3 +111,63 @@ def test_after_ctrl_c_the_node_is_destroyed_only_once_rclpy_has_shut_the_context
     assert proc.returncode == 0, proc.stderr
     assert "context ok at destroy: False" in proc.stdout, proc.stdout
     assert "Traceback" not in proc.stderr
+
+
+def test_a_child_that_ignores_sigint_and_sigterm_prints_its_stacks_before_sigkill(monkeypatch):
+    """tf-fly's stop sequence: SIGINT, SIGTERM, then the stacks signal (tf_ros.runner.STACKS_SIGNAL,
+    which run() registers with faulthandler) and SIGKILL, so that a hung node's log says where it hung."""
+    import tf_bringup.launch as launch
+
+    monkeypatch.setattr(launch, "SIGINT_GRACE_S", 0.5)
+    monkeypatch.setattr(launch, "SIGTERM_GRACE_S", 0.5)
+    code = textwrap.dedent(
+        """
+        import faulthandler, signal, sys, time
+        from tf_ros.runner import STACKS_SIGNAL
+        faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        def hung_in_here():
+            print("ready", flush=True)
+            time.sleep(60)
+        hung_in_here()
+        """
+    )
+    child = launch.Child("tf_hung_node", [sys.executable, "-c", code])
+    child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert child.proc.stdout.readline().strip() == "ready"
+    codes = launch._stop([child])
+    assert codes == {"tf_hung_node": -9}
+    assert "in hung_in_here" in child.proc.stderr.read()
+
+
+def test_a_node_run_by_the_runner_prints_its_stacks_on_the_stacks_signal(domain_id):
+    import signal
+    import time
+
+    from tf_ros.runner import STACKS_SIGNAL
+
+    body = """
+        class Never(Node):
+            def __init__(self):
+                super().__init__("tf_runner_stacks")
+                self.done = Future()
+                self.create_timer(0.05, lambda: print("ready", flush=True))
+
+        sys.exit(run(Never, "tf_runner_stacks"))
+    """
+    code = PRELUDE + textwrap.dedent(body)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        proc.send_signal(STACKS_SIGNAL)
+        time.sleep(0.5)
+        assert proc.poll() is None  # the stacks, and the node runs on
+        proc.send_signal(signal.SIGINT)
+        _out, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 0
+    assert "(most recent call first)" in err and "in run" in err

@@ -41,7 +41,7 @@ from tf_core.interface import (
 from tf_core.parameters import TimeMode
 from tf_live_view.address import HOST as LIVE_VIEW_HOST
 from tf_ros.flight_record import FlightRecord
-from tf_ros.runner import is_interrupted_take
+from tf_ros.runner import STACKS_SIGNAL, is_interrupted_take
 from tf_ros.transport import TRANSPORT_VARIABLE
 
 from .monitor import FlightMonitor
@@ -50,6 +50,8 @@ EXIT_INTERRUPTED = 130
 SIGINT_GRACE_S = 10.0
 WATCH_PERIOD_S = 0.2
 SIGTERM_GRACE_S = 3.0
+STACKS_WAIT_S = 0.5
+"""Time a hung child gets to print its stacks (tf_ros.runner.STACKS_SIGNAL) before SIGKILL, s."""
 RECORDER = "tf_bag_recorder"
 RECORDER_DRAIN_S = 1.0
 DRAIN_S = 0.3
@@ -419,6 +421,11 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
         running = [c for c in children if c.proc is not None and c.proc.poll() is None]
         if not running:
             break
+        if sig == signal.SIGKILL:
+            for c in running:
+                print(f"tf-fly: {c.name} did not stop on SIGINT and SIGTERM; its stacks:", file=sys.stderr)
+                c.proc.send_signal(STACKS_SIGNAL)
+            time.sleep(STACKS_WAIT_S)
         for c in running:
             c.proc.send_signal(sig)
         deadline = time.monotonic() + grace

@@ -9,6 +9,8 @@ status of a usage error.
 
 from __future__ import annotations
 
+import faulthandler
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -23,6 +25,9 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_PARAMETER = 2
 SIGNAL_SHUTDOWN_WAIT_S = 3.0
+STACKS_SIGNAL = signal.SIGUSR1
+"""A node's threads print their stacks to stderr on this signal (tf-fly sends it to a node that does
+not stop on SIGINT and SIGTERM, before SIGKILL, so that a hang can be diagnosed from its log)."""
 """Longest wait for rclpy's signal thread to finish shutting the context down after a Ctrl-C, s."""
 
 
@@ -64,6 +69,7 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
     args : list of str, optional
         Command line (``--ros-args`` ...); default ``sys.argv``.
     """
+    faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
     try:
         rclpy.init(args=args)
     except Exception as exc:  # noqa: BLE001 - rcl's errors for a bad --params-file, remap, log level
