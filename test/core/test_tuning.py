@@ -131,7 +131,7 @@ def test_bad_overlay_names_the_file_and_field(tmp_path, text, match):
 
 @pytest.mark.parametrize(
     "args",
-    [["--trials", "0"], ["--workers", "0"], ["--scenario", "case9"]],
+    [["--trials", "0"], ["--workers", "0"], ["--scenario", "case9"], ["--bias-time-constant", "-1"]],
 )
 def test_tf_tune_bad_arguments_exit_2_with_one_line(tmp_path, args):
     proc = subprocess.run(
@@ -166,6 +166,19 @@ def test_tf_tune_searches_resumes_and_writes_an_overlay(tmp_path):
     assert set(ctl) == {"delta", "q_h", "q_v", "q_gamma", "r_eta", "r_alpha"}
     baseline = json.loads((out / "baseline.json").read_text())
     assert set(baseline) == {"nominal"}
+    # The study searched with the model-error estimate off: resuming it with it on would mix the two.
+    proc = subprocess.run(
+        [*base, "--trials", "4", "--bias-time-constant", "0.1"], capture_output=True, text=True, timeout=900
+    )
+    assert proc.returncode == 2 and "searched with 0; give that, or another --study" in proc.stderr
+    proc = subprocess.run(
+        [*base, "--trials", "1", "--bias-time-constant", "0.1", "--study", "with-estimate"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert load_overlay(out / "tuned.yaml")["bias_time_constant_s"] == 0.1  # the overlay carries it
 
 
 def test_report_tables_and_pareto_figure(tmp_path):

@@ -251,3 +251,16 @@ def test_existing_bag_is_never_overwritten(tmp_path):
     assert proc.returncode == 2
     assert f"{tmp_path / 'bag'} exists" in proc.stderr
     assert (tmp_path / "bag" / "keep.txt").read_text() == "old flight"
+
+
+def test_the_model_error_estimate_through_the_nodes_reproduces_the_core(domain_id, tmp_path):
+    """An overlay's bias_time_constant_s reaches the controller node (a LAW parameter like the weights):
+    the model-error flight through the processes equals the core's, without its terminal offset."""
+    ov = tmp_path / "bias.yaml"
+    from tf_core.overlay import overlay_text
+
+    ov.write_text(overlay_text({"bias_time_constant_s": 0.1}, "test"), encoding="utf-8")
+    proc, s = _fly("--scenario", "model_error", "--overlay", str(ov), "--fly-up", "off")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert s["ended"] == "x_final" and s["max_rel_diff_vs_core"] < 1e-9
+    assert abs(s["dy_f_ft"]) < 0.05 and abs(s["dv_f_fps"]) < 1.0  # README: -6.94 ft, -30.7 ft/s without

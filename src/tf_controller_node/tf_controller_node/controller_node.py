@@ -236,6 +236,8 @@ class ControllerNode(FlightNode):
         fly = None
         if self.fly_up is not None:
             res, fly = self.fly_up.step(s.X, s.h, s.V, s.gamma, s.t_s, res, self.period_s)
+            if self.nmpc_problem is None:
+                self.core.applied(res.eta, res.alpha)  # (the model-error estimate's command)
         solve_s = time.perf_counter() - t0
         self.solved_at_ns = time.monotonic_ns()
         self.command_pub.publish(encode_command(ns, res.eta, res.alpha))

@@ -260,6 +260,15 @@ LAW = group(
         hi=1.0,
     ),
     Field("max_iterations", 50, description="fixed-point iteration cap (Eqs. 15-16)", lo=1, hi=10_000),
+    Field(
+        "bias_time_constant_s",
+        0.0,
+        "s",
+        "time constant of the model-error estimate fed into the law's prediction and reference control "
+        "(tf_core.model_error_aware; not in the paper), {unit}; 0: off, the paper's law",
+        lo=0.0,
+        hi=1e4,
+    ),
 )
 """The law's horizon and weights (:class:`tf_core.tf_law.LawParameters`, a scenario's ``controller``,
 an overlay, the controller node)."""

@@ -51,6 +51,7 @@ class ProtectedController:
         self.blend = d.blend
         if d.result is not law:
             self.engaged_periods[ids[d.blend > 0.0]] += 1
+            self.core.applied(d.result.eta, d.result.alpha)  # (the model-error estimate's command)
         return d.result
 
 

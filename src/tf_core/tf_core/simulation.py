@@ -27,6 +27,7 @@ from .aircraft import Aircraft
 from .dynamics import downrange_rates, dtau_dx, time_rates
 from .errors import InputError
 from .events import FlightEvent
+from .model_error_aware import RateBias
 from .reference import ReferencePoint, ReferenceTable
 from .terrain import Terrain
 from .tf_law import LawResult, TerrainFollowingLaw
@@ -227,25 +228,40 @@ class ControllerCore:
         self.law = law
         self.reference = reference
         self._offset: tuple[float, float] | None = None
+        self.bias = RateBias()
 
     def reset(self) -> None:
         self._offset = None
+        self.bias.reset()
 
     def take(self, keep) -> None:
         """A batch controller keeps the warm starts of the flights ``keep`` (index or mask) only."""
         if self._offset is not None:
             self._offset = (self._offset[0][keep], self._offset[1][keep])
+        self.bias.take(keep)
 
     def solve(
         self, X: float, h: float, V: float, gamma: float, ref: ReferencePoint | None = None
     ) -> LawResult:
         ref = self.reference.at(X) if ref is None else ref
+        tau_s = self.law.params.bias_time_constant_s
+        if tau_s > 0.0:  # the model-error estimate (tf_core.model_error_aware; off in the paper's law)
+            self.bias.update(self.law.aircraft, X, h, V, gamma, tau_s)
+            ref = self.bias.shifted(self.law, ref)
+        elif self.bias.started:  # turned off mid-flight (a node's parameter): on again, it starts afresh
+            self.bias.reset()
         warm = None
         if self._offset is not None:
             warm = (ref.eta + self._offset[0], ref.alpha + self._offset[1])
         res = self.law.solve(h, V, gamma, ref, warm)
         self._offset = (res.eta - ref.eta, res.alpha - ref.alpha)
+        if tau_s > 0.0:
+            self.bias.solved(X, h, V, gamma, res.eta, res.alpha)
         return res
+
+    def applied(self, eta, alpha) -> None:
+        """The command applied over the coming period, where it is not the law's (a fly-up's)."""
+        self.bias.applied(eta, alpha)
 
 
 @dataclass
@@ -485,6 +501,12 @@ def simulate_paper(
     """
     check_state(initial, "initial")
     parameters.SIMULATION["step"].check(step, "paper-mode")  # the registry's range
+    if law.params.bias_time_constant_s > 0.0:
+        raise InputError(
+            f"controller bias_time_constant_s = {law.params.bias_time_constant_s!r}: the model-error "
+            "estimate works from the samples of a sampled controller; paper mode solves the law at every "
+            "RK4 stage (use sampled mode, or 0)"
+        )
     grid = _paper_grid(reference, step)
     mids = 0.5 * (grid[:-1] + grid[1:])
     # X is the independent variable, so every RK4 stage point is known in advance.

@@ -684,6 +684,8 @@ def fly_sampled(
             solve_times.flights.append(stepper.active.size if batched else 1)
         if protect is not None:
             res = protect(seen, res)
+            if core:
+                controller.applied(res.eta, res.alpha)  # (the model-error estimate's command)
         clearance = ground_clearance_ft(terrain, s.X, s.h)
         if observer is not None:
             if shared:

@@ -37,6 +37,19 @@ from .parameters import LAW, check_all
 from .reference import ReferencePoint
 
 
+def error_shifted_reference(ref: ReferencePoint, delta: float, de_h, de_v, de_g) -> ReferencePoint:
+    """``ref`` shifted so that the law's predicted errors (e_h, e_V, e_gamma) gain exactly
+    ``(de_h, de_v, de_g)`` (floats, or arrays over a batch of flights)."""
+    cgs = np.cos(ref.gamma) if isinstance(ref.gamma, np.ndarray) else math.cos(ref.gamma)
+    # e_g = Δγ + δ(f_γ − γ*'): lowering γ*' by de_g/δ adds de_g; it also moves e_h's ½δ²γ*'/cos²γ* term,
+    # which the shift of h* takes back while adding de_h.
+    return ref._replace(
+        dgamma=ref.dgamma - de_g / delta,
+        h=ref.h - de_h + 0.5 * delta * de_g / (cgs * cgs),
+        V=ref.V - de_v,
+    )
+
+
 def critical_q_h(delta: float, q_gamma: float) -> float:
     """Q_h giving critical damping of the altitude error dynamics, Eq. 38: 2 (sqrt 2 - 1) Q_g / delta^2."""
     return 2.0 * (math.sqrt(2.0) - 1.0) * q_gamma / (delta * delta)
@@ -58,6 +71,9 @@ class LawParameters:
         Fixed-point tolerance on both controls (eta, and alpha in rad), Eq. 16 (paper: 1e-4).
     max_iterations : int
         Iteration cap; a solve that reaches it returns its last iterate flagged not converged.
+    bias_time_constant_s : float
+        Time constant of the model-error estimate, s (:mod:`tf_core.model_error_aware`, applied by
+        :class:`~tf_core.simulation.ControllerCore`); 0, the default, is the paper's law.
     """
 
     delta: float = LAW["delta"].default
@@ -68,6 +84,7 @@ class LawParameters:
     r_alpha: float = LAW["r_alpha"].default
     tolerance: float = LAW["tolerance"].default
     max_iterations: int = LAW["max_iterations"].default
+    bias_time_constant_s: float = LAW["bias_time_constant_s"].default
 
     def __post_init__(self) -> None:
         check_all(self, LAW, "controller")  # defaults and ranges: tf_core.parameters.LAW

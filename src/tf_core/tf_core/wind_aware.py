@@ -26,7 +26,7 @@ import math
 from .dynamics import path_wind_terms
 from .reference import ReferencePoint, ReferenceTable
 from .simulation import ControllerCore
-from .tf_law import LawResult, TerrainFollowingLaw
+from .tf_law import LawResult, TerrainFollowingLaw, error_shifted_reference
 from .wind import VerticalWind
 
 WIND_SOURCES = ("none", "scenario", "estimate")
@@ -35,15 +35,7 @@ WIND_SOURCES = ("none", "scenario", "estimate")
 def wind_shifted_reference(ref: ReferencePoint, delta: float, V: float, gamma: float, w: float, w_x: float):
     """``ref`` shifted so the law's predicted errors include the wind terms (module docstring)."""
     w_h, w_v, w_g = path_wind_terms(V, gamma, w, w_x)  # Eqs. 56-58's wind terms, one horizon ahead
-    de_h, de_v, de_g = delta * w_h, delta * w_v, delta * w_g
-    cgs = math.cos(ref.gamma)
-    # e_g = Δγ + δ(f_γ − γ*'): lowering γ*' by de_g/δ adds de_g; it also moves e_h's ½δ²γ*'/cos²γ* term,
-    # which the shift of h* takes back while adding de_h.
-    return ref._replace(
-        dgamma=ref.dgamma - de_g / delta,
-        h=ref.h - de_h + 0.5 * delta * de_g / (cgs * cgs),
-        V=ref.V - de_v,
-    )
+    return error_shifted_reference(ref, delta, delta * w_h, delta * w_v, delta * w_g)
 
 
 class WindEstimator:

@@ -31,7 +31,7 @@ import time
 from pathlib import Path
 
 from ..errors import TfCoreError
-from ..parameters import SIMULATION
+from ..parameters import LAW, SIMULATION
 
 PROTECTION_LABELS = ("without protection", "with protection")
 
@@ -73,12 +73,19 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="plant RK4 sub-steps per period of the report's flights (default: the scenarios' own, 10)",
     )
+    p.add_argument(
+        "--bias-time-constant",
+        type=float,
+        default=BIAS.default,
+        help=f"{BIAS.text} (held fixed while the weights are searched; default 0)",
+    )
     p.add_argument("--no-report", action="store_true", help="only search; write tuned.yaml")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     return p
 
 
 SUBSTEPS = SIMULATION["substeps"]
+BIAS = LAW["bias_time_constant_s"]
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -92,6 +99,7 @@ def _check(args: argparse.Namespace) -> None:
         v = getattr(args, name)
         if not lo <= v <= hi:
             raise TfCoreError(f"--{name.replace('_', '-')} = {v}: allowed range [{lo}, {hi}]")
+    BIAS.check_option("--bias-time-constant", args.bias_time_constant)
 
 
 # --- worker side: one process flies flights against a reference saved by the parent -------------------
@@ -124,10 +132,11 @@ def _fly_job(job: tuple) -> dict:
 
 
 def _run_trials(
-    storage: str, study_name: str, n_trials: int, reference_csv: str, flights, baseline, substeps
+    storage: str, study_name: str, n_trials: int, reference_csv: str, flights, baseline, substeps, bias_s
 ):
     import optuna
 
+    from ..tf_law import LawParameters
     from ..tuning import SEARCH_SPACE, law_from_trial_params, score_metrics
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -135,7 +144,7 @@ def _run_trials(
 
     def objective(trial):
         params = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in SEARCH_SPACE.items()}
-        law = law_from_trial_params(params)
+        law = law_from_trial_params(params, LawParameters(bias_time_constant_s=bias_s))
         results = [_fly_job((reference_csv, f, law, False, substeps, True)) for f in flights]
         score = score_metrics(results, baseline)
         for k, v in score.as_dict().items():
@@ -210,6 +219,16 @@ def run(args: argparse.Namespace) -> int:
     study = optuna.create_study(
         study_name=args.study, storage=storage, load_if_exists=True, direction="minimize", sampler=sampler
     )
+    # A study searches with one model-error estimate setting; resuming it with another would mix them.
+    held = study.user_attrs.get("bias_time_constant_s")
+    if held is None:  # a new study, or one from before the option (which searched with it off)
+        held = 0.0 if study.trials else args.bias_time_constant
+        study.set_user_attr("bias_time_constant_s", held)
+    if held != args.bias_time_constant:
+        raise TfCoreError(
+            f"--bias-time-constant {args.bias_time_constant:g}: study {args.study!r} in {storage} searched "
+            f"with {held:g}; give that, or another --study"
+        )
     if not study.trials:
         # Start from the paper's gains (Eq. 52), so the best found is never worse than them.
         study.enqueue_trial({k: getattr(LawParameters(), k) for k in SEARCH_SPACE})
@@ -223,13 +242,24 @@ def run(args: argparse.Namespace) -> int:
             guide = {k: getattr(LawParameters(), k) for k in SEARCH_SPACE}
             guide.update(delta=delta, q_gamma=q_gamma, q_h=ratio * critical_q_h(delta, q_gamma))
             study.enqueue_trial(guide)
+    base = LawParameters(bias_time_constant_s=args.bias_time_constant)
     done = sum(t.state.is_finished() for t in study.trials)
     todo = max(0, args.trials - done)
     if todo:
         per = [todo // args.workers + (i < todo % args.workers) for i in range(args.workers)]
         procs = [
             ctx.Process(
-                target=_run_trials, args=(storage, args.study, n, ref, flights, paper_only, args.substeps)
+                target=_run_trials,
+                args=(
+                    storage,
+                    args.study,
+                    n,
+                    ref,
+                    flights,
+                    paper_only,
+                    args.substeps,
+                    args.bias_time_constant,
+                ),
             )
             for n in per
             if n
@@ -256,8 +286,10 @@ def run(args: argparse.Namespace) -> int:
     if not finished:
         raise TfCoreError(f"study {args.study!r} in {storage} has no complete trial")
     best = min(finished, key=lambda t: refolded(t.user_attrs))
-    law = law_from_trial_params(best.params)
+    law = law_from_trial_params(best.params, base)
     tuned = {k: getattr(law, k) for k in SEARCH_SPACE}
+    if law.bias_time_constant_s > 0.0:
+        tuned["bias_time_constant_s"] = law.bias_time_constant_s
     (out / "tuned.yaml").write_text(
         overlay_text(
             tuned,
