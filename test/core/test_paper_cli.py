@@ -54,3 +54,21 @@ def test_tf_paper_unknown_scenario_exits_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert "--scenario 'case9': unknown; choose from case1, case2" in err
+
+
+@pytest.mark.slow
+def test_tf_paper_flies_an_overlays_model_error_estimate_in_sampled_mode_and_says_so(tmp_path, capsys):
+    """The shipped tuned overlay's model-error entry carries bias_time_constant_s: tf-paper flies that
+    scenario with the sampled loop at the scenario's rate (the estimate needs samples), reports it, and
+    ends within the paper gains' terminal errors (-6.94 ft, -30.7 ft/s, -0.0010 deg)."""
+    from tf_core.config import config_dir
+
+    overlay = config_dir() / "overlays" / "tuned.yaml"
+    rc = main(["--out", str(tmp_path), "--json", "--scenario", "model_error", "--overlay", str(overlay)])
+    captured = capsys.readouterr()
+    assert rc == 0, captured.err
+    me = json.loads(captured.out)["model_error"]
+    assert me["sampled"] == {"rate_hz": 100.0, "plant_substeps": 10, "bias_time_constant_s": 0.1}
+    assert not me["crashed"] and me["min_dh_ft"] > -50.0
+    assert abs(me["dy_f_ft"]) < 6.94 and abs(me["dv_f_fps"]) < 30.7 and abs(me["dgamma_f_deg"]) < 0.0010
+    assert "**Sampled mode, with the model-error estimate**" in (tmp_path / "report.md").read_text("utf-8")

@@ -115,11 +115,13 @@ def run_scenario(
         ``predictive``: the paper's law in paper mode. ``nmpc``: :mod:`tf_core.nmpc` on the nominal
         model, which cannot be solved at every right-hand-side evaluation, so it flies the sampled loop
         (``simulate_sampled``, the nodes' loop) at ``nmpc_rate_hz`` (default the scenario's rate) with
-        the scenario's plant step; its solve statistics go into ``metrics["nmpc"]``.
+        the scenario's plant step; its solve statistics go into ``metrics["nmpc"]``. The law with the
+        model-error estimate (the scenario's ``bias_time_constant_s`` > 0, e.g. from an overlay) also
+        flies the sampled loop, at the scenario's rate (``metrics["sampled"]``).
     nmpc : NmpcParameters, optional
         The NMPC's settings (default :class:`~tf_core.nmpc.NmpcParameters`).
     max_time_s : float
-        NMPC flights only: simulated-time limit, s.
+        Sampled flights only (NMPC, model-error estimate): simulated-time limit, s.
     """
     import time
 
@@ -128,6 +130,8 @@ def run_scenario(
         return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
     if law != parameters.Law.PREDICTIVE:
         raise InputError(f"law = {law!r}: allowed {' or '.join(parameters.RUN['law'].choices)}")
+    if sc.law.bias_time_constant_s > 0.0:
+        return _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s)
     t0 = time.perf_counter()
     log = simulate_paper(
         sc.plant_aircraft(aircraft),
@@ -144,6 +148,38 @@ def run_scenario(
     metrics = flight_metrics(log.arrays(), reference, terrain, log.ended, log.ground_contact)
     metrics["wall_time_s"] = elapsed
     metrics.update(transient_notes(log, aircraft, sc))
+    return ScenarioRun(sc, log, metrics, elapsed)
+
+
+def _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s) -> ScenarioRun:
+    """The law with the model-error estimate (an overlay's ``bias_time_constant_s``): it works from a
+    sampled controller's samples, so the flight is the sampled loop at the scenario's rate and step."""
+    import time
+
+    from .simulation import simulate_sampled
+
+    s = sc.simulation
+    t0 = time.perf_counter()
+    log = simulate_sampled(
+        sc.plant(aircraft),
+        sc.controller(aircraft, reference),
+        terrain,
+        sc.initial_state(reference),
+        s.rate_hz,
+        s.substeps,
+        sc.stop_on_ground_contact,
+        max_time_s,
+        progress,
+    )
+    elapsed = time.perf_counter() - t0
+    metrics = flight_metrics(log.arrays(), reference, terrain, log.ended, log.ground_contact)
+    metrics["wall_time_s"] = elapsed
+    metrics.update(transient_notes(log, aircraft, sc))
+    metrics["sampled"] = {
+        "rate_hz": s.rate_hz,
+        "plant_substeps": s.substeps,
+        "bias_time_constant_s": sc.law.bias_time_constant_s,
+    }
     return ScenarioRun(sc, log, metrics, elapsed)
 
 
@@ -234,8 +270,9 @@ def summary(runs: dict[str, ScenarioRun]) -> dict[str, dict[str, Any]]:
         entry["min_gamma_deg"] = run.metrics.get("min_gamma_deg")
         entry["wall_time_s"] = run.elapsed_s
         entry["law"] = run.law
-        if "nmpc" in run.metrics:
-            entry["nmpc"] = run.metrics["nmpc"]
+        for key in ("nmpc", "sampled"):
+            if key in run.metrics:
+                entry[key] = run.metrics[key]
         out[name] = entry
     return out
 
@@ -431,6 +468,7 @@ def write_report(
         f"(paper: {PAPER_FLIGHT_TIME_S} s).",
         "",
         *_nmpc_note(runs),
+        *_sampled_note(runs),
         f"## Terminal errors at x_f = {x_final_ft:,.0f} ft",
         "",
         terminal_table(runs),
@@ -630,6 +668,24 @@ def _switches_text(reference: ReferenceTable) -> str:
         for k in at
     ]
     return f"{count} throttle switch{'es' if len(at) > 1 else ''} " + ", ".join(parts)
+
+
+def _sampled_note(runs: dict[str, ScenarioRun]) -> list[str]:
+    """The report's statement that flights with the model-error estimate flew the sampled loop."""
+    sampled = {n: r.metrics["sampled"] for n, r in runs.items() if "sampled" in r.metrics}
+    if not sampled:
+        return []
+    text = ", ".join(
+        f"{n} ({s['rate_hz']:g} Hz, {s['plant_substeps']} RK4 sub-steps, τ = {s['bias_time_constant_s']:g} s)"
+        for n, s in sampled.items()
+    )
+    return [
+        f"**Sampled mode, with the model-error estimate** (`bias_time_constant_s`, "
+        f"`tf_core.model_error_aware`, not in the paper): {text}. The estimate works from a sampled "
+        "controller's samples, so these flights are the sampled loop (`simulate_sampled`, the nodes' "
+        "loop), not paper mode; the paper's columns are the paper's law's values, for comparison.",
+        "",
+    ]
 
 
 def _nmpc_note(runs: dict[str, ScenarioRun]) -> list[str]:
