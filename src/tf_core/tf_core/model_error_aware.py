@@ -42,9 +42,10 @@ from .units import TIME_SCALE_S
 class RateBias:
     """The estimate of (b_V, b_gamma) of one flight (floats) or a batch (arrays), per unit X.
 
-    :meth:`shifted` takes the state of a new sample, updates the estimate from the previous sample and
-    the command applied over the period between them, and returns the reference point the law solves
-    against; :meth:`solved` and :meth:`applied` give it that sample's state and applied command.
+    :meth:`update` takes the state of a new sample and updates the estimate from the previous sample
+    and the command applied over the period between them; :meth:`shifted` gives the reference point
+    the law solves against; :meth:`solved` and :meth:`applied` give it the sample's state and the
+    command applied from it (:class:`~tf_core.simulation.ControllerCore` makes these calls).
     """
 
     def __init__(self) -> None:
