@@ -154,43 +154,34 @@ def run_scenario(
 def _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s) -> ScenarioRun:
     """The law with the model-error estimate (an overlay's ``bias_time_constant_s``): it works from a
     sampled controller's samples, so the flight is the sampled loop at the scenario's rate and step."""
-    import time
-
-    from .simulation import simulate_sampled
-
     s = sc.simulation
-    t0 = time.perf_counter()
-    log = simulate_sampled(
-        sc.plant(aircraft),
-        sc.controller(aircraft, reference),
-        terrain,
-        sc.initial_state(reference),
-        s.rate_hz,
-        s.substeps,
-        sc.stop_on_ground_contact,
-        max_time_s,
-        progress,
-    )
-    elapsed = time.perf_counter() - t0
-    metrics = flight_metrics(log.arrays(), reference, terrain, log.ended, log.ground_contact)
-    metrics["wall_time_s"] = elapsed
-    metrics.update(transient_notes(log, aircraft, sc))
-    metrics["sampled"] = {
+    ctl = sc.controller(aircraft, reference)
+    run = _fly_sampled(sc, ctl, aircraft, terrain, reference, s.rate_hz, s.substeps, progress, max_time_s)
+    run.metrics["sampled"] = {
         "rate_hz": s.rate_hz,
         "plant_substeps": s.substeps,
         "bias_time_constant_s": sc.law.bias_time_constant_s,
     }
-    return ScenarioRun(sc, log, metrics, elapsed)
+    return run
 
 
 def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_time_s) -> ScenarioRun:
-    import time
-
     from .nmpc import NmpcController, NmpcParameters, NmpcProblem
-    from .simulation import simulate_sampled
 
     rate, substeps = sc.simulation.at_rate(rate_hz)
     ctl = NmpcController(NmpcProblem(aircraft, params or NmpcParameters(), terrain), reference)
+    run = _fly_sampled(sc, ctl, aircraft, terrain, reference, rate, substeps, progress, max_time_s)
+    run.metrics["nmpc"] = {**ctl.statistics(), "rate_hz": rate, "plant_substeps": substeps}
+    run.law = parameters.Law.NMPC.value
+    return run
+
+
+def _fly_sampled(sc, ctl, aircraft, terrain, reference, rate, substeps, progress, max_time_s) -> ScenarioRun:
+    """One scenario through the sampled loop (``simulate_sampled``, the nodes' loop), scored."""
+    import time
+
+    from .simulation import simulate_sampled
+
     t0 = time.perf_counter()
     log = simulate_sampled(
         sc.plant(aircraft),
@@ -207,8 +198,7 @@ def _run_nmpc(sc, aircraft, terrain, reference, progress, params, rate_hz, max_t
     metrics = flight_metrics(log.arrays(), reference, terrain, log.ended, log.ground_contact)
     metrics["wall_time_s"] = elapsed
     metrics.update(transient_notes(log, aircraft, sc))
-    metrics["nmpc"] = {**ctl.statistics(), "rate_hz": rate, "plant_substeps": substeps}
-    return ScenarioRun(sc, log, metrics, elapsed, parameters.Law.NMPC.value)
+    return ScenarioRun(sc, log, metrics, elapsed)
 
 
 def transient_notes(log: FlightLog, aircraft: Aircraft, scenario: Scenario) -> dict[str, Any]:
