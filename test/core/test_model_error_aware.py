@@ -129,18 +129,22 @@ def test_a_batch_flies_the_estimate_as_each_flight_alone(aircraft, terrain, refe
     cla, cd0 = np.array([0.7, 1.0, 0.85]), np.array([2.0, 1.0, 1.3])
     ones = np.ones(3)
     plant = FlightPlant(PlantModel(aircraft, cla, cd0, ones, ones))
-    r0 = ref.at(0.0)
+    # The third flight starts 0.02 (770 ft) before x_f and ends first: the estimate drops it (take).
+    x0 = np.array([0.0, 0.0, ref.x_final - 0.02])
+    r0 = ref.at(x0)
     initial = PlantState(
-        np.zeros(3), r0.h + np.array([0.0, 200.0, -100.0]) / LENGTH_SCALE_FT, np.full(3, r0.V),
-        np.full(3, r0.gamma), np.zeros(3),
-    )  # fmt: skip
+        x0, r0.h + np.array([0.0, 200.0, -100.0]) / LENGTH_SCALE_FT, r0.V, r0.gamma, np.zeros(3)
+    )
     rows: dict[int, list] = {}
 
     def observe(idx, s, res, k):
         for j, i in enumerate(idx):
             rows.setdefault(int(i), []).append((s.h[j], s.V[j], res.eta[j], res.alpha[j], res.iterations[j]))
 
-    simulate_batch(plant, ControllerCore(law, ref), terrain, initial, 100.0, 10, False, 3.0, None, observe)
+    out = simulate_batch(
+        plant, ControllerCore(law, ref), terrain, initial, 100.0, 10, False, 3.0, None, observe
+    )
+    assert out.ended[2] == "x_final" and len(rows[2]) < len(rows[0])
     for i in range(3):
         one = PlantState(*(float(v[i]) for v in initial))
         log = simulate_sampled(plant.item(i), ControllerCore(law, ref), terrain, one, 100.0, 10, False, 3.0)
@@ -164,3 +168,65 @@ def test_paper_mode_refuses_the_estimate_rather_than_ignore_it(aircraft, terrain
     initial = load_scenario("nominal").initial_state(reference_table)
     with pytest.raises(InputError, match="bias_time_constant_s = 0.1: .* paper mode"):
         simulate_paper(aircraft, law, reference_table, terrain, initial)
+
+
+def _recording(ctl):
+    """Record the command the estimate takes for each period (RateBias._u at each update)."""
+    seen = []
+    update = ctl.bias.update
+
+    def spy(*args):
+        if ctl.bias._u is not None:
+            seen.append(tuple(np.atleast_1d(v).copy() for v in ctl.bias._u))
+        update(*args)
+
+    ctl.bias.update = spy
+    return seen
+
+
+def test_the_estimate_takes_the_fly_ups_command_where_it_flew(aircraft, terrain, reference_table):
+    """Case 2 with the fly-up (one flight, then a batch): each period's estimate uses the command that
+    was applied over the period, the recovery's where the monitor flew, not the law's."""
+    from tf_core.protection import FlyUpMonitor, FlyUpParameters
+    from tf_core.protection_batch import ProtectedController
+
+    sc = load_scenario("case2")
+    law = TerrainFollowingLaw(aircraft, LawParameters(bias_time_constant_s=0.1))
+    initial = sc.initial_state(reference_table)
+    ctl = ControllerCore(law, reference_table)
+    used = _recording(ctl)
+    monitor = FlyUpMonitor(aircraft, terrain, FlyUpParameters())
+    log = simulate_sampled(
+        sc.plant(aircraft), ctl, terrain, initial, 100.0, 2, False, 8.0, protection=monitor
+    )
+    assert any(log.fly_up)  # the recovery flew
+    applied = list(zip(log.eta, log.alpha, strict=True))
+    assert len(used) == len(applied) - 1
+    for k, u in enumerate(used):
+        assert (float(u[0][0]), float(u[1][0])) == applied[k], k
+
+    core = ControllerCore(law, reference_table)
+    used = _recording(core)
+    batch = PlantState(*(np.array([v, v]) for v in initial))
+    ones = np.ones(2)
+    plant = FlightPlant(PlantModel(aircraft, ones, ones, ones, ones))
+    rows = []
+
+    def observe(idx, s, res, k):
+        rows.append((np.array(res.eta, float).copy(), np.array(res.alpha, float).copy()))
+
+    pc = ProtectedController(core, FlyUpMonitor(aircraft, terrain, FlyUpParameters()), 2, 0.01)
+    simulate_batch(plant, pc, terrain, batch, 100.0, 2, False, 8.0, None, observe)
+    assert pc.fly_ups.sum() >= 2
+    assert len(used) == len(rows) - 1
+    for k, u in enumerate(used):
+        assert np.array_equal(u[0], rows[k][0]) and np.array_equal(u[1], rows[k][1]), k
+
+
+def test_the_wind_aware_controller_refuses_the_estimate_beside_a_wind_source(aircraft, reference_table):
+    from tf_core.wind_aware import WindAwareController
+
+    law = TerrainFollowingLaw(aircraft, LawParameters(bias_time_constant_s=0.1))
+    with pytest.raises(ValueError, match="the model-error estimate already follows the wind"):
+        WindAwareController(law, reference_table, "estimate")
+    WindAwareController(law, reference_table, "none")  # the estimate alone

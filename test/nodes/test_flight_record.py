@@ -106,3 +106,45 @@ def test_tf_fly_names_a_bag_that_holds_less_of_the_flight_than_its_final_status_
             w.write("/tf/command", command_msg(stamp_ns(k * DT_S), 0.5, 0.05), 2_000 + k)
     assert bag_gaps(bag, rec) == [f"the bag {bag} holds 17 /tf/command messages of the flight's 21"]
     assert bag_gaps(tmp_path / "absent", rec)[0].startswith(f"the bag {tmp_path / 'absent'} cannot be read")
+
+
+def test_the_drain_waits_for_what_is_missing_and_no_longer(monkeypatch):
+    """tf_bringup.launch._drain: DRAIN_S always; on while the record lacks something, to DRAIN_MAX_S at
+    most; not on once a node died or the deadline passed (watch.stop); not at all after a signal."""
+    import time
+    from types import SimpleNamespace
+
+    import tf_bringup.launch as launch
+
+    monkeypatch.setattr(launch, "DRAIN_S", 0.05)
+    monkeypatch.setattr(launch, "DRAIN_MAX_S", 0.6)
+
+    class Executor:
+        spins = 0
+
+        def spin_once(self, timeout_sec=None):
+            self.spins += 1
+            time.sleep(0.01)
+
+    def drain(complete_after: float, stop=False, signals=()):
+        ex = Executor()
+
+        class Record:
+            final = {"event": "time_limit"}
+
+            def missing(self):
+                return [] if ex.spins >= complete_after else ["states: 3 of 21"]
+
+        monitor = SimpleNamespace(record=Record())
+        t0 = time.monotonic()
+        launch._drain(ex, monitor, SimpleNamespace(stop=stop), SimpleNamespace(received=list(signals)))
+        return time.monotonic() - t0, ex.spins
+
+    wall, spins = drain(complete_after=20)  # complete after ~0.2 s
+    assert 0.15 < wall < 0.5 and spins >= 20
+    wall, _ = drain(complete_after=10**9)  # never complete: DRAIN_MAX_S
+    assert 0.55 < wall < 1.0
+    wall, _ = drain(complete_after=10**9, stop=True)  # a node died: DRAIN_S only
+    assert wall < 0.3
+    wall, spins = drain(complete_after=10**9, signals=[2])  # Ctrl-C: at once
+    assert spins == 0

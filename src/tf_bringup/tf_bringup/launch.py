@@ -280,8 +280,7 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
         record = monitor.record
         while record.final is None and not watch.stop and not interrupts.received:
             executor.spin_once()
-        if not interrupts.received:  # (told to stop: at once)
-            _drain(executor, monitor, watch)
+        _drain(executor, monitor, watch, interrupts)
     except (KeyboardInterrupt, ExternalShutdownException):
         interrupted = True
     except RuntimeError as exc:
@@ -308,18 +307,21 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
     )
 
 
-def _drain(executor, monitor: FlightMonitor, watch: _Watch) -> None:
+def _drain(executor, monitor: FlightMonitor, watch: _Watch, interrupts: Interrupts) -> None:
     """Let the flight's last messages reach the monitor: for :data:`DRAIN_S`, and on until the record
     holds everything the final status describes (:meth:`FlightRecord.missing`), for at most
     :data:`DRAIN_MAX_S`, while the nodes (and so their writers' history) live.
 
     A short flight can end before discovery has matched every writer with the monitor's readers;
-    those messages arrive on matching, seconds later on a slow host."""
+    those messages arrive on matching, seconds later on a slow host. A signal ends it at once."""
     now = time.monotonic()
     end, give_up = now + DRAIN_S, now + DRAIN_MAX_S
-    while (now := time.monotonic()) < end or (
-        now < give_up and not watch.stop and monitor.record.final is not None and monitor.record.missing()
-    ):
+
+    def waiting() -> bool:
+        record = monitor.record
+        return not watch.stop and record.final is not None and bool(record.missing())
+
+    while not interrupts.received and ((now := time.monotonic()) < end or (now < give_up and waiting())):
         executor.spin_once(timeout_sec=0.05)
 
 

@@ -81,7 +81,7 @@ def summarise(args, scenario, aircraft, terrain, run: NodeRun) -> tuple[dict, in
     summary["status_events"] = [s.get("event") for s in record.statuses]
     reasons = _failure_reasons(summary, ended, final, died, codes, lost, record.errors)
     if missing:
-        reasons.append(f"{_lacking(missing)} ({DRAIN_MAX_S:g} s after the final status)")
+        reasons.append(f"{_lacking(missing)} (waiting up to {DRAIN_MAX_S:g} s after the final status)")
     if args.out and not args.no_record and not lost and not missing:
         reasons.extend(bag_gaps(Path(args.out) / "bag", record))
     if reasons:

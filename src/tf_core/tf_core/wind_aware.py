@@ -83,6 +83,13 @@ class WindAwareController(ControllerCore):
     ) -> None:
         if source not in WIND_SOURCES:
             raise ValueError(f"wind source {source!r}: one of {', '.join(WIND_SOURCES)}")
+        if source != "none" and law.params.bias_time_constant_s > 0.0:
+            # The model-error estimate is taken against the wind-free model: it holds the wind's rates
+            # already, and the wind shift would add them a second time.
+            raise ValueError(
+                f"wind source {source!r} with bias_time_constant_s = {law.params.bias_time_constant_s!r}: "
+                "the model-error estimate already follows the wind; use one of them"
+            )
         super().__init__(law, reference)
         self.source = source
         self.wind = wind

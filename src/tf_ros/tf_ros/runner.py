@@ -25,10 +25,10 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_BAD_PARAMETER = 2
 SIGNAL_SHUTDOWN_WAIT_S = 3.0
+"""Longest wait for rclpy's signal thread to finish shutting the context down after a Ctrl-C, s."""
 STACKS_SIGNAL = signal.SIGUSR1
 """A node's threads print their stacks to stderr on this signal (tf-fly sends it to a node that does
 not stop on SIGINT and SIGTERM, before SIGKILL, so that a hang can be diagnosed from its log)."""
-"""Longest wait for rclpy's signal thread to finish shutting the context down after a Ctrl-C, s."""
 
 
 def is_interrupted_take(exc: BaseException) -> bool:

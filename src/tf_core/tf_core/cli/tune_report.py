@@ -81,6 +81,7 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
     trials = [t for t in study.trials if t.value is not None and "contacts" in t.user_attrs]
     report = {
         "tuned": {k: getattr(law, k) for k in SEARCH_SPACE},
+        "tuned_bias_time_constant_s": law.bias_time_constant_s,
         "tuned_q_h_over_critical": damping_ratio_to_critical(law),
         "paper_q_h_over_critical": damping_ratio_to_critical(six[2].scenario.law),
         "best_trial": best.number,
@@ -125,6 +126,17 @@ def _paper_exceptions() -> str:
     return "".join(f"; {', '.join(names)}: {diff}" for diff, names in groups.items())
 
 
+def _estimate_note(report: dict) -> list[str]:
+    tau = report.get("tuned_bias_time_constant_s", 0.0)
+    if not tau:
+        return []
+    return [
+        f"The tuned gains fly with the model-error estimate (`bias_time_constant_s` = {tau:g} s, "
+        "`tf_core.model_error_aware`, not in the paper); the paper's gains without it.",
+        "",
+    ]
+
+
 def _markdown(report: dict, args, n_campaign: int) -> str:
     from ..parameters import SIMULATION
     from ..tf_law import LawParameters
@@ -154,6 +166,7 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         + " | ".join(f"{t[k]:.4g}" for k in _WEIGHT_NAMES)
         + f" | {report['tuned_q_h_over_critical']:.3f} |",
         "",
+        *_estimate_note(report),
         "## The six scenarios",
         "",
         "| weights | scenario | contact | lowest below ref, ft | lowest above ground, ft | settling, ft "
