@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 import subprocess
@@ -238,6 +239,21 @@ def test_report_tables_and_pareto_figure(tmp_path):
     assert "P(contact)" in md and "Q_h / Q_h,crit" in md
     assert (tmp_path / "pareto.png").stat().st_size > 10_000
     assert json.loads((tmp_path / "report.json").read_text())["best_trial"] == 1
+    assert "model-error estimate" not in md
+    # The same report for gains searched with the model-error estimate says so.
+    write_report(
+        tmp_path,
+        study,
+        best,
+        dataclasses.replace(law, bias_time_constant_s=0.1),
+        "unused.csv",
+        args,
+        _SerialContext(),
+        _fake_fly_job,
+        _wilson,
+    )
+    md = (tmp_path / "report.md").read_text()
+    assert "fly with the model-error estimate (`bias_time_constant_s` = 0.1 s" in md
 
 
 def _fake_fly_job(job):
