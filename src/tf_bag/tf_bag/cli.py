@@ -7,7 +7,6 @@ Subcommands live in :data:`SUBCOMMANDS` (name -> (add_arguments, run)); a new on
 from __future__ import annotations
 
 import argparse
-import faulthandler
 import math
 import signal
 import sys
@@ -100,7 +99,7 @@ def _record(args: argparse.Namespace) -> int:
 
     from tf_bag.recorder import Recorder
     from tf_bag.writer import Writer
-    from tf_ros.runner import STACKS_SIGNAL
+    from tf_ros.runner import register_stacks_signal
     from tf_ros.transport import use_observer_transport
 
     stop = threading.Event()
@@ -108,7 +107,7 @@ def _record(args: argparse.Namespace) -> int:
     # A recorder is an observer: UDP unless a transport is chosen (tf_ros.transport: a SIGKILLed
     # shared-memory reader can freeze the nodes that publish to it).
     use_observer_transport()
-    faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)  # (tf-fly asks before SIGKILL)
+    register_stacks_signal()  # (tf-fly asks for the stacks before a SIGKILL)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     _install_stop(stop)
     node = None

@@ -31,6 +31,18 @@ STACKS_SIGNAL = signal.SIGUSR1
 not stop on SIGINT and SIGTERM, before SIGKILL, so that a hang can be diagnosed from its log)."""
 
 
+def register_stacks_signal() -> None:
+    """Print every thread's stack to the process's stderr on :data:`STACKS_SIGNAL` (faulthandler).
+
+    Written to the original stderr (file descriptor 2), which a test's capture may have replaced in
+    ``sys.stderr``; a process without one goes without."""
+    stream = sys.__stderr__
+    try:
+        faulthandler.register(STACKS_SIGNAL, file=stream, all_threads=True, chain=False)
+    except (AttributeError, ValueError, OSError):  # no stderr, or one without a file descriptor
+        pass
+
+
 def is_interrupted_take(exc: BaseException) -> bool:
     """Whether ``exc`` is rclpy's RuntimeError for a Ctrl-C that arrived inside a message take."""
     return isinstance(exc, RuntimeError) and "Unable to convert call argument" in str(exc)
@@ -69,7 +81,7 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
     args : list of str, optional
         Command line (``--ros-args`` ...); default ``sys.argv``.
     """
-    faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
+    register_stacks_signal()
     try:
         rclpy.init(args=args)
     except Exception as exc:  # noqa: BLE001 - rcl's errors for a bad --params-file, remap, log level
