@@ -237,6 +237,9 @@ def test_report_tables_and_pareto_figure(tmp_path):
     assert rows["tuned gains, with protection"]["campaign"]["contacts"] == 0
     md = (tmp_path / "report.md").read_text()
     assert "P(contact)" in md and "Q_h / Q_h,crit" in md
+    # how each scenario meets x_f, beside its terminal errors
+    assert "| Δy rate at x_f, ft/s | last 10 %: max abs Δy, ft |" in md
+    assert "| 0.01 | 0.1 | 0 | -28.9 | 15.1 |" in md and "| 0.01 | 0.1 | 0 | 0.001 | 0.01 |" in md
     assert (tmp_path / "pareto.png").stat().st_size > 10_000
     assert json.loads((tmp_path / "report.json").read_text())["best_trial"] == 1
     assert "model-error estimate" not in md
@@ -269,6 +272,8 @@ def _fake_fly_job(job):
         "dy_f_ft": 0.01,
         "dv_f_fps": 0.1,
         "dgamma_f_deg": 0.0,
+        "dy_rate_f_fps": -28.9 if flight.label.startswith("wind") else 0.001,
+        "end_max_abs_dy_ft": 15.1 if flight.label.startswith("wind") else 0.01,
         "fly_ups": 1 if protected else None,
     }
 

@@ -160,6 +160,52 @@ def flight_metrics(
     return out
 
 
+TERMINAL_CROSSING_KEYS = ("dy_rate_f_fps", "dpath_f_deg", "end_max_abs_dy_ft", "end_max_abs_dgamma_deg")
+"""The keys of :func:`terminal_crossing`, in its order."""
+
+
+def terminal_crossing(
+    arrays: dict[str, np.ndarray], reference: ReferenceTable, window_fraction: float = SETTLE_FRACTION
+) -> dict[str, float]:
+    """How a flight meets x_f: the slope of its altitude error there and its errors just before.
+
+    The terminal errors are one sample. In a steady disturbance (Eq. 59's wind) the flight oscillates
+    about the reference, and a small Δy_f may only be the moment it passes through it. This measures
+    that passage from the samples alone (no model, no wind: the same for a bag):
+
+    * ``dy_rate_f_fps``: d(Δy)/dt over the last sample interval, ft/s;
+    * ``dpath_f_deg``: the ground-track flight-path angle minus the reference's over that interval,
+      atan(Δh/ΔX) − atan(Δh*/ΔX), deg. In calm air it is Δγ_f (to the interval's length); in a
+      vertical wind W the state's γ is the air-relative angle (Eqs. 56-58), and
+      tan(γ + Δpath) = tan γ + W / (V cos γ) (Eq. 56), so holding the altitude (Δpath = 0) takes
+      Δγ ≈ −W / V and a flight with Δγ_f ≈ 0 crosses the reference at the angle ≈ W / V;
+    * ``end_max_abs_dy_ft``, ``end_max_abs_dgamma_deg``: the largest |Δy| and |Δγ| over the last
+      ``window_fraction`` of the flown downrange, the envelope that the one terminal sample is drawn from.
+    """
+    X = np.asarray(arrays["X"], float)
+    h = np.asarray(arrays["h"], float)
+    t_s = np.asarray(arrays["t_s"], float)
+    gamma = np.asarray(arrays["gamma"], float)
+    if len(X) < 2 or not X[-1] > X[0]:
+        raise ValueError(f"terminal_crossing: needs two samples apart in X, got {len(X)}")
+    ref = reference.at(X)
+    dy_ft = (h - ref.h) * LENGTH_SCALE_FT
+    # the last interval of nonzero length (a flight landing on x_f may end with a short one)
+    j = len(X) - 2
+    while j > 0 and not X[-1] > X[j]:
+        j -= 1
+    dX = X[-1] - X[j]
+    path = math.atan((h[-1] - h[j]) / dX) - math.atan((ref.h[-1] - ref.h[j]) / dX)
+    window = X >= X[-1] - window_fraction * (X[-1] - X[0])
+    values = (
+        float((dy_ft[-1] - dy_ft[j]) / (t_s[-1] - t_s[j])),
+        math.degrees(path),
+        float(np.max(np.abs(dy_ft[window]))),
+        float(np.degrees(np.max(np.abs(gamma[window] - ref.gamma[window])))),
+    )
+    return dict(zip(TERMINAL_CROSSING_KEYS, values, strict=True))
+
+
 def control_effort(arrays: dict[str, np.ndarray], ref) -> dict[str, float | None]:
     """The control effort of a flight: the rms over its samples of the command's departure from the
     reference's controls at the sample's X, ``eta_rms`` (throttle, dimensionless) and ``alpha_rms_deg``.

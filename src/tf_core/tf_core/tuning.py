@@ -30,7 +30,7 @@ import numpy as np
 
 from .aircraft import Aircraft
 from .events import FlightEvent
-from .metrics import flight_metrics
+from .metrics import TERMINAL_CROSSING_KEYS, flight_metrics, terminal_crossing
 from .paper import PAPER_SCENARIOS
 from .protection import FlyUpMonitor, FlyUpParameters
 from .reference import ReferenceTable
@@ -148,6 +148,12 @@ def fly(
     arrays = log.arrays()
     m = flight_metrics(arrays, reference, terrain, log.ended, log.ground_contact)
     m["settling_distance_ft"] = settling_distance_ft(arrays, reference)
+    # how the flight meets x_f: in a steady wind the terminal errors are one point of an oscillation
+    m.update(
+        terminal_crossing(arrays, reference)
+        if m["dy_f_ft"] is not None
+        else dict.fromkeys(TERMINAL_CROSSING_KEYS)
+    )
     m["label"] = flight.label
     return m
 

@@ -61,6 +61,8 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
                             "dy_f_ft",
                             "dv_f_fps",
                             "dgamma_f_deg",
+                            "dy_rate_f_fps",
+                            "end_max_abs_dy_ft",
                             "fly_ups",
                         )
                     }
@@ -170,8 +172,8 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         "## The six scenarios",
         "",
         "| weights | scenario | contact | lowest below ref, ft | lowest above ground, ft | settling, ft "
-        "| Δy_f ft | Δv_f ft/s | Δγ_f deg | fly-ups |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| Δy_f ft | Δv_f ft/s | Δγ_f deg | Δy rate at x_f, ft/s | last 10 %: max abs Δy, ft | fly-ups |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for tag, row in report["results"].items():
         for n, m in row["scenarios"].items():
@@ -179,6 +181,7 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
                 f"| {tag} | {n} | {'**yes**' if m['crashed'] else 'no'} | {m['min_dh_ft']:.1f} "
                 f"| {m['min_ground_clearance_ft']:.1f} | {m['settling_distance_ft']:.0f} "
                 f"| {_fmt(m['dy_f_ft'])} | {_fmt(m['dv_f_fps'])} | {_fmt(m['dgamma_f_deg'])} "
+                f"| {_fmt(m['dy_rate_f_fps'])} | {_fmt(m['end_max_abs_dy_ft'])} "
                 f"| {_fmt(m['fly_ups'], 'd')} |"
             )
     lines += [
@@ -198,6 +201,11 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
             f"| {_fmt(c['mean_settling_ft'], '.0f')} | {c['fly_ups']} |"
         )
     lines += [
+        "",
+        "The terminal errors are one sample. The Δy rate at x_f and the largest |Δy| over the last 10 % "
+        "of the downrange (`tf_core.metrics.terminal_crossing`) show whether the flight has settled there "
+        "or passes through the reference at x_f, as in a steady wind (Eq. 59), where holding the altitude "
+        "takes Δγ ≈ −W/V (Eq. 56) and a small Δγ_f means a crossing.",
         "",
         "`pareto.png`: every trial's worst undershoot against its mean settling distance (Pareto front of "
         "the contact-free trials drawn), and against Q_h / Q_h,crit with Eq. 38's critical damping marked.",
