@@ -7,8 +7,8 @@ the wind from the scenario), sampled at the scenario's rate and plant step, no p
 one Markdown table: the terminal errors, how the flight crosses x_f (:func:`tf_core.metrics.
 terminal_crossing`: the rate of Δy and the ground-track path angle against the reference's), the
 terminal errors had the run ended 100, 250 or 500 ft earlier (the flight's own samples there: the law
-does not look at x_f), and the envelope over the last 10 % of x_f; and draws Δy and Δγ over that
-stretch (``end_of_flight_<scenario>.png``)::
+does not look at x_f), and the envelope over the last 10 % of x_f (``metrics.END_FRACTION``); and
+draws Δy and Δγ over that stretch (``end_of_flight_<scenario>.png``)::
 
     python benchmarks/wind_terminal.py [--overlay config/overlays/tuned.yaml] [--out out/wind_terminal]
 """
@@ -25,18 +25,20 @@ import numpy as np
 from tqdm import tqdm
 
 from tf_core.config import config_dir, load_aircraft, load_reference_problem, load_terrain
-from tf_core.metrics import flight_metrics, terminal_crossing
+from tf_core.metrics import END_FRACTION, flight_metrics, terminal_crossing, terminal_errors
 from tf_core.overlay import apply_overlay, load_overlay
 from tf_core.plots import plot_end_of_flight
 from tf_core.reference import ReferenceGenerator
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import simulate_sampled
 from tf_core.tf_law import TerrainFollowingLaw
-from tf_core.units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+from tf_core.units import LENGTH_SCALE_FT
+from tf_core.wind import altitude_holding_dgamma
 from tf_core.wind_aware import WindAwareController
 
 SCENARIOS = ("wind0", "wind600")
 EARLIER_FT = (100.0, 250.0, 500.0)
+END = f"{END_FRACTION * 100:g} %"
 
 
 def fly(sc, wind_aware: bool, aircraft, terrain, table):
@@ -48,18 +50,20 @@ def fly(sc, wind_aware: bool, aircraft, terrain, table):
     log = simulate_sampled(sc.plant(aircraft), ctl, terrain, sc.initial_state(table), s.rate_hz, s.substeps)
     arrays = log.arrays()
     m = flight_metrics(arrays, table, terrain, log.ended, log.ground_contact)
+    if m["dy_f_ft"] is None:
+        raise RuntimeError(f"{sc.name}: the flight ended {log.ended!r} before x_f; no terminal errors")
     row = {k: m[k] for k in ("dy_f_ft", "dv_f_fps", "dgamma_f_deg", "min_dh_ft", "crashed")}
     row.update(terminal_crossing(arrays, table))
     X = arrays["X"]
-    w = sc.wind(X[-1])[0]
-    row["hold_dgamma_f_deg"] = -math.degrees(math.atan(w / (arrays["V"][-1] * math.cos(arrays["gamma"][-1]))))
+    hold = altitude_holding_dgamma(sc.wind(X[-1])[0], arrays["V"][-1], table.at(X[-1]).gamma)
+    row["hold_dgamma_f_deg"] = math.degrees(hold)
     for d in EARLIER_FT:
         xe = X[-1] - d / LENGTH_SCALE_FT
         r = table.at(xe)
-        at = {k: float(np.interp(xe, X, arrays[k])) for k in ("h", "V", "gamma")}
-        row[f"dy_{d:g}ft_before"] = (at["h"] - r.h) * LENGTH_SCALE_FT
-        row[f"dv_{d:g}ft_before"] = (at["V"] - r.V) * SPEED_OF_SOUND_FTPS
-        row[f"dgamma_{d:g}ft_before"] = math.degrees(at["gamma"] - r.gamma)
+        at = [float(np.interp(xe, X, arrays[k])) for k in ("h", "V", "gamma")]
+        dy, dv, dg = terminal_errors(*at, r.h, r.V, r.gamma)
+        row[f"dy_{d:g}ft_before"], row[f"dv_{d:g}ft_before"] = dy, dv
+        row[f"dgamma_{d:g}ft_before"] = math.degrees(dg)
     return row, arrays
 
 
@@ -87,11 +91,15 @@ def main(argv: list[str] | None = None) -> int:
                 figure[label] = (arrays, sc.wind)
                 bar.update()
             plot_end_of_flight(
-                figure, table, args.out / f"end_of_flight_{name}.png", title=f"{name}: the last 10 % of x_f"
+                figure,
+                table,
+                args.out / f"end_of_flight_{name}.png",
+                title=f"{name}: the last {END} of x_f",
             )
     head = (
         "| scenario | controller | Δy_f ft, Δv_f ft/s, Δγ_f ° | Δγ that holds y, ° | Δy rate at x_f ft/s; "
-        "ground path − reference's ° | Δy, Δγ ° 100 / 250 / 500 ft before x_f | last 10 %: max abs Δy ft, "
+        f"ground path − reference's ° | Δy, Δγ ° 100 / 250 / 500 ft before x_f | last {END}: "
+        "max abs Δy ft, "
         "max abs Δγ ° | lowest below ref ft |"
     )
     lines = [head, "| --- " * 8 + "|"]
@@ -109,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
             )
             lines.append(
                 f"| {name} | {label} | {term} | {r['hold_dgamma_f_deg']:.2f} | {r['dy_rate_f_fps']:.1f}; "
-                f"{r['dpath_f_deg']:.2f} | {before} | {r['end_max_abs_dy_ft']:.1f}, "
-                f"{r['end_max_abs_dgamma_deg']:.2f} | {r['min_dh_ft']:.1f}{contact} |"
+                f"{r['dpath_f_deg']:.2f} | {before} | {r['max_abs_dh_end_ft']:.1f}, "
+                f"{r['max_abs_dgamma_end_deg']:.2f} | {r['min_dh_ft']:.1f}{contact} |"
             )
     text = "\n".join(lines) + "\n"
     (args.out / "table.md").write_text(text, encoding="utf-8")

@@ -273,7 +273,7 @@ def _fake_fly_job(job):
         "dv_f_fps": 0.1,
         "dgamma_f_deg": 0.0,
         "dy_rate_f_fps": -28.9 if flight.label.startswith("wind") else 0.001,
-        "end_max_abs_dy_ft": 15.1 if flight.label.startswith("wind") else 0.01,
+        "max_abs_dh_end_ft": 15.1 if flight.label.startswith("wind") else 0.01,
         "fly_ups": 1 if protected else None,
     }
 

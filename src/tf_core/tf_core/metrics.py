@@ -160,40 +160,53 @@ def flight_metrics(
     return out
 
 
-TERMINAL_CROSSING_KEYS = ("dy_rate_f_fps", "dpath_f_deg", "end_max_abs_dy_ft", "end_max_abs_dgamma_deg")
+END_FRACTION = 0.1
+""":func:`terminal_crossing`'s envelope: the last this fraction of the flown downrange."""
+TERMINAL_CROSSING_KEYS = ("dy_rate_f_fps", "dpath_f_deg", "max_abs_dh_end_ft", "max_abs_dgamma_end_deg")
 """The keys of :func:`terminal_crossing`, in its order."""
 
 
 def terminal_crossing(
-    arrays: dict[str, np.ndarray], reference: ReferenceTable, window_fraction: float = SETTLE_FRACTION
+    arrays: dict[str, np.ndarray], reference: ReferenceTable, window_fraction: float = END_FRACTION
 ) -> dict[str, float]:
-    """How a flight meets x_f: the slope of its altitude error there and its errors just before.
+    """How a flight meets its last sample (x_f): the slope of its altitude error there, and its errors
+    just before.
 
-    The terminal errors are one sample. In a steady disturbance (Eq. 59's wind) the flight oscillates
-    about the reference, and a small Δy_f may only be the moment it passes through it. This measures
-    that passage from the samples alone (no model, no wind: the same for a bag):
+    The terminal errors are one sample. Where a disturbance persists to the end (Eq. 59's gusts) the
+    flight oscillates about the reference, and a small Δy_f may be only the moment it passes through
+    it. This measures that passage from the samples alone (no model and no wind, so a bag's flight is
+    measured alike):
 
     * ``dy_rate_f_fps``: d(Δy)/dt over the last sample interval, ft/s;
-    * ``dpath_f_deg``: the ground-track flight-path angle minus the reference's over that interval,
-      atan(Δh/ΔX) − atan(Δh*/ΔX), deg. In calm air it is Δγ_f (to the interval's length); in a
-      vertical wind W the state's γ is the air-relative angle (Eqs. 56-58), and
-      tan(γ + Δpath) = tan γ + W / (V cos γ) (Eq. 56), so holding the altitude (Δpath = 0) takes
-      Δγ ≈ −W / V and a flight with Δγ_f ≈ 0 crosses the reference at the angle ≈ W / V;
-    * ``end_max_abs_dy_ft``, ``end_max_abs_dgamma_deg``: the largest |Δy| and |Δγ| over the last
-      ``window_fraction`` of the flown downrange, the envelope that the one terminal sample is drawn from.
+    * ``dpath_f_deg``: the ground path's angle minus the reference's over that interval,
+      atan(Δh/ΔX) − atan(Δh*/ΔX), deg. In calm air it is Δγ at the last sample (to the interval's
+      length). In a vertical wind γ is the angle to the air (Eqs. 56-58) and
+      tan(γ* + Δpath) = tan γ + W / (V cos γ) (Eq. 56): the Δγ that holds the altitude
+      (Δpath = 0) is :func:`tf_core.wind.altitude_holding_dgamma`, about −W / V;
+    * ``max_abs_dh_end_ft``, ``max_abs_dgamma_end_deg``: the largest |Δy| and |Δγ| (deg) over the last
+      ``window_fraction`` of the flown downrange, the envelope the terminal sample is drawn from.
+
+    Raises ValueError unless the last two samples that differ in X also differ in time.
     """
     X = np.asarray(arrays["X"], float)
     h = np.asarray(arrays["h"], float)
     t_s = np.asarray(arrays["t_s"], float)
     gamma = np.asarray(arrays["gamma"], float)
     if len(X) < 2 or not X[-1] > X[0]:
-        raise ValueError(f"terminal_crossing: needs two samples apart in X, got {len(X)}")
+        raise ValueError(
+            f"terminal_crossing: needs samples increasing in X, got {len(X)} from X = {X[:1]} to {X[-1:]}"
+        )
     ref = reference.at(X)
     dy_ft = (h - ref.h) * LENGTH_SCALE_FT
-    # the last interval of nonzero length (a flight landing on x_f may end with a short one)
+    # the last interval of nonzero length (samples repeated at the end, as a bag may hold, are skipped)
     j = len(X) - 2
     while j > 0 and not X[-1] > X[j]:
         j -= 1
+    if not t_s[-1] > t_s[j]:
+        raise ValueError(
+            f"terminal_crossing: t_s does not increase over the last interval (X {X[j]!r} to {X[-1]!r}: "
+            f"t_s {t_s[j]!r} to {t_s[-1]!r})"
+        )
     dX = X[-1] - X[j]
     path = math.atan((h[-1] - h[j]) / dX) - math.atan((ref.h[-1] - ref.h[j]) / dX)
     window = X >= X[-1] - window_fraction * (X[-1] - X[0])

@@ -271,37 +271,35 @@ def plot_terrain_profile(terrain, path: str | Path, title: str = "lowest safe pr
     return path
 
 
-def plot_end_of_flight(
-    flights: dict, reference, path: str | Path, fraction: float = 0.1, title: str = ""
-) -> Path:
-    """Δy and Δγ over the last ``fraction`` of the downrange, one line per flight, x_f marked.
+def plot_end_of_flight(flights: dict, reference, path: str | Path, title: str = "") -> Path:
+    """Δy and Δγ over the last :data:`tf_core.metrics.END_FRACTION` of the downrange, one line per
+    flight, the last sample (x_f) marked.
 
     ``flights`` maps a label to ``(arrays, wind)``: a flight's sampled arrays and the vertical wind it
-    flew (None: calm). Where a flight has a wind, the Δγ panel also draws the angle that holds the
-    altitude in it, Δγ = −atan(W / (V cos γ)) (Eq. 56 with the ground path on the reference's), dashed.
+    flew (None: calm). The Δγ panel also draws, dashed, the Δγ that holds the altitude in the first
+    flight's wind (:func:`tf_core.wind.altitude_holding_dgamma`, Eq. 56), where it has one.
     """
+    from .metrics import END_FRACTION
+    from .wind import altitude_holding_dgamma
+
     path = Path(path)
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
     for i, (label, (arrays, wind)) in enumerate(flights.items()):
         X = np.asarray(arrays["X"], float)
-        keep = X >= X[-1] - fraction * (X[-1] - X[0])
+        keep = X >= X[-1] - END_FRACTION * (X[-1] - X[0])
         X = X[keep]
         ref = reference.at(X)
         x_ft = X * LENGTH_SCALE_FT
         dy = (np.asarray(arrays["h"], float)[keep] - ref.h) * LENGTH_SCALE_FT
-        gamma = np.asarray(arrays["gamma"], float)[keep]
-        dg = np.degrees(gamma - ref.gamma)
+        dg = np.degrees(np.asarray(arrays["gamma"], float)[keep] - ref.gamma)
         c = f"C{i}"
         axes[0].plot(x_ft, dy, c, lw=1.3, label=label)
         axes[0].plot(x_ft[-1:], dy[-1:], "o", color=c)
         axes[1].plot(x_ft, dg, c, lw=1.3, label=label)
         axes[1].plot(x_ft[-1:], dg[-1:], "o", color=c)
         if wind is not None and i == 0:
-            W = wind(X)[0]
-            V = np.asarray(arrays["V"], float)[keep]
-            axes[1].plot(
-                x_ft, -np.degrees(np.arctan(W / (V * np.cos(gamma)))), "k--", lw=1, label="holds the altitude"
-            )
+            hold = altitude_holding_dgamma(wind(X)[0], np.asarray(arrays["V"], float)[keep], ref.gamma)
+            axes[1].plot(x_ft, np.degrees(hold), "k--", lw=1, label="holds the altitude (Eq. 56)")
     axes[0].axhline(0.0, color="0.5", lw=0.8)
     axes[0].set_ylabel("Δy = y − y*, ft")
     axes[0].legend(fontsize=8, loc="best")

@@ -148,7 +148,7 @@ def fly(
     arrays = log.arrays()
     m = flight_metrics(arrays, reference, terrain, log.ended, log.ground_contact)
     m["settling_distance_ft"] = settling_distance_ft(arrays, reference)
-    # how the flight meets x_f: in a steady wind the terminal errors are one point of an oscillation
+    # how the flight meets x_f: in Eq. 59's gusts the terminal errors are one point of an oscillation
     m.update(
         terminal_crossing(arrays, reference)
         if m["dy_f_ft"] is not None

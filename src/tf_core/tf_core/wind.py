@@ -68,6 +68,17 @@ def eqs56_58(w, w_x, cos_gamma, sin_gamma, dx_ds, ds_dtau=None) -> tuple:
     return w / ds_dtau, dx_ds * w_x * sin_gamma, w_x * cos_gamma * cos_gamma / ds_dtau
 
 
+def altitude_holding_dgamma(w, V, gamma_ref):
+    """The flight-path error γ − γ* (rad) that keeps the ground path on the reference's in a vertical
+    wind: Eq. 56 with dh/dX = tan γ* (the reference's path, flown in calm air) gives
+    sin γ + W / V = tan γ* cos γ, i.e. sin(γ − γ*) = −(W / V) cos γ*.
+
+    ``w`` the dimensionless wind W = w / v_s (positive up), ``V`` the speed (Mach), ``gamma_ref`` γ*
+    (rad); floats or arrays. About −W / V: a downdraft takes a steeper climb through the air.
+    """
+    return np.arcsin(-w * np.cos(gamma_ref) / V)
+
+
 @dataclass(frozen=True)
 class SinusoidalVerticalWind:
     """Eq. 59: ``w = w0 sin(2 pi x / wavelength)``, x in ft.

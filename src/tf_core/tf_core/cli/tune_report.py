@@ -62,7 +62,7 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
                             "dv_f_fps",
                             "dgamma_f_deg",
                             "dy_rate_f_fps",
-                            "end_max_abs_dy_ft",
+                            "max_abs_dh_end_ft",
                             "fly_ups",
                         )
                     }
@@ -140,11 +140,13 @@ def _estimate_note(report: dict) -> list[str]:
 
 
 def _markdown(report: dict, args, n_campaign: int) -> str:
+    from ..metrics import END_FRACTION
     from ..parameters import SIMULATION
     from ..tf_law import LawParameters
     from ..tuning import SCORING_SCENARIOS
 
     t = report["tuned"]
+    end = f"{END_FRACTION * 100:g} %"
     paper = LawParameters()
     lines = [
         "# tf-tune report",
@@ -172,7 +174,8 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         "## The six scenarios",
         "",
         "| weights | scenario | contact | lowest below ref, ft | lowest above ground, ft | settling, ft "
-        "| Δy_f ft | Δv_f ft/s | Δγ_f deg | Δy rate at x_f, ft/s | last 10 %: max abs Δy, ft | fly-ups |",
+        f"| Δy_f ft | Δv_f ft/s | Δγ_f deg | Δy rate at x_f, ft/s | last {end}: max abs Δy, ft "
+        "| fly-ups |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for tag, row in report["results"].items():
@@ -181,7 +184,7 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
                 f"| {tag} | {n} | {'**yes**' if m['crashed'] else 'no'} | {m['min_dh_ft']:.1f} "
                 f"| {m['min_ground_clearance_ft']:.1f} | {m['settling_distance_ft']:.0f} "
                 f"| {_fmt(m['dy_f_ft'])} | {_fmt(m['dv_f_fps'])} | {_fmt(m['dgamma_f_deg'])} "
-                f"| {_fmt(m['dy_rate_f_fps'])} | {_fmt(m['end_max_abs_dy_ft'])} "
+                f"| {_fmt(m['dy_rate_f_fps'])} | {_fmt(m['max_abs_dh_end_ft'])} "
                 f"| {_fmt(m['fly_ups'], 'd')} |"
             )
     lines += [
@@ -202,10 +205,11 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         )
     lines += [
         "",
-        "The terminal errors are one sample. The Δy rate at x_f and the largest |Δy| over the last 10 % "
-        "of the downrange (`tf_core.metrics.terminal_crossing`) show whether the flight has settled there "
-        "or passes through the reference at x_f, as in a steady wind (Eq. 59), where holding the altitude "
-        "takes Δγ ≈ −W/V (Eq. 56) and a small Δγ_f means a crossing.",
+        "The terminal errors are one sample. The Δy rate at x_f and the largest |Δy| over the last "
+        f"{end} of the downrange (`tf_core.metrics.terminal_crossing`) show whether the flight "
+        "has settled there or passes through the reference at x_f, as in Eq. 59's gusts: where a wind "
+        "W_f blows at x_f, holding the altitude takes Δγ ≈ −W_f/V (Eq. 56), so a small Δγ_f there means "
+        "a crossing.",
         "",
         "`pareto.png`: every trial's worst undershoot against its mean settling distance (Pareto front of "
         "the contact-free trials drawn), and against Q_h / Q_h,crit with Eq. 38's critical damping marked.",
