@@ -166,7 +166,11 @@ def test_compare_nmpc_workers_memory_stays_flat(tmp_path):
         if r["kind"].startswith("nmpc"):
             by_worker.setdefault(r["worker_pid"], []).append(r["worker_rss_mib"])
     assert len(by_worker) == 2
+    # dask spreads the 16 tasks as it likes (12 and 4 seen): one worker has run 8 or more, and every
+    # worker that ran 4 or more is measured from its 3rd flight on (a leak of 28 MiB per flight, as
+    # before the fix, grows a worker of 8 flights by 140 MiB)
+    assert max(len(rss) for rss in by_worker.values()) >= 8
     for pid, rss in by_worker.items():
         print(f"worker {pid}: {len(rss)} flights, RSS {rss[0]:.1f} .. {rss[-1]:.1f} MiB")
-        assert len(rss) >= 5
-        assert rss[-1] - rss[2] < 40.0, (pid, rss)
+        if len(rss) >= 4:
+            assert rss[-1] - rss[2] < 40.0, (pid, rss)
