@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tf_core.campaign.run import World, fly_chunk, with_options
+from tf_core.campaign.run import World, fly_chunk, local_cluster, with_options
 from tf_core.campaign.spec import CampaignSpec, load_campaign
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
 from tf_core.errors import InputError
@@ -323,14 +323,9 @@ def fly_all(args, out: Path, jobs, order, results, init: tuple, tqdm) -> None:
     """Fly ``jobs`` (in ``order``) on a dask LocalCluster into ``results``, each record also to
     flights.jsonl as it arrives (``--from-rows`` tabulates an interrupted run's)."""
     # The campaign's workers: a dask LocalCluster of single-threaded processes (as tf-campaign run).
-    from dask.distributed import Client, LocalCluster, as_completed
+    from dask.distributed import Client, as_completed
 
-    with (
-        LocalCluster(
-            n_workers=args.workers, threads_per_worker=1, processes=True, dashboard_address=None
-        ) as cluster,
-        Client(cluster) as client,
-    ):
+    with local_cluster(args.workers) as cluster, Client(cluster) as client:
         # The functions by reference: this file imported as the module compare_nmpc on the workers
         # (its directory is on their sys.path), not pickled by value as __main__'s. A by-value
         # function brings its own copy of the module's globals with every task, so _W was empty on

@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from tf_core.campaign.results import clopper_pearson
-from tf_core.campaign.run import CampaignRun, World, execute, fly_chunk, replay_flight
+from tf_core.campaign.run import CampaignRun, World, execute, fly_chunk, local_cluster, replay_flight
 from tf_core.campaign.spec import PARAMS, campaign_from_section, load_campaign
 from tf_core.cli import campaign_cli
 from tf_core.errors import ConfigError
@@ -261,6 +261,18 @@ def test_one_process_and_a_two_worker_cluster_give_identical_tables(tmp_path, wo
         tables.append(table)
     _same_table(tables[0], tables[1])
     assert tables[0].num_rows == 4
+
+
+def test_the_local_cluster_workers_run_without_the_sampling_profiler():
+    import dask
+    from dask.distributed import Client
+
+    key = "distributed.worker.profile.enabled"
+    before = dask.config.get(key)
+    with local_cluster(1) as cluster, Client(cluster) as client:
+        seen = client.run(lambda: dask.config.get(key))
+    assert list(seen.values()) == [False]
+    assert dask.config.get(key) == before  # the caller's own configuration is left as it was
 
 
 def test_cli_run_resumes_and_summarises(tmp_path, capsys, world, monkeypatch):

@@ -402,6 +402,23 @@ class CampaignRun:
         return table, profiles
 
 
+def local_cluster(workers: int):
+    """A dask ``LocalCluster`` of ``workers`` single-threaded processes, for flying chunks.
+
+    Its workers run without dask's statistical profiler: it samples every worker thread's stack
+    every 10 ms for a dashboard this cluster does not serve, and a chunk holds the GIL in numpy's
+    small calls, so each sample is a GIL hand-over. Measured on 1,000 case-1 flights of 10 s on 2
+    workers (three pairs alternately, one sitting): 38.9-43.6 us wall x workers per flight-step off
+    against 45.6-46.9 on (README, issue 13).
+    """
+    import dask
+    from dask.distributed import LocalCluster
+
+    # the nanny hands the configuration current at construction to the worker processes it spawns
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+
+
 def execute(
     run: CampaignRun,
     spec: CampaignSpec,
@@ -434,13 +451,11 @@ def execute(
                 run.write_chunk(first, result)
                 done_now += count
         else:
-            from dask.distributed import Client, LocalCluster, as_completed
+            from dask.distributed import Client, as_completed
 
             cluster = None
             if scheduler is None:
-                cluster = LocalCluster(
-                    n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
-                )
+                cluster = local_cluster(workers)
                 client = Client(cluster)
             else:
                 client = Client(scheduler)
