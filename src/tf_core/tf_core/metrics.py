@@ -166,6 +166,13 @@ TERMINAL_CROSSING_KEYS = ("dy_rate_f_fps", "dpath_f_deg", "max_abs_dh_end_ft", "
 """The keys of :func:`terminal_crossing`, in its order."""
 
 
+def end_window(X: np.ndarray, fraction: float = END_FRACTION) -> np.ndarray:
+    """The samples in the last ``fraction`` of the flown downrange: the mask ``X >= X_f - fraction (X_f -
+    X_0)`` over samples increasing in X (what :func:`terminal_crossing` and
+    :func:`tf_core.plots.plot_end_of_flight` look at)."""
+    return X >= X[-1] - fraction * (X[-1] - X[0])
+
+
 def terminal_crossing(
     arrays: dict[str, np.ndarray], reference: ReferenceTable, window_fraction: float = END_FRACTION
 ) -> dict[str, float]:
@@ -209,7 +216,7 @@ def terminal_crossing(
         )
     dX = X[-1] - X[j]
     path = math.atan((h[-1] - h[j]) / dX) - math.atan((ref.h[-1] - ref.h[j]) / dX)
-    window = X >= X[-1] - window_fraction * (X[-1] - X[0])
+    window = end_window(X, window_fraction)
     values = (
         float((dy_ft[-1] - dy_ft[j]) / (t_s[-1] - t_s[j])),
         math.degrees(path),

@@ -279,14 +279,14 @@ def plot_end_of_flight(flights: dict, reference, path: str | Path, title: str = 
     flew (None: calm). The Δγ panel also draws, dashed, the Δγ that holds the altitude in the first
     flight's wind (:func:`tf_core.wind.altitude_holding_dgamma`, Eq. 56), where it has one.
     """
-    from .metrics import END_FRACTION
+    from .metrics import end_window
     from .wind import altitude_holding_dgamma
 
     path = Path(path)
     fig, axes = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True, constrained_layout=True)
     for i, (label, (arrays, wind)) in enumerate(flights.items()):
         X = np.asarray(arrays["X"], float)
-        keep = X >= X[-1] - END_FRACTION * (X[-1] - X[0])
+        keep = end_window(X)
         X = X[keep]
         ref = reference.at(X)
         x_ft = X * LENGTH_SCALE_FT
