@@ -87,8 +87,16 @@ def main() -> None:
     per_step_scalar = t_scalar / steps_scalar
     # batched path, one batch in this process
     n = min(args.batch, args.flights)
+    thinned = [0.0, None]  # CPU time in periods with under 98 % of the batch still flying; last stamp
+
+    def tick(batch):
+        now = time.process_time()
+        if thinned[1] is not None and len(batch.active) < 0.98 * n:
+            thinned[0] += now - thinned[1]
+        thinned[1] = now
+
     t0 = time.process_time()
-    res = fly_chunk(spec, world, 0, n)
+    res = fly_chunk(spec, world, 0, n, tick)
     t_batch = time.process_time() - t0
     steps_batch = int(np.sum(res["columns"]["samples"]))
     per_step_batch = t_batch / steps_batch
@@ -103,6 +111,10 @@ def main() -> None:
         f"batched ({n} flights):    {per_step_batch * 1e6:8.1f} us per flight-step "
         f"({steps_batch} steps, {t_batch:.1f} s CPU) -> "
         f"{1.0 / (per_step_batch * mean_steps):.3f} flights/s/core"
+    )
+    print(
+        f"  the batch's tail (under 98 % of its flights still flying): {thinned[0]:.1f} s, "
+        f"{100.0 * thinned[0] / t_batch:.0f} % of its CPU time"
     )
     print(f"batched / scalar: {ratio:.1f}x (target >= 30x: {ratio / 30:.2f} of it)")
     print(f"load average now {os.getloadavg()[0]:.1f}")

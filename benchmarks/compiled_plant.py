@@ -9,7 +9,7 @@ lock-step step, be cheaper compiled? CasADi is already how the NMPC peer compile
 with the system C compiler (CasADi's JIT, ``-O2``) and times, in one run:
 
 * one flight: the Python step (what the sim node and ``simulate_sampled`` run) against the CasADi
-  function called from Python, interpreted and compiled;
+  function called from Python, interpreted and compiled, and a one-line CasADi function (the call alone);
 * ``--flights`` flights: the numpy step (what a campaign's batch runs) against the CasADi function
   mapped over the flights, interpreted and compiled.
 
@@ -85,7 +85,8 @@ def main() -> None:
     for name, f in (("interpreted", interpreted), ("compiled", compiled)):
         t = per_call(lambda f=f: f(xs, [eta, alpha], dtau), args.repeats)
         print(f"; CasADi {name} {t * 1e6:.1f} us", end="")
-    print()
+    twice = casadi.Function("twice", [x], [2.0 * x])  # what any call from Python costs, work aside
+    print(f"; a one-line CasADi function {per_call(lambda: twice(xs), args.repeats) * 1e6:.1f} us")
 
     n = args.flights
     rng = np.random.default_rng(1)

@@ -407,9 +407,9 @@ def local_cluster(workers: int):
 
     Its workers run without dask's statistical profiler: it samples every worker thread's stack
     every 10 ms for a dashboard this cluster does not serve, and a chunk holds the GIL in numpy's
-    small calls, so each sample is a GIL hand-over. Measured on 1,000 case-1 flights of 10 s on 2
-    workers (three pairs alternately, one sitting): 38.9-43.6 us wall x workers per flight-step off
-    against 45.6-46.9 on (README, issue 13).
+    small calls, so each sample is a GIL hand-over. ``benchmarks/cluster_overhead.py`` (1,000 case-1
+    flights of 10 s on 2 workers, four rounds): CPU per flight-step lower with it off in 3 of the 4
+    rounds, by up to 17 % (README, issue 13).
     """
     import dask
     from dask.distributed import LocalCluster
