@@ -1,10 +1,12 @@
 """Campaign throughput: batched flights against the scalar ``simulate_sampled``, and a local cluster.
 
-    python benchmarks/bench_campaign.py [--flights 1000] [--scalar-flights 3] [--workers 2] [--max-time S]
+    python benchmarks/bench_campaign.py [--flights 1000] [--batch 1000] [--scalar-flights 3] [--workers 2]
+        [--max-time S]
 
 Case-1 dispersions (the paper's gains, 100 Hz, 10 RK4 sub-steps): initial altitude, speed and
 flight-path errors around case 1's. Prints, in one run, the cost of one flight-step (one control
-period of one flight) on each path, flights per second per core, their ratio against the target
+period of one flight) on each path, flights per second per core, the CPU time of the batch's tail
+(its periods with under 98 % of its ``--batch`` flights still flying), their ratio against the target
 (>= 30x), and the wall time of ``--flights`` flights on a local dask cluster of ``--workers`` workers
 against the target (1,000 flights <= 30 s on 2 cores). ``--max-time`` cuts every flight at S s of
 simulated time (the per-step costs stay comparable; the flight counts then are of shortened flights).

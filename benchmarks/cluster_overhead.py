@@ -1,8 +1,8 @@
 """Where a local dask cluster's time goes against plain processes, for the same chunks of flights.
 
-    python benchmarks/cluster_overhead.py [--flights 1000] [--max-time 10] [--rounds 3]
+    python benchmarks/cluster_overhead.py [--flights 1000] [--max-time 10] [--workers 2] [--rounds 3]
 
-Case-1 dispersions as in ``bench_campaign.py``, one chunk per worker on 2 workers. Each round flies the
+Case-1 dispersions as in ``bench_campaign.py``, one chunk per worker (2 by default). Each round flies the
 chunks on a cluster from :func:`tf_core.campaign.run.local_cluster` (dask's statistical profiler off),
 on the same cluster with the profiler on (dask's default), and in plain processes side by side
 (``multiprocessing``, no dask), in an order that rotates from round to round. Prints for each: the
@@ -66,20 +66,10 @@ def report(label: str, chunks, wall: float, extra: str = "") -> None:
 
 
 def on_cluster(profiler: bool, spec, world, jobs) -> None:
-    import dask
     from dask.distributed import Client
 
     t0 = time.perf_counter()
-    if profiler:
-        # dask's default, for the comparison: the cluster as local_cluster makes it, profiler on
-        with dask.config.set({"distributed.worker.profile.enabled": True}):
-            from dask.distributed import LocalCluster
-
-            cluster = LocalCluster(
-                n_workers=len(jobs), threads_per_worker=1, processes=True, dashboard_address=None
-            )
-    else:
-        cluster = local_cluster(len(jobs))
+    cluster = local_cluster(len(jobs), profiler=profiler)
     with cluster, Client(cluster) as client:
         started = time.perf_counter() - t0
         s, w = client.scatter(spec, broadcast=True), client.scatter(world, broadcast=True)

@@ -2,14 +2,16 @@
 
     python benchmarks/compiled_plant.py [--flights 500] [--repeats 200]
 
-The question (issues 13 and 16): would the plant, which is 57 % of a batch's time and 443 us of a
-lock-step step, be cheaper compiled? CasADi is already how the NMPC peer compiles the same equations
-(:mod:`tf_core.symbolic`: :func:`tf_core.dynamics.time_rates` called with SX symbols), so this builds
-:meth:`tf_core.simulation.Plant._rk4` that way, checks it gives the Python step's numbers, compiles it
-with the system C compiler (CasADi's JIT, ``-O2``) and times, in one run:
+The question (issues 13 and 16): would the plant (40 model evaluations per flight and control period,
+in a batch as in the sim node's lock-step step, ``profile_lockstep.py``) be cheaper compiled? CasADi
+is already how the NMPC peer compiles the same equations (:mod:`tf_core.symbolic`:
+:func:`tf_core.dynamics.time_rates` called with SX symbols), so this builds
+:meth:`tf_core.simulation.Plant._rk4` that way, checks whether it gives the Python and numpy steps'
+numbers to the bit, compiles it with the system C compiler (CasADi's JIT, ``-O2``) and times, in one run:
 
-* one flight: the Python step (what the sim node and ``simulate_sampled`` run) against the CasADi
-  function called from Python, interpreted and compiled, and a one-line CasADi function (the call alone);
+* one flight: the Python step (what the sim node and ``simulate_sampled`` run, one of a control
+  period's sub-steps) against the CasADi function called from Python, interpreted and compiled, and
+  a function of the same three arguments that only returns the first (what the call alone costs);
 * ``--flights`` flights: the numpy step (what a campaign's batch runs) against the CasADi function
   mapped over the flights, interpreted and compiled.
 
@@ -77,16 +79,16 @@ def main() -> None:
     xs = np.array(state[:4])
     for name, f in (("interpreted", interpreted), ("compiled", compiled)):
         got = np.array(f(xs, [eta, alpha], dtau)).ravel()
-        worst = np.max(np.abs(got / want - 1.0))
-        print(f"  {name}: largest relative difference from the Python step {worst:.1e}")
+        print(f"  one flight, {name}: the Python step's bits {np.array_equal(got, want)}")
 
     t_py = per_call(lambda: plant._rk4(state, dtau, eta, alpha), args.repeats)
     print(f"one flight, one RK4 step: Python {t_py * 1e6:.1f} us", end="")
     for name, f in (("interpreted", interpreted), ("compiled", compiled)):
         t = per_call(lambda f=f: f(xs, [eta, alpha], dtau), args.repeats)
         print(f"; CasADi {name} {t * 1e6:.1f} us", end="")
-    twice = casadi.Function("twice", [x], [2.0 * x])  # what any call from Python costs, work aside
-    print(f"; a one-line CasADi function {per_call(lambda: twice(xs), args.repeats) * 1e6:.1f} us")
+    echo = casadi.Function("echo", [x, u, dt], [x])  # the call with these arguments, no work
+    t = per_call(lambda: echo(xs, [eta, alpha], dtau), args.repeats)
+    print(f"; a CasADi function that only returns x {t * 1e6:.1f} us")
 
     n = args.flights
     rng = np.random.default_rng(1)
@@ -100,11 +102,14 @@ def main() -> None:
     t_np = per_call(lambda: plant._rk4(batch, dtau, e, a, HeldOps(a)), max(1, args.repeats // 10))
     print(f"{n} flights, one RK4 step, per flight: numpy {t_np / n * 1e9:.0f} ns", end="")
     xs_n, us_n = np.vstack([X, h, V, g]), np.vstack([e, a])
+    want_n = np.vstack(plant._rk4(batch, dtau, e, a, HeldOps(a))[:4])
+    same = []
     for name, f in (("interpreted", interpreted), ("compiled", compiled)):
         mapped = f.map(n)
         t = per_call(lambda m=mapped: m(xs_n, us_n, dtau), max(1, args.repeats // 10))
         print(f"; CasADi {name}, mapped {t / n * 1e9:.0f} ns", end="")
-    print()
+        same.append(f"{name} {np.array_equal(np.array(mapped(xs_n, us_n, dtau)), want_n)}")
+    print(f"\n  {n} flights, the numpy step's bits: {', '.join(same)}")
     del compiled, mapped, f  # CasADi removes its own files when the compiled function goes
     shutil.rmtree(tmp, ignore_errors=True)
 

@@ -269,9 +269,14 @@ def test_the_local_cluster_workers_run_without_the_sampling_profiler():
 
     key = "distributed.worker.profile.enabled"
     before = dask.config.get(key)
+
+    def profiled(dask_worker):
+        return dask.config.get(key), "profile" in dask_worker.periodic_callbacks
+
     with local_cluster(1) as cluster, Client(cluster) as client:
-        seen = client.run(lambda: dask.config.get(key))
-    assert list(seen.values()) == [False]
+        assert list(client.run(profiled).values()) == [(False, False)]
+        client.restart()  # a worker its nanny starts again is configured alike
+        assert list(client.run(profiled).values()) == [(False, False)]
     assert dask.config.get(key) == before  # the caller's own configuration is left as it was
 
 

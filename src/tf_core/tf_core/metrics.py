@@ -167,8 +167,8 @@ TERMINAL_CROSSING_KEYS = ("dy_rate_f_fps", "dpath_f_deg", "max_abs_dh_end_ft", "
 
 
 def end_window(X: np.ndarray, fraction: float = END_FRACTION) -> np.ndarray:
-    """The samples in the last ``fraction`` of the flown downrange: the mask ``X >= X_f - fraction (X_f -
-    X_0)`` over samples increasing in X (what :func:`terminal_crossing` and
+    """The samples in the last ``fraction`` of the flown downrange, over samples increasing in X: the
+    mask X >= X_f - fraction * (X_f - X_0) (what :func:`terminal_crossing` and
     :func:`tf_core.plots.plot_end_of_flight` look at)."""
     return X >= X[-1] - fraction * (X[-1] - X[0])
 

@@ -402,21 +402,25 @@ class CampaignRun:
         return table, profiles
 
 
-def local_cluster(workers: int):
+def local_cluster(workers: int, profiler: bool = False):
     """A dask ``LocalCluster`` of ``workers`` single-threaded processes, for flying chunks.
 
-    Its workers run without dask's statistical profiler: it samples every worker thread's stack
-    every 10 ms for a dashboard this cluster does not serve, and a chunk holds the GIL in numpy's
-    small calls, so each sample is a GIL hand-over. ``benchmarks/cluster_overhead.py`` (1,000 case-1
-    flights of 10 s on 2 workers, four rounds): CPU per flight-step lower with it off in 3 of the 4
-    rounds, by up to 17 % (README, issue 13).
+    Its workers run without dask's statistical profiler unless ``profiler``: it samples every worker
+    thread's stack every 10 ms for a dashboard this cluster does not serve, and a chunk holds the GIL
+    in numpy's small calls, so each sample is a GIL hand-over (measured: README, issue 13,
+    ``benchmarks/cluster_overhead.py``).
     """
-    import dask
     from dask.distributed import LocalCluster
 
-    # the nanny hands the configuration current at construction to the worker processes it spawns
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
-        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+    return LocalCluster(
+        n_workers=workers,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        # each nanny's own configuration, applied in every worker process it spawns (a restarted
+        # worker too), over the configuration of the calling process, which it leaves alone
+        config={"distributed.worker.profile.enabled": profiler},
+    )
 
 
 def execute(
