@@ -54,6 +54,13 @@ def case1_spec(flights: int, batch: int, max_time: float):
     return campaign_from_section(Section(doc, "bench_campaign.py"))
 
 
+def case1_world() -> World:
+    """The shipped aircraft and terrain, and the reference generated on them: what every flight shares."""
+    aircraft, terrain = load_aircraft(), load_terrain()
+    reference = ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate()
+    return World(aircraft, terrain, reference)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--flights", type=int, default=1000)
@@ -62,9 +69,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-time", type=float, default=600.0)
     args = ap.parse_args()
-    aircraft, terrain = load_aircraft(), load_terrain()
-    reference = ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate()
-    world = World(aircraft, terrain, reference)
+    world = case1_world()
+    aircraft, terrain, reference = world.aircraft, world.terrain, world.reference
     spec = case1_spec(args.flights, args.batch, args.max_time)
     sc = spec.scenario
     print(f"host: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")

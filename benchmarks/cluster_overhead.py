@@ -19,11 +19,9 @@ import os
 import time
 
 import numpy as np
-from bench_campaign import case1_spec
+from bench_campaign import case1_spec, case1_world
 
-from tf_core.campaign.run import World, fly_chunk, local_cluster
-from tf_core.config import load_aircraft, load_reference_problem, load_terrain
-from tf_core.reference import ReferenceGenerator
+from tf_core.campaign.run import fly_chunk, local_cluster
 
 
 def cpu_steal() -> tuple[int, int]:
@@ -100,9 +98,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
-    aircraft, terrain = load_aircraft(), load_terrain()
-    reference = ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate()
-    world = World(aircraft, terrain, reference)
+    world = case1_world()
     per = -(-args.flights // args.workers)
     spec = case1_spec(args.flights, per, args.max_time)
     jobs = [(f, min(per, args.flights - f)) for f in range(0, args.flights, per)]
