@@ -9,9 +9,12 @@ is already how the NMPC peer compiles the same equations (:mod:`tf_core.symbolic
 :meth:`tf_core.simulation.Plant._rk4` that way, checks whether it gives the Python and numpy steps'
 numbers to the bit, compiles it with the system C compiler (CasADi's JIT, ``-O2``) and times, in one run:
 
-* one flight: the Python step (what the sim node and ``simulate_sampled`` run, one of a control
-  period's sub-steps) against the CasADi function called from Python, interpreted and compiled, and
-  a function of the same three arguments that only returns the first (what the call alone costs);
+* one flight, one control period (what the sim node runs per command): the Python steps
+  (``Plant.advance``) against :class:`tf_core.compiled_plant.CompiledPlant` (the same step generated
+  as C, called through ctypes: what the sim node flies with ``plant_code`` auto or compiled);
+* one flight, one sub-step: the Python step against the CasADi function called from Python,
+  interpreted and compiled, and a function of the same three arguments that only returns the first
+  (what CasADi's call alone costs);
 * ``--flights`` flights: the numpy step (what a campaign's batch runs) against the CasADi function
   mapped over the flights, interpreted and compiled.
 
@@ -60,6 +63,21 @@ def main() -> None:
     r = reference.at(x_ref)
     state = PlantState(x_ref, r.h, r.V, r.gamma, 0.0)
     eta, alpha = float(r.eta), float(r.alpha)
+
+    from tf_core.compiled_plant import CompiledPlant
+
+    fast = CompiledPlant(plant, 10)
+    print(
+        f"CompiledPlant: {'loaded' if fast.build_info.cached else 'built'} in {fast.build_info.seconds:.2f} s"
+    )
+    period = (state, 0.01, eta, alpha, 10)
+    same = tuple(fast.advance(*period)) == tuple(plant.advance(*period))
+    t_py = per_call(lambda: plant.advance(*period), args.repeats)
+    t_c = per_call(lambda: fast.advance(*period), args.repeats)
+    print(
+        f"one flight, one control period (10 RK4 sub-steps): Python {t_py * 1e6:.1f} us, "
+        f"CompiledPlant {t_c * 1e6:.1f} us ({t_py / t_c:.1f}x); the Python steps' bits {same}"
+    )
 
     x, u, dt = casadi.SX.sym("x", 4), casadi.SX.sym("u", 2), casadi.SX.sym("dt")
     s = plant._rk4(PlantState(x[0], x[1], x[2], x[3], 0.0), dt, u[0], u[1])

@@ -182,3 +182,34 @@ def test_missing_controller_times_out_with_a_clear_status(context, reference_csv
     assert final["level"] == "2"
     assert "controller_timeout_s = 1.0" in final["message"]
     assert len(monitor.record.states) == 1  # the initial state, then nothing after the timeout
+
+
+def test_a_plant_that_can_not_be_compiled_under_plant_code_compiled_stops_the_sim(
+    context, reference_csv, monkeypatch
+):
+    """plant_code compiled without a C compiler: the sim logs why and exits with failure before the
+    flight; under auto (the default) the same node flies the core's Python steps and reports it."""
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    ref = ReferenceNode(context=context, parameter_overrides=params(reference_file=str(reference_csv)))
+    strict = SimNode(context=context, parameter_overrides=params(plant_code="compiled"))
+    ex = SingleThreadedExecutor(context=context)
+    for n in (ref, strict):
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: strict.done.done(), 20.0)
+        assert strict.done.result() == 1 and strict.flight is None
+    finally:
+        _destroy(ex, ref, strict)
+    ref = ReferenceNode(context=context, parameter_overrides=params(reference_file=str(reference_csv)))
+    lenient = SimNode(context=context, parameter_overrides=params())
+    ex = SingleThreadedExecutor(context=context)
+    for n in (ref, lenient):
+        ex.add_node(n)
+    try:
+        assert spin_until(ex, lambda: lenient.flight is not None, 20.0)
+        assert lenient.flight.plant_code == (
+            "python (not compiled: the C compiler CC = '/nonexistent/cc' was not found)"
+        )
+        assert not lenient.done.done()
+    finally:
+        _destroy(ex, ref, lenient)

@@ -148,6 +148,7 @@ def _timing(summary: dict, arrays, diag: dict, final: dict, run: NodeRun) -> flo
         summary[f"sim_{key}"] = _num(final.get(key))
     summary.update(_loop_timing(diag, final))
     summary["stale_events"] = int(final.get("stale_events", 0))
+    summary["sim_plant_code"] = final.get("plant_code", "")  # what ran the plant (tf_core.compiled_plant)
     return wall
 
 
@@ -301,6 +302,7 @@ def print_summary(summary: dict) -> None:
         "fp_max_iterations",
         "samples",
         "real_time_factor",
+        "sim_plant_code",
         "deadline_misses",
         "max_rel_diff_vs_core",
         "rejected_total",

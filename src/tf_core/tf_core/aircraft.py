@@ -112,6 +112,12 @@ class ThrustTable:
         Strictly increasing altitudes y, ft (columns).
     thrust_lbf : tuple of tuple of float, shape (m, n)
         T_max at the grid points, lbf (>= 0).
+    symbolic_form : {"hats", "cells"}
+        How a CasADi argument is looked up (the numeric paths are unaffected): ``"hats"``, the sum of
+        the axes' piecewise-linear basis functions over the grid (the NMPC peer's: smooth to CasADi,
+        exact first derivatives); ``"cells"``, the numeric paths' own arithmetic on the cell the point
+        lies in, picked by comparisons, so that compiled code gives the float path's bits
+        (:mod:`tf_core.compiled_plant`). Both are the same bilinear interpolation.
     """
 
     mach: tuple[float, ...] = BDH_1969_MACH
@@ -119,12 +125,15 @@ class ThrustTable:
     thrust_lbf: tuple[tuple[float, ...], ...] = tuple(
         tuple(1000.0 * t for t in row) for row in BDH_1969_THRUST_KLBF
     )
+    symbolic_form: str = field(default="hats", compare=False)
     _grid: np.ndarray = field(init=False, repr=False, compare=False)
     _bounds: tuple = field(init=False, repr=False, compare=False)
     _arrays: tuple = field(init=False, repr=False, compare=False)
     _cell: tuple | None = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
+        if self.symbolic_form not in ("hats", "cells"):
+            raise InputError(f"thrust table symbolic_form = {self.symbolic_form!r}: allowed 'hats', 'cells'")
         for name, axis in (("mach", self.mach), ("altitude_ft", self.altitude_ft)):
             if len(axis) < 2:
                 raise InputError(f"thrust table {name}: needs at least 2 values, got {len(axis)}")
@@ -180,6 +189,8 @@ class ThrustTable:
         # evaluation here (80 per NMPC model pass), which made a solve about ten times slower.
         import casadi
 
+        if self.symbolic_form == "cells":
+            return self._lookup_symbolic_cells(mach, altitude_ft)
         m_lo, m_hi, y_lo, y_hi = self._bounds[:4]
         m = casadi.fmin(casadi.fmax(mach, m_lo), m_hi)
         y = casadi.fmin(casadi.fmax(altitude_ft, y_lo), y_hi)
@@ -187,6 +198,37 @@ class ThrustTable:
         outside_m = casadi.logic_or(mach < m_lo, mach > m_hi)
         outside_y = casadi.logic_or(altitude_ft < y_lo, altitude_ft > y_hi)
         return ThrustSample(thrust, casadi.logic_or(outside_m, outside_y))
+
+    def _lookup_symbolic_cells(self, mach, altitude_ft) -> ThrustSample:
+        # The scalar path's steps as one expression: the clamp by comparisons (not fmin/fmax, which
+        # would turn a NaN into the edge), the cell index as a count of the axis points at or below
+        # the argument (bisect_right - 1, capped at the last cell), the cell's axis values and
+        # corners picked by that index (a sum of one value and exact zeros: the value's bits), then
+        # the scalar formula on them.
+        import casadi
+
+        def clamp(x, axis):
+            return casadi.if_else(x < axis[0], axis[0], casadi.if_else(x > axis[-1], axis[-1], x))
+
+        def pick(at, values):  # at: the cell's indicators, one per value
+            return sum(casadi.if_else(hit, value, 0.0) for hit, value in zip(at, values, strict=True))
+
+        ms, ys, grid = self.mach, self.altitude_ft, self.thrust_lbf
+        m, y = clamp(mach, ms), clamp(altitude_ft, ys)
+        i = sum(m >= ms[k] for k in range(1, len(ms) - 1))
+        j = sum(y >= ys[k] for k in range(1, len(ys) - 1))
+        at_i = [i == k for k in range(len(ms) - 1)]
+        at_j = [j == k for k in range(len(ys) - 1)]
+        m0, y0 = pick(at_i, ms[:-1]), pick(at_j, ys[:-1])
+        u = (m - m0) / (pick(at_i, ms[1:]) - m0)
+        v = (y - y0) / (pick(at_j, ys[1:]) - y0)
+        row0 = [pick(at_i, [grid[r][col] for r in range(len(ms) - 1)]) for col in range(len(ys))]
+        row1 = [pick(at_i, [grid[r + 1][col] for r in range(len(ms) - 1)]) for col in range(len(ys))]
+        a, b = pick(at_j, row0[:-1]), pick(at_j, row0[1:])
+        c, d = pick(at_j, row1[:-1]), pick(at_j, row1[1:])
+        thrust = a + v * (b - a) + u * ((c - a) + v * (d - c - b + a))  # _lookup_scalar's formula
+        clamped = casadi.logic_or(m != mach, y != altitude_ft)
+        return ThrustSample(thrust, clamped)
 
     def _lookup_scalar(self, mach: float, altitude_ft: float) -> ThrustSample:
         """One point: hand-written over ``scipy.interpolate.RegularGridInterpolator`` (which clamps

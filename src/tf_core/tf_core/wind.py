@@ -15,6 +15,7 @@ from typing import Protocol
 import numpy as np
 
 from . import parameters
+from .elementary import ops_for
 from .errors import InputError
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 
@@ -103,6 +104,5 @@ class SinusoidalVerticalWind:
     def __call__(self, X):
         """(W, W_X) at dimensionless downrange X; W = w / v_s and W_X = dW/dX (Eqs. 56-58)."""
         w0, k = eq59_constants(self.amplitude_fps, self.wavelength_ft)
-        if isinstance(X, np.ndarray):
-            return eq59(w0, k, k * X, np.sin, np.cos)
-        return eq59(w0, k, k * X, math.sin, math.cos)
+        ops = ops_for(X)
+        return eq59(w0, k, k * X, ops.sin, ops.cos)

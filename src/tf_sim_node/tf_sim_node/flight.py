@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from tf_core.aircraft import Aircraft
+from tf_core.compiled_plant import select as select_plant_code
 from tf_core.parameters import DISPERSION, WIND, GroundContact
 from tf_core.reference import ReferenceTable
 from tf_core.scenarios import Scenario
@@ -147,6 +148,8 @@ class Flight(SampledFlight):
             (r0.eta, r0.alpha),
         )
         self.max_flight_time_s = max_flight_time_s
+        self.plant_code = "python"
+        """What runs the plant's periods (:func:`tf_core.compiled_plant.select`'s report)."""
 
     @classmethod
     def from_parameters(
@@ -154,12 +157,18 @@ class Flight(SampledFlight):
     ) -> Flight:
         """The flight the sim node's parameters ``p`` ask for on ``reference``: the scenario's plant, or
         flight ``campaign_flight`` of the tf-campaign run ``campaign_dir``."""
-        plant = initial = None
+        initial = None
         if p["campaign_dir"]:
             from tf_core.campaign.run import campaign_flight_plant
 
             run, k = p["campaign_dir"], p["campaign_flight"]
             plant, initial = campaign_flight_plant(run, k, aircraft, reference)
+        else:
+            plant = scenario.plant(aircraft)
+        # the same bits either way (tf_core.compiled_plant); PlantCompileError under "compiled"
+        plant, report = select_plant_code(plant, p["substeps"], p["plant_code"])
         stop = p["ground_contact"] == GroundContact.STOP
         settings = (p["rate_hz"], p["substeps"], stop, p["max_flight_time_s"])
-        return cls(scenario, aircraft, terrain, reference, *settings, plant, initial)
+        flight = cls(scenario, aircraft, terrain, reference, *settings, plant, initial)
+        flight.plant_code = report
+        return flight

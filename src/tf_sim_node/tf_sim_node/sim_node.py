@@ -45,6 +45,7 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from tf_core.compiled_plant import PlantCompileError
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
 from tf_core.events import FlightEvent as Ev
@@ -181,6 +182,12 @@ class SimNode(FlightNode):
         except TfCoreError as exc:
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
+        except PlantCompileError as exc:
+            self.get_logger().error(f"plant_code = compiled, but the plant can not be compiled: {exc}")
+            self.supervisor.cancel()
+            self.finish(EXIT_FAILURE)
+            return
+        self.get_logger().info(f"plant: {self.flight.plant_code}")
         self.waiting_since = time.monotonic()
         self.publish_status(
             Ev.WAITING,
@@ -294,6 +301,7 @@ class SimNode(FlightNode):
     def final_values(self, wall_s: float) -> dict:
         """What the final status adds: the input guards' counts, the writers, the wall time."""
         return {
+            "plant_code": self.flight.plant_code if self.flight is not None else "",
             "stale_events": self.driver.stale_events,
             "ignored_commands": self.ignored_commands,
             "rejected_commands": self.rejected_commands,

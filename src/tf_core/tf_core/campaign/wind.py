@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from ..elementary import ops_for
 from ..units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
 from ..wind import eq59, eq59_constants
 
@@ -89,7 +90,8 @@ class DispersedWind:
     def __call__(self, X):
         """(W, W_X) at dimensionless downrange X (Eqs. 56-59), floats or arrays."""
         arr = isinstance(X, np.ndarray)
-        sin, cos = (np.sin, np.cos) if arr else (math.sin, math.cos)
+        ops = ops_for(X)
+        sin, cos = ops.sin, ops.cos
         w0, k = self._w0, self._k
         w, w_x = eq59(w0, k, k * X + self.phase_rad, sin, cos)
         if self.turbulence is not None:

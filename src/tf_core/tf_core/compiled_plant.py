@@ -1,0 +1,338 @@
+"""The plant's control period as machine code, generated from the core's own equations (issue 16).
+
+The sim node advances the plant once per control period: ``substeps`` RK4 steps of
+:func:`tf_core.dynamics.time_rates` (Eqs. 17-23, with the wind of Eqs. 56-59), 40 evaluations of
+the model in Python, about 40 % of a lock-step step (``benchmarks/profile_lockstep.py``). Nothing
+here writes those equations again: :meth:`tf_core.simulation.Plant._rk4` is called once with CasADi
+symbols (the argument kind of :mod:`tf_core.symbolic`), CasADi generates C for that step and for a
+period of them (``mapaccum``), the system C compiler builds it into a cached shared library, and
+:class:`CompiledPlant` calls it through ``ctypes`` with buffers it keeps.
+
+**The same bits.** The C code performs the Python step's operations in the Python step's order: the
+thrust table is traced in its ``"cells"`` form (the numeric paths' cell formula on the cell picked by
+comparisons, :class:`tf_core.aircraft.ThrustTable`), the elementary functions are the C library's,
+which Python's ``math`` calls too, and the compiler may neither contract a multiply and an add into
+one rounding (``-ffp-contract=off``) nor replace a library call by its own (``-fno-builtin``).
+``test/test_compiled_plant.py`` checks the bits on random states across the envelope, with wind and
+model error, at the landing on x_f, and over a whole flight. A period whose compiled result is not
+finite is recomputed by the Python steps, so a diverging flight ends exactly as it does there (an
+``ArithmeticError`` or the same non-finite state).
+
+A CPython call into the library costs about 2 us, a period of ten RK4 steps about 10 us, against
+about 200 us for the Python steps (``benchmarks/compiled_plant.py``). CasADi's own ``Function`` call
+costs 70-120 us per call from Python, which is why the library is called through ``ctypes``.
+
+Libraries are cached under ``TF_CACHE_DIR`` (else ``$XDG_CACHE_HOME/tf_core``, else
+``~/.cache/tf_core``), named by a hash of the generated source, the compiler's identity and its flags:
+the first build of a plant takes a few seconds, later ones load the file.
+"""
+
+from __future__ import annotations
+
+import copy
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from .aircraft import Aircraft
+from .simulation import Plant, PlantState, check_hold, land_on
+from .units import TIME_SCALE_S
+from .wind import SinusoidalVerticalWind
+
+CFLAGS = ("-O2", "-fPIC", "-shared", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math")
+"""The compiler's flags: optimised, but every rounding and library call the Python step's."""
+
+_STATE = len(PlantState._fields)  # X, h, V, gamma, t_s
+
+
+class PlantCompileError(RuntimeError):
+    """The plant can not be compiled here; the message says why (no compiler, a plant kind not
+    covered, a failed build)."""
+
+
+@dataclass(frozen=True)
+class BuildInfo:
+    """Where a compiled plant's library came from."""
+
+    library: str
+    """Path of the shared library."""
+    cached: bool
+    """True if an earlier build was loaded, False if it was built now."""
+    seconds: float
+    """Wall time of tracing, generating and (if not cached) compiling, s."""
+
+
+def cache_dir() -> Path:
+    """Where compiled plants are kept (module docstring)."""
+    env = os.environ.get("TF_CACHE_DIR")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "tf_core"
+
+
+def find_compiler() -> str:
+    """The C compiler: ``$CC`` if set, else ``cc`` or ``gcc`` on PATH (PlantCompileError if none)."""
+    chosen = os.environ.get("CC")
+    if chosen:
+        if shutil.which(chosen) is None:
+            raise PlantCompileError(f"the C compiler CC = {chosen!r} was not found")
+        return shutil.which(chosen)
+    for name in ("cc", "gcc"):
+        if shutil.which(name):
+            return shutil.which(name)
+    raise PlantCompileError("no C compiler found (set CC, or install gcc)")
+
+
+def base_plant(plant) -> Plant:
+    """The :class:`~tf_core.simulation.Plant` whose steps ``plant`` advances (a FlightPlant without
+    actuators advances its own); PlantCompileError for a plant kind this module does not cover."""
+    from .campaign.wind import DispersedWind
+    from .stepper import FlightPlant, PlantModel
+
+    if isinstance(plant, FlightPlant):
+        if plant.actuators is not None:
+            raise PlantCompileError("a plant with actuator dynamics (inner loop, engine lag) is not covered")
+        plant = plant._plant
+    if type(plant) is not Plant:
+        raise PlantCompileError(f"a plant of type {type(plant).__name__} is not covered")
+    ac = plant.aircraft
+    if isinstance(ac, PlantModel) and any(not isinstance(f, float) for f in ac.factors):
+        raise PlantCompileError("a batch's aircraft (arrays of per-flight factors) is not covered")
+    if type(ac) is not Aircraft and not isinstance(ac, PlantModel):
+        raise PlantCompileError(f"an aircraft of type {type(ac).__name__} is not covered")
+    wind = plant.wind
+    if wind is not None and not isinstance(wind, (SinusoidalVerticalWind, DispersedWind)):
+        raise PlantCompileError(f"a wind of type {type(wind).__name__} is not covered")
+    if isinstance(wind, DispersedWind) and any(
+        not isinstance(v, float) for v in (wind.amplitude_fps, wind.wavelength_ft, wind.phase_rad)
+    ):
+        raise PlantCompileError("a batch's wind (arrays of per-flight values) is not covered")
+    return plant
+
+
+def traceable(plant) -> Plant:
+    """:func:`base_plant` with its thrust table in the ``"cells"`` form, to be called with symbols."""
+    from .stepper import PlantModel
+
+    base = base_plant(plant)
+
+    def cells(ac: Aircraft) -> Aircraft:
+        return replace(ac, thrust=replace(ac.thrust, symbolic_form="cells"))
+
+    ac = base.aircraft
+    if isinstance(ac, PlantModel):  # thrust and weight factors over the nominal aircraft
+        return Plant(PlantModel(cells(ac.base), *ac.factors), base.wind)
+    return Plant(cells(ac), base.wind)
+
+
+def compiled(plant, substeps: int, directory: Path | None = None):
+    """``plant`` with its periods compiled: a :class:`CompiledPlant` for a Plant; for a FlightPlant
+    without actuators a copy whose own plant is one. PlantCompileError as :class:`CompiledPlant`."""
+    from .stepper import FlightPlant
+
+    fast = CompiledPlant(base_plant(plant), substeps, directory)
+    if isinstance(plant, FlightPlant):
+        out = copy.copy(plant)
+        out._plant = fast
+        return out
+    return fast
+
+
+def generate_source(plant, substeps: int) -> str:
+    """C source of ``tf_plant_step`` (one RK4 step) and ``tf_plant_period`` (``substeps`` of them).
+
+    Both take ``(state[5], (eta, alpha), dtau)``, dtau the dimensionless sub-step; the step returns the
+    next state, the period the ``substeps`` states after each step as the columns of a 5 x substeps
+    matrix (column-major). The period takes the command and dtau once per sub-step (2 x substeps and
+    1 x substeps, column-major; :class:`CompiledPlant` fills them).
+    """
+    import casadi
+
+    traced = traceable(plant)
+    x, u, dtau = casadi.SX.sym("x", _STATE), casadi.SX.sym("u", 2), casadi.SX.sym("dtau")
+    s = traced._rk4(PlantState(*(x[i] for i in range(_STATE))), dtau, u[0], u[1])
+    step = casadi.Function("tf_plant_step", [x, u, dtau], [casadi.vertcat(*s)])
+    # a loop in C over the step; named by a call node, as CasADi may name a mapaccum its own way
+    loop = step.mapaccum(f"tf_plant_loop{substeps}", substeps)
+    xs, us, ds = (
+        casadi.MX.sym("x0", _STATE),
+        casadi.MX.sym("u", 2, substeps),
+        casadi.MX.sym("dtau", 1, substeps),
+    )
+    period = casadi.Function("tf_plant_period", [xs, us, ds], [loop(xs, us, ds)])
+    cg = casadi.CodeGenerator("tf_plant", {"with_header": False, "casadi_int": "long long int"})
+    cg.add(step)
+    cg.add(period)
+    return cg.dump()
+
+
+def _compiler_identity(cc: str) -> str:
+    out = subprocess.run([cc, "--version"], capture_output=True, text=True, check=False)
+    return (out.stdout or out.stderr).splitlines()[0] if (out.stdout or out.stderr) else cc
+
+
+def build(source: str, directory: Path | None = None) -> tuple[Path, bool]:
+    """The shared library of ``source``: loaded from the cache, or compiled into it (atomically, so
+    processes building the same plant at once never load a half-written file). Returns
+    ``(path, cached)``."""
+    cc = find_compiler()
+    key = hashlib.sha256("\0".join([source, _compiler_identity(cc), *CFLAGS]).encode()).hexdigest()[:24]
+    directory = cache_dir() if directory is None else directory
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PlantCompileError(f"cache directory {directory}: {exc}") from exc
+    lib = directory / f"tf_plant_{key}.so"
+    if lib.exists():
+        return lib, True
+    with tempfile.TemporaryDirectory(dir=directory, prefix=".build-") as tmp:
+        src = Path(tmp) / "tf_plant.c"
+        src.write_text(source)
+        out = Path(tmp) / "tf_plant.so"
+        done = subprocess.run([cc, *CFLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
+        if done.returncode != 0:
+            raise PlantCompileError(f"{cc} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+        os.replace(out, lib)
+    return lib, False
+
+
+class _Entry:
+    """One generated function of the library, with the argument, result and work buffers it needs."""
+
+    def __init__(self, lib: ctypes.CDLL, name: str, steps: int) -> None:
+        sizes = [ctypes.c_longlong() for _ in range(4)]
+        work = getattr(lib, f"{name}_work")
+        work.restype = ctypes.c_int
+        work(*(ctypes.byref(v) for v in sizes))
+        n_arg, n_res, n_iw, n_w = (max(v.value, 1) for v in sizes)
+        self.steps = steps
+        self.x = (ctypes.c_double * _STATE)()
+        self.u = (ctypes.c_double * (2 * steps))()
+        self.dtau = (ctypes.c_double * steps)()
+        self.out = (ctypes.c_double * (_STATE * steps))()
+        self._arg = (ctypes.c_void_p * max(n_arg, 3))()
+        self._arg[0], self._arg[1], self._arg[2] = (ctypes.addressof(b) for b in (self.x, self.u, self.dtau))
+        self._res = (ctypes.c_void_p * max(n_res, 1))()
+        self._res[0] = ctypes.addressof(self.out)
+        self._iw = (ctypes.c_longlong * n_iw)()
+        self._w = (ctypes.c_double * n_w)()
+        fn = getattr(lib, name)
+        fn.restype = ctypes.c_int
+        fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
+        self._call = (fn, self._arg, self._res, self._iw, self._w, 0)
+
+    def __call__(self, state, eta: float, alpha: float, dtau: float) -> list[float]:
+        """The states after each of the ``steps`` sub-steps, one after another (5 values each)."""
+        n = self.steps
+        self.x[:] = state
+        self.u[:] = (eta, alpha) * n
+        self.dtau[:] = (dtau,) * n
+        fn, *args = self._call
+        if fn(*args) != 0:
+            raise PlantCompileError("the compiled plant returned an error")
+        return self.out[:]
+
+
+class CompiledPlant(Plant):
+    """:class:`~tf_core.simulation.Plant` whose :meth:`advance` runs compiled code (module docstring).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant to reproduce (its aircraft and wind; :func:`base_plant` says what is covered; a
+        FlightPlant goes through :func:`compiled`).
+    substeps : int
+        RK4 sub-steps per control period the period function is built for; a call of :meth:`advance`
+        with another count runs the Python steps.
+    directory : Path, optional
+        Library cache (default :func:`cache_dir`).
+
+    Raises PlantCompileError when the plant is not covered, there is no compiler or the build fails.
+    One instance keeps one set of buffers: use it from one thread at a time.
+    """
+
+    def __init__(self, plant: Plant, substeps: int, directory: Path | None = None) -> None:
+        t0 = time.perf_counter()
+        base = base_plant(plant)
+        try:
+            source = generate_source(base, substeps)
+        except ImportError as exc:
+            raise PlantCompileError(f"CasADi is not available: {exc}") from exc
+        path, cached = build(source, directory)
+        super().__init__(base.aircraft, base.wind)
+        self.substeps = substeps
+        self._lib = ctypes.CDLL(str(path))
+        self._step = _Entry(self._lib, "tf_plant_step", 1)
+        self._period = _Entry(self._lib, "tf_plant_period", substeps)
+        self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
+
+    def step(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
+        """One compiled RK4 step (:meth:`Plant._rk4`'s bits; not finite where that would not be)."""
+        return PlantState(*self._step(s, eta, alpha, dtau))
+
+    def advance(
+        self,
+        state: PlantState,
+        dt_s: float,
+        eta: float,
+        alpha: float,
+        substeps: int,
+        x_stop: float | None = None,
+    ) -> PlantState:
+        """:meth:`Plant.advance`, compiled: the same sub-steps, the same landing on ``x_stop``."""
+        if substeps != self.substeps:
+            return super().advance(state, dt_s, eta, alpha, substeps, x_stop)
+        check_hold(dt_s, substeps)
+        dtau = dt_s / TIME_SCALE_S / substeps
+        out = self._period(state, eta, alpha, dtau)
+        end = PlantState(*out[-_STATE:])
+        if not math.isfinite(sum(end)):  # a state once not finite stays so: the last column tells
+            return super().advance(state, dt_s, eta, alpha, substeps, x_stop)
+        if x_stop is None or all(out[k] < x_stop for k in range(0, len(out), _STATE)):
+            return end
+        # simulation.advance_held: the first sub-step that reaches x_stop is replaced by the landing
+        k = next(k for k in range(substeps) if out[k * _STATE] >= x_stop)
+        prev = state if k == 0 else PlantState(*out[(k - 1) * _STATE : k * _STATE])
+
+        def step(s, _extra, dt):
+            return self.step(s, dt, eta, alpha), None
+
+        landed = land_on(step, prev, None, x_stop, dtau)[0]
+        if not math.isfinite(sum(landed)):
+            return super().advance(state, dt_s, eta, alpha, substeps, x_stop)
+        return landed
+
+
+PLANT_CODES = ("auto", "compiled", "python")
+"""How a flight's plant is run: ``compiled`` (an error if it can not be), ``python`` (the core's
+steps), ``auto`` (compiled where it can be, else the core's steps, with the reason reported)."""
+
+
+def select(plant, substeps: int, code: str, directory: Path | None = None):
+    """``(plant to fly, report)`` for ``code`` in :data:`PLANT_CODES`.
+
+    The report says what runs: ``"compiled (<library>)"``, ``"python"``, or under ``auto``
+    ``"python (not compiled: <reason>)"``. PlantCompileError under ``compiled`` when it can not be;
+    ValueError for an unknown ``code``.
+    """
+    if code not in PLANT_CODES:
+        raise ValueError(f"plant code {code!r}: allowed {', '.join(PLANT_CODES)}")
+    if code == "python":
+        return plant, "python"
+    try:
+        fast = compiled(plant, substeps, directory)
+    except PlantCompileError as exc:
+        if code == "compiled":
+            raise
+        return plant, f"python (not compiled: {exc})"
+    info = (fast if isinstance(fast, CompiledPlant) else fast._plant).build_info
+    how = "loaded" if info.cached else "built"
+    return fast, f"compiled ({how} in {info.seconds:.2f} s: {info.library})"

@@ -1,0 +1,214 @@
+"""The compiled plant gives the Python plant's bits (tf_core.compiled_plant; issue 16).
+
+The claim is exact equality, not closeness: the generated C performs the Python step's operations in
+its order, so every test here compares with ``==`` on the floats. Checked on random states across and
+beyond the envelope (thrust table edges, both clamps), with model error and both wind kinds, at the
+landing on x_f, on the paths that end a diverging flight (an ArithmeticError or a non-finite state),
+and over whole flights (every sample of the log).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from tf_core import compiled_plant as cp
+from tf_core.aircraft import ThrustTable
+from tf_core.campaign.wind import DispersedWind
+from tf_core.scenarios import load_scenario
+from tf_core.simulation import ControllerCore, Plant, PlantState, simulate_sampled
+from tf_core.stepper import Actuators, FlightPlant, PlantModel
+from tf_core.tf_law import LawParameters, TerrainFollowingLaw
+from tf_core.units import LENGTH_SCALE_FT, TIME_SCALE_S
+from tf_core.wind import SinusoidalVerticalWind
+
+SUBSTEPS = 10
+DT_S = 0.01
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("plant-cache")
+
+
+def _plants(aircraft):
+    turbulent = DispersedWind(
+        40.0,
+        3_000.0,
+        0.4,
+        (np.array([3.0, 1.5]), np.array([2.0e-3, 5.0e-3])),
+        np.array([0.1, 2.0]),
+    )
+    return {
+        "nominal": Plant(aircraft),
+        "model error": Plant(aircraft.with_model_error(0.7, 2.0)),
+        "wind": Plant(aircraft, SinusoidalVerticalWind(60.0)),
+        "campaign wind": Plant(aircraft, turbulent),
+        "thrust and weight factors": FlightPlant(PlantModel(aircraft, 0.9, 1.3, 0.85, 1.1), None, None),
+    }
+
+
+KINDS = ("nominal", "model error", "wind", "campaign wind", "thrust and weight factors")
+
+
+def _random_states(reference, n, seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        x = float(rng.uniform(reference.X[0], reference.X[-1]))
+        r = reference.at(x)
+        # wide: below sea level and above the table's top, Mach 0.05 to past its last row
+        h = r.h * (1.0 + 0.6 * rng.standard_normal())
+        v = max(0.05, r.V * (1.0 + 0.4 * rng.standard_normal()))
+        yield (
+            PlantState(x, h, v, r.gamma + 0.3 * rng.standard_normal(), float(rng.uniform(0.0, 100.0))),
+            float(rng.uniform(0.0, 1.0)),
+            float(rng.uniform(-0.2, 0.4)),
+        )
+
+
+def test_the_cells_form_of_the_thrust_table_gives_the_scalar_lookups_bits():
+    import casadi
+
+    table = ThrustTable(symbolic_form="cells")
+    m, y = casadi.SX.sym("m"), casadi.SX.sym("y")
+    sample = table(m, y)
+    f = casadi.Function("thrust", [m, y], [sample.thrust_lbf, sample.clamped])
+    rng = np.random.default_rng(7)
+    points = [
+        (float(a), float(b))
+        for a, b in zip(rng.uniform(-0.3, 2.1, 400), rng.uniform(-5e3, 8e4, 400), strict=True)
+    ]
+    points += [(mm, yy) for mm in table.mach for yy in table.altitude_ft]  # on the grid: cell edges
+    clamped_seen = 0
+    for mach, alt in points:
+        want = table(mach, alt)
+        got, clamped = (float(v) for v in f(mach, alt))
+        assert got == want.thrust_lbf, (mach, alt)
+        assert bool(clamped) == want.clamped, (mach, alt)
+        clamped_seen += want.clamped
+    assert 50 < clamped_seen < len(points) - 50  # both sides of the clamp were exercised
+    with pytest.raises(Exception, match="symbolic_form"):
+        ThrustTable(symbolic_form="spline")
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_steps_and_periods_are_the_python_plants_bits(kind, aircraft, reference_table, cache):
+    plant = _plants(aircraft)[kind]
+    fast = cp.CompiledPlant(cp.base_plant(plant), SUBSTEPS, cache)
+    plant = cp.base_plant(plant)  # a FlightPlant without actuators advances this one
+    dtau = DT_S / TIME_SCALE_S / SUBSTEPS
+    landings = 0
+    for s, eta, alpha in _random_states(reference_table, 400, seed=KINDS.index(kind)):
+        assert tuple(fast.step(s, dtau, eta, alpha)) == tuple(plant._rk4(s, dtau, eta, alpha))
+        want = plant.advance(s, DT_S, eta, alpha, SUBSTEPS)
+        assert tuple(fast.advance(s, DT_S, eta, alpha, SUBSTEPS)) == tuple(want)
+        # x_f inside the period: the landing sub-step of simulation.land_on, from the same state
+        x_stop = s.X + 0.37 * (want.X - s.X)
+        landed = plant.advance(s, DT_S, eta, alpha, SUBSTEPS, x_stop)
+        assert tuple(fast.advance(s, DT_S, eta, alpha, SUBSTEPS, x_stop)) == tuple(landed)
+        landings += landed.X == x_stop
+    assert landings > 300  # the landing ended on x_f itself, not merely near it
+    # another sub-step count than the library's: the Python steps
+    assert tuple(fast.advance(s, DT_S, eta, alpha, 3)) == tuple(plant.advance(s, DT_S, eta, alpha, 3))
+
+
+def test_a_diverging_period_ends_as_the_python_plant_does(aircraft, cache):
+    plant = Plant(aircraft)
+    fast = cp.CompiledPlant(plant, SUBSTEPS, cache)
+    # V = 0: the Python step divides by zero; the C step makes a non-finite state, recomputed in Python
+    with pytest.raises(ZeroDivisionError):
+        plant.advance(PlantState(1.0, 0.05, 0.0, 0.0, 0.0), DT_S, 0.5, 0.05, SUBSTEPS)
+    with pytest.raises(ZeroDivisionError):
+        fast.advance(PlantState(1.0, 0.05, 0.0, 0.0, 0.0), DT_S, 0.5, 0.05, SUBSTEPS)
+    # far below sea level the density overflows: math.exp raises where C returns inf
+    deep = PlantState(1.0, -2.0e7 / LENGTH_SCALE_FT, 0.9, 0.0, 0.0)
+    with pytest.raises(OverflowError):
+        plant.advance(deep, DT_S, 0.5, 0.05, SUBSTEPS)
+    with pytest.raises(OverflowError):
+        fast.advance(deep, DT_S, 0.5, 0.05, SUBSTEPS)
+    # a state already not finite stays so, as in Python
+    nan = PlantState(1.0, math.nan, 0.9, 0.0, 0.0)
+    got, want = fast.advance(nan, DT_S, 0.5, 0.05, SUBSTEPS), plant.advance(nan, DT_S, 0.5, 0.05, SUBSTEPS)
+    assert [math.isnan(v) for v in got] == [math.isnan(v) for v in want]
+
+
+@pytest.mark.parametrize("name", ["case1", "wind600"])
+def test_whole_flights_are_the_same_in_every_sample(name, aircraft, terrain, reference_table, cache):
+    sc = load_scenario(name)
+    law = TerrainFollowingLaw(aircraft, LawParameters())
+    logs = []
+    for plant in (sc.plant(aircraft), cp.CompiledPlant(sc.plant(aircraft), SUBSTEPS, cache)):
+        logs.append(
+            simulate_sampled(
+                plant, ControllerCore(law, reference_table), terrain, sc.initial_state(reference_table)
+            )
+        )
+    py, fast = logs
+    assert py.ended == fast.ended == "x_final"
+    for field in ("X", "t_s", "h", "V", "gamma", "eta", "alpha"):
+        assert getattr(fast, field) == getattr(py, field), field
+    assert py.X[-1] == reference_table.x_final  # landed on x_f, in both
+
+
+def test_the_library_is_built_once_then_loaded(aircraft, tmp_path):
+    first = cp.CompiledPlant(Plant(aircraft), 4, tmp_path)
+    again = cp.CompiledPlant(Plant(aircraft), 4, tmp_path)
+    other = cp.CompiledPlant(Plant(aircraft.with_model_error(0.9, 1.1)), 4, tmp_path)
+    assert not first.build_info.cached and again.build_info.cached
+    assert again.build_info.library == first.build_info.library != other.build_info.library
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        {first.build_info.library.rsplit("/", 1)[1], other.build_info.library.rsplit("/", 1)[1]}
+    )  # no build directory left behind
+
+
+def test_select_reports_what_runs(aircraft, monkeypatch, tmp_path):
+    plant = Plant(aircraft)
+    same, report = cp.select(plant, SUBSTEPS, "python")
+    assert same is plant and report == "python"
+    fast, report = cp.select(plant, SUBSTEPS, "auto", tmp_path)
+    assert isinstance(fast, cp.CompiledPlant) and report.startswith("compiled (built in")
+    # a plant kind not covered: auto flies the Python steps and says why; compiled refuses
+    lagged = FlightPlant(PlantModel(aircraft), None, Actuators(engine_tau_s=0.5))
+    same, report = cp.select(lagged, SUBSTEPS, "auto", tmp_path)
+    assert same is lagged
+    assert (
+        report
+        == "python (not compiled: a plant with actuator dynamics (inner loop, engine lag) is not covered)"
+    )
+    with pytest.raises(cp.PlantCompileError, match="actuator"):
+        cp.select(lagged, SUBSTEPS, "compiled", tmp_path)
+    # a FlightPlant without actuators: a copy whose own plant is compiled, the original untouched
+    plain = FlightPlant(PlantModel(aircraft), None, None)
+    copy, report = cp.select(plain, SUBSTEPS, "compiled", tmp_path)
+    assert isinstance(copy._plant, cp.CompiledPlant) and not isinstance(plain._plant, cp.CompiledPlant)
+    # no compiler: the reason, named
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    other = Plant(aircraft.with_model_error(0.8, 1.2))
+    same, report = cp.select(other, SUBSTEPS, "auto", tmp_path)
+    assert (
+        same is other
+        and report == f"python (not compiled: the C compiler CC = '{tmp_path}/no-such-cc' was not found)"
+    )
+    monkeypatch.delenv("CC")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(cp.PlantCompileError, match=r"no C compiler found \(set CC, or install gcc\)"):
+        cp.select(other, SUBSTEPS, "compiled", tmp_path)
+    with pytest.raises(ValueError, match="allowed auto, compiled, python"):
+        cp.select(plant, SUBSTEPS, "fast")
+
+
+def test_a_batchs_plant_is_not_covered(aircraft):
+    model = PlantModel(aircraft, np.array([0.9, 1.1]), np.array([1.0, 1.2]), np.array([0.9, 1.0]))
+    with pytest.raises(cp.PlantCompileError, match="arrays of per-flight factors"):
+        cp.base_plant(FlightPlant(model, None, None))
+    wind = DispersedWind(np.array([10.0, 20.0]), np.array([3e3, 4e3]), np.array([0.0, 1.0]))
+    with pytest.raises(cp.PlantCompileError, match="arrays of per-flight values"):
+        cp.base_plant(Plant(aircraft, wind))
+
+
+def test_dataclass_replace_keeps_the_form_out_of_equality():
+    assert ThrustTable(symbolic_form="cells") == ThrustTable()
+    assert dataclasses.replace(ThrustTable(), symbolic_form="cells").symbolic_form == "cells"
