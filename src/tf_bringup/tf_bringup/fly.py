@@ -28,7 +28,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from tf_core.config import load_aircraft, load_terrain
@@ -60,7 +62,22 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``tf-fly``; returns the process exit status."""
+    """Entry point of ``tf-fly``; returns the process exit status.
+
+    Once the status is known, SIGINT and SIGTERM are ignored for the little that is left: Python
+    restores their default actions while it shuts down, so a Ctrl-C pressed again just then (the
+    nodes stopped and the summary written within a fraction of a second) would kill the process
+    instead of letting it exit with the status it reports (130 after a Ctrl-C).
+    """
+    status = fly_command(argv)
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+    return status
+
+
+def fly_command(argv: list[str] | None = None) -> int:
+    """``tf-fly`` with the arguments ``argv`` (default: the command line); returns the exit status."""
     args = build_parser().parse_args(argv)
     if args.fly_up is None and not args.campaign:  # a campaign's flight flies as the campaign flew
         args.fly_up = "on"
