@@ -113,6 +113,36 @@ def test_after_ctrl_c_the_node_is_destroyed_only_once_rclpy_has_shut_the_context
     assert "Traceback" not in proc.stderr
 
 
+def test_a_destroy_node_that_hangs_after_ctrl_c_does_not_keep_the_process(domain_id):
+    """rclpy's destroy_node can wait forever for a node handle the interrupted wait left in use (once
+    in about 50 flights tf-fly had to SIGKILL a node): the runner gives it DESTROY_TIMEOUT_S, then
+    says so and exits with the interruption's status, 0."""
+    import time
+
+    proc_start = time.monotonic()
+    proc = _run(
+        """
+        import os, signal, threading
+
+        class Stuck(Node):
+            def __init__(self):
+                super().__init__("tf_runner_test")
+                self.done = Future()
+                self.create_timer(0.2, lambda: os.kill(os.getpid(), signal.SIGINT))
+
+            def destroy_node(self):
+                threading.Event().wait()  # as rclpy's destroy_when_not_in_use did
+
+        sys.exit(run(Stuck, 'tf_runner_test', []))
+        """
+    )
+    took = time.monotonic() - proc_start
+    assert proc.returncode == 0, proc.stderr
+    assert "tf_runner_test: destroy_node did not return within 3 s of the interruption" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert took < 30.0
+
+
 def test_a_child_that_ignores_sigint_and_sigterm_prints_its_stacks_before_sigkill(monkeypatch):
     """tf-fly's stop sequence: SIGINT, SIGTERM, then the stacks signal (tf_ros.runner.STACKS_SIGNAL,
     which run() registers with faulthandler) and SIGKILL, so that a hung node's log says where it hung."""

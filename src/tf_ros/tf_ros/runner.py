@@ -10,8 +10,10 @@ status of a usage error.
 from __future__ import annotations
 
 import faulthandler
+import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 
@@ -119,6 +121,43 @@ def run(make_node: Callable[[], Node], name: str, args: list[str] | None = None)
             await_signal_shutdown()
         # Otherwise destroy the node before shutting the context down (the reverse order logs errors).
         if node is not None:
-            node.destroy_node()
+            if not interrupted:
+                node.destroy_node()
+            elif not destroy_within(node, DESTROY_TIMEOUT_S):
+                print(
+                    f"{name}: destroy_node did not return within {DESTROY_TIMEOUT_S:g} s of the "
+                    "interruption (rclpy waits for a node handle the interrupted wait left in use); "
+                    "exiting without it",
+                    file=sys.stderr,
+                    flush=True,
+                )
+                sys.stdout.flush()
+                os._exit(status)  # the handle's finaliser would wait the same way at exit
         rclpy.try_shutdown()
     return status
+
+
+DESTROY_TIMEOUT_S = 3.0
+"""After an interruption, the longest wait for ``destroy_node``, s: a Ctrl-C that lands inside the
+executor's wait can leave a use of the node's handle that is never released, and rclpy's
+``destroy_when_not_in_use`` then waits forever (seen about once in 50 flights: tf-fly had to SIGKILL
+the node). Well below tf-fly's SIGINT grace period, so the node still exits on its own, with 0."""
+
+
+def destroy_within(node, timeout_s: float) -> bool:
+    """``node.destroy_node()`` in a daemon thread; whether it returned within ``timeout_s`` s (an
+    exception in it is re-raised here)."""
+    errors: list[BaseException] = []
+
+    def destroy() -> None:
+        try:
+            node.destroy_node()
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            errors.append(exc)
+
+    worker = threading.Thread(target=destroy, name="destroy_node", daemon=True)
+    worker.start()
+    worker.join(timeout_s)
+    if errors:
+        raise errors[0]
+    return not worker.is_alive()
