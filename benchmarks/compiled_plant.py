@@ -11,7 +11,7 @@ numbers to the bit, compiles it with the system C compiler (CasADi's JIT, ``-O2`
 
 * one flight, one control period (what the sim node runs per command): the Python steps
   (``Plant.advance``) against :class:`tf_core.compiled_plant.CompiledPlant` (the same step generated
-  as C, called through ctypes: what the sim node flies with ``plant_code`` auto or compiled);
+  as C, called through ctypes: what the sim node flies with ``model_code`` auto or compiled);
 * one flight, one sub-step: the Python step against the CasADi function called from Python,
   interpreted and compiled, and a function of the same three arguments that only returns the first
   (what CasADi's call alone costs);

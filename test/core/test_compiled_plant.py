@@ -1,10 +1,11 @@
-"""The compiled plant gives the Python plant's bits (tf_core.compiled_plant; issue 16).
+"""The compiled plant and fly-up prediction give the Python steps' bits (tf_core.compiled_plant; issue 16).
 
 The claim is exact equality, not closeness: the generated C performs the Python step's operations in
 its order, so every test here compares with ``==`` on the floats. Checked on random states across and
 beyond the envelope (thrust table edges, both clamps), with model error and both wind kinds, at the
 landing on x_f, on the paths that end a diverging flight (an ArithmeticError or a non-finite state),
-and over whole flights (every sample of the log).
+and over whole flights (every sample of the log); and the fly-up monitor's recovery compiled gives
+the nodes of its float fast path, so a protected flight decides alike in every period.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import pytest
 from tf_core import compiled_plant as cp
 from tf_core.aircraft import ThrustTable
 from tf_core.campaign.wind import DispersedWind
+from tf_core.protection import FlyUpMonitor, FlyUpParameters
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore, Plant, PlantState, simulate_sampled
 from tf_core.stepper import Actuators, FlightPlant, PlantModel
@@ -212,3 +214,68 @@ def test_a_batchs_plant_is_not_covered(aircraft):
 def test_dataclass_replace_keeps_the_form_out_of_equality():
     assert ThrustTable(symbolic_form="cells") == ThrustTable()
     assert dataclasses.replace(ThrustTable(), symbolic_form="cells").symbolic_form == "cells"
+
+
+RECOVERY_CONFIGS = [
+    ({}, None),
+    ({"alpha_lag_s": 0.23, "engine_lag_s": 1.0}, None),
+    ({}, SinusoidalVerticalWind(60.0, 3500.0)),
+]
+
+
+@pytest.mark.parametrize(("kw", "wind"), RECOVERY_CONFIGS)
+def test_the_compiled_recovery_is_the_float_paths_nodes(kw, wind, aircraft, terrain, reference_table, cache):
+    mon = FlyUpMonitor(aircraft, terrain, FlyUpParameters(**kw), wind=wind)
+    assert cp.select_recovery(mon, "compiled", cache).startswith("compiled (")
+    ended_early = 0
+    for s, eta, alpha in _random_states(reference_table, 150, seed=11):
+        args = (s.X, s.h, s.V, s.gamma, eta, alpha)
+        for steps in (mon._steps, mon._release_steps):  # the reaction delay's hold, the hand-back's
+            want = mon._path_floats(*args, steps)
+            assert mon.compiled.path(*args, steps) == want
+            ended_early += len(want[0]) < len(steps) + 1
+    assert ended_early > 0 or wind is not None  # calm air: the early end inside a chunk was taken
+
+
+def test_a_protected_flight_decides_alike_with_the_compiled_recovery(
+    aircraft, terrain, reference_table, cache
+):
+    sc = load_scenario("case2")
+    logs = []
+    for code in ("python", "compiled"):
+        mon = FlyUpMonitor(aircraft, terrain)
+        cp.select_recovery(mon, code, cache)
+        logs.append(
+            simulate_sampled(
+                sc.plant(aircraft),
+                sc.controller(aircraft, reference_table),
+                terrain,
+                sc.initial_state(reference_table),
+                100.0,
+                2,
+                False,
+                16.0,
+                protection=mon,
+            )
+        )
+    py, fast = logs
+    assert py.protection["fly_ups"] >= 1
+    assert fast.protection == py.protection
+    a, b = py.arrays(), fast.arrays()
+    for key, column in a.items():
+        assert np.array_equal(column, b[key]), key
+
+
+def test_select_recovery_reports_and_refuses(aircraft, terrain, monkeypatch, tmp_path):
+    mon = FlyUpMonitor(aircraft, terrain)
+    assert cp.select_recovery(mon, "python") == "python" and mon.compiled is None
+    monkeypatch.setenv("CC", "/nonexistent/cc")
+    other = FlyUpMonitor(aircraft, terrain, FlyUpParameters(climb_gain=2.0))
+    assert cp.select_recovery(other, "auto", tmp_path) == (
+        "python (not compiled: the C compiler CC = '/nonexistent/cc' was not found)"
+    )
+    assert other.compiled is None
+    with pytest.raises(cp.PlantCompileError, match="was not found"):
+        cp.select_recovery(other, "compiled", tmp_path)
+    with pytest.raises(ValueError, match="allowed auto, compiled, python"):
+        cp.select_recovery(other, "fast")

@@ -184,3 +184,20 @@ def test_campaign_chunk_rows_with_the_fast_batch_path(aircraft, terrain, referen
     assert np.array_equal(fast["fly_up_samples"], generic["fly_up_samples"])
     for key in ("min_dh_ft", "min_clearance_ft"):
         assert np.allclose(fast[key], generic[key], atol=1e-6), key
+
+
+def test_the_ground_tables_float_path_is_its_array_path(terrain):
+    """One flight's look-up (Python integers) gives the array path's entries, on cell edges, across
+    the table's ends and beyond them too."""
+    from tf_core.protection import _RangeMax
+
+    table = _RangeMax(terrain)
+    rng = np.random.default_rng(4)
+    lo = np.concatenate(
+        [rng.uniform(-3000.0, terrain.x_final_ft + 3000.0, 3000), np.arange(-100.0, 2000.0, 50.0)]
+    )
+    hi = lo + np.concatenate([rng.uniform(-200.0, 30000.0, 3000), np.full(42, 50.0)])
+    arrays = table(lo, hi)
+    floats = [table(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
+    assert all(type(v) is float for v in floats)
+    assert np.array_equal(arrays, floats)

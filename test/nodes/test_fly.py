@@ -50,9 +50,10 @@ def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_pat
     assert abs(s["dy_f_ft"]) < 5.0 and s["fp_not_converged"] == 0
     # Reported, never judged here: speed is the benchmark's business (benchmarks/bench_nodes.py).
     assert math.isfinite(s["real_time_factor"]) and s["real_time_factor"] > 0.0
-    # plant_code auto, with a C compiler on the machine (CI's has one): the compiled plant flew, and
+    # model_code auto, with a C compiler on the machine (CI's has one): the compiled plant flew, and
     # the flight still equals the core's Python plant above
-    assert s["sim_plant_code"].startswith("compiled ("), s["sim_plant_code"]
+    assert s["sim_model_code"].startswith("compiled ("), s["sim_model_code"]
+    assert s["controller_fly_up_model_code"] == "compiled"
     for key in ("dv_f_fps", "dgamma_f_deg", "min_dh_ft", "min_ground_clearance_ft", "deadline_misses"):
         assert key in s
     assert json.loads((out / "summary.json").read_text()) == s

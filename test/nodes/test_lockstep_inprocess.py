@@ -184,14 +184,14 @@ def test_missing_controller_times_out_with_a_clear_status(context, reference_csv
     assert len(monitor.record.states) == 1  # the initial state, then nothing after the timeout
 
 
-def test_a_plant_that_can_not_be_compiled_under_plant_code_compiled_stops_the_sim(
+def test_a_plant_that_can_not_be_compiled_under_model_code_compiled_stops_the_sim(
     context, reference_csv, monkeypatch
 ):
-    """plant_code compiled without a C compiler: the sim logs why and exits with failure before the
+    """model_code compiled without a C compiler: the sim logs why and exits with failure before the
     flight; under auto (the default) the same node flies the core's Python steps and reports it."""
     monkeypatch.setenv("CC", "/nonexistent/cc")
     ref = ReferenceNode(context=context, parameter_overrides=params(reference_file=str(reference_csv)))
-    strict = SimNode(context=context, parameter_overrides=params(plant_code="compiled"))
+    strict = SimNode(context=context, parameter_overrides=params(model_code="compiled"))
     ex = SingleThreadedExecutor(context=context)
     for n in (ref, strict):
         ex.add_node(n)
@@ -207,7 +207,7 @@ def test_a_plant_that_can_not_be_compiled_under_plant_code_compiled_stops_the_si
         ex.add_node(n)
     try:
         assert spin_until(ex, lambda: lenient.flight is not None, 20.0)
-        assert lenient.flight.plant_code == (
+        assert lenient.flight.model_code == (
             "python (not compiled: the C compiler CC = '/nonexistent/cc' was not found)"
         )
         assert not lenient.done.done()

@@ -148,7 +148,9 @@ def _timing(summary: dict, arrays, diag: dict, final: dict, run: NodeRun) -> flo
         summary[f"sim_{key}"] = _num(final.get(key))
     summary.update(_loop_timing(diag, final))
     summary["stale_events"] = int(final.get("stale_events", 0))
-    summary["sim_plant_code"] = final.get("plant_code", "")  # what ran the plant (tf_core.compiled_plant)
+    # what ran the model's equations (tf_core.compiled_plant): the sim's plant, the fly-up's prediction
+    summary["sim_model_code"] = final.get("model_code", "")
+    summary["controller_fly_up_model_code"] = diag.get("fly_up_model_code", "")
     return wall
 
 
@@ -302,7 +304,8 @@ def print_summary(summary: dict) -> None:
         "fp_max_iterations",
         "samples",
         "real_time_factor",
-        "sim_plant_code",
+        "sim_model_code",
+        "controller_fly_up_model_code",
         "deadline_misses",
         "max_rel_diff_vs_core",
         "rejected_total",

@@ -35,6 +35,7 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from tf_core.compiled_plant import PlantCompileError, select_recovery
 from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import TfCoreError
 from tf_core.flight_files import content_hash, mismatch
@@ -102,8 +103,15 @@ class ControllerNode(FlightNode):
             self.fly_up = None
             if p["fly_up"]:
                 self.fly_up = FlyUpMonitor(self.aircraft, load_terrain(terrain_file), parameters_from_si(p))
+                # the same nodes either way (tf_core.compiled_plant); refused under "compiled" if it can't be
+                report = select_recovery(self.fly_up, p["model_code"])
+                self.get_logger().info(f"fly-up prediction: {report}")
         except TfCoreError as exc:
             raise ParameterError(str(exc)) from None
+        except PlantCompileError as exc:
+            raise ParameterError(
+                f"model_code = compiled, but the fly-up's prediction can not be: {exc}"
+            ) from None
         self.law = p["law"]
         self.nmpc_problem = nmpc_problem(self.aircraft, p, terrain_file) if self.law == Law.NMPC else None
         self.driver = DRIVERS[self.mode](self)

@@ -64,6 +64,7 @@ def fly_up_values(monitor, fly) -> dict:
         "predicted_clearance_m": ft_to_m(fly.predicted_clearance_ft),
         "fly_ups": rep["fly_ups"],
         "fly_up_min_predicted_clearance_m": ft_to_m(rep["min_predicted_clearance_ft"]),
+        "fly_up_model_code": "python" if monitor.compiled is None else "compiled",
     }
 
 

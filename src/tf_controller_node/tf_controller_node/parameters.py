@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 from tf_core.interface import TOPIC_REFERENCE
-from tf_core.parameters import FLIGHT, FLY_UP, LAW, NMPC, RUN, SIMULATION
+from tf_core.parameters import CODE, FLIGHT, FLY_UP, LAW, NMPC, RUN, SIMULATION
 from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
@@ -59,6 +59,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             read_only=True,
         ),
         *fly_up_specs(),
+        ParamSpec.from_field(CODE["model_code"], read_only=True),
         *loop_specs(),
     ]
 

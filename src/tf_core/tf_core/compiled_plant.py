@@ -42,6 +42,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .aircraft import Aircraft
+from .parameters import MODEL_CODES
 from .simulation import Plant, PlantState, check_hold, land_on
 from .units import TIME_SCALE_S
 from .wind import SinusoidalVerticalWind
@@ -205,21 +206,23 @@ def build(source: str, directory: Path | None = None) -> tuple[Path, bool]:
 
 
 class _Entry:
-    """One generated function of the library, with the argument, result and work buffers it needs."""
+    """One generated function of the library, with the argument, result and work buffers it needs.
 
-    def __init__(self, lib: ctypes.CDLL, name: str, steps: int) -> None:
+    ``in_sizes``: the number of doubles of each input (dense, column-major); fill :attr:`ins`, then
+    call: the result is the output's ``out_size`` doubles, as a list.
+    """
+
+    def __init__(self, lib: ctypes.CDLL, name: str, in_sizes: tuple[int, ...], out_size: int) -> None:
         sizes = [ctypes.c_longlong() for _ in range(4)]
         work = getattr(lib, f"{name}_work")
         work.restype = ctypes.c_int
         work(*(ctypes.byref(v) for v in sizes))
         n_arg, n_res, n_iw, n_w = (max(v.value, 1) for v in sizes)
-        self.steps = steps
-        self.x = (ctypes.c_double * _STATE)()
-        self.u = (ctypes.c_double * (2 * steps))()
-        self.dtau = (ctypes.c_double * steps)()
-        self.out = (ctypes.c_double * (_STATE * steps))()
-        self._arg = (ctypes.c_void_p * max(n_arg, 3))()
-        self._arg[0], self._arg[1], self._arg[2] = (ctypes.addressof(b) for b in (self.x, self.u, self.dtau))
+        self.ins = [(ctypes.c_double * n)() for n in in_sizes]
+        self.out = (ctypes.c_double * out_size)()
+        self._arg = (ctypes.c_void_p * max(n_arg, len(in_sizes)))()
+        for k, buf in enumerate(self.ins):
+            self._arg[k] = ctypes.addressof(buf)
         self._res = (ctypes.c_void_p * max(n_res, 1))()
         self._res[0] = ctypes.addressof(self.out)
         self._iw = (ctypes.c_longlong * n_iw)()
@@ -229,15 +232,10 @@ class _Entry:
         fn.argtypes = [ctypes.c_void_p] * 4 + [ctypes.c_int]
         self._call = (fn, self._arg, self._res, self._iw, self._w, 0)
 
-    def __call__(self, state, eta: float, alpha: float, dtau: float) -> list[float]:
-        """The states after each of the ``steps`` sub-steps, one after another (5 values each)."""
-        n = self.steps
-        self.x[:] = state
-        self.u[:] = (eta, alpha) * n
-        self.dtau[:] = (dtau,) * n
+    def __call__(self) -> list[float]:
         fn, *args = self._call
         if fn(*args) != 0:
-            raise PlantCompileError("the compiled plant returned an error")
+            raise PlantCompileError(f"the compiled function {fn.__name__} returned an error")
         return self.out[:]
 
 
@@ -270,13 +268,19 @@ class CompiledPlant(Plant):
         super().__init__(base.aircraft, base.wind)
         self.substeps = substeps
         self._lib = ctypes.CDLL(str(path))
-        self._step = _Entry(self._lib, "tf_plant_step", 1)
-        self._period = _Entry(self._lib, "tf_plant_period", substeps)
+        self._step = _Entry(self._lib, "tf_plant_step", (_STATE, 2, 1), _STATE)
+        self._period = _Entry(
+            self._lib, "tf_plant_period", (_STATE, 2 * substeps, substeps), _STATE * substeps
+        )
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
 
     def step(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
         """One compiled RK4 step (:meth:`Plant._rk4`'s bits; not finite where that would not be)."""
-        return PlantState(*self._step(s, eta, alpha, dtau))
+        x, u, d = self._step.ins
+        x[:] = s
+        u[0], u[1] = eta, alpha
+        d[0] = dtau
+        return PlantState(*self._step())
 
     def advance(
         self,
@@ -292,7 +296,11 @@ class CompiledPlant(Plant):
             return super().advance(state, dt_s, eta, alpha, substeps, x_stop)
         check_hold(dt_s, substeps)
         dtau = dt_s / TIME_SCALE_S / substeps
-        out = self._period(state, eta, alpha, dtau)
+        x, u, d = self._period.ins
+        x[:] = state
+        u[:] = (eta, alpha) * substeps
+        d[:] = (dtau,) * substeps
+        out = self._period()
         end = PlantState(*out[-_STATE:])
         if not math.isfinite(sum(end)):  # a state once not finite stays so: the last column tells
             return super().advance(state, dt_s, eta, alpha, substeps, x_stop)
@@ -311,20 +319,17 @@ class CompiledPlant(Plant):
         return landed
 
 
-PLANT_CODES = ("auto", "compiled", "python")
-"""How a flight's plant is run: ``compiled`` (an error if it can not be), ``python`` (the core's
-steps), ``auto`` (compiled where it can be, else the core's steps, with the reason reported)."""
-
-
 def select(plant, substeps: int, code: str, directory: Path | None = None):
-    """``(plant to fly, report)`` for ``code`` in :data:`PLANT_CODES`.
+    """``(plant to fly, report)`` for ``code`` in :data:`~tf_core.parameters.MODEL_CODES`: ``compiled``
+    (PlantCompileError if it can not be), ``python`` (the core's steps), ``auto`` (compiled where it
+    can be, else the core's steps).
 
     The report says what runs: ``"compiled (<library>)"``, ``"python"``, or under ``auto``
     ``"python (not compiled: <reason>)"``. PlantCompileError under ``compiled`` when it can not be;
     ValueError for an unknown ``code``.
     """
-    if code not in PLANT_CODES:
-        raise ValueError(f"plant code {code!r}: allowed {', '.join(PLANT_CODES)}")
+    if code not in MODEL_CODES:
+        raise ValueError(f"model code {code!r}: allowed {', '.join(MODEL_CODES)}")
     if code == "python":
         return plant, "python"
     try:
@@ -336,3 +341,113 @@ def select(plant, substeps: int, code: str, directory: Path | None = None):
     info = (fast if isinstance(fast, CompiledPlant) else fast._plant).build_info
     how = "loaded" if info.cached else "built"
     return fast, f"compiled ({how} in {info.seconds:.2f} s: {info.library})"
+
+
+RECOVERY_CHUNK = 8
+"""RK4 steps of a fly-up recovery per call of its compiled function: a prediction mostly ends early
+(its climb passes the terrain's steepest upslope within a few steps: 4.4 steps on average over case 1),
+so the steps go in chunks and the rest of a chunk past the end is computed but not used."""
+
+_RECOVERY_STATE = 6  # X, h, V, gamma and the lagged alpha, eta
+
+
+def generate_recovery_source(monitor) -> str:
+    """C source of ``tf_recovery_chunk``: :data:`RECOVERY_CHUNK` steps of
+    :meth:`tf_core.protection.FlyUpMonitor.recovery_step` from state[6] with (alpha, eta, alpha_hold),
+    each step's dtau and held flag (1: the command held, 0: the pull-up) given; returns the 6 x chunk
+    states after each step."""
+    import casadi
+
+    from .elementary import ops_for
+
+    tracer = copy.copy(monitor)
+    ac = monitor.recovery_aircraft
+    tracer.recovery_aircraft = replace(ac, thrust=replace(ac.thrust, symbolic_form="cells"))
+    n, k = _RECOVERY_STATE, RECOVERY_CHUNK
+    st, c = casadi.SX.sym("st", n), casadi.SX.sym("c", 3)
+    dtau, held = casadi.SX.sym("dtau"), casadi.SX.sym("held")
+    nxt = tracer.recovery_step([st[i] for i in range(n)], dtau, held, c[0], c[1], c[2], ops_for(st))
+    step = casadi.Function("tf_recovery_step", [st, c, dtau, held], [casadi.vertcat(*nxt)])
+    loop = step.mapaccum("tf_recovery_loop", k)
+    st0, c0 = casadi.MX.sym("st0", n), casadi.MX.sym("c", 3)
+    d, hd = casadi.MX.sym("dtau", 1, k), casadi.MX.sym("held", 1, k)
+    chunk = casadi.Function(
+        "tf_recovery_chunk", [st0, c0, d, hd], [loop(st0, casadi.repmat(c0, 1, k), d, hd)]
+    )
+    cg = casadi.CodeGenerator("tf_recovery", {"with_header": False, "casadi_int": "long long int"})
+    cg.add(step)
+    cg.add(chunk)
+    return cg.dump()
+
+
+class CompiledRecovery:
+    """A :class:`~tf_core.protection.FlyUpMonitor`'s one-flight recovery path, compiled.
+
+    :meth:`path` is the monitor's ``_path_floats`` (its nodes, bit for bit; the early end at the same
+    node). The monitor flies it where its float fast path would (``monitor.compiled``), through
+    :func:`select_recovery`. PlantCompileError as :class:`CompiledPlant`.
+    """
+
+    def __init__(self, monitor, directory: Path | None = None) -> None:
+        from .wind import SinusoidalVerticalWind
+
+        t0 = time.perf_counter()
+        if monitor.wind is not None and not isinstance(monitor.wind, SinusoidalVerticalWind):
+            raise PlantCompileError(f"a known wind of type {type(monitor.wind).__name__} is not covered")
+        try:
+            source = generate_recovery_source(monitor)
+        except ImportError as exc:
+            raise PlantCompileError(f"CasADi is not available: {exc}") from exc
+        path, cached = build(source, directory)
+        self.monitor = monitor
+        self._lib = ctypes.CDLL(str(path))
+        k = RECOVERY_CHUNK
+        self._chunk = _Entry(self._lib, "tf_recovery_chunk", (_RECOVERY_STATE, 3, k, k), _RECOVERY_STATE * k)
+        self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
+
+    def path(self, X, h, V, gamma, eta, alpha, steps):
+        """The recovery's RK4 nodes (lists of X and h), as ``FlyUpMonitor._path_floats`` gives them."""
+        from .elementary import MATH_OPS
+
+        mon = self.monitor
+        alpha_hold = mon.alpha_hold(h, V, MATH_OPS)
+        exit_gamma = mon._exit_gamma
+        st_in, c_in, d_in, held_in = self._chunk.ins
+        c_in[:] = (alpha, eta, alpha_hold)
+        st = (X, h, V, gamma, alpha, eta)
+        xs, ys = [X], [h]
+        n, k = _RECOVERY_STATE, RECOVERY_CHUNK
+        for start in range(0, len(steps), k):
+            part = steps[start : start + k]
+            st_in[:] = st
+            d_in[: len(part)] = [dt for dt, _ in part]
+            held_in[: len(part)] = [1.0 if held else 0.0 for _, held in part]
+            out = self._chunk()
+            for j, (_, held) in enumerate(part):
+                col = out[j * n : (j + 1) * n]
+                if not math.isfinite(sum(col)):  # the Python steps decide what a diverging one does
+                    return mon._path_floats(X, h, V, gamma, eta, alpha, steps)
+                xs.append(col[0])
+                ys.append(col[1])
+                if exit_gamma is not None and not held and col[3] >= exit_gamma:
+                    return xs, ys
+            st = col
+        return xs, ys
+
+
+def select_recovery(monitor, code: str, directory: Path | None = None) -> str:
+    """Set ``monitor.compiled`` for ``code`` in :data:`~tf_core.parameters.MODEL_CODES`; returns the
+    report, as :func:`select` does."""
+    if code not in MODEL_CODES:
+        raise ValueError(f"model code {code!r}: allowed {', '.join(MODEL_CODES)}")
+    monitor.compiled = None
+    if code == "python":
+        return "python"
+    try:
+        monitor.compiled = CompiledRecovery(monitor, directory)
+    except PlantCompileError as exc:
+        if code == "compiled":
+            raise
+        return f"python (not compiled: {exc})"
+    info = monitor.compiled.build_info
+    return f"compiled ({'loaded' if info.cached else 'built'} in {info.seconds:.2f} s: {info.library})"

@@ -562,6 +562,20 @@ RUN = group(
 """The controller's law (the controller node, a campaign, ``tf-fly``/``tf-paper --law``) and the nodes'
 time mode (the sim and controller nodes, ``tf-fly --mode``)."""
 
+MODEL_CODES = ("auto", "compiled", "python")
+CODE = group(
+    Field(
+        "model_code",
+        MODEL_CODES[0],
+        description="what runs the model's equations in the loop (the sim's plant periods, the "
+        "controller's fly-up prediction): compiled (C generated from the core's own equations, the "
+        "same bits, tf_core.compiled_plant), python (the core's steps), auto (compiled where a C "
+        "compiler can build it, else python, with the reason reported)",
+        choices=MODEL_CODES,
+    ),
+)
+"""How the sim and controller nodes run the model (:func:`tf_core.compiled_plant.select`)."""
+
 CAMPAIGN = group(
     Field("flights", None, description="flights N of a campaign", lo=1, hi=10_000_000, kind="int"),
     Field("seed", None, description="root seed of a campaign's draws", lo=0, hi=2**63 - 1, kind="int"),

@@ -36,6 +36,7 @@ from .dynamics import time_rates
 from .elementary import NUMPY_OPS, clip_float, ops_for
 from .events import ControllerEvent
 from .numerics import rk4_step
+from .symbolic import is_symbolic
 from .terrain import Terrain
 from .units import LENGTH_SCALE_FT, TIME_SCALE_S
 from .wind import VerticalWind
@@ -231,6 +232,16 @@ class _RangeMax:
 
     def __call__(self, lo_ft, hi_ft):
         """Bound of the ground over [lo_ft, hi_ft] (floats, or arrays elementwise)."""
+        if type(lo_ft) is float and type(hi_ft) is float and math.isfinite(lo_ft + hi_ft):
+            # One flight (the monitor's every period): the array path's steps in Python's integers
+            # (a floor of the cell index, clipped to the table; the level floor(log2(length)) as the
+            # length's bit length - 1, exact), the same entries; numpy's scalar calls cost ~45 us here.
+            last = self.n - 1
+            a = min(max(math.floor(lo_ft / self.CELL_FT), 0), last)
+            b = max(a, min(max(math.floor(hi_ft / self.CELL_FT), 0), last))
+            level = (b - a + 1).bit_length() - 1
+            t = self.table[level]
+            return float(max(t[a], t[b - 2**level + 1]))
         a = np.clip(np.floor(np.asarray(lo_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
         b = np.clip(np.floor(np.asarray(hi_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
         b = np.maximum(a, b)
@@ -260,6 +271,10 @@ def _mix(eta_law, alpha_law, eta_rec, alpha_rec, b):
 def _clip(x, lo, hi):
     if isinstance(x, np.ndarray):
         return np.clip(x, lo, hi)
+    if is_symbolic(x):  # clip_float's comparisons, as CasADi selections (a NaN stays NaN there too)
+        import casadi
+
+        return casadi.if_else(x < lo, lo, casadi.if_else(x > hi, hi, x))
     return clip_float(x, lo, hi)
 
 
@@ -493,7 +508,8 @@ class FlyUpMonitor:
         batch = ops is NUMPY_OPS
         steps = self._release_steps if release else self._steps
         if self.fast_path and all(type(v) is float for v in (X, h, V, gamma, eta, alpha)):
-            xs, ys = self._path_floats(X, h, V, gamma, eta, alpha, steps)
+            path = self._path_floats if self.compiled is None else self.compiled.path
+            xs, ys = path(X, h, V, gamma, eta, alpha, steps)
             if need is not None:
                 bound = min(ys) * LENGTH_SCALE_FT - self._ground_max(
                     min(xs) * LENGTH_SCALE_FT, max(xs) * LENGTH_SCALE_FT
@@ -527,40 +543,61 @@ class FlyUpMonitor:
             return Prediction(clearance[i, cols], x_ft[i, cols])
         return Prediction(float(clearance[i]), float(x_ft[i]))
 
+    compiled = None
+    """A :class:`tf_core.compiled_plant.CompiledRecovery` of this monitor flies the float fast path's
+    recovery where set (:func:`tf_core.compiled_plant.select_recovery`; the same nodes, bit for bit)."""
+
     fast_path = True
     """Fly one flight's recovery with :meth:`_path_floats` (the same arithmetic as :meth:`_path`, in
     fewer Python operations: identical nodes, checked by test_protection_speed) and a batch's with
     :meth:`_path_batch` (each flight's recovery ends at its own early end); False: :meth:`_path`."""
 
+    def alpha_hold(self, h, V, ops):
+        """Angle of attack that holds the climb angle (small-alpha lift balance at full throttle), from
+        the state's aerodynamics: the recovery's trim, kept for the whole prediction."""
+        ac = self.recovery_aircraft
+        terms = ac.state_terms(h, V)
+        return ops.cos(self._gamma_c) / (terms.a_tmax * ac.eta_max + terms.qs_w * terms.cl_alpha)
+
+    def recovery_step(self, st, dtau, held, alpha, eta, alpha_hold, ops):
+        """One RK4 step of the recovery from ``st`` = (X, h, V, gamma, alpha, eta) (the last two: the
+        lagged controls): the command (eta, alpha) held (``held``), else the pull-up at full throttle.
+
+        ``held`` is a bool, or a CasADi 0/1 expression (the compiled prediction,
+        :mod:`tf_core.compiled_plant`: the same values, each command picked by a selection).
+        """
+        p = self.params
+        lags = p.alpha_lag_s > 0.0 or p.engine_lag_s > 0.0
+        e_max = self.recovery_aircraft.eta_max
+        recovery, rates = self._recovery_command, self._rates
+
+        def stage(_i, s):
+            if held is True or held is False:
+                if held:
+                    a_cmd, e_cmd = alpha, eta
+                else:
+                    a_cmd, e_cmd = recovery(s[3], alpha_hold), e_max
+            else:
+                import casadi
+
+                a_cmd = casadi.if_else(held, alpha, recovery(s[3], alpha_hold))
+                e_cmd = casadi.if_else(held, eta, e_max)
+            # Without lags the plant flies the command itself (re-evaluated at every RK4 stage).
+            a_act, e_act = (s[4], s[5]) if lags else (a_cmd, e_cmd)
+            return rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops)
+
+        return rk4_step(stage, st, dtau)
+
     def _path(self, X, h, V, gamma, eta, alpha, steps, ops):
         """The recovery's RK4 nodes (lists of X and h): floats, arrays or CasADi, with the wind."""
-        ac = self.recovery_aircraft
-        p = self.params
         batch = ops is NUMPY_OPS
-        lags = p.alpha_lag_s > 0.0 or p.engine_lag_s > 0.0
-        # Angle of attack that holds the climb angle (small-alpha lift balance at full throttle), from
-        # the current state's aerodynamics: the recovery's trim, kept for the whole prediction.
-        terms = ac.state_terms(h, V)
-        alpha_hold = ops.cos(self._gamma_c) / (terms.a_tmax * ac.eta_max + terms.qs_w * terms.cl_alpha)
-        e_max = ac.eta_max
-        recovery = self._recovery_command
-        rates = self._rates
+        alpha_hold = self.alpha_hold(h, V, ops)
         # Lagged controls start at the command now applied (the plant's lagged state is not measured).
         st = (X, h, V, gamma, alpha, eta)
         xs, ys = [X], [h]
         exit_gamma = self._exit_gamma
         for dtau, held in steps:
-
-            def stage(_i, s, held=held):
-                if held:
-                    a_cmd, e_cmd = alpha, eta
-                else:
-                    a_cmd, e_cmd = recovery(s[3], alpha_hold), e_max
-                # Without lags the plant flies the command itself (re-evaluated at every RK4 stage).
-                a_act, e_act = (s[4], s[5]) if lags else (a_cmd, e_cmd)
-                return rates(s[0], s[1], s[2], s[3], a_act, e_act, a_cmd, e_cmd, ops)
-
-            st = rk4_step(stage, st, dtau)
+            st = self.recovery_step(st, dtau, held, alpha, eta, alpha_hold, ops)
             xs.append(st[0])
             ys.append(st[1])
             if exit_gamma is not None and not held:

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 from tf_core.aircraft import Aircraft
-from tf_core.compiled_plant import select as select_plant_code
+from tf_core.compiled_plant import select as select_model_code
 from tf_core.parameters import DISPERSION, WIND, GroundContact
 from tf_core.reference import ReferenceTable
 from tf_core.scenarios import Scenario
@@ -148,7 +148,7 @@ class Flight(SampledFlight):
             (r0.eta, r0.alpha),
         )
         self.max_flight_time_s = max_flight_time_s
-        self.plant_code = "python"
+        self.model_code = "python"
         """What runs the plant's periods (:func:`tf_core.compiled_plant.select`'s report)."""
 
     @classmethod
@@ -166,9 +166,9 @@ class Flight(SampledFlight):
         else:
             plant = scenario.plant(aircraft)
         # the same bits either way (tf_core.compiled_plant); PlantCompileError under "compiled"
-        plant, report = select_plant_code(plant, p["substeps"], p["plant_code"])
+        plant, report = select_model_code(plant, p["substeps"], p["model_code"])
         stop = p["ground_contact"] == GroundContact.STOP
         settings = (p["rate_hz"], p["substeps"], stop, p["max_flight_time_s"])
         flight = cls(scenario, aircraft, terrain, reference, *settings, plant, initial)
-        flight.plant_code = report
+        flight.model_code = report
         return flight

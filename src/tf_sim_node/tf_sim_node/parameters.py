@@ -6,8 +6,7 @@
 
 from __future__ import annotations
 
-from tf_core.compiled_plant import PLANT_CODES
-from tf_core.parameters import CAMPAIGN, DISPERSION, FLIGHT, PLANT_ERROR, RUN, SIMULATION, WIND
+from tf_core.parameters import CAMPAIGN, CODE, DISPERSION, FLIGHT, PLANT_ERROR, RUN, SIMULATION, WIND
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
 from tf_ros.realtime import loop_specs
@@ -49,15 +48,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
             read_only=ro,
         ),
         ParamSpec.from_field(SIMULATION["ground_contact"], value=sc.simulation.ground_contact, read_only=ro),
-        ParamSpec(
-            "plant_code",
-            PLANT_CODES[0],
-            "how the plant's periods run: compiled (C generated from the core's equations, the same "
-            "bits), python (the core's steps), auto (compiled where a C compiler can build it, else "
-            "python, reported in the final status as plant_code)",
-            choices=PLANT_CODES,
-            read_only=ro,
-        ),
+        ParamSpec.from_field(CODE["model_code"], read_only=ro),
         ParamSpec(
             "clock_period_s",
             0.1,

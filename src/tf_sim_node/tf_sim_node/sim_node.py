@@ -183,11 +183,11 @@ class SimNode(FlightNode):
             self.get_logger().error(f"{TOPIC_REFERENCE} refused: {exc}")
             return
         except PlantCompileError as exc:
-            self.get_logger().error(f"plant_code = compiled, but the plant can not be compiled: {exc}")
+            self.get_logger().error(f"model_code = compiled, but the plant can not be compiled: {exc}")
             self.supervisor.cancel()
             self.finish(EXIT_FAILURE)
             return
-        self.get_logger().info(f"plant: {self.flight.plant_code}")
+        self.get_logger().info(f"plant: {self.flight.model_code}")
         self.waiting_since = time.monotonic()
         self.publish_status(
             Ev.WAITING,
@@ -301,7 +301,7 @@ class SimNode(FlightNode):
     def final_values(self, wall_s: float) -> dict:
         """What the final status adds: the input guards' counts, the writers, the wall time."""
         return {
-            "plant_code": self.flight.plant_code if self.flight is not None else "",
+            "model_code": self.flight.model_code if self.flight is not None else "",
             "stale_events": self.driver.stale_events,
             "ignored_commands": self.ignored_commands,
             "rejected_commands": self.rejected_commands,
