@@ -233,8 +233,8 @@ class _Entry:
         self._call = (fn, self._arg, self._res, self._iw, self._w, 0)
 
     def __call__(self) -> list[float]:
-        fn, *args = self._call
-        if fn(*args) != 0:
+        fn, arg, res, iw, w, mem = self._call
+        if fn(arg, res, iw, w, mem) != 0:
             raise PlantCompileError(f"the compiled function {fn.__name__} returned an error")
         return self.out[:]
 
@@ -403,6 +403,7 @@ class CompiledRecovery:
         self._lib = ctypes.CDLL(str(path))
         k = RECOVERY_CHUNK
         self._chunk = _Entry(self._lib, "tf_recovery_chunk", (_RECOVERY_STATE, 3, k, k), _RECOVERY_STATE * k)
+        self._plans: dict[int, tuple] = {}
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
 
     def path(self, X, h, V, gamma, eta, alpha, steps):
@@ -416,23 +417,41 @@ class CompiledRecovery:
         c_in[:] = (alpha, eta, alpha_hold)
         st = (X, h, V, gamma, alpha, eta)
         xs, ys = [X], [h]
-        n, k = _RECOVERY_STATE, RECOVERY_CHUNK
-        for start in range(0, len(steps), k):
-            part = steps[start : start + k]
+        n = _RECOVERY_STATE
+        for dts, helds, pulls in self._plan(steps):
             st_in[:] = st
-            d_in[: len(part)] = [dt for dt, _ in part]
-            held_in[: len(part)] = [1.0 if held else 0.0 for _, held in part]
+            d_in[:] = dts
+            held_in[:] = helds
             out = self._chunk()
-            for j, (_, held) in enumerate(part):
+            for j, pull in enumerate(pulls):
                 col = out[j * n : (j + 1) * n]
                 if not math.isfinite(sum(col)):  # the Python steps decide what a diverging one does
                     return mon._path_floats(X, h, V, gamma, eta, alpha, steps)
                 xs.append(col[0])
                 ys.append(col[1])
-                if exit_gamma is not None and not held and col[3] >= exit_gamma:
+                if pull and exit_gamma is not None and col[3] >= exit_gamma:
                     return xs, ys
             st = col
         return xs, ys
+
+    def _plan(self, steps) -> list:
+        """The chunks of a schedule ``[(dtau, held), ...]``: per chunk its dtau and held inputs (padded
+        to the chunk with zero-length held steps, whose results are not used) and which of its steps
+        are pull-ups; kept for the monitor's schedules, which are fixed."""
+        key = id(steps)
+        kept = self._plans.get(key)
+        if kept is not None and kept[0] is steps:
+            return kept[1]
+        k = RECOVERY_CHUNK
+        plan = []
+        for start in range(0, len(steps), k):
+            part = steps[start : start + k]
+            pad = k - len(part)
+            dts = tuple(dt for dt, _ in part) + (0.0,) * pad
+            helds = tuple(1.0 if held else 0.0 for _, held in part) + (1.0,) * pad
+            plan.append((dts, helds, [not held for _, held in part]))
+        self._plans[key] = (steps, plan)
+        return plan
 
 
 def select_recovery(monitor, code: str, directory: Path | None = None) -> str:
