@@ -18,9 +18,10 @@ model error, at the landing on x_f, and over a whole flight. A period whose comp
 finite is recomputed by the Python steps, so a diverging flight ends exactly as it does there (an
 ``ArithmeticError`` or the same non-finite state).
 
-A CPython call into the library costs about 2 us, a period of ten RK4 steps about 10 us, against
-about 200 us for the Python steps (``benchmarks/compiled_plant.py``). CasADi's own ``Function`` call
-costs 70-120 us per call from Python, which is why the library is called through ``ctypes``.
+One compiled RK4 step, called from Python, costs about 4.5 us and a period of ten about 17 us,
+against 194-232 us for the Python steps (one run, 2026-12-24; ``benchmarks/compiled_plant.py`` prints
+both). CasADi's own ``Function`` call costs 68-117 us from Python before any work, which is why the
+library is called through ``ctypes``.
 
 Libraries are cached under ``TF_CACHE_DIR`` (else ``$XDG_CACHE_HOME/tf_core``, else
 ``~/.cache/tf_core``), named by a hash of the generated source, the compiler's identity and its flags:
