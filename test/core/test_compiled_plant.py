@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import tempfile
 
 import numpy as np
 import pytest
@@ -279,3 +281,32 @@ def test_select_recovery_reports_and_refuses(aircraft, terrain, monkeypatch, tmp
         cp.select_recovery(other, "compiled", tmp_path)
     with pytest.raises(ValueError, match="allowed auto, compiled, python"):
         cp.select_recovery(other, "fast")
+
+
+def test_the_cache_falls_back_to_the_temporary_directory_and_says_what_it_can_not_use(
+    aircraft, monkeypatch, tmp_path
+):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a directory")
+    # the default place can not be made (a file in the way): the machine's temporary directory
+    monkeypatch.setenv("TF_CACHE_DIR", str(blocker / "cache"))
+    fast = cp.CompiledPlant(Plant(aircraft), 2)
+    assert fast.build_info.library.startswith(tempfile.gettempdir())
+    # a directory given explicitly is used or refused, never replaced
+    with pytest.raises(cp.PlantCompileError, match="can not be created or written"):
+        cp.CompiledPlant(Plant(aircraft), 2, blocker / "cache")
+
+
+def test_a_damaged_library_in_the_cache_is_reported_not_loaded_blindly(aircraft, tmp_path):
+    # built, never loaded here (a library this process has mapped is never rewritten: the cache only
+    # ever renames a finished build into place, which the damage below imitates)
+    lib, cached = cp.build(cp.generate_source(Plant(aircraft), 3), tmp_path)
+    assert not cached
+    damaged = tmp_path / "damaged"
+    damaged.write_bytes(b"\x7fELF but not really")
+    os.replace(damaged, lib)
+    with pytest.raises(cp.PlantCompileError, match="loading .*tf_plant_"):
+        cp.CompiledPlant(Plant(aircraft), 3, tmp_path)
+    same, report = cp.select(Plant(aircraft), 3, "auto", tmp_path)
+    assert isinstance(same, Plant) and not isinstance(same, cp.CompiledPlant)
+    assert report.startswith("python (not compiled: loading ")

@@ -181,17 +181,34 @@ def _compiler_identity(cc: str) -> str:
     return (out.stdout or out.stderr).splitlines()[0] if (out.stdout or out.stderr) else cc
 
 
+def _writable(directory: Path) -> bool:
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return False
+    return os.access(directory, os.W_OK | os.X_OK)
+
+
+def load(path: Path) -> ctypes.CDLL:
+    """The shared library at ``path`` (PlantCompileError if it can not be loaded)."""
+    try:
+        return ctypes.CDLL(str(path))
+    except OSError as exc:
+        raise PlantCompileError(f"loading {path}: {exc}") from exc
+
+
 def build(source: str, directory: Path | None = None) -> tuple[Path, bool]:
     """The shared library of ``source``: loaded from the cache, or compiled into it (atomically, so
     processes building the same plant at once never load a half-written file). Returns
     ``(path, cached)``."""
     cc = find_compiler()
     key = hashlib.sha256("\0".join([source, _compiler_identity(cc), *CFLAGS]).encode()).hexdigest()[:24]
-    directory = cache_dir() if directory is None else directory
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PlantCompileError(f"cache directory {directory}: {exc}") from exc
+    if directory is None:
+        directory = cache_dir()
+        if not _writable(directory):  # e.g. a read-only home: the machine's temporary directory
+            directory = Path(tempfile.gettempdir()) / f"tf_core-{os.getuid()}"
+    if not _writable(directory):
+        raise PlantCompileError(f"cache directory {directory}: can not be created or written")
     lib = directory / f"tf_plant_{key}.so"
     if lib.exists():
         return lib, True
@@ -268,7 +285,7 @@ class CompiledPlant(Plant):
         path, cached = build(source, directory)
         super().__init__(base.aircraft, base.wind)
         self.substeps = substeps
-        self._lib = ctypes.CDLL(str(path))
+        self._lib = load(path)
         self._step = _Entry(self._lib, "tf_plant_step", (_STATE, 2, 1), _STATE)
         self._period = _Entry(
             self._lib, "tf_plant_period", (_STATE, 2 * substeps, substeps), _STATE * substeps
@@ -401,7 +418,7 @@ class CompiledRecovery:
             raise PlantCompileError(f"CasADi is not available: {exc}") from exc
         path, cached = build(source, directory)
         self.monitor = monitor
-        self._lib = ctypes.CDLL(str(path))
+        self._lib = load(path)
         k = RECOVERY_CHUNK
         self._chunk = _Entry(self._lib, "tf_recovery_chunk", (_RECOVERY_STATE, 3, k, k), _RECOVERY_STATE * k)
         self._plans: dict[int, tuple] = {}
