@@ -10,9 +10,9 @@ the nodes of its float fast path, so a protected flight decides alike in every p
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
+import pathlib
 import tempfile
 
 import numpy as np
@@ -96,6 +96,7 @@ def test_the_cells_form_of_the_thrust_table_gives_the_scalar_lookups_bits():
     assert 50 < clamped_seen < len(points) - 50  # both sides of the clamp were exercised
     with pytest.raises(Exception, match="symbolic_form"):
         ThrustTable(symbolic_form="spline")
+    assert table == ThrustTable()  # the same table: the form is how it is traced, not its data
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -213,11 +214,6 @@ def test_a_batchs_plant_is_not_covered(aircraft):
         cp.base_plant(Plant(aircraft, wind))
 
 
-def test_dataclass_replace_keeps_the_form_out_of_equality():
-    assert ThrustTable(symbolic_form="cells") == ThrustTable()
-    assert dataclasses.replace(ThrustTable(), symbolic_form="cells").symbolic_form == "cells"
-
-
 RECOVERY_CONFIGS = [
     ({}, None),
     ({"alpha_lag_s": 0.23, "engine_lag_s": 1.0}, None),
@@ -283,21 +279,34 @@ def test_select_recovery_reports_and_refuses(aircraft, terrain, monkeypatch, tmp
         cp.select_recovery(other, "fast")
 
 
-def test_the_cache_falls_back_to_the_temporary_directory_and_says_what_it_can_not_use(
+def test_the_cache_is_private_and_an_unusable_default_falls_back_to_the_temporary_directory(
     aircraft, monkeypatch, tmp_path
 ):
     blocker = tmp_path / "a-file"
     blocker.write_text("not a directory")
-    # the default place can not be made (a file in the way): the machine's temporary directory
-    monkeypatch.setenv("TF_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    (tmp_path / "tmp").mkdir()
+    # the user's cache directory can not be made (a file in the way): a private one in the temporary
+    # directory, made with mode 0700
+    monkeypatch.delenv("TF_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))
     fast = cp.CompiledPlant(Plant(aircraft), 2)
-    assert fast.build_info.library.startswith(tempfile.gettempdir())
-    # a directory given explicitly is used or refused, never replaced
-    with pytest.raises(cp.PlantCompileError, match="can not be created or written"):
-        cp.CompiledPlant(Plant(aircraft), 2, blocker / "cache")
+    made = pathlib.Path(fast.build_info.library).parent
+    assert made == tmp_path / "tmp" / f"tf_core-{os.getuid()}"
+    assert made.stat().st_mode & 0o777 == 0o700
+    # TF_CACHE_DIR, like a directory given explicitly, is used or refused, never replaced
+    monkeypatch.setenv("TF_CACHE_DIR", str(blocker / "cache"))
+    with pytest.raises(cp.PlantCompileError, match="can not be created or written, or is not private"):
+        cp.CompiledPlant(Plant(aircraft), 2)
+    # a directory others may write to is not trusted: what is found there would be run
+    shared = tmp_path / "shared"
+    shared.mkdir()
+    shared.chmod(0o777)
+    with pytest.raises(cp.PlantCompileError, match="is not private"):
+        cp.CompiledPlant(Plant(aircraft), 2, shared)
 
 
-def test_a_damaged_library_in_the_cache_is_reported_not_loaded_blindly(aircraft, tmp_path):
+def test_a_damaged_library_in_the_cache_is_built_again(aircraft, tmp_path):
     # built, never loaded here (a library this process has mapped is never rewritten: the cache only
     # ever renames a finished build into place, which the damage below imitates)
     lib, cached = cp.build(cp.generate_source(Plant(aircraft), 3), tmp_path)
@@ -306,7 +315,45 @@ def test_a_damaged_library_in_the_cache_is_reported_not_loaded_blindly(aircraft,
     damaged.write_bytes(b"\x7fELF but not really")
     os.replace(damaged, lib)
     with pytest.raises(cp.PlantCompileError, match="loading .*tf_plant_"):
-        cp.CompiledPlant(Plant(aircraft), 3, tmp_path)
-    same, report = cp.select(Plant(aircraft), 3, "auto", tmp_path)
-    assert isinstance(same, Plant) and not isinstance(same, cp.CompiledPlant)
-    assert report.startswith("python (not compiled: loading ")
+        cp.load(lib)
+    fast = cp.CompiledPlant(Plant(aircraft), 3, tmp_path)
+    assert fast.build_info.library == str(lib) and not fast.build_info.cached
+    s = PlantState(1.0, 0.05, 0.9, 0.01, 0.0)
+    assert tuple(fast.advance(s, DT_S, 0.5, 0.05, 3)) == tuple(Plant(aircraft).advance(s, DT_S, 0.5, 0.05, 3))
+
+
+def test_the_landing_on_x_f_at_every_sub_step_and_at_the_edges(aircraft, cache):
+    plant = Plant(aircraft)
+    fast = cp.CompiledPlant(plant, SUBSTEPS, cache)
+    s = PlantState(1.0, 0.05, 0.9, 0.01, 0.0)
+    nodes = [s]
+    for _ in range(SUBSTEPS):
+        nodes.append(plant._rk4(nodes[-1], DT_S / TIME_SCALE_S / SUBSTEPS, 0.5, 0.05))
+    xs = [n.X for n in nodes]
+    stops = [
+        s.X,  # already there: the first sub-step lands at once
+        s.X - 1e-3,  # behind the state
+        math.nextafter(s.X, math.inf),  # just past the state: the first sub-step
+        *xs[1:],  # exactly on each node
+        *(0.5 * (a + b) for a, b in zip(xs[:-1], xs[1:], strict=True)),  # inside each sub-step
+        math.nextafter(xs[-1], -math.inf),  # just before the period's end: the last sub-step
+        xs[-1] + 1e-3,  # beyond the period: no landing
+    ]
+    for x_stop in stops:
+        want = plant.advance(s, DT_S, 0.5, 0.05, SUBSTEPS, x_stop)
+        assert tuple(fast.advance(s, DT_S, 0.5, 0.05, SUBSTEPS, x_stop)) == tuple(want), x_stop
+
+
+def test_signed_zeros_and_a_calm_dispersed_wind(aircraft, cache):
+    """CasADi's selections turn -0.0 into +0.0 and fold 0 * x to 0; every such value meets a non-zero
+    term before it reaches a state, so the bits still agree."""
+    calm = Plant(aircraft, DispersedWind(0.0, 3_000.0, 0.0))
+    for plant in (Plant(aircraft), calm):
+        fast = cp.CompiledPlant(plant, SUBSTEPS, cache)
+        for s, eta, alpha in (
+            (PlantState(0.0, -0.0, 0.9, -0.0, 0.0), 0.0, -0.0),
+            (PlantState(-0.0, 0.0, 0.9, 0.0, -0.0), -0.0, 0.0),
+            (PlantState(1.0, -0.0, 1.2, -0.0, 2.0), 1.0, -0.0),
+        ):
+            want = plant.advance(s, DT_S, eta, alpha, SUBSTEPS)
+            assert tuple(fast.advance(s, DT_S, eta, alpha, SUBSTEPS)) == tuple(want)

@@ -197,7 +197,11 @@ def test_the_ground_tables_float_path_is_its_array_path(terrain):
         [rng.uniform(-3000.0, terrain.x_final_ft + 3000.0, 3000), np.arange(-100.0, 2000.0, 50.0)]
     )
     hi = lo + np.concatenate([rng.uniform(-200.0, 30000.0, 3000), np.full(42, 50.0)])
+    # and past int64 once divided by the cell: both clip to the table's last cell
+    lo = np.concatenate([lo, [5e20, -5e20, 1e300, -1e300]])
+    hi = np.concatenate([hi, [5e20, 5e20, 1e300, 1e300]])
     arrays = table(lo, hi)
+    assert arrays[-4] == arrays[-2] == table(terrain.x_final_ft, terrain.x_final_ft)
     floats = [table(float(a), float(b)) for a, b in zip(lo, hi, strict=True)]
     assert all(type(v) is float for v in floats)
     assert np.array_equal(arrays, floats)

@@ -64,13 +64,14 @@ def fly(args: argparse.Namespace) -> tuple[dict, int]:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status.
 
-    Once the status is known, SIGINT and SIGTERM are ignored for the little that is left: Python
+    Run as the command (``argv`` None), once the status is known SIGINT and SIGTERM are ignored for
+    the little that is left (a caller's own process keeps its handlers): Python
     restores their default actions while it shuts down, so a Ctrl-C pressed again just then (the
     nodes stopped and the summary written within a fraction of a second) would kill the process
     instead of letting it exit with the status it reports (130 after a Ctrl-C).
     """
     status = fly_command(argv)
-    if threading.current_thread() is threading.main_thread():
+    if argv is None and threading.current_thread() is threading.main_thread():  # the command, not a caller
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, signal.SIG_IGN)
     return status

@@ -13,7 +13,7 @@ thrust table is traced in its ``"cells"`` form (the numeric paths' cell formula 
 comparisons, :class:`tf_core.aircraft.ThrustTable`), the elementary functions are the C library's,
 which Python's ``math`` calls too, and the compiler may neither contract a multiply and an add into
 one rounding (``-ffp-contract=off``) nor replace a library call by its own (``-fno-builtin``).
-``test/test_compiled_plant.py`` checks the bits on random states across the envelope, with wind and
+``test/core/test_compiled_plant.py`` checks the bits on random states across the envelope, with wind and
 model error, at the landing on x_f, and over a whole flight. A period whose compiled result is not
 finite is recomputed by the Python steps, so a diverging flight ends exactly as it does there (an
 ``ArithmeticError`` or the same non-finite state).
@@ -23,9 +23,13 @@ against 194-232 us for the Python steps (one run, 2026-12-24; ``benchmarks/compi
 both). CasADi's own ``Function`` call costs 68-117 us from Python before any work, which is why the
 library is called through ``ctypes``.
 
-Libraries are cached under ``TF_CACHE_DIR`` (else ``$XDG_CACHE_HOME/tf_core``, else
-``~/.cache/tf_core``), named by a hash of the generated source, the compiler's identity and its flags:
-the first build of a plant takes a few seconds, later ones load the file.
+Libraries are cached under ``TF_CACHE_DIR`` (used or refused), else ``$XDG_CACHE_HOME/tf_core`` or
+``~/.cache/tf_core``, else a private ``tf_core-<uid>`` in the temporary directory; a directory must be
+this user's and not writable by others, since what is found there is run. A library is named by a
+hash of the generated source, the compiler (resolved path, version, target), the machine and the
+flags, so the compiler is needed to find a cached one too. The first build of a plant takes 1-2 s,
+later ones load the file; a cached library that will not load is built again. After loading, a
+few steps are compared with the Python steps bit for bit, and a mismatch refuses the library.
 """
 
 from __future__ import annotations
@@ -35,7 +39,9 @@ import ctypes
 import hashlib
 import math
 import os
+import platform
 import shutil
+import stat
 import subprocess
 import tempfile
 import time
@@ -72,10 +78,7 @@ class BuildInfo:
 
 
 def cache_dir() -> Path:
-    """Where compiled plants are kept (module docstring)."""
-    env = os.environ.get("TF_CACHE_DIR")
-    if env:
-        return Path(env)
+    """The user's cache directory for compiled code (``TF_CACHE_DIR`` aside: module docstring)."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "tf_core"
 
@@ -176,17 +179,63 @@ def generate_source(plant, substeps: int) -> str:
     return cg.dump()
 
 
-def _compiler_identity(cc: str) -> str:
-    out = subprocess.run([cc, "--version"], capture_output=True, text=True, check=False)
-    return (out.stdout or out.stderr).splitlines()[0] if (out.stdout or out.stderr) else cc
+COMPILE_TIMEOUT_S = 300.0
+"""The longest a compiler call may take, s (a first build takes 1-2 s here)."""
 
 
-def _writable(directory: Path) -> bool:
+def _compiler_identity(cc: str) -> list[str]:
+    """What names the compiler's output: its resolved path, first ``--version`` line and target."""
+    out = [os.path.realpath(cc), platform.machine()]
+    for flag in ("--version", "-dumpmachine"):
+        done = _run([cc, flag], 30.0)
+        text = (done.stdout or done.stderr).strip()
+        out.append(text.splitlines()[0] if text else "")
+    return out
+
+
+def _run(argv: list[str], timeout_s: float) -> subprocess.CompletedProcess:
     try:
-        directory.mkdir(parents=True, exist_ok=True)
+        return subprocess.run(argv, capture_output=True, text=True, check=False, timeout=timeout_s)
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise PlantCompileError(f"running {argv[0]}: {exc}") from exc
+
+
+def _private_dir(directory: Path) -> bool:
+    """Whether ``directory`` exists or was made (mode 0700), is ours, and nobody else may write to it:
+    a library found there is loaded and run."""
+    try:
+        directory.mkdir(mode=0o700, parents=True, exist_ok=True)
+        st = directory.lstat()
     except OSError:
         return False
-    return os.access(directory, os.W_OK | os.X_OK)
+    return (
+        stat.S_ISDIR(st.st_mode)
+        and st.st_uid == os.getuid()
+        and not st.st_mode & (stat.S_IWGRP | stat.S_IWOTH)
+        and os.access(directory, os.W_OK | os.X_OK)
+    )
+
+
+def _cache_for(directory: Path | None) -> Path:
+    """The directory to cache in: ``directory`` or ``$TF_CACHE_DIR`` if given (used or refused);
+    else the user's cache directory, or if that can not be used a private one in the temporary
+    directory."""
+    chosen = (
+        directory
+        if directory is not None
+        else (Path(os.environ["TF_CACHE_DIR"]) if os.environ.get("TF_CACHE_DIR") else None)
+    )
+    if chosen is not None:
+        if not _private_dir(chosen):
+            raise PlantCompileError(
+                f"cache directory {chosen}: can not be created or written, or is not private "
+                "(owned by this user, not writable by group or others)"
+            )
+        return chosen
+    for candidate in (cache_dir(), Path(tempfile.gettempdir()) / f"tf_core-{os.getuid()}"):
+        if _private_dir(candidate):
+            return candidate
+    raise PlantCompileError(f"no private cache directory: {cache_dir()} and the temporary directory refused")
 
 
 def load(path: Path) -> ctypes.CDLL:
@@ -197,30 +246,50 @@ def load(path: Path) -> ctypes.CDLL:
         raise PlantCompileError(f"loading {path}: {exc}") from exc
 
 
-def build(source: str, directory: Path | None = None) -> tuple[Path, bool]:
-    """The shared library of ``source``: loaded from the cache, or compiled into it (atomically, so
-    processes building the same plant at once never load a half-written file). Returns
-    ``(path, cached)``."""
-    cc = find_compiler()
-    key = hashlib.sha256("\0".join([source, _compiler_identity(cc), *CFLAGS]).encode()).hexdigest()[:24]
-    if directory is None:
-        directory = cache_dir()
-        if not _writable(directory):  # e.g. a read-only home: the machine's temporary directory
-            directory = Path(tempfile.gettempdir()) / f"tf_core-{os.getuid()}"
-    if not _writable(directory):
-        raise PlantCompileError(f"cache directory {directory}: can not be created or written")
+def build(source: str, directory: Path | None = None, rebuild: bool = False) -> tuple[Path, bool]:
+    """The shared library of ``source``: found in the cache, or compiled into it (atomically, so
+    processes building the same plant at once never load a half-written file, and a library a
+    process has loaded is never rewritten). ``rebuild``: compile even if found. Returns ``(path,
+    cached)``."""
+    cc = find_compiler()  # also for a cached library: the compiler is part of its name
+    key = hashlib.sha256("\0".join([source, *_compiler_identity(cc), *CFLAGS]).encode()).hexdigest()[:24]
+    directory = _cache_for(directory)
     lib = directory / f"tf_plant_{key}.so"
-    if lib.exists():
+    if lib.exists() and not rebuild:
         return lib, True
-    with tempfile.TemporaryDirectory(dir=directory, prefix=".build-") as tmp:
-        src = Path(tmp) / "tf_plant.c"
-        src.write_text(source)
-        out = Path(tmp) / "tf_plant.so"
-        done = subprocess.run([cc, *CFLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-        if done.returncode != 0:
-            raise PlantCompileError(f"{cc} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
-        os.replace(out, lib)
+    try:
+        with tempfile.TemporaryDirectory(dir=directory, prefix=".build-") as tmp:
+            src = Path(tmp) / "tf_plant.c"
+            src.write_text(source)
+            out = Path(tmp) / "tf_plant.so"
+            done = _run([cc, *CFLAGS, "-o", str(out), str(src), "-lm"], COMPILE_TIMEOUT_S)
+            if done.returncode != 0:
+                raise PlantCompileError(f"{cc} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+            os.replace(out, lib)
+    except OSError as exc:
+        raise PlantCompileError(f"building in {directory}: {exc}") from exc
     return lib, False
+
+
+def _load_built(source: str, directory: Path | None) -> tuple[ctypes.CDLL, Path, bool]:
+    """:func:`build` then :func:`load`; a cached library that does not load is built again, once."""
+    path, cached = build(source, directory)
+    try:
+        return load(path), path, cached
+    except PlantCompileError:
+        if not cached:
+            raise
+    path, cached = build(source, directory, rebuild=True)
+    return load(path), path, cached
+
+
+def _traced_source(generate, *args) -> str:
+    try:
+        return generate(*args)
+    except ImportError as exc:
+        raise PlantCompileError(f"CasADi is not available: {exc}") from exc
+    except (RuntimeError, TypeError, NotImplementedError) as exc:  # the equations met a symbol they refuse
+        raise PlantCompileError(f"the model could not be traced: {exc}") from exc
 
 
 class _Entry:
@@ -257,6 +326,14 @@ class _Entry:
         return self.out[:]
 
 
+_CHECK_STATES = (
+    (PlantState(0.5, 0.05, 0.9, 0.02, 0.0), 0.7, 0.05),
+    (PlantState(1.2, 0.4, 1.95, -0.1, 3.0), 1.0, -0.05),  # above and past the thrust table's edges
+    (PlantState(2.0, -0.01, 0.3, 0.3, 7.5), 0.0, 0.3),
+)
+"""States (paper units), throttle and alpha the compiled code is checked on after loading."""
+
+
 class CompiledPlant(Plant):
     """:class:`~tf_core.simulation.Plant` whose :meth:`advance` runs compiled code (module docstring).
 
@@ -278,19 +355,30 @@ class CompiledPlant(Plant):
     def __init__(self, plant: Plant, substeps: int, directory: Path | None = None) -> None:
         t0 = time.perf_counter()
         base = base_plant(plant)
-        try:
-            source = generate_source(base, substeps)
-        except ImportError as exc:
-            raise PlantCompileError(f"CasADi is not available: {exc}") from exc
-        path, cached = build(source, directory)
+        source = _traced_source(generate_source, base, substeps)
+        self._lib, path, cached = _load_built(source, directory)
         super().__init__(base.aircraft, base.wind)
         self.substeps = substeps
-        self._lib = load(path)
         self._step = _Entry(self._lib, "tf_plant_step", (_STATE, 2, 1), _STATE)
         self._period = _Entry(
             self._lib, "tf_plant_period", (_STATE, 2 * substeps, substeps), _STATE * substeps
         )
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
+        self._self_check()
+
+    def _self_check(self) -> None:
+        """A few steps and a period against the Python steps, bit for bit: a compiler or platform
+        that rounds otherwise (x87 excess precision, fast-math defaults) is found here, not in flight."""
+        dt_s = 0.01
+        for s, eta, alpha in _CHECK_STATES:
+            dtau = dt_s / TIME_SCALE_S / self.substeps
+            same = tuple(self.step(s, dtau, eta, alpha)) == tuple(Plant._rk4(self, s, dtau, eta, alpha))
+            period = tuple(self.advance(s, dt_s, eta, alpha, self.substeps))
+            if not same or period != tuple(Plant.advance(self, s, dt_s, eta, alpha, self.substeps)):
+                raise PlantCompileError(
+                    f"the compiled steps ({self.build_info.library}) do not give the Python steps' bits "
+                    f"at {s}: not used"
+                )
 
     def step(self, s: PlantState, dtau: float, eta: float, alpha: float) -> PlantState:
         """One compiled RK4 step (:meth:`Plant._rk4`'s bits; not finite where that would not be)."""
@@ -342,9 +430,9 @@ def select(plant, substeps: int, code: str, directory: Path | None = None):
     (PlantCompileError if it can not be), ``python`` (the core's steps), ``auto`` (compiled where it
     can be, else the core's steps).
 
-    The report says what runs: ``"compiled (<library>)"``, ``"python"``, or under ``auto``
-    ``"python (not compiled: <reason>)"``. PlantCompileError under ``compiled`` when it can not be;
-    ValueError for an unknown ``code``.
+    The report says what runs: ``"compiled (built|loaded in <s> s: <library>)"``, ``"python"``, or
+    under ``auto`` ``"python (not compiled: <reason>)"``. PlantCompileError under ``compiled`` when
+    it can not be; ValueError for an unknown ``code``.
     """
     if code not in MODEL_CODES:
         raise ValueError(f"model code {code!r}: allowed {', '.join(MODEL_CODES)}")
@@ -412,17 +500,21 @@ class CompiledRecovery:
         t0 = time.perf_counter()
         if monitor.wind is not None and not isinstance(monitor.wind, SinusoidalVerticalWind):
             raise PlantCompileError(f"a known wind of type {type(monitor.wind).__name__} is not covered")
-        try:
-            source = generate_recovery_source(monitor)
-        except ImportError as exc:
-            raise PlantCompileError(f"CasADi is not available: {exc}") from exc
-        path, cached = build(source, directory)
+        source = _traced_source(generate_recovery_source, monitor)
+        self._lib, path, cached = _load_built(source, directory)
         self.monitor = monitor
-        self._lib = load(path)
         k = RECOVERY_CHUNK
         self._chunk = _Entry(self._lib, "tf_recovery_chunk", (_RECOVERY_STATE, 3, k, k), _RECOVERY_STATE * k)
         self._plans: dict[int, tuple] = {}
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
+        for s, eta, alpha in _CHECK_STATES:  # as CompiledPlant._self_check, on the recovery's nodes
+            for steps in (monitor._steps, monitor._release_steps):
+                args = (s.X, s.h, s.V, s.gamma, eta, alpha, steps)
+                if self.path(*args) != monitor._path_floats(*args):
+                    raise PlantCompileError(
+                        f"the compiled recovery ({path}) does not give the Python path's nodes at {s}: "
+                        "not used"
+                    )
 
     def path(self, X, h, V, gamma, eta, alpha, steps):
         """The recovery's RK4 nodes (lists of X and h), as ``FlyUpMonitor._path_floats`` gives them."""

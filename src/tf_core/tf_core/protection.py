@@ -242,8 +242,14 @@ class _RangeMax:
             level = (b - a + 1).bit_length() - 1
             t = self.table[level]
             return float(max(t[a], t[b - 2**level + 1]))
-        a = np.clip(np.floor(np.asarray(lo_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
-        b = np.clip(np.floor(np.asarray(hi_ft) / self.CELL_FT).astype(int), 0, self.n - 1)
+        # clipped before the cast to integers too: a quotient past int64 would wrap to cell 0
+        bound = float(self.n)
+        a = np.clip(
+            np.floor(np.clip(np.asarray(lo_ft) / self.CELL_FT, -1.0, bound)).astype(int), 0, self.n - 1
+        )
+        b = np.clip(
+            np.floor(np.clip(np.asarray(hi_ft) / self.CELL_FT, -1.0, bound)).astype(int), 0, self.n - 1
+        )
         b = np.maximum(a, b)
         level = np.floor(np.log2(b - a + 1)).astype(int)
         if level.ndim == 0:

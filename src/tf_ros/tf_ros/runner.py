@@ -157,7 +157,10 @@ def destroy_within(node, timeout_s: float) -> bool:
 
     worker = threading.Thread(target=destroy, name="destroy_node", daemon=True)
     worker.start()
-    worker.join(timeout_s)
+    try:
+        worker.join(timeout_s)
+    except KeyboardInterrupt:  # another Ctrl-C: stop waiting, as at the timeout
+        return False
     if errors:
         raise errors[0]
     return not worker.is_alive()
