@@ -214,6 +214,10 @@ def test_realtime_controller_killed_and_restarted_is_detected_then_takes_over(co
         assert code == 0, f"{name}: {err}"
 
 
+FLIGHT_S = 60.0
+"""The restart test's flight, s of case 1 (before its x_f at 66 s)."""
+
+
 def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
     context, reference_csv, received_reference
 ):
@@ -233,13 +237,14 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
     sim = start_node(
         "tf_sim_node.sim_node",
         *ls,
-        "-p", "max_flight_time_s:=30.0",
+        "-p", f"max_flight_time_s:={FLIGHT_S}",
         "-p", "controller_timeout_s:=30.0",
         "-p", "wait_for_subscribers:=2",
     )  # fmt: skip
     procs = [ref, ctl, sim]
     try:
-        # Discovery first: what follows must fit in the flight (~1-3 s of wall time at 10-20x).
+        # Discovery first: what follows must fit in the flight (60 s of case 1, before its x_f at
+        # 66 s: 2.4-6 s of wall time at 10-25x; the compiled model flew 30 s in 1.3 s).
         assert client.wait_for_services(timeout_sec=30.0)
         assert spin_until(ex, lambda: len(monitor.record.commands) > 200, 30.0), monitor.record.statuses
         asked = time.monotonic()
@@ -273,7 +278,7 @@ def test_lockstep_processes_serve_parameters_and_survive_a_controller_restart(
     assert record.final["event"] == "time_limit" and record.final["level"] == "0", record.final
     assert "controller_timeout" not in [s["event"] for s in record.statuses]
     assert sorted(record.commands) == sorted(record.states)  # every state answered, none skipped
-    core = core_flight(received_reference, "case1", max_time_s=30.0)
+    core = core_flight(received_reference, "case1", max_time_s=FLIGHT_S)
     arrays = record.arrays(lockstep=True)
     assert len(arrays["X"]) == len(core["X"])
     before = arrays["t_s"] <= killed_at * 1e-9
