@@ -14,7 +14,7 @@ import warnings
 from pathlib import Path
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from tf_core.config import (
@@ -218,6 +218,9 @@ def _read_everything(path: Path) -> None:
 
 @SLOW
 @given(EDITS, st.none() | st.integers(0, 20_000))
+# found by CI (2026-12-24): a chunk header's uncompressed size past ssize_t made zstandard raise
+# OverflowError instead of the reader reporting damage
+@example(edits=[(93, 128)], cut=None)
 def test_bag_reader_on_damaged_bags(edits, cut):
     data = _small_bag()
     with tempfile.TemporaryDirectory() as tmp:

@@ -84,7 +84,18 @@ class _Damaged(Exception):
         self.reason = reason
 
 
+MAX_CHUNK_BYTES = 1 << 32
+"""The largest uncompressed chunk a header may announce (4 GiB; rosbag2's chunks are about 768 KiB
+and mcap's writer's 1 MiB): a larger size is damage, not an allocation to attempt."""
+
+
 def _decompress(chunk: Chunk, offset: int) -> bytes:
+    if not 0 <= chunk.uncompressed_size <= MAX_CHUNK_BYTES:
+        raise _Damaged(
+            offset,
+            f"chunk header announces {chunk.uncompressed_size} uncompressed bytes: allowed range "
+            f"[0, {MAX_CHUNK_BYTES}]",
+        )
     if chunk.compression == "":
         data = chunk.data
     elif chunk.compression == "zstd":
