@@ -53,7 +53,7 @@ def test_case1_lockstep_through_processes_reproduces_the_core(domain_id, tmp_pat
     # model_code auto, with a C compiler on the machine (CI's has one): the compiled plant flew, and
     # the flight still equals the core's Python plant above
     assert s["sim_model_code"].startswith("compiled ("), s["sim_model_code"]
-    assert s["controller_fly_up_model_code"] == "compiled"
+    assert s["fly_up_model_code"] == "compiled"
     for key in ("dv_f_fps", "dgamma_f_deg", "min_dh_ft", "min_ground_clearance_ft", "deadline_misses"):
         assert key in s
     assert json.loads((out / "summary.json").read_text()) == s

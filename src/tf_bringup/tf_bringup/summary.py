@@ -150,7 +150,7 @@ def _timing(summary: dict, arrays, diag: dict, final: dict, run: NodeRun) -> flo
     summary["stale_events"] = int(final.get("stale_events", 0))
     # what ran the model's equations (tf_core.compiled_plant): the sim's plant, the fly-up's prediction
     summary["sim_model_code"] = final.get("model_code", "")
-    summary["controller_fly_up_model_code"] = diag.get("fly_up_model_code", "")
+    summary["fly_up_model_code"] = diag.get("fly_up_model_code", "")
     return wall
 
 
@@ -305,7 +305,7 @@ def print_summary(summary: dict) -> None:
         "samples",
         "real_time_factor",
         "sim_model_code",
-        "controller_fly_up_model_code",
+        "fly_up_model_code",
         "deadline_misses",
         "max_rel_diff_vs_core",
         "rejected_total",
