@@ -65,10 +65,10 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``tf-fly``; returns the process exit status.
 
     Run as the command (``argv`` None), once the status is known SIGINT and SIGTERM are ignored for
-    the little that is left (a caller's own process keeps its handlers): Python
-    restores their default actions while it shuts down, so a Ctrl-C pressed again just then (the
-    nodes stopped and the summary written within a fraction of a second) would kill the process
-    instead of letting it exit with the status it reports (130 after a Ctrl-C).
+    the little that is left (a caller's own process keeps its handlers): Python restores their
+    default actions while it shuts down, so a Ctrl-C pressed again just then (the nodes stopped and
+    the summary written within a fraction of a second) would kill the process instead of letting it
+    exit with the status it reports (130 after a Ctrl-C).
     """
     status = fly_command(argv)
     if argv is None and threading.current_thread() is threading.main_thread():  # the command, not a caller

@@ -128,14 +128,29 @@ def traceable(plant) -> Plant:
     from .stepper import PlantModel
 
     base = base_plant(plant)
-
-    def cells(ac: Aircraft) -> Aircraft:
-        return replace(ac, thrust=replace(ac.thrust, symbolic_form="cells"))
-
     ac = base.aircraft
     if isinstance(ac, PlantModel):  # thrust and weight factors over the nominal aircraft
-        return Plant(PlantModel(cells(ac.base), *ac.factors), base.wind)
-    return Plant(cells(ac), base.wind)
+        return Plant(PlantModel(_cells(ac.base), *ac.factors), base.wind)
+    return Plant(_cells(ac), base.wind)
+
+
+def _cells(aircraft: Aircraft) -> Aircraft:
+    """``aircraft`` with its thrust table traced in the ``"cells"`` form (the float path's bits)."""
+    return replace(aircraft, thrust=replace(aircraft.thrust, symbolic_form="cells"))
+
+
+_C_INT = ("long long int", ctypes.c_longlong)
+"""CasADi's integer type in the generated C, and the ctypes type of the work buffers it takes."""
+
+
+def _c_source(name: str, *functions) -> str:
+    """The C source of CasADi ``functions``, in a file named ``name``."""
+    import casadi
+
+    cg = casadi.CodeGenerator(name, {"with_header": False, "casadi_int": _C_INT[0]})
+    for f in functions:
+        cg.add(f)
+    return cg.dump()
 
 
 def compiled(plant, substeps: int, directory: Path | None = None):
@@ -173,10 +188,7 @@ def generate_source(plant, substeps: int) -> str:
         casadi.MX.sym("dtau", 1, substeps),
     )
     period = casadi.Function("tf_plant_period", [xs, us, ds], [loop(xs, us, ds)])
-    cg = casadi.CodeGenerator("tf_plant", {"with_header": False, "casadi_int": "long long int"})
-    cg.add(step)
-    cg.add(period)
-    return cg.dump()
+    return _c_source("tf_plant", step, period)
 
 
 COMPILE_TIMEOUT_S = 300.0
@@ -220,18 +232,15 @@ def _cache_for(directory: Path | None) -> Path:
     """The directory to cache in: ``directory`` or ``$TF_CACHE_DIR`` if given (used or refused);
     else the user's cache directory, or if that can not be used a private one in the temporary
     directory."""
-    chosen = (
-        directory
-        if directory is not None
-        else (Path(os.environ["TF_CACHE_DIR"]) if os.environ.get("TF_CACHE_DIR") else None)
-    )
-    if chosen is not None:
-        if not _private_dir(chosen):
+    if directory is None and os.environ.get("TF_CACHE_DIR"):
+        directory = Path(os.environ["TF_CACHE_DIR"])
+    if directory is not None:
+        if not _private_dir(directory):
             raise PlantCompileError(
-                f"cache directory {chosen}: can not be created or written, or is not private "
+                f"cache directory {directory}: can not be created or written, or is not private "
                 "(owned by this user, not writable by group or others)"
             )
-        return chosen
+        return directory
     for candidate in (cache_dir(), Path(tempfile.gettempdir()) / f"tf_core-{os.getuid()}"):
         if _private_dir(candidate):
             return candidate
@@ -300,7 +309,7 @@ class _Entry:
     """
 
     def __init__(self, lib: ctypes.CDLL, name: str, in_sizes: tuple[int, ...], out_size: int) -> None:
-        sizes = [ctypes.c_longlong() for _ in range(4)]
+        sizes = [_C_INT[1]() for _ in range(4)]
         work = getattr(lib, f"{name}_work")
         work.restype = ctypes.c_int
         work(*(ctypes.byref(v) for v in sizes))
@@ -312,7 +321,7 @@ class _Entry:
             self._arg[k] = ctypes.addressof(buf)
         self._res = (ctypes.c_void_p * max(n_res, 1))()
         self._res[0] = ctypes.addressof(self.out)
-        self._iw = (ctypes.c_longlong * n_iw)()
+        self._iw = (_C_INT[1] * n_iw)()
         self._w = (ctypes.c_double * n_w)()
         fn = getattr(lib, name)
         fn.restype = ctypes.c_int
@@ -467,8 +476,7 @@ def generate_recovery_source(monitor) -> str:
     from .elementary import ops_for
 
     tracer = copy.copy(monitor)
-    ac = monitor.recovery_aircraft
-    tracer.recovery_aircraft = replace(ac, thrust=replace(ac.thrust, symbolic_form="cells"))
+    tracer.recovery_aircraft = _cells(monitor.recovery_aircraft)
     n, k = _RECOVERY_STATE, RECOVERY_CHUNK
     st, c = casadi.SX.sym("st", n), casadi.SX.sym("c", 3)
     dtau, held = casadi.SX.sym("dtau"), casadi.SX.sym("held")
@@ -480,10 +488,7 @@ def generate_recovery_source(monitor) -> str:
     chunk = casadi.Function(
         "tf_recovery_chunk", [st0, c0, d, hd], [loop(st0, casadi.repmat(c0, 1, k), d, hd)]
     )
-    cg = casadi.CodeGenerator("tf_recovery", {"with_header": False, "casadi_int": "long long int"})
-    cg.add(step)
-    cg.add(chunk)
-    return cg.dump()
+    return _c_source("tf_recovery", step, chunk)
 
 
 class CompiledRecovery:

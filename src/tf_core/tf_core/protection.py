@@ -230,6 +230,12 @@ class _RangeMax:
             self.table.append(np.maximum(prev[:-k], prev[k:]))
         self.n = n
 
+    def _cell(self, x_ft):
+        """Cell indices of ``x_ft`` in the table (arrays), clipped to it; clipped before the cast to
+        integers too, as a quotient past int64 would wrap to cell 0."""
+        q = np.clip(np.asarray(x_ft) / self.CELL_FT, -1.0, float(self.n))
+        return np.clip(np.floor(q).astype(int), 0, self.n - 1)
+
     def __call__(self, lo_ft, hi_ft):
         """Bound of the ground over [lo_ft, hi_ft] (floats, or arrays elementwise)."""
         if type(lo_ft) is float and type(hi_ft) is float and math.isfinite(lo_ft + hi_ft):
@@ -242,14 +248,7 @@ class _RangeMax:
             level = (b - a + 1).bit_length() - 1
             t = self.table[level]
             return float(max(t[a], t[b - 2**level + 1]))
-        # clipped before the cast to integers too: a quotient past int64 would wrap to cell 0
-        bound = float(self.n)
-        a = np.clip(
-            np.floor(np.clip(np.asarray(lo_ft) / self.CELL_FT, -1.0, bound)).astype(int), 0, self.n - 1
-        )
-        b = np.clip(
-            np.floor(np.clip(np.asarray(hi_ft) / self.CELL_FT, -1.0, bound)).astype(int), 0, self.n - 1
-        )
+        a, b = self._cell(lo_ft), self._cell(hi_ft)
         b = np.maximum(a, b)
         level = np.floor(np.log2(b - a + 1)).astype(int)
         if level.ndim == 0:
