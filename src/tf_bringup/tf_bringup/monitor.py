@@ -78,7 +78,7 @@ class FlightMonitor(Node):
                 (DiagnosticArray, TOPIC_DIAGNOSTICS, rec.add_diagnostics),
             )
         ]
-        self.create_subscription(DiagnosticStatus, TOPIC_FLIGHT_STATUS, self.on_status, qos.LATCHED)
+        self.create_subscription(DiagnosticStatus, TOPIC_FLIGHT_STATUS, self.on_status, qos.STATUS)
         self.create_subscription(Float64MultiArray, TOPIC_REFERENCE, rec.add_reference, qos.LATCHED)
         self.create_timer(POLL_PERIOD_S, self.poll)
         self.create_timer(WRITER_CHECK_PERIOD_S, self.check_writers)

@@ -198,7 +198,7 @@ class ControllerNode(FlightNode):
         self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
         self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
         if self.fly_up is not None:
-            self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
+            self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.STATUS)
         # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).
         state_sub = self.create_subscription(
             Odometry,

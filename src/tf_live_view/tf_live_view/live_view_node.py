@@ -21,6 +21,7 @@ import foxglove
 
 from tf_bag.msgdef import full_definition
 from tf_bag.reader import message_class
+from tf_core.interface import TOPIC_FLIGHT_STATUS
 from tf_ros import qos
 from tf_ros.loop import FlightNode
 from tf_ros.params import ParameterError, ParamSpec, declare
@@ -101,7 +102,9 @@ class LiveViewNode(FlightNode):
         self.forwarded = dict.fromkeys(TOPICS, 0)
         self._latest: dict[str, bytes] = {}
         for topic, msgtype in TOPICS.items():
-            profile = qos.LATCHED if topic in LATCHED else qos.STREAM_RECORD_SUB
+            profile = qos.STREAM_RECORD_SUB
+            if topic in LATCHED:
+                profile = qos.STATUS if topic == TOPIC_FLIGHT_STATUS else qos.LATCHED
             self.create_subscription(
                 message_class(msgtype), topic, lambda data, t=topic: self._forward(t, data), profile, raw=True
             )

@@ -25,6 +25,10 @@ LATEST_HISTORY = 10
 """Reader history of the consumers that act on the newest sample (room for a few injected faults)."""
 RECORD_HISTORY = 10_000
 """Reader history of monitors and recorders that must see every sample."""
+STATUS_HISTORY = 1_000
+"""History of /tf/flight_status, writers and readers: a flight's events (a handful; a flight with
+faults a few per fault), so that a fly-up's start is not replaced by its end before a busy reader takes
+it, and a late joiner gets the flight's events, newest last."""
 
 
 def _profile(depth: int, durability: DurabilityPolicy) -> QoSProfile:
@@ -37,7 +41,9 @@ def _profile(depth: int, durability: DurabilityPolicy) -> QoSProfile:
 
 
 LATCHED = _profile(1, DurabilityPolicy.TRANSIENT_LOCAL)
-"""/tf/reference, /tf/reference_path, /tf/terrain_path, /tf/flight_status: the last value, kept."""
+"""/tf/reference, /tf/reference_path, /tf/terrain_path: the last value, kept."""
+STATUS = _profile(STATUS_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
+"""/tf/flight_status, publishers and subscriptions: events, each of which counts, kept for late joiners."""
 STREAM_PUB = _profile(STREAM_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)
 """Publishers of /tf/state, /tf/command and /tf/controller/diagnostics."""
 STREAM_LATEST_SUB = _profile(LATEST_HISTORY, DurabilityPolicy.TRANSIENT_LOCAL)

@@ -132,7 +132,7 @@ class SimNode(FlightNode):
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.state_pub = self.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
         self.clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos.CLOCK)
-        self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.LATCHED)
+        self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.STATUS)
         self.create_subscription(
             Float64MultiArray, TOPIC_REFERENCE, self.on_reference, qos.LATCHED, callback_group=self.group
         )
