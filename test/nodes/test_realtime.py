@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gc
 import os
+import threading
 import time
 
 import numpy as np
@@ -277,3 +278,95 @@ def test_idle_mode_times_its_own_collections_without_a_gc_callback():
         hyg.close()
         gc.unfreeze()
     assert gc.isenabled()
+
+
+@pytest.mark.ros
+def test_realtime_periods_on_a_direct_wait_keep_the_schedule_take_every_input_and_let_the_executor_run(
+    context, monkeypatch
+):
+    """NodeLoop.every with a direct input (a node with its executor to itself, as the sim and the
+    controller run in their own processes): the periods start at their releases on the t0 + n T grid,
+    every slot is either run or counted skipped, every message reaches the handler once and in order
+    (between the periods on the direct wait, or from the executor in its turns), the executor gets a
+    turn at least every REALTIME_BUDGET_S, and the timer's callback is entered about once per budget
+    instead of once per period."""
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import UInt32
+
+    from tf_ros.loop import REALTIME_BUDGET_S, FlightNode, NodeLoop
+    from tf_ros.polling import has_executor_to_itself
+
+    monkeypatch.delenv("TF_LOOP_TRACE", raising=False)
+    qos = QoSProfile(
+        history=HistoryPolicy.KEEP_LAST,
+        depth=1000,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    entries = []
+    periods_of = NodeLoop._periods
+    monkeypatch.setattr(NodeLoop, "_periods", lambda self: (entries.append(1), periods_of(self)))
+    node = FlightNode("direct_loop_test", context=context)
+    got, turns, runs = [], [], []
+    sub = node.create_subscription(UInt32, "/direct_loop", lambda m: got.append(m.data), qos)
+    node.create_timer(0.02, lambda: turns.append(time.monotonic()))
+    feeder = Node("direct_loop_feeder", context=context)  # not on the executor
+    pub = feeder.create_publisher(UInt32, "/direct_loop", qos)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    assert has_executor_to_itself(node)
+    p = {"cpu_affinity": "", "gc_mode": "auto", "stall_threshold_s": 0.002, "rt_priority": 0}
+    loop = NodeLoop(node, p, ("release", "taken", "worked", "published", "gc"))
+    wait = DirectWait(sub, context)
+    period_s, n_msgs = 0.01, 400
+
+    def period() -> None:
+        start_ns, release_ns = loop.release()
+        runs.append((start_ns, release_ns, loop.stats._slot))
+        loop.stats.finish(time.monotonic_ns() * 1e-9)
+
+    try:
+        end = time.monotonic() + 10.0
+        while pub.get_subscription_count() < 1 and time.monotonic() < end:
+            time.sleep(0.01)
+        loop.every(period_s, period, None, None, (wait, lambda m: got.append(m.data)))
+
+        def feed() -> None:  # another process's writer: a message every 2.5 ms, while the loop runs
+            for i in range(n_msgs):
+                pub.publish(UInt32(data=i))
+                time.sleep(0.0025)
+
+        feeding = threading.Thread(target=feed)
+        feeding.start()
+        t_end = time.monotonic() + 1.5
+        while time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
+        feeding.join()
+        loop.close()
+        executor.spin_once(timeout_sec=0.05)  # a cancelled timer: the loop has returned, nothing runs
+        n_runs = len(runs)
+        executor.spin_once(timeout_sec=0.05)
+        assert len(runs) == n_runs
+        end = time.monotonic() + 10.0
+        while len(got) < n_msgs and time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+        assert got == list(range(n_msgs))
+        t0_ns = round(loop.stats.t0_s * 1e9)
+        slots = [slot for _, _, slot in runs]
+        assert slots == sorted(set(slots)) and slots[0] >= 1
+        for start_ns, release_ns, slot in runs:
+            assert release_ns <= start_ns
+            assert abs(release_ns - (t0_ns + slot * round(period_s * 1e9))) < 1_000  # ns rounding only
+        assert loop.stats.ticks == n_runs and loop.stats.ticks + loop.stats.skipped_periods == slots[-1]
+        assert n_runs > 50  # 1.5 s at 100 Hz, from the first release on
+        assert 1 <= len(entries) <= n_runs / 3  # about once per REALTIME_BUDGET_S, not once per period
+        gaps = np.diff([t for t in turns if t < t_end - 0.2])
+        assert len(gaps) > 3 and gaps.max() < REALTIME_BUDGET_S + 0.1  # the executor's turns come
+    finally:
+        wait.destroy()
+        loop.close()
+        executor.shutdown()
+        feeder.destroy_node()
+        node.destroy_node()

@@ -67,10 +67,15 @@ class Lockstep:
 
 class Realtime:
     """Real time: solve on the latest state from a steady wall-clock timer at ``rate_hz``; count
-    deadline misses, loop latency and jitter (:class:`tf_ros.loop.NodeLoop`)."""
+    deadline misses, loop latency and jitter (:class:`tf_ros.loop.NodeLoop`).
+
+    With its executor to itself, the node takes the states between its periods on the subscription
+    directly (:class:`tf_ros.polling.DirectWait`, :meth:`tf_ros.loop.NodeLoop.every`).
+    """
 
     def __init__(self, node) -> None:
         self.node = node
+        self.direct: DirectWait | None = None
 
     @property
     def solve_budget_s(self) -> float:
@@ -85,7 +90,10 @@ class Realtime:
         """The reference is in and the state subscribed: the loop's hygiene starts, then its timer."""
         node = self.node
         node.loop.start()
-        node.loop.every(node.period_s, self.tick, node.group, node.steady)
+        if has_executor_to_itself(node):
+            self.direct = DirectWait(state_sub, node.context)
+        inputs = None if self.direct is None else (self.direct, node.take_state)
+        node.loop.every(node.period_s, self.tick, node.group, node.steady, inputs)
 
     def on_state(self, data: bytes) -> None:
         self.node.take_state(data)
@@ -115,7 +123,10 @@ class Realtime:
                 loop.period(latest[1].t_s, release_ns, start_ns, now_ns, now_ns)
 
     def destroy(self) -> None:
-        """Nothing of its own: the timer is the loop's (:meth:`tf_ros.loop.NodeLoop.close`)."""
+        """The direct wait; the timer is the loop's (:meth:`tf_ros.loop.NodeLoop.close`)."""
+        if self.direct is not None:
+            self.direct.destroy()
+            self.direct = None
 
 
 DRIVERS = {TimeMode.LOCKSTEP: Lockstep, TimeMode.REALTIME: Realtime}

@@ -23,6 +23,10 @@ from .params import ParameterError, ParamSpec, declare
 from .realtime import LogThread, LoopHygiene, check_cpus_parameter, configure_os, log_at
 from .timing import LoopStats
 
+REALTIME_BUDGET_S = 0.1
+"""Real time, a node with its executor to itself: the longest run of periods back to back before the
+executor runs again, s (the longest a timer, a parameter request or a status waits behind the loop)."""
+
 
 class FlightNode(Node):
     """A node of the flight: ``done`` is the exit status it asks for (:func:`tf_ros.runner.run`).
@@ -122,22 +126,47 @@ class NodeLoop:
 
     # --- real time ------------------------------------------------------------------------------------
 
-    def every(self, period_s: float, callback: Callable[[], None], callback_group, clock) -> None:
-        """Real time: call ``callback`` every ``period_s`` s on ``clock``; loop statistics from now."""
+    def every(
+        self, period_s: float, callback: Callable[[], None], callback_group, clock, direct=None
+    ) -> None:
+        """Real time: call ``callback`` every ``period_s`` s on ``clock``; loop statistics from now.
+
+        ``direct``: ``(wait, handle)``, a :class:`tf_ros.polling.DirectWait` on the period's input
+        subscription and its handler, for a node with its executor to itself. The timer's callback
+        then runs the periods back to back for up to :data:`REALTIME_BUDGET_S`, waiting for each
+        release on that subscription and handing every message to ``handle`` as it comes (the
+        executor would hand it over just the same, but its wake-up costs 0.5-0.9 ms of CPU here, two
+        or three times a period: a quarter of a core at 100 Hz); then the executor runs once, right
+        after a period, when the next release is furthest away.
+        """
         self.period_ns = round(period_s * 1e9)
         self.stats = LoopStats(period_s, time.monotonic())
-        self.timer = self.node.create_timer(period_s, callback, callback_group=callback_group, clock=clock)
+        self._period, self._direct = callback, direct
+        run = callback if direct is None else self._periods
+        self.timer = self.node.create_timer(period_s, run, callback_group=callback_group, clock=clock)
+
+    def _periods(self) -> None:
+        wait, handle = self._direct
+        stats, timer, done = self.stats, self.timer, getattr(self.node, "done", None)
+        end = time.monotonic() + REALTIME_BUDGET_S
+        while not timer.is_canceled() and not wait.destroyed and self.node.context.ok():
+            left = stats.next_release_s() - time.monotonic()
+            if left > 0.0:
+                wait.serve(handle, left)
+                continue  # at the release, or woken early (a Ctrl-C): looked at again
+            self._period()
+            if time.monotonic() >= end or (done is not None and done.done()):
+                return
 
     def release(self) -> tuple[int, int]:
         """First thing in a real-time period: (start, release) in ns of ``time.monotonic_ns``.
 
-        The release is the timer's own: rcl keeps its phase, so the next call is one period after
-        this one's.
+        The release is the loop's schedule's (:class:`tf_ros.timing.LoopStats`: ``t0 + n T``), which
+        is the timer's phase too (rcl keeps it: the next call is one period after this one's).
         """
         start_ns = time.monotonic_ns()
-        late_ns = self.period_ns - self.timer.time_until_next_call()
-        self.stats.start(start_ns * 1e-9)
-        return start_ns, start_ns - max(late_ns, 0)
+        late_s = self.stats.start(start_ns * 1e-9)
+        return start_ns, start_ns - round(late_s * 1e9)
 
     def period(self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int) -> None:
         """A real-time period's output is out: classify it (stall or not), then collect if due."""

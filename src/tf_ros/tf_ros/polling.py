@@ -155,6 +155,10 @@ class DirectWait:
             handled += 1
         return handled
 
+    @property
+    def destroyed(self) -> bool:
+        return self._destroyed
+
     def destroy(self) -> None:
         """Release the Ctrl-C guard condition."""
         if not self._destroyed:

@@ -84,6 +84,10 @@ class LoopStats:
         self.ticks += 1
         return self.last_latency_s
 
+    def next_release_s(self) -> float:
+        """The release after the last started period (the first: ``t0_s + T``), s."""
+        return self.t0_s + (self._slot + 1) * self.period_s
+
     def finish(self, now_s: float) -> bool:
         """Register the end of the callback's work; True (and counted) if it ran past the next release."""
         missed = now_s > self.t0_s + (self._slot + 1) * self.period_s

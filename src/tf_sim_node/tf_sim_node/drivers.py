@@ -124,11 +124,13 @@ class Realtime:
 
     A command older than ``stale_command_timeout_s`` is reported (``stale_command``; the flight goes
     on with it held); a fresh one reports ``flying`` again; none for ``controller_timeout_s`` ends the
-    flight.
+    flight. With its executor to itself, the node takes the commands between its periods on the
+    subscription directly (:class:`tf_ros.polling.DirectWait`, :meth:`tf_ros.loop.NodeLoop.every`).
     """
 
     def __init__(self, node) -> None:
         self.node = node
+        self.direct: DirectWait | None = None
         self.command_held: tuple[float, float] | None = None  # (eta, alpha)
         self.command_rx = 0.0  # time.monotonic() of its arrival
         self.last_command_ns = -1
@@ -137,8 +139,16 @@ class Realtime:
 
     def start(self) -> None:
         node = self.node
-        node.loop.every(1.0 / node.rate_hz, self.tick, node.group, node.steady)
+        if has_executor_to_itself(node):
+            self.direct = DirectWait(node.command_sub, node.context)
+        inputs = None if self.direct is None else (self.direct, node.take_command)
+        node.loop.every(1.0 / node.rate_hz, self.tick, node.group, node.steady, inputs)
         self.send_state()
+
+    def stop_direct(self) -> None:
+        if self.direct is not None:
+            self.direct.destroy()
+            self.direct = None
 
     def on_command(self, data: bytes) -> None:
         self.node.take_command(data)
@@ -178,7 +188,8 @@ class Realtime:
         return self.node.loop.timer is not None
 
     def end(self) -> None:
-        """The flight is over: the timer stops (:meth:`tf_ros.loop.NodeLoop.close`)."""
+        """The flight is over: no more direct waits; the timer stops (:meth:`tf_ros.loop.NodeLoop.close`)."""
+        self.stop_direct()
 
     def tick(self) -> None:
         """One period: advance with the held command, publish the state."""
