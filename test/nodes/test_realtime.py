@@ -370,3 +370,41 @@ def test_realtime_periods_on_a_direct_wait_keep_the_schedule_take_every_input_an
         executor.shutdown()
         feeder.destroy_node()
         node.destroy_node()
+
+
+_NICE_PROBE = """
+import os, sys, threading, time
+os.setpriority(os.PRIO_PROCESS, 0, int(sys.argv[1]))  # the main thread, and all it starts from here
+from pathlib import Path
+from tf_ros.realtime import yield_to_loops
+stop = threading.Event()
+before = threading.Thread(target=stop.wait)
+before.start()
+report = yield_to_loops(10)
+after = threading.Thread(target=stop.wait)
+after.start()
+time.sleep(0.05)
+nice = [int(p.read_text().rsplit(")", 1)[1].split()[16]) for p in Path("/proc/self/task").glob("*/stat")]
+stop.set()
+print(report)
+print(sorted(nice))
+"""
+
+
+@pytest.mark.parametrize("start", [0, 15])
+def test_an_observer_yields_every_thread_and_never_raises_its_priority(start):
+    """yield_to_loops in a process of its own: each thread, one started before and one after, ends at
+    niceness 10 (read back from /proc), and one already nicer stays where it was."""
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-c", _NICE_PROBE, str(start)], capture_output=True, text=True, timeout=60
+    )
+    assert proc.returncode == 0, proc.stderr
+    report, nice = proc.stdout.splitlines()
+    nice = [int(v) for v in nice.strip("[]").split(",")]
+    assert len(nice) >= 3  # main, before, after (and any the imports started)
+    assert nice == [max(start, 10)] * len(nice), (report, nice)
+    n = len(nice) - 1  # all but the one started after
+    assert report == f"nice 10 ({n if start < 10 else 0} of {n} thread(s) lowered)"

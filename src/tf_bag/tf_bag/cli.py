@@ -99,6 +99,7 @@ def _record(args: argparse.Namespace) -> int:
 
     from tf_bag.recorder import Recorder
     from tf_bag.writer import Writer
+    from tf_ros.realtime import yield_to_loops
     from tf_ros.runner import register_stacks_signal
     from tf_ros.transport import use_observer_transport
 
@@ -107,6 +108,7 @@ def _record(args: argparse.Namespace) -> int:
     # A recorder is an observer: UDP unless a transport is chosen (tf_ros.transport: a SIGKILLed
     # shared-memory reader can freeze the nodes that publish to it).
     use_observer_transport()
+    yield_to_loops()  # and it yields the cores to the loops (tf_ros.realtime.OBSERVER_NICE)
     register_stacks_signal()  # (tf-fly asks for the stacks before a SIGKILL)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     _install_stop(stop)

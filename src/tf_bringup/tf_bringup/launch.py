@@ -41,6 +41,7 @@ from tf_core.interface import (
 from tf_core.parameters import TimeMode
 from tf_live_view.address import HOST as LIVE_VIEW_HOST
 from tf_ros.flight_record import FlightRecord
+from tf_ros.realtime import yield_to_loops
 from tf_ros.runner import STACKS_SIGNAL, is_interrupted_take
 from tf_ros.transport import TRANSPORT_VARIABLE
 
@@ -274,6 +275,7 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
     try:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
+        yield_to_loops()  # after the children: they keep their own niceness
         if getattr(args, "foxglove", None) is not None:
             print(f"tf-fly: live view for Foxglove on ws://{LIVE_VIEW_HOST}:{args.foxglove}", file=sys.stderr)
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -25,6 +25,7 @@ from tf_core.interface import TOPIC_FLIGHT_STATUS
 from tf_ros import qos
 from tf_ros.loop import FlightNode
 from tf_ros.params import ParameterError, ParamSpec, declare
+from tf_ros.realtime import yield_to_loops
 from tf_ros.runner import run
 from tf_ros.transport import use_observer_transport
 
@@ -131,6 +132,7 @@ class LiveViewNode(FlightNode):
 def main(args: list[str] | None = None) -> int:
     """Console-script entry point: serve until Ctrl-C (over UDP unless a transport is chosen)."""
     use_observer_transport()  # before rclpy.init: the flight must survive losing the live view
+    yield_to_loops()  # an observer: the loops go first (tf_ros.realtime.OBSERVER_NICE)
     return run(LiveViewNode, NODE_NAME, args)
 
 

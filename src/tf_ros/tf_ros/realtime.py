@@ -183,6 +183,36 @@ def parse_cpus(text: str) -> set[int]:
     return cpus
 
 
+OBSERVER_NICE = 10
+"""Niceness of the observer processes (tf-fly's monitor, the bag recorder, the live view): they must
+see every sample but act on none within a period, so when they and a loop want the same core, the
+loop goes first. Measured with ``perf sched`` during a real-time flight: tf-fly's monitor ran for
+1.2-1.4 ms every 0.5 s (its graph check for second writers) and up to 5.8 ms at the start of the
+flight, once while the controller, woken on the same core, waited 2.8 ms for it."""
+
+
+def yield_to_loops(nice: int = OBSERVER_NICE) -> str:
+    """Lower every thread of this process to niceness ``nice`` (never raise one: that would need
+    CAP_SYS_NICE); threads made later inherit it from their creator. On Linux the niceness is a
+    thread's own, so each of ``/proc/self/task`` is set (the DDS threads already started too).
+    Returns what was done, for the caller's log; never raises."""
+    tasks = Path("/proc/self/task")
+    tids = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]
+    changed, failed = 0, []
+    for tid in tids:
+        try:
+            if os.getpriority(os.PRIO_PROCESS, tid) < nice:
+                os.setpriority(os.PRIO_PROCESS, tid, nice)
+                changed += 1
+        except ProcessLookupError:  # a thread that ended meanwhile
+            continue
+        except OSError as exc:
+            failed.append(f"{tid}: {exc.strerror}")
+    if failed:
+        return f"nice {nice} refused for thread(s) {', '.join(failed)}"
+    return f"nice {nice} ({changed} of {len(tids)} thread(s) lowered)"
+
+
 def configure_os(priority: int, cpus: str) -> list[str]:
     """SCHED_FIFO at ``priority`` (0: leave the scheduler alone) and the CPU affinity ``cpus`` ("" none).
 
