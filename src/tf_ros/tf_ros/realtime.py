@@ -195,7 +195,7 @@ def yield_to_loops(nice: int = OBSERVER_NICE) -> str:
     """Lower every thread of this process to niceness ``nice`` (never raise one: that would need
     CAP_SYS_NICE); threads made later inherit it from their creator. On Linux the niceness is a
     thread's own, so each of ``/proc/self/task`` is set (the DDS threads already started too).
-    Returns what was done, for the caller's log; never raises."""
+    Returns what was done (a refusal says "refused": the caller reports it); never raises."""
     tasks = Path("/proc/self/task")
     tids = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]
     changed, failed = 0, []
