@@ -380,7 +380,7 @@ from tf_ros.realtime import yield_to_loops
 stop = threading.Event()
 before = threading.Thread(target=stop.wait)
 before.start()
-report = yield_to_loops(10)
+report = yield_to_loops("probe", 10)
 after = threading.Thread(target=stop.wait)
 after.start()
 time.sleep(0.05)

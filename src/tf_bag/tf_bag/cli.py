@@ -108,9 +108,7 @@ def _record(args: argparse.Namespace) -> int:
     # A recorder is an observer: UDP unless a transport is chosen (tf_ros.transport: a SIGKILLed
     # shared-memory reader can freeze the nodes that publish to it).
     use_observer_transport()
-    yielded = yield_to_loops()  # and it yields the cores to the loops (tf_ros.realtime.OBSERVER_NICE)
-    if "refused" in yielded:
-        print(f"tf-bag record: {yielded}", file=sys.stderr)
+    yield_to_loops("tf-bag record")  # and it yields the cores to the loops (tf_ros.realtime.OBSERVER_NICE)
     register_stacks_signal()  # (tf-fly asks for the stacks before a SIGKILL)
     rclpy.init(signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
     _install_stop(stop)

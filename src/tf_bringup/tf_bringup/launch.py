@@ -275,9 +275,7 @@ def _run_nodes(args: argparse.Namespace, interrupts: Interrupts) -> NodeRun:
     try:
         for c in children:
             c.proc = subprocess.Popen(c.argv, stdout=sys.stderr, stderr=None)
-        yielded = yield_to_loops()  # after the children: they keep their own niceness
-        if "refused" in yielded:
-            print(f"tf-fly: monitor: {yielded}", file=sys.stderr)
+        yield_to_loops("tf-fly: monitor")  # after the children: they keep their own niceness
         if getattr(args, "foxglove", None) is not None:
             print(f"tf-fly: live view for Foxglove on ws://{LIVE_VIEW_HOST}:{args.foxglove}", file=sys.stderr)
         monitor.create_timer(WATCH_PERIOD_S, watch, clock=Clock(clock_type=ClockType.STEADY_TIME))

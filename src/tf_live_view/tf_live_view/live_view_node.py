@@ -14,7 +14,6 @@ one parameter. Connect Foxglove to ``ws://127.0.0.1:PORT`` ("Open connection", F
 
 from __future__ import annotations
 
-import sys
 import threading
 import time
 
@@ -133,9 +132,7 @@ class LiveViewNode(FlightNode):
 def main(args: list[str] | None = None) -> int:
     """Console-script entry point: serve until Ctrl-C (over UDP unless a transport is chosen)."""
     use_observer_transport()  # before rclpy.init: the flight must survive losing the live view
-    yielded = yield_to_loops()  # an observer: the loops go first (tf_ros.realtime.OBSERVER_NICE)
-    if "refused" in yielded:
-        print(f"{NODE_NAME}: {yielded}", file=sys.stderr)
+    yield_to_loops(NODE_NAME)  # an observer: the loops go first (tf_ros.realtime.OBSERVER_NICE)
     return run(LiveViewNode, NODE_NAME, args)
 
 

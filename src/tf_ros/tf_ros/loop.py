@@ -75,7 +75,7 @@ class NodeLoop:
 
     Parameters
     ----------
-    node : Node
+    node : FlightNode
     p : mapping
         The node's parameters (``cpu_affinity``, ``rt_priority``, ``gc_mode``, ``stall_threshold_s``
         of :func:`tf_ros.realtime.loop_specs`).
@@ -88,7 +88,7 @@ class NodeLoop:
         A ``cpu_affinity`` that is not a CPU list.
     """
 
-    def __init__(self, node: Node, p: Mapping[str, object], trace_columns: tuple[str, ...]) -> None:
+    def __init__(self, node: FlightNode, p: Mapping[str, object], trace_columns: tuple[str, ...]) -> None:
         try:
             check_cpus_parameter(p["cpu_affinity"])
         except ValueError as exc:
@@ -147,7 +147,7 @@ class NodeLoop:
 
     def _periods(self) -> None:
         wait, handle = self._direct
-        stats, timer, done = self.stats, self.timer, getattr(self.node, "done", None)
+        stats, timer, done = self.stats, self.timer, self.node.done
         end = time.monotonic() + REALTIME_BUDGET_S
         while not timer.is_canceled() and not wait.destroyed and self.node.context.ok():
             left = stats.next_release_s() - time.monotonic()
@@ -155,7 +155,7 @@ class NodeLoop:
                 wait.serve(handle, left)
                 continue  # at the release, or woken early (a Ctrl-C): looked at again
             self._period()
-            if time.monotonic() >= end or (done is not None and done.done()):
+            if time.monotonic() >= end or done.done():
                 return
 
     def release(self) -> tuple[int, int]:

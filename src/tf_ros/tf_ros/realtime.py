@@ -36,6 +36,7 @@ import heapq
 import os
 import queue
 import resource
+import sys
 import threading
 import time
 from pathlib import Path
@@ -191,11 +192,11 @@ loop goes first. Measured with ``perf sched`` during a real-time flight: tf-fly'
 flight, once while the controller, woken on the same core, waited 2.8 ms for it."""
 
 
-def yield_to_loops(nice: int = OBSERVER_NICE) -> str:
+def yield_to_loops(who: str, nice: int = OBSERVER_NICE) -> str:
     """Lower every thread of this process to niceness ``nice`` (never raise one: that would need
     CAP_SYS_NICE); threads made later inherit it from their creator. On Linux the niceness is a
     thread's own, so each of ``/proc/self/task`` is set (the DDS threads already started too).
-    Returns what was done (a refusal says "refused": the caller reports it); never raises."""
+    Returns what was done; a refusal is also printed to stderr after ``who``. Never raises."""
     tasks = Path("/proc/self/task")
     tids = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]
     changed, failed = 0, []
@@ -209,7 +210,9 @@ def yield_to_loops(nice: int = OBSERVER_NICE) -> str:
         except OSError as exc:
             failed.append(f"{tid}: {exc.strerror}")
     if failed:
-        return f"nice {nice} refused for thread(s) {', '.join(failed)}"
+        report = f"nice {nice} refused for thread(s) {', '.join(failed)}"
+        print(f"{who}: {report}", file=sys.stderr)
+        return report
     return f"nice {nice} ({changed} of {len(tids)} thread(s) lowered)"
 
 
