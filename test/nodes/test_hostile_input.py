@@ -211,27 +211,53 @@ def test_a_recorder_killed_mid_flight_is_reported_and_the_flight_goes_on(tmp_pat
     import signal
     import subprocess
     import sys
+    import threading
     import time
 
     out = tmp_path / "flight"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "tf_bringup.fly", "--out", str(out), "--json"],
+        [sys.executable, "-m", "tf_bringup.fly", "--out", str(out), "--json", "--log-level", "info"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
     )
+    # The kill must come after the sim has started (it waits for the recorder's subscription before
+    # that): the sim's "flight started" line, then a bag grown well past the latched topics it held then.
+    err: list[str] = []
+    outs: list[str] = []
+    started = threading.Event()
+
+    def read(stream, into):
+        for line in stream:
+            into.append(line)
+            if "flight started" in line:
+                started.set()
+
+    readers = [
+        threading.Thread(target=read, args=(proc.stderr, err), daemon=True),
+        threading.Thread(target=read, args=(proc.stdout, outs), daemon=True),
+    ]
+    for reader in readers:
+        reader.start()
     killed = None
     try:
         deadline = time.monotonic() + 300
+        at_start = None
         while killed is None and proc.poll() is None and time.monotonic() < deadline:
             files = list((out / "bag").glob("*.mcap")) if (out / "bag").is_dir() else []
-            if files and files[0].stat().st_size > 200_000:  # the flight is well under way
-                for pid, cmd in _children(proc.pid):
-                    if "tf_bag.cli record" in cmd:
-                        os.kill(pid, signal.SIGKILL)
-                        killed = pid
+            if started.is_set() and files:
+                size = files[0].stat().st_size
+                at_start = size if at_start is None else at_start
+                if size > at_start + 100_000:  # the flight is well under way
+                    for pid, cmd in _children(proc.pid):
+                        if "tf_bag.cli record" in cmd:
+                            os.kill(pid, signal.SIGKILL)
+                            killed = pid
             time.sleep(0.05)
-        stdout, stderr = proc.communicate(timeout=600)
+        proc.wait(timeout=600)
+        for reader in readers:
+            reader.join(timeout=60)
+        stdout, stderr = "".join(outs), "".join(err)
     finally:
         if proc.poll() is None:
             proc.kill()
