@@ -26,13 +26,14 @@ import numpy as np
 from tf_core.campaign.run import World, fly_chunk
 from tf_core.campaign.spec import BatchSetup, campaign_from_section
 from tf_core.config import load_aircraft, load_reference_problem, load_terrain
+from tf_core.parameters import MODEL_CODES
 from tf_core.reference import ReferenceGenerator
 from tf_core.schema import Section
 from tf_core.simulation import ControllerCore, simulate_sampled
 
 
-def case1_spec(flights: int, batch: int, max_time: float):
-    doc = {
+def case1_doc(flights: int, batch: int, max_time: float, model_code: str = "auto") -> dict:
+    return {
         "name": "bench_case1",
         "scenario": "case1",
         "flights": flights,
@@ -50,8 +51,14 @@ def case1_spec(flights: int, batch: int, max_time: float):
             "speed_fps": {"dist": "uniform", "low": 0.0, "high": 557.5},
             "gamma_deg": {"dist": "normal", "mean": 10.0, "std": 2.0},
         },
+        "model_code": model_code,
     }
-    return campaign_from_section(Section(doc, "bench_campaign.py"))
+
+
+def case1_spec(flights: int, batch: int, max_time: float, model_code: str = "auto"):
+    return campaign_from_section(
+        Section(case1_doc(flights, batch, max_time, model_code), "bench_campaign.py")
+    )
 
 
 def case1_world() -> World:
@@ -68,10 +75,13 @@ def main() -> None:
     ap.add_argument("--scalar-flights", type=int, default=3)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--max-time", type=float, default=600.0)
+    ap.add_argument(
+        "--model-code", default="auto", choices=MODEL_CODES, help="the batches' plant periods (default auto)"
+    )
     args = ap.parse_args()
     world = case1_world()
     aircraft, terrain, reference = world.aircraft, world.terrain, world.reference
-    spec = case1_spec(args.flights, args.batch, args.max_time)
+    spec = case1_spec(args.flights, args.batch, args.max_time, args.model_code)
     sc = spec.scenario
     print(f"host: {os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
 
@@ -103,6 +113,10 @@ def main() -> None:
             thinned[0] += now - thinned[1]
         thinned[1] = now
 
+    from tf_core.compiled_batch import select_batch
+
+    setup = BatchSetup(aircraft, reference, [spec.flight(k) for k in range(n)])
+    print(f"batch plant: {select_batch(setup.plant, 10, 0.01, reference.x_final, args.model_code)[1]}")
     t0 = time.process_time()
     res = fly_chunk(spec, world, 0, n, tick)
     t_batch = time.process_time() - t0
@@ -134,26 +148,10 @@ def main() -> None:
             path = Path(tmp) / "bench_case1.yaml"
             import yaml
 
-            doc = {
-                "name": "bench_case1",
-                "scenario": "case1",
-                "flights": args.flights,
-                "seed": 1,
-                # one chunk per worker: large batches amortise numpy's per-call cost
-                "batch_size": max(1, -(-args.flights // args.workers)),
-                "max_flight_time_s": args.max_time,
-                "initial": {
-                    "altitude_ft": {
-                        "dist": "truncated_normal",
-                        "mean": 600.0,
-                        "std": 200.0,
-                        "low": 0.0,
-                        "high": 1400.0,
-                    },
-                    "speed_fps": {"dist": "uniform", "low": 0.0, "high": 557.5},
-                    "gamma_deg": {"dist": "normal", "mean": 10.0, "std": 2.0},
-                },
-            }
+            # one chunk per worker: large batches amortise numpy's per-call cost
+            doc = case1_doc(
+                args.flights, max(1, -(-args.flights // args.workers)), args.max_time, args.model_code
+            )
             path.write_text(yaml.safe_dump(doc))
             run, spec2, _ = CampaignRun.prepare(path, Path(tmp) / "run", lambda reference=True: world)
             load0 = os.getloadavg()[0]

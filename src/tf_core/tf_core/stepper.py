@@ -472,6 +472,7 @@ class SampledBatch:
         substeps: int,
         stop_on_ground_contact: bool,
         max_time_s: float,
+        model_code: str = "python",
     ) -> None:
         check_rate(rate_hz, substeps)
         n = len(initial.X)
@@ -493,6 +494,10 @@ class SampledBatch:
         self._touched = np.zeros(n, bool)  # has had ground contact, per batch index
         self.final_state: list[PlantState | None] = [None] * n
         self.steps = 0
+        from .compiled_batch import select_batch
+
+        # the periods in C where the plant is covered (tf_core.compiled_batch), else numpy's
+        self.compiled, self.model_report = select_batch(plant, substeps, self.dt_s, x_final, model_code)
 
     @property
     def flying(self) -> bool:
@@ -515,6 +520,8 @@ class SampledBatch:
         self.active = self.active[keep]
         self.state = _take_state(self.state, keep)
         self.plant = self.plant.take(keep)
+        if self.compiled is not None:
+            self.compiled = self.compiled.take(keep)
         if self.act is not None:
             self.act = self.act.take(keep)
 
@@ -566,9 +573,20 @@ class SampledBatch:
     """The stepper protocol of :func:`fly_sampled` (one flight's :meth:`SampledFlight.command`)."""
 
     def _advance(self, s: PlantState, act, eta, alpha):
+        if self.compiled is None or act is not None:
+            return self._advance_numpy(self.plant, s, act, eta, alpha)
+        out, redo = self.compiled.period(self.plant, s, eta, alpha)
+        if redo.any():
+            # the flights the C leaves to numpy (tf_core.compiled_batch): their period on numpy alone
+            j = np.nonzero(redo)[0]
+            again, _ = self._advance_numpy(self.plant.take(j), _take_state(s, j), None, eta[j], alpha[j])
+            for v, w in zip(out, again, strict=True):
+                v[j] = w
+        return out, None
+
+    def _advance_numpy(self, plant, s: PlantState, act, eta, alpha):
         # tf_core.simulation.advance_held on arrays: every flight steps on together until one would
         # pass x_f; that one lands on it by the one flight's land_on and is then held.
-        plant = self.plant
         if act is not None:
             eta, alpha = plant.limit(act, eta, alpha, self.dt_s)
         dtau = self.dt_s / TIME_SCALE_S / self.substeps
@@ -716,8 +734,13 @@ def simulate_batch(
     observer=None,
     progress=None,
     solve_times: SolveTimes | None = None,
+    model_code: str = "python",
 ) -> BatchOutcome:
-    """n sampled flights together (see the module docstring): :func:`fly_sampled` on a batch."""
+    """n sampled flights together (see the module docstring): :func:`fly_sampled` on a batch.
+
+    ``model_code`` (:data:`~tf_core.parameters.MODEL_CODES`): the plant's periods in C where
+    :mod:`tf_core.compiled_batch` covers the plant (``compiled``, ``auto``), or numpy (``python``).
+    """
     batch = SampledBatch(
         plant,
         terrain,
@@ -727,6 +750,7 @@ def simulate_batch(
         substeps,
         stop_on_ground_contact,
         max_time_s,
+        model_code,
     )
     ref0 = controller.reference.at(batch.state.X)
     batch.start_actuators(ref0.eta, ref0.alpha)

@@ -137,6 +137,7 @@ def fly_chunk(
         stats,
         progress,
         solve_times,
+        spec.model_code,
     )
     cols = {"flight": np.arange(first, first + count)}
     for p in PARAMS:

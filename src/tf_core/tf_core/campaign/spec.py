@@ -54,6 +54,7 @@ from ..errors import ConfigError, InputError
 from ..parameters import (
     ACTUATORS,
     CAMPAIGN,
+    CODE,
     DISPERSION,
     FLIGHT,
     NMPC,
@@ -272,6 +273,10 @@ class CampaignSpec:
     fly_up: bool = False
     """Fly every flight with the fly-up monitor (tf_core.protection_batch; file field ``fly_up``,
     default false: the law alone, so a campaign of the paper's gains measures the paper's law)."""
+    model_code: str = CODE["model_code"].default
+    """What runs the batches' plant periods (file field ``model_code``): ``auto`` (C where
+    :mod:`tf_core.compiled_batch` covers the plant and a compiler builds it, else numpy),
+    ``compiled`` (an error where it can not), ``python`` (numpy)."""
 
     @property
     def dispersed(self) -> list[str]:
@@ -303,6 +308,8 @@ class CampaignSpec:
             "distributions": {k: d.describe() for k, d in self.distributions.items() if d.dispersed},
             **({"law": self.law, "nmpc": self.nmpc} if self.law != Law.PREDICTIVE else {}),
             "fly_up": self.fly_up,
+            # how, not what: only where it was chosen (a run's manifest from before the field compares equal)
+            **({"model_code": self.model_code} if self.model_code != CODE["model_code"].default else {}),
         }
 
 
@@ -346,6 +353,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
     fly_up = sec.boolean("fly_up", False)
     if (why := law_conflict(law, fly_up)) is not None:
         raise sec.error("fly_up", why)
+    model_code = CODE["model_code"].read(sec)
     sec.finish()
     return CampaignSpec(
         name,
@@ -361,6 +369,7 @@ def campaign_from_section(sec: Section, base_dir: Path | None = None) -> Campaig
         law=law,
         nmpc=nmpc if law == Law.NMPC else {},
         fly_up=fly_up,
+        model_code=model_code,
     )
 
 
