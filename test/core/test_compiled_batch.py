@@ -180,7 +180,12 @@ def test_whole_campaign_flights_equal_numpys():
     for code in ("python", "compiled"):
         spec = campaign_from_section(Section({**doc, "model_code": code}, "test"))
         cols[code] = fly_chunk(spec, world, 0, 12)["columns"]
+    assert set(cols["compiled"]["plant_code"]) == {"compiled"} and set(cols["python"]["plant_code"]) == {
+        "python"
+    }
     for key, want in cols["python"].items():
+        if key == "plant_code":
+            continue
         got = cols["compiled"][key]
         if np.asarray(want).dtype.kind == "f":
             _same(np.asarray(got, float), np.asarray(want, float))

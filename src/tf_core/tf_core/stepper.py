@@ -633,6 +633,8 @@ class BatchOutcome(NamedTuple):
     contact: list
     final_state: list
     steps: int
+    model_report: str = "python"
+    """What ran the plant's periods (:func:`tf_core.compiled_batch.select_batch`'s report)."""
 
 
 class SolveTimes:
@@ -755,7 +757,7 @@ def simulate_batch(
     ref0 = controller.reference.at(batch.state.X)
     batch.start_actuators(ref0.eta, ref0.alpha)
     k = fly_sampled(batch, controller, sensors, observer, progress=progress, solve_times=solve_times)
-    return BatchOutcome(batch.ended, batch.contact, batch.final_state, k)
+    return BatchOutcome(batch.ended, batch.contact, batch.final_state, k, batch.model_report)
 
 
 class SensorErrors:

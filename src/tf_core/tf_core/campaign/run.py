@@ -143,6 +143,8 @@ def fly_chunk(
     for p in PARAMS:
         cols[p.column] = np.array([f.values[p.key] for f in flights], float)
     cols.update(stats.rows(out.ended, out.contact))
+    # what ran the plant (compiled or python), so a table says whether auto fell back
+    cols["plant_code"] = np.full(count, out.model_report.split(" ", 1)[0])
     if spec.fly_up:
         cols["fly_ups"] = ctl.fly_ups.copy()
         cols["fly_up_samples"] = ctl.engaged_periods.copy()
@@ -188,6 +190,7 @@ def _fly_chunk_scalar(spec: CampaignSpec, world: World, first: int, count: int, 
         cols[key] = (
             np.array([r[key] for r in rows]) if not isinstance(rows[0][key], str) else [r[key] for r in rows]
         )
+    cols["plant_code"] = np.full(count, "python")  # one flight at a time: the core's steps
     return {"columns": cols, "profile": np.concatenate(profiles)}
 
 

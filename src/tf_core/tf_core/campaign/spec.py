@@ -15,6 +15,8 @@ allowed range)::
     law: predictive | nmpc                  # default predictive (batched); nmpc: the NMPC peer, each
                                             # flight on the scalar path (it cannot batch)
     nmpc: {rate_hz, clearance, clearance_margin_ft}   # law nmpc only; defaults: the scenario's rate, NMPC's
+    model_code: auto | compiled | python    # the batches' plant periods: C (tf_core.compiled_batch) where it
+                                            # covers the plant, else numpy (auto); table column plant_code
     initial:    {altitude_ft, speed_fps, gamma_deg}                    # initial state - reference at x = 0
     plant:      {cl_alpha_factor, cd0_factor, thrust_factor, weight_factor}
     wind:       {amplitude_fps, wavelength_ft, phase_deg}               # Eq. 59 with a phase
