@@ -23,7 +23,7 @@ from tf_core.config import load_aircraft, load_terrain
 from tf_core.errors import ConfigError
 from tf_core.schema import Section
 from tf_core.simulation import PlantState
-from tf_core.stepper import Actuators, FlightPlant, PlantModel, SampledBatch
+from tf_core.stepper import Actuators, ActuatorState, FlightPlant, PlantModel, SampledBatch
 from tf_core.units import LENGTH_SCALE_FT, TIME_SCALE_S
 
 SUBSTEPS = 10
@@ -56,20 +56,25 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("batch-cache")
 
 
-def _plant(n: int, rng, *, scaled=True, wind=True) -> FlightPlant:
+def _plant(n: int, rng, *, scaled=True, wind=True, actuators=False) -> FlightPlant:
     ac = load_aircraft()
-    if scaled:
-        model = PlantModel(
-            ac,
-            rng.uniform(0.7, 1.3, n),
-            rng.uniform(0.8, 2.0, n),
-            rng.uniform(0.8, 1.2, n),
-            rng.uniform(0.9, 1.1, n),
-        )
-    else:
-        model = PlantModel(ac, rng.uniform(0.7, 1.3, n), rng.uniform(0.8, 2.0, n), np.ones(n), np.ones(n))
+    ones = np.ones(n)
+    kt, kw = (rng.uniform(0.8, 1.2, n), rng.uniform(0.9, 1.1, n)) if scaled else (ones, ones)
+    model = PlantModel(ac, rng.uniform(0.7, 1.3, n), rng.uniform(0.8, 2.0, n), kt, kw)
     w = DispersedWind(rng.uniform(0.0, 60.0, n), rng.uniform(2_000.0, 20_000.0, n), rng.uniform(0, 6.28, n))
-    return FlightPlant(model, w if wind else None, None)
+    act = None
+    if actuators:
+        # an inner loop on most flights, an engine lag on some, rate limits on all: flags that differ
+        wn = np.where(rng.uniform(size=n) < 0.8, rng.uniform(6.0, 12.0, n), 0.0)
+        lag = np.where(rng.uniform(size=n) < 0.6, rng.uniform(0.3, 1.0, n), 0.0)
+        act = Actuators(wn, rng.uniform(0.5, 0.9, n), lag, np.full(n, 0.5), np.full(n, 0.8))
+    return FlightPlant(model, w if wind else None, act)
+
+
+def _act_state(n: int, rng, eta, alpha) -> ActuatorState:
+    return ActuatorState(
+        alpha + rng.uniform(-0.02, 0.02, n), rng.uniform(-0.01, 0.01, n), eta * 0.9, eta, alpha
+    )
 
 
 def _states(n: int, rng) -> tuple[PlantState, np.ndarray, np.ndarray]:
@@ -99,22 +104,30 @@ def _batch(plant, initial, code, cache=None) -> SampledBatch:
     return b
 
 
+@pytest.mark.parametrize("actuators", [False, True], ids=["no actuators", "actuators"])
 @pytest.mark.parametrize("scaled", [True, False], ids=["thrust-weight scaled", "unscaled"])
 @pytest.mark.parametrize("wind", [True, False], ids=["wind", "calm"])
-def test_a_period_equals_numpys(cache, scaled, wind):
+def test_a_period_equals_numpys(cache, scaled, wind, actuators):
     rng = np.random.default_rng(3)
-    plant = _plant(N, rng, scaled=scaled, wind=wind)
+    plant = _plant(N, rng, scaled=scaled, wind=wind, actuators=actuators)
     s, eta, alpha = _states(N, rng)
+    act = _act_state(N, rng, eta, alpha) if actuators else None
     py = _batch(plant, s, "python")
     c = _batch(plant, s, "compiled", cache)
     with np.errstate(all="ignore"):
-        want, _ = py._advance(s, None, eta, alpha)
-        got, _ = c._advance(s, None, eta, alpha)
-        # what the C alone flagged: cells left or x_f reached (the numpy path's redo set is larger)
-        _, numpy_left = c.compiled.period(plant, s, eta, alpha)
+        want, want_act = py._advance(s, act, eta, alpha)
+        got, got_act = c._advance(s, act, eta, alpha)
+        # what the C alone left to numpy: the non-finite flight only
+        applied = plant.limit(act, eta, alpha, DT_S) if actuators else (eta, alpha)
+        _, _, numpy_left = c.compiled.period(plant, s, act, *applied)
     finite = np.isfinite(np.column_stack(want)).all(axis=1)
     assert finite[:-1].all() and not finite[-1], "the diverging flight is the last one only"
-    for a, b in zip(got, want, strict=True):
+    pairs = list(zip(got, want, strict=True))
+    if actuators:
+        pairs += list(zip(got_act, want_act, strict=True))
+    else:
+        assert got_act is None and want_act is None
+    for a, b in pairs:
         _same(a[finite], b[finite])
         assert np.array_equal(np.isfinite(a), np.isfinite(b))
     assert numpy_left[-1] and not numpy_left[:-1].any()
@@ -133,7 +146,7 @@ def test_the_redone_flights_are_the_cell_crossings_and_the_landings(cache):
     redone = []
     cb._flight_period = lambda j, orig=cb._flight_period: redone.append(j) or orig(j)
     with np.errstate(all="ignore"):
-        cb.period(plant, s, eta, alpha)
+        cb.period(plant, s, None, eta, alpha)
     q = N // 4
     assert len(redone) > 20
     assert set(range(2 * q, 2 * q + 20)) <= set(redone)  # every landing
@@ -156,7 +169,7 @@ def test_a_flight_does_not_depend_on_its_batch(cache):
 
 
 def test_whole_campaign_flights_equal_numpys():
-    """Case-1 dispersions with model error and wind, flown to x_f through fly_chunk both ways."""
+    """Case-1 dispersions with model error, wind and actuators, through fly_chunk both ways."""
     from tf_core.campaign.run import World, fly_chunk
     from tf_core.config import load_reference_problem
     from tf_core.reference import ReferenceGenerator
@@ -175,6 +188,10 @@ def test_whole_campaign_flights_equal_numpys():
             "thrust_factor": {"dist": "uniform", "low": 0.9, "high": 1.1},
         },
         "wind": {"amplitude_fps": {"dist": "uniform", "low": 0.0, "high": 40.0}},
+        "actuators": {
+            "alpha_frequency_rad_s": {"dist": "uniform", "low": 6.0, "high": 12.0},
+            "engine_lag_s": {"dist": "uniform", "low": 0.3, "high": 1.0},
+        },
     }
     cols = {}
     for code in ("python", "compiled"):
@@ -197,26 +214,20 @@ def test_what_is_not_covered_runs_on_numpy_with_the_reason(cache):
     rng = np.random.default_rng(2)
     n = 8
     model = PlantModel(load_aircraft(), np.ones(n), np.ones(n), np.ones(n), np.ones(n))
-    lagged = FlightPlant(model, None, Actuators(engine_tau_s=np.full(n, 0.5)))
-    turbulent = FlightPlant(
-        model,
-        DispersedWind(
-            np.full(n, 10.0),
-            np.full(n, 5e3),
-            np.zeros(n),
-            (np.ones((n, 2)), np.ones((n, 2))),
-            np.ones((n, 2)),
-        ),
-        None,
+    wind = DispersedWind(
+        np.full(n, 10.0), np.full(n, 5e3), np.zeros(n), (np.ones((n, 2)), np.ones((n, 2))), np.ones((n, 2))
     )
-    for plant, why in ((lagged, "actuator dynamics"), (turbulent, "turbulence")):
-        fast, report = select_batch(plant, SUBSTEPS, DT_S, X_FINAL, "auto", cache)
-        assert fast is None and why in report
-        with pytest.raises(PlantCompileError, match=why):
-            select_batch(plant, SUBSTEPS, DT_S, X_FINAL, "compiled", cache)
+    turbulent = FlightPlant(model, wind, None)
+    fast, report = select_batch(turbulent, SUBSTEPS, DT_S, X_FINAL, "auto", cache)
+    assert fast is None and "turbulence" in report
+    with pytest.raises(PlantCompileError, match="turbulence"):
+        select_batch(turbulent, SUBSTEPS, DT_S, X_FINAL, "compiled", cache)
     assert select_batch(_plant(n, rng), SUBSTEPS, DT_S, X_FINAL, "python", cache) == (None, "python")
-    fast, report = select_batch(_plant(n, rng), SUBSTEPS, DT_S, X_FINAL, "auto", cache)
-    assert isinstance(fast, CompiledBatch) and report.startswith("compiled (")
+    for actuators in (False, True):
+        fast, report = select_batch(
+            _plant(n, rng, actuators=actuators), SUBSTEPS, DT_S, X_FINAL, "auto", cache
+        )
+        assert isinstance(fast, CompiledBatch) and report.startswith("compiled (")
     with pytest.raises(ValueError, match="allowed auto, compiled, python"):
         select_batch(_plant(n, rng), SUBSTEPS, DT_S, X_FINAL, "fast", cache)
 

@@ -10,8 +10,11 @@ system C compiler builds it (:func:`tf_core.compiled_plant.build`: the same flag
 
 **What each flight brings.** A flight's row holds its state, its held command, the sub-step, x_f, its
 own model (the C_Lalpha and C_D0 coefficients times its Eq. 55 factors, the thrust and weight scales
-of :class:`tf_core.stepper.PlantModel`), its wind's Eq. 59 constants, and the thrust table's cell it
-starts the period in: the corners and axis values of the numpy path's own cell
+of :class:`tf_core.stepper.PlantModel`), its wind's Eq. 59 constants, its actuators' state and
+constants (:meth:`tf_core.stepper.FlightPlant._act_constants`: the inner loop's and the engine lag's
+on/off flags, picked by ``if_else`` as numpy's ``where`` picks them; the rate limits are applied to
+the command before the period, by the numpy code), and the thrust table's cell it starts the period
+in: the corners and axis values of the numpy path's own cell
 (:meth:`tf_core.aircraft.ThrustTable._lookup_array`), on which the C evaluates the same bilinear
 formula. The ``"cells"`` form of the table, which finds the cell by comparisons in the C itself,
 costs about 500 operations per look-up and made a compiled batch slower than numpy
@@ -28,8 +31,8 @@ numpy's vectorised ``exp``/``sin``/``cos`` round otherwise than the C library, a
 its numpy batch in the last bits, as a numpy batch already may from the one flight of
 :func:`tf_core.simulation.simulate_sampled` (``test/core/test_campaign.py`` bounds that);
 ``test/core/test_compiled_batch.py`` compares both paths bit for bit on this machine, with model
-error, wind, cell changes, landings and divergence. A plant with actuator dynamics or turbulence is
-not covered (:class:`tf_core.compiled_plant.PlantCompileError` names which), and runs on numpy.
+error, wind, actuators, cell changes, landings and divergence. A plant with turbulence is not
+covered (:class:`tf_core.compiled_plant.PlantCompileError` says so), and runs on numpy.
 """
 
 from __future__ import annotations
@@ -47,12 +50,13 @@ from .aircraft import ThrustSample
 from .compiled_plant import BuildInfo, PlantCompileError, _c_source, _Entry, _load_built, _traced_source
 from .parameters import MODEL_CODES
 from .simulation import Plant, PlantState, advance_held
+from .stepper import ActuatorState
 from .units import LENGTH_SCALE_FT
 from .wind import SinusoidalVerticalWind
 
 _STATE = len(PlantState._fields)  # X, h, V, gamma, t_s
 _CELL = 10  # lo_m, hi_m, lo_y, hi_y, dm, dy, a, b - a, c - a, d - c - b + a (ThrustTable._lookup_array)
-_OUT = _STATE + 1  # the state after the period, then the flag "numpy must redo this period"
+_ACT = 3  # the actuators' integrated state: alpha, its rate, eta (ActuatorState's first three)
 
 
 class _GivenCell:
@@ -82,18 +86,25 @@ class _GivenCell:
 class _Layout:
     """Where each quantity sits in a flight's row of doubles (the C function's one input)."""
 
-    def __init__(self, n_cla: int, n_cd0: int, scaled: bool, wind: bool) -> None:
+    def __init__(self, n_cla: int, n_cd0: int, scaled: bool, wind: bool, actuators: bool) -> None:
         names = [("state", _STATE), ("command", 2), ("dtau", 1), ("x_final", 1), ("cell", _CELL)]
         names += [("cla", n_cla), ("cd0", n_cd0)]
         if scaled:
             names.append(("scale", 2))
         if wind:
             names.append(("wind", 3))  # Eq. 59's w0 / v_s, wavenumber per unit X, phase rad
+        if actuators:
+            # alpha, its rate, eta at the period's start; FlightPlant._act_constants, per flight
+            names += [("act", _ACT), ("act_const", 6)]
         self.slices, at = {}, 0
         for name, size in names:
             self.slices[name] = slice(at, at + size)
             at += size
         self.width = at
+        self.actuators = actuators
+        self.integrated = _STATE + (_ACT if actuators else 0)
+        """Doubles of a flight's integrated state: PlantState, then the actuators' alpha, rate, eta."""
+        self.out_width = self.integrated + 1  # then the flag "do this period again alone"
 
 
 def _structure(plant):
@@ -103,8 +114,6 @@ def _structure(plant):
 
     if not isinstance(plant, FlightPlant):
         raise PlantCompileError(f"a batch plant of type {type(plant).__name__} is not covered")
-    if plant.actuators is not None:
-        raise PlantCompileError("a plant with actuator dynamics (inner loop, engine lag) is not covered")
     model = plant.model
     if not isinstance(model, PlantModel):
         raise PlantCompileError(f"a plant model of type {type(model).__name__} is not covered")
@@ -123,8 +132,9 @@ def _structure(plant):
 
 
 def _traced_plant(plant, layout: _Layout, row, thrust):
-    """The batch's Plant with every per-flight quantity taken from the symbols of ``row`` and the
-    thrust table ``thrust`` in its place (the trace's stand-in)."""
+    """A copy of the batch FlightPlant with every per-flight quantity taken from the symbols of
+    ``row`` and the thrust table ``thrust`` in its place (the trace's stand-in); and ``part(name)``,
+    the symbols of one field of the row."""
     inner, model, kind = _structure(plant)
 
     def part(name):
@@ -145,7 +155,20 @@ def _traced_plant(plant, layout: _Layout, row, thrust):
     if kind == "dispersed":
         wind = copy.copy(wind)
         wind._w0, wind._k, wind.phase_rad = part("wind")
-    return Plant(ac, wind), part
+    traced = copy.copy(plant)
+    traced._plant = Plant(ac, wind)
+    traced.wind = wind
+    if layout.actuators:
+        traced._act_const = tuple(part("act_const"))  # the flags as 1.0 / 0.0: if_else picks
+    return traced, part
+
+
+def _step(traced, layout: _Layout, s, act, dtau, eta, alpha):
+    """One RK4 step of the traced FlightPlant: (PlantState, actuator triple or ())."""
+    if not layout.actuators:
+        return traced.rk4(s, None, dtau, eta, alpha)[0], ()
+    out, a = traced.rk4(s, ActuatorState(*act, eta, alpha), dtau, eta, alpha)
+    return out, (a.alpha, a.alpha_rate, a.eta)
 
 
 def generate_source(plant, substeps: int) -> tuple[str, _Layout]:
@@ -163,7 +186,9 @@ def generate_source(plant, substeps: int) -> tuple[str, _Layout]:
 
     _, model, kind = _structure(plant)
     ac = model.aircraft
-    layout = _Layout(len(ac._cla), len(ac._cd0), model._scale is not None, kind == "dispersed")
+    layout = _Layout(
+        len(ac._cla), len(ac._cd0), model._scale is not None, kind == "dispersed", plant.actuators is not None
+    )
     row = casadi.SX.sym("row", layout.width)
     table = _GivenCell(None)
     traced, part = _traced_plant(plant, layout, row, table)
@@ -172,19 +197,28 @@ def generate_source(plant, substeps: int) -> tuple[str, _Layout]:
     (dtau,) = part("dtau")
     (x_final,) = part("x_final")
     s = PlantState(*part("state"))
+    act = tuple(part("act")) if layout.actuators else ()
     reached = casadi.SX(0.0)
     for _ in range(substeps):
-        s = traced._rk4(s, dtau, eta, alpha)
+        s, act = _step(traced, layout, s, act, dtau, eta, alpha)
         reached = casadi.logic_or(reached, s.X >= x_final)
     inside = table.inside[0]
     for c in table.inside[1:]:
         inside = casadi.logic_and(inside, c)
     redo = casadi.logic_or(reached, casadi.logic_not(inside))
-    period = casadi.Function("tf_batch_one", [row], [casadi.vertcat(*s, redo)], {"cse": True})
+    period = casadi.Function("tf_batch_one", [row], [casadi.vertcat(*s, *act, redo)], {"cse": True})
     cells, _ = _traced_plant(plant, layout, row, replace(ac.thrust, symbolic_form="cells"))
-    x, d = casadi.SX.sym("x", _STATE), casadi.SX.sym("dtau")
-    one = cells._rk4(PlantState(*(x[k] for k in range(_STATE))), d, eta, alpha)
-    step = casadi.Function("tf_batch_step", [row, x, d], [casadi.vertcat(*one)], {"cse": True})
+    x, d = casadi.SX.sym("x", layout.integrated), casadi.SX.sym("dtau")
+    one, one_act = _step(
+        cells,
+        layout,
+        PlantState(*(x[k] for k in range(_STATE))),
+        [x[k] for k in range(_STATE, layout.integrated)],
+        d,
+        eta,
+        alpha,
+    )
+    step = casadi.Function("tf_batch_step", [row, x, d], [casadi.vertcat(*one, *one_act)], {"cse": True})
     source = _c_source("tf_batch", period, step)
     # The loop over the flights: no equation, the generated function called on each row.
     source += f"""
@@ -196,7 +230,7 @@ int tf_batch_period(casadi_int n, const casadi_real* rows, casadi_real* out) {{
   casadi_int i;
   for (i = 0; i < n; ++i) {{
     arg[0] = rows + i * {layout.width};
-    res[0] = out + i * {_OUT};
+    res[0] = out + i * {layout.out_width};
     if (tf_batch_one(arg, res, iw, w, 0)) return 1;
   }}
   return 0;
@@ -236,7 +270,8 @@ class CompiledBatch:
         self._fn.restype = ctypes.c_int
         self._fn.argtypes = [ctypes.c_longlong, ctypes.c_void_p, ctypes.c_void_p]
         self._lib = lib  # keeps the library loaded while the function lives
-        self._step = _Entry(lib, "tf_batch_step", (self.layout.width, _STATE, 1), _STATE)
+        m = self.layout.integrated
+        self._step = _Entry(lib, "tf_batch_step", (self.layout.width, m, 1), m)
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
         self.substeps = substeps
         self.rows = self._constant_rows(plant, dt_s / TIME_SCALE_S / substeps, x_final)
@@ -259,6 +294,10 @@ class CompiledBatch:
             rows[:, sl["wind"]] = np.column_stack(
                 [np.broadcast_to(np.asarray(v, float), (n,)) for v in (w._w0, w._k, w.phase_rad)]
             )
+        if self.layout.actuators:
+            rows[:, sl["act_const"]] = np.column_stack(
+                [np.broadcast_to(np.asarray(v, float), (n,)) for v in plant._act_constants()]
+            )
         return rows
 
     def take(self, keep) -> CompiledBatch:
@@ -267,60 +306,72 @@ class CompiledBatch:
         out.rows = self.rows[keep]
         return out
 
-    def period(
-        self, plant, s: PlantState, eta: np.ndarray, alpha: np.ndarray
-    ) -> tuple[PlantState, np.ndarray]:
-        """Every flight's state after one period, and the mask of those numpy must redo instead (not
-        finite). A flight whose point left its starting cell, or that reached x_f, is done again alone
-        on the cells-form step (:meth:`_flight_period`)."""
-        rows, sl = self.rows, self.layout.slices
+    def period(self, plant, s: PlantState, act, eta: np.ndarray, alpha: np.ndarray):
+        """Every flight's state (and actuator state, else None) after one period of the applied
+        command (rate limits done), and the mask of the flights numpy must redo instead (not finite).
+        A flight whose point left its starting cell, or that reached x_f, is done again alone on the
+        cells-form step (:meth:`_flight_period`)."""
+        rows, lay = self.rows, self.layout
+        sl = lay.slices
         n = len(s.X)
         if rows.shape[0] != n:
             raise ValueError(f"compiled batch: {rows.shape[0]} rows for {n} flights")
         # the numpy path's cell of each flight's start, as its own look-up leaves it
         thrust = plant.model.aircraft.thrust
         thrust._lookup_array(s.V, s.h * LENGTH_SCALE_FT)
-        at = sl["state"].start
-        for k, v in enumerate(s):
-            rows[:, at + k] = v
+        start = (*s, *act[:_ACT]) if lay.actuators else tuple(s)
+        for k, v in enumerate(start):
+            rows[:, sl["state"].start + k if k < _STATE else sl["act"].start + k - _STATE] = v
         rows[:, sl["command"].start] = eta
         rows[:, sl["command"].start + 1] = alpha
         at = sl["cell"].start
         for k, v in enumerate(thrust._cell):
             rows[:, at + k] = v
-        out = np.empty((n, _OUT))
+        out = np.empty((n, lay.out_width))
         if n and self._fn(n, rows.ctypes.data, out.ctypes.data) != 0:
             raise PlantCompileError("the compiled batch period returned an error")
-        end = PlantState(*(out[:, k].copy() for k in range(_STATE)))
-        numpy = ~np.isfinite(out[:, :_STATE]).all(axis=1)
-        for j in np.nonzero((out[:, _STATE] != 0.0) & ~numpy)[0]:
+        m = lay.integrated
+        numpy = ~np.isfinite(out[:, :m]).all(axis=1)
+        for j in np.nonzero((out[:, m] != 0.0) & ~numpy)[0]:
             again = self._flight_period(int(j))
             if again is None:
                 numpy[j] = True
             else:
-                for v, x in zip(end, again, strict=True):
-                    v[j] = x
-        return end, numpy
+                out[j, :m] = again
+        end = PlantState(*(out[:, k].copy() for k in range(_STATE)))
+        if not lay.actuators:
+            return end, None, numpy
+        # FlightPlant._rk4_act's actuator state: the integrated three, then the command applied
+        return (
+            end,
+            ActuatorState(*(out[:, k].copy() for k in range(_STATE, m)), eta.copy(), alpha.copy()),
+            numpy,
+        )
 
-    def _flight_period(self, j: int) -> PlantState | None:
-        """Flight ``j``'s period by the one flight's sub-step loop (:func:`~tf_core.simulation.advance_held`:
-        the landing on x_f too) on the cells-form step; None if it is not finite (numpy decides)."""
+    def _flight_period(self, j: int) -> list[float] | None:
+        """Flight ``j``'s integrated state after its period by the one flight's sub-step loop
+        (:func:`~tf_core.simulation.advance_held`: the landing on x_f too) on the cells-form step;
+        None if it is not finite (numpy decides)."""
         row, x, d = self._step.ins
         row[:] = self.rows[j].tolist()
-        sl = self.layout.slices
+        lay = self.layout
+        sl = lay.slices
 
-        def step(s, _extra, dtau):
-            x[:] = s
+        def step(s, extra, dtau):
+            x[:] = (*s, *extra)
             d[0] = dtau
-            return PlantState(*self._step()), None
+            y = self._step()
+            return PlantState(*y[:_STATE]), tuple(y[_STATE:])
 
         start = PlantState(*row[sl["state"]])
+        extra = tuple(row[sl["act"]]) if lay.actuators else ()
         dtau, x_final = row[sl["dtau"].start], row[sl["x_final"].start]
         try:
-            end = advance_held(step, start, None, dtau, self.substeps, x_final)[0]
+            end, end_extra = advance_held(step, start, extra, dtau, self.substeps, x_final)
         except ArithmeticError:
             return None
-        return end if all(math.isfinite(v) for v in end) else None
+        y = [*end, *end_extra]
+        return y if all(math.isfinite(v) for v in y) else None
 
 
 def select_batch(plant, substeps: int, dt_s: float, x_final: float, code: str, directory: Path | None = None):

@@ -77,12 +77,25 @@ from .simulation import (
     note_contact,
     state_is_valid,
 )
+from .symbolic import is_symbolic
 from .terrain import Terrain
 from .units import TIME_SCALE_S
 
 
 def _is_array(*values) -> bool:
     return any(isinstance(v, np.ndarray) for v in values)
+
+
+def _pick(flag, on, off):
+    """``on`` where ``flag`` else ``off``: a bool (one flight, or a batch that agrees), a mask (a
+    batch), or a CasADi expression (a traced batch, :mod:`tf_core.compiled_batch`)."""
+    if isinstance(flag, np.ndarray):
+        return np.where(flag, on, off)
+    if is_symbolic(flag):
+        import casadi
+
+        return casadi.if_else(flag, on, off)
+    return on if flag else off
 
 
 class PlantModel:
@@ -262,14 +275,8 @@ class FlightPlant:
 
     def _rates(self, X, h, V, g, al, q, e, eta_c, alpha_c, ops=None):
         inner, lag, wn2, damp, tau_den, tau_on = self._act_constants()
-        if isinstance(inner, np.ndarray):
-            alpha = np.where(inner, al, alpha_c)
-        else:
-            alpha = al if inner else alpha_c
-        if isinstance(lag, np.ndarray):
-            eta = np.where(lag, e, eta_c)
-        else:
-            eta = e if lag else eta_c
+        alpha = _pick(inner, al, alpha_c)
+        eta = _pick(lag, e, eta_c)
         r = time_rates(self._plant.aircraft, X, h, V, g, eta, alpha, self.wind, ops)
         dq = wn2 * (alpha_c - al) - damp * q
         de = (eta_c - e) / tau_den * tau_on
@@ -573,16 +580,26 @@ class SampledBatch:
     """The stepper protocol of :func:`fly_sampled` (one flight's :meth:`SampledFlight.command`)."""
 
     def _advance(self, s: PlantState, act, eta, alpha):
-        if self.compiled is None or act is not None:
+        if self.compiled is None:
             return self._advance_numpy(self.plant, s, act, eta, alpha)
-        out, redo = self.compiled.period(self.plant, s, eta, alpha)
+        applied = self.plant.limit(act, eta, alpha, self.dt_s) if act is not None else (eta, alpha)
+        out, out_act, redo = self.compiled.period(self.plant, s, act, *applied)
         if redo.any():
             # the flights the C leaves to numpy (tf_core.compiled_batch): their period on numpy alone
             j = np.nonzero(redo)[0]
-            again, _ = self._advance_numpy(self.plant.take(j), _take_state(s, j), None, eta[j], alpha[j])
+            again, again_act = self._advance_numpy(
+                self.plant.take(j),
+                _take_state(s, j),
+                act.take(j) if act is not None else None,
+                eta[j],
+                alpha[j],
+            )
             for v, w in zip(out, again, strict=True):
                 v[j] = w
-        return out, None
+            if act is not None:
+                for v, w in zip(out_act, again_act, strict=True):
+                    v[j] = w
+        return out, out_act
 
     def _advance_numpy(self, plant, s: PlantState, act, eta, alpha):
         # tf_core.simulation.advance_held on arrays: every flight steps on together until one would
