@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from tf_core.campaign.spec import campaign_from_section
-from tf_core.campaign.wind import DispersedWind
+from tf_core.campaign.wind import TURBULENCE_COMPONENTS, DispersedWind, dryden_components
 from tf_core.compiled_batch import CompiledBatch, select_batch
 from tf_core.compiled_plant import PlantCompileError
 from tf_core.config import load_aircraft, load_terrain
@@ -56,12 +56,22 @@ def cache(tmp_path_factory):
     return tmp_path_factory.mktemp("batch-cache")
 
 
-def _plant(n: int, rng, *, scaled=True, wind=True, actuators=False) -> FlightPlant:
+def _plant(n: int, rng, *, scaled=True, wind=True, actuators=False, turbulence=False) -> FlightPlant:
     ac = load_aircraft()
     ones = np.ones(n)
     kt, kw = (rng.uniform(0.8, 1.2, n), rng.uniform(0.9, 1.1, n)) if scaled else (ones, ones)
     model = PlantModel(ac, rng.uniform(0.7, 1.3, n), rng.uniform(0.8, 2.0, n), kt, kw)
-    w = DispersedWind(rng.uniform(0.0, 60.0, n), rng.uniform(2_000.0, 20_000.0, n), rng.uniform(0, 6.28, n))
+    turb, phases = None, None
+    if turbulence:  # the campaigns' Dryden field: per-flight sigma, scale length and phases
+        parts = [
+            dryden_components(sg, ln, None)
+            for sg, ln in zip(rng.uniform(2, 10, n), rng.uniform(500, 2500, n), strict=True)
+        ]
+        turb = (np.array([a for a, _ in parts]), np.array([k for _, k in parts]))
+        phases = rng.uniform(0.0, 2 * np.pi, (n, TURBULENCE_COMPONENTS))
+    w = DispersedWind(
+        rng.uniform(0.0, 60.0, n), rng.uniform(2_000.0, 20_000.0, n), rng.uniform(0, 6.28, n), turb, phases
+    )
     act = None
     if actuators:
         # an inner loop on most flights, an engine lag on some, rate limits on all: flags that differ
@@ -106,10 +116,12 @@ def _batch(plant, initial, code, cache=None) -> SampledBatch:
 
 @pytest.mark.parametrize("actuators", [False, True], ids=["no actuators", "actuators"])
 @pytest.mark.parametrize("scaled", [True, False], ids=["thrust-weight scaled", "unscaled"])
-@pytest.mark.parametrize("wind", [True, False], ids=["wind", "calm"])
+@pytest.mark.parametrize("wind", ["turbulent", "wind", "calm"])
 def test_a_period_equals_numpys(cache, scaled, wind, actuators):
     rng = np.random.default_rng(3)
-    plant = _plant(N, rng, scaled=scaled, wind=wind, actuators=actuators)
+    plant = _plant(
+        N, rng, scaled=scaled, wind=wind != "calm", actuators=actuators, turbulence=wind == "turbulent"
+    )
     s, eta, alpha = _states(N, rng)
     act = _act_state(N, rng, eta, alpha) if actuators else None
     py = _batch(plant, s, "python")
@@ -169,7 +181,7 @@ def test_a_flight_does_not_depend_on_its_batch(cache):
 
 
 def test_whole_campaign_flights_equal_numpys():
-    """Case-1 dispersions with model error, wind and actuators, through fly_chunk both ways."""
+    """Case-1 dispersions with model error, wind, turbulence and actuators, through fly_chunk both ways."""
     from tf_core.campaign.run import World, fly_chunk
     from tf_core.config import load_reference_problem
     from tf_core.reference import ReferenceGenerator
@@ -188,6 +200,7 @@ def test_whole_campaign_flights_equal_numpys():
             "thrust_factor": {"dist": "uniform", "low": 0.9, "high": 1.1},
         },
         "wind": {"amplitude_fps": {"dist": "uniform", "low": 0.0, "high": 40.0}},
+        "turbulence": {"sigma_fps": {"dist": "uniform", "low": 0.0, "high": 8.0}},
         "actuators": {
             "alpha_frequency_rad_s": {"dist": "uniform", "low": 6.0, "high": 12.0},
             "engine_lag_s": {"dist": "uniform", "low": 0.3, "high": 1.0},
@@ -214,22 +227,27 @@ def test_what_is_not_covered_runs_on_numpy_with_the_reason(cache):
     rng = np.random.default_rng(2)
     n = 8
     model = PlantModel(load_aircraft(), np.ones(n), np.ones(n), np.ones(n), np.ones(n))
-    wind = DispersedWind(
-        np.full(n, 10.0), np.full(n, 5e3), np.zeros(n), (np.ones((n, 2)), np.ones((n, 2))), np.ones((n, 2))
-    )
-    turbulent = FlightPlant(model, wind, None)
-    fast, report = select_batch(turbulent, SUBSTEPS, DT_S, X_FINAL, "auto", cache)
-    assert fast is None and "turbulence" in report
-    with pytest.raises(PlantCompileError, match="turbulence"):
-        select_batch(turbulent, SUBSTEPS, DT_S, X_FINAL, "compiled", cache)
+    other = FlightPlant(model, _OtherWind(), None)
+    fast, report = select_batch(other, SUBSTEPS, DT_S, X_FINAL, "auto", cache)
+    assert fast is None and "a wind of type _OtherWind is not covered" in report
+    with pytest.raises(PlantCompileError, match="_OtherWind"):
+        select_batch(other, SUBSTEPS, DT_S, X_FINAL, "compiled", cache)
     assert select_batch(_plant(n, rng), SUBSTEPS, DT_S, X_FINAL, "python", cache) == (None, "python")
-    for actuators in (False, True):
-        fast, report = select_batch(
-            _plant(n, rng, actuators=actuators), SUBSTEPS, DT_S, X_FINAL, "auto", cache
-        )
-        assert isinstance(fast, CompiledBatch) and report.startswith("compiled (")
+    for kind in ({}, {"actuators": True}, {"turbulence": True}):
+        fast, report = select_batch(_plant(n, rng, **kind), SUBSTEPS, DT_S, X_FINAL, "auto", cache)
+        assert isinstance(fast, CompiledBatch) and report.startswith("compiled ("), kind
     with pytest.raises(ValueError, match="allowed auto, compiled, python"):
         select_batch(_plant(n, rng), SUBSTEPS, DT_S, X_FINAL, "fast", cache)
+
+
+class _OtherWind:
+    """A wind the compiled batch does not know."""
+
+    def __call__(self, X):
+        return 0.0 * X, 0.0 * X
+
+    def take(self, idx):
+        return self
 
 
 def test_a_campaign_file_names_a_bad_model_code():

@@ -8,16 +8,16 @@ one flight is traced once with CasADi symbols through :meth:`tf_core.simulation.
 writes the equations again), CasADi generates its C, a loop over the flights is added, and the
 system C compiler builds it (:func:`tf_core.compiled_plant.build`: the same flags, cache and checks).
 
-**What each flight brings.** A flight's row holds its state, its held command, the sub-step, x_f, its
-own model (the C_Lalpha and C_D0 coefficients times its Eq. 55 factors, the thrust and weight scales
-of :class:`tf_core.stepper.PlantModel`), its wind's Eq. 59 constants, its actuators' state and
-constants (:meth:`tf_core.stepper.FlightPlant._act_constants`: the inner loop's and the engine lag's
-on/off flags, picked by ``if_else`` as numpy's ``where`` picks them; the rate limits are applied to
-the command before the period, by the numpy code), and the thrust table's cell it starts the period
-in: the corners and axis values of the numpy path's own cell
-(:meth:`tf_core.aircraft.ThrustTable._lookup_array`), on which the C evaluates the same bilinear
-formula. The ``"cells"`` form of the table, which finds the cell by comparisons in the C itself,
-costs about 500 operations per look-up and made a compiled batch slower than numpy
+**What each flight brings.** A flight's row holds its state, its held command, the sub-step, x_f,
+its own model (the C_Lalpha and C_D0 coefficients times its Eq. 55 factors, the thrust and weight
+scales of :class:`tf_core.stepper.PlantModel`), its wind's Eq. 59 constants and turbulence
+components, its actuators' state and constants (:meth:`tf_core.stepper.FlightPlant._act_constants`:
+the inner loop's and the engine lag's on/off flags, picked by ``if_else`` as numpy's ``where`` picks
+them; the rate limits are applied to the command before the period, by the numpy code), and the
+thrust table's cell it starts the period in: the corners and axis values of the numpy path's own
+cell (:meth:`tf_core.aircraft.ThrustTable._lookup_array`), on which the C evaluates the same
+bilinear formula. The ``"cells"`` form of the table, which finds the cell by comparisons in the C
+itself, costs about 500 operations per look-up and made a compiled batch slower than numpy
 (``benchmarks/compiled_plant.py``); given the cell, a look-up is a dozen.
 
 **When numpy does it instead.** The C reports a flight whose period left its starting cell at any
@@ -31,8 +31,9 @@ numpy's vectorised ``exp``/``sin``/``cos`` round otherwise than the C library, a
 its numpy batch in the last bits, as a numpy batch already may from the one flight of
 :func:`tf_core.simulation.simulate_sampled` (``test/core/test_campaign.py`` bounds that);
 ``test/core/test_compiled_batch.py`` compares both paths bit for bit on this machine, with model
-error, wind, actuators, cell changes, landings and divergence. A plant with turbulence is not
-covered (:class:`tf_core.compiled_plant.PlantCompileError` says so), and runs on numpy.
+error, wind, turbulence, actuators, cell changes, landings and divergence. What is not covered
+(another thrust model or wind kind; :class:`tf_core.compiled_plant.PlantCompileError` names it)
+runs on numpy.
 """
 
 from __future__ import annotations
@@ -86,13 +87,18 @@ class _GivenCell:
 class _Layout:
     """Where each quantity sits in a flight's row of doubles (the C function's one input)."""
 
-    def __init__(self, n_cla: int, n_cd0: int, scaled: bool, wind: bool, actuators: bool) -> None:
+    def __init__(
+        self, n_cla: int, n_cd0: int, scaled: bool, wind: bool, actuators: bool, turbulence: int
+    ) -> None:
         names = [("state", _STATE), ("command", 2), ("dtau", 1), ("x_final", 1), ("cell", _CELL)]
         names += [("cla", n_cla), ("cd0", n_cd0)]
         if scaled:
             names.append(("scale", 2))
         if wind:
             names.append(("wind", 3))  # Eq. 59's w0 / v_s, wavenumber per unit X, phase rad
+        if turbulence:
+            # DispersedWind's components in its units: amplitudes, wavenumbers, phases
+            names += [("turb_a", turbulence), ("turb_k", turbulence), ("turb_p", turbulence)]
         if actuators:
             # alpha, its rate, eta at the period's start; FlightPlant._act_constants, per flight
             names += [("act", _ACT), ("act_const", 6)]
@@ -123,8 +129,6 @@ def _structure(plant):
     if wind is None or isinstance(wind, SinusoidalVerticalWind):
         kind = "fixed"
     elif isinstance(wind, DispersedWind):
-        if wind.turbulence is not None:
-            raise PlantCompileError("turbulence is not covered")
         kind = "dispersed"
     else:
         raise PlantCompileError(f"a wind of type {type(wind).__name__} is not covered")
@@ -155,6 +159,14 @@ def _traced_plant(plant, layout: _Layout, row, thrust):
     if kind == "dispersed":
         wind = copy.copy(wind)
         wind._w0, wind._k, wind.phase_rad = part("wind")
+        if wind.turbulence is not None:
+            for name in ("a", "k", "p"):
+                held = np.empty(
+                    layout.slices[f"turb_{name}"].stop - layout.slices[f"turb_{name}"].start, object
+                )
+                for i, v in enumerate(part(f"turb_{name}")):
+                    held[i] = v
+                setattr(wind, f"_t{name}", held)
     traced = copy.copy(plant)
     traced._plant = Plant(ac, wind)
     traced.wind = wind
@@ -186,8 +198,14 @@ def generate_source(plant, substeps: int) -> tuple[str, _Layout]:
 
     _, model, kind = _structure(plant)
     ac = model.aircraft
+    turbulence = 0 if kind != "dispersed" or plant.wind.turbulence is None else plant.wind._ta.shape[-1]
     layout = _Layout(
-        len(ac._cla), len(ac._cd0), model._scale is not None, kind == "dispersed", plant.actuators is not None
+        len(ac._cla),
+        len(ac._cd0),
+        model._scale is not None,
+        kind == "dispersed",
+        plant.actuators is not None,
+        turbulence,
     )
     row = casadi.SX.sym("row", layout.width)
     table = _GivenCell(None)
@@ -294,6 +312,10 @@ class CompiledBatch:
             rows[:, sl["wind"]] = np.column_stack(
                 [np.broadcast_to(np.asarray(v, float), (n,)) for v in (w._w0, w._k, w.phase_rad)]
             )
+        if "turb_a" in sl:
+            w = plant.wind
+            for name, v in (("turb_a", w._ta), ("turb_k", w._tk), ("turb_p", w._tp)):
+                rows[:, sl[name]] = np.broadcast_to(v, (n, v.shape[-1]))
         if self.layout.actuators:
             rows[:, sl["act_const"]] = np.column_stack(
                 [np.broadcast_to(np.asarray(v, float), (n,)) for v in plant._act_constants()]

@@ -98,8 +98,8 @@ class DispersedWind:
             a, kk, p = self._ta, self._tk, self._tp
             for j in range(a.shape[-1]):  # one component at a time: the same sums for a flight and a batch
                 aj, kj, pj = (a[..., j], kk[..., j], p[..., j])
-                if not arr:
-                    aj, kj, pj = float(aj), float(kj), float(pj)
+                if not arr:  # one flight: floats; a traced one (tf_core.compiled_batch): its symbols
+                    aj, kj, pj = aj.item(), kj.item(), pj.item()
                 dw, dw_x = eq59(aj, kj, kj * X + pj, sin, cos)
                 w = w + dw
                 w_x = w_x + dw_x
