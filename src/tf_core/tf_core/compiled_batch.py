@@ -186,13 +186,14 @@ def _step(traced, layout: _Layout, s, act, dtau, eta, alpha):
 def generate_source(plant, substeps: int) -> tuple[str, _Layout]:
     """C source of the batch FlightPlant ``plant``'s two functions (rows: :class:`_Layout`).
 
-    * ``tf_batch_period(n, rows, out)``: ``rows`` n x width doubles (row-major), ``out`` n x 6: each
-      flight's state after ``substeps`` RK4 steps of its held command on the thrust cell its row
+    * ``tf_batch_period(n, rows, out)``: ``rows`` n x width doubles (row-major), ``out`` n x
+      out_width: each flight's integrated state (PlantState's 5, then with actuators their alpha,
+      rate and eta) after ``substeps`` RK4 steps of its held command on the thrust cell its row
       gives, then 1.0 where that will not do (its point left the cell at some stage, or X reached
       x_final), else 0.0;
-    * ``tf_batch_step(row, state, dtau)``: one RK4 step of the flight of ``row`` from ``state`` (5)
-      by ``dtau``, the thrust table in its ``"cells"`` form (the cell found by comparisons, the
-      float path's bits): for the periods the first function leaves.
+    * ``tf_batch_step(row, state, dtau)``: one RK4 step of the flight of ``row`` from its integrated
+      ``state`` by ``dtau``, the thrust table in its ``"cells"`` form (the cell found by comparisons,
+      the float path's bits): for the periods the first function leaves.
     """
     import casadi
 

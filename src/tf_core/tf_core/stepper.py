@@ -455,7 +455,9 @@ def _take_state(s: PlantState, keep) -> PlantState:
 
 class SampledBatch:
     """The plant side of n sampled flights together (arrays); each ends on its own (same rules, same
-    order as :class:`SampledFlight`).
+    order as :class:`SampledFlight`). ``model_code`` (:data:`~tf_core.parameters.MODEL_CODES`) chooses
+    what runs the plant's periods: C where :mod:`tf_core.compiled_batch` covers the plant
+    (``compiled``, ``auto``; :attr:`model_report` says which ran), or numpy (``python``).
 
     Attributes
     ----------
