@@ -299,6 +299,17 @@ def test_cli_run_resumes_and_summarises(tmp_path, capsys, world, monkeypatch):
     capsys.readouterr()
     assert sorted((out / "chunks").glob("*.parquet"))[0].stat().st_mtime_ns == mtime
     _same_table(pq.read_table(out / "flights.parquet"), table)
+    assert first["plant_code"] == {"compiled": 4}  # auto, with a compiler here
+    # a resume may change what runs the plant (how, not what): the same rows, the column says which
+    sorted((out / "chunks").glob("*.parquet"))[1].unlink()
+    argv = ["run", str(path), "--out", str(out), "--no-progress", "--json", "--model-code", "python"]
+    assert campaign_cli.main(argv) == 0
+    mixed = json.loads(capsys.readouterr().out)
+    assert mixed["plant_code"] == {"compiled": 2, "python": 2}
+    again = pq.read_table(out / "flights.parquet")
+    assert again.column("plant_code").to_pylist() == ["compiled", "compiled", "python", "python"]
+    keep = [n for n in table.column_names if n != "plant_code"]
+    _same_table(again.select(keep), table.select(keep))
     # replay through the CLI matches its row
     assert campaign_cli.main(["replay", str(out), "--flight", "2", "--json"]) == 0
     rep = json.loads(capsys.readouterr().out)

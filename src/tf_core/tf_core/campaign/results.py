@@ -65,6 +65,11 @@ def summarize(table, spec, total: int) -> dict:
             for i in worst
         ],
         "distributions": spec.to_dict()["distributions"],
+        # flights per code that ran the plant (a table from before the column: none counted)
+        "plant_code": {
+            str(c): int(k)
+            for c, k in zip(*np.unique(cols.get("plant_code", []), return_counts=True), strict=True)
+        },
     }
 
 
@@ -110,6 +115,8 @@ def summary_markdown(s: dict) -> str:
             f"clearance {'-' if mp is None else format(mp, '.1f')} ft",
         ]
     lines += ["", "Ends: " + ", ".join(f"{k} {v}" for k, v in s["ended"].items()), ""]
+    if s.get("plant_code"):
+        lines += ["Plant periods run by: " + ", ".join(f"{k} {v}" for k, v in s["plant_code"].items()), ""]
     lines += ["Dispersions: " + "; ".join(f"{k} ~ {v}" for k, v in s["distributions"].items()), ""]
     lines += [
         "Worst flights (lowest clearance):",

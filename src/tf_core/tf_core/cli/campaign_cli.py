@@ -1,7 +1,8 @@
 """``tf-campaign``: Monte Carlo campaigns of dispersed flights (batched; in-process or on dask).
 
     tf-campaign run FILE --out DIR [--workers N | --scheduler ADDRESS] [--fly-up on|off] [--overlay FILE]
-                    [--law predictive|nmpc [--nmpc-rate HZ] [--nmpc-clearance]] [--no-progress] [--json]
+                    [--law predictive|nmpc [--nmpc-rate HZ] [--nmpc-clearance]]
+                    [--model-code auto|compiled|python] [--no-progress] [--json]
     tf-campaign replay DIR --flight K [--json]
 
 ``run`` flies the campaign file's flights in batches (default: in this process; ``--workers N`` starts a
@@ -15,7 +16,8 @@ overlay's weights (tf-tune's, the entry of the campaign's scenario) over the law
 ``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft`` per flight. ``--law nmpc`` flies
 every flight with the NMPC peer instead (flight by flight, the NMPC cannot batch; default: the file's
 ``law``), with its solve counts and times per flight; ``--nmpc-rate`` and ``--nmpc-clearance`` set
-what the file's ``nmpc:`` section would. ``replay`` reruns flight
+what the file's ``nmpc:`` section would. ``--model-code`` sets what runs the batches' plant periods
+(the file's ``model_code``; C or numpy, the same rows; a resume may change it). ``replay`` reruns flight
 K alone on the scalar path and compares it with its row. Exit code 2 on bad input, with one line.
 """
 
@@ -26,13 +28,14 @@ import json
 import math
 import signal
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..config import load_aircraft, load_reference_problem, load_terrain
 from ..errors import TfCoreError
-from ..parameters import NMPC, RUN, SIMULATION, Law
+from ..parameters import MODEL_CODES, NMPC, RUN, SIMULATION, Law
 from ..reference import ReferenceGenerator
 
 
@@ -93,6 +96,8 @@ def cmd_run(args) -> int:
     run, spec, world = CampaignRun.prepare(
         path, Path(args.out), _world_factory, fly_up, controller, args.law, nmpc or None
     )
+    if args.model_code is not None:  # how, not what: a resume may change it (the rows are the same)
+        spec = replace(spec, model_code=args.model_code)
     status = 0
     # Ctrl-C, and SIGTERM from a supervisor, stop the run the same way, also when started as a
     # background job (which inherits SIGINT ignored): the finished batches are kept.
@@ -220,6 +225,12 @@ def main(argv: list[str] | None = None) -> int:
         "--nmpc-clearance",
         action="store_true",
         help=f"--law nmpc: impose h >= ground + {NMPC['clearance_margin_ft'].default:g} ft over the horizon",
+    )
+    r.add_argument(
+        "--model-code",
+        choices=MODEL_CODES,
+        help="what runs the batches' plant periods (default: the file's model_code, else auto; "
+        "tf_core.compiled_batch)",
     )
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
