@@ -5,7 +5,8 @@ flights it leaves (a cell left during the period, a landing on x_f) go through t
 on the cells-form step, which has the float path's bits. numpy's ``exp``/``sin``/``cos`` are the C
 library's on a CPU without AVX-512 (this one), and may round otherwise where numpy vectorises them;
 so the comparison is ``==`` where numpy and ``math`` agree on a probe of arguments, else within
-1e-12 relative (:func:`_same`), and the test says which it checked.
+1e-12 relative (:func:`_same`), and the test says which it checked. A fuzz (hypothesis) draws any
+states in and beyond the envelope and the thrust table, with actuators, model error and wind.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from tf_core.campaign.spec import campaign_from_section
 from tf_core.campaign.wind import TURBULENCE_COMPONENTS, DispersedWind, dryden_components
@@ -260,3 +263,36 @@ def test_dtau_is_the_periods():
     rng = np.random.default_rng(1)
     cb = CompiledBatch(_plant(4, rng), SUBSTEPS, DT_S, X_FINAL)
     assert np.all(cb.rows[:, cb.layout.slices["dtau"]] == DT_S / TIME_SCALE_S / SUBSTEPS)
+
+
+_STATES = st.tuples(
+    st.floats(0.0, X_FINAL),  # X
+    st.floats(-2_000.0, 80_000.0),  # altitude ft: below the table's first altitude, past its last
+    st.floats(0.05, 2.5),  # Mach: past the table's last
+    st.floats(-1.4, 1.4),  # gamma rad
+    st.floats(0.0, 1.0),  # eta
+    st.floats(-0.3, 0.5),  # alpha rad
+)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(flights=st.lists(_STATES, min_size=1, max_size=12), seed=st.integers(0, 2**31 - 1))
+def test_fuzz_any_states_give_numpys_period(flights, seed):
+    """Fuzz: any states in and beyond the envelope (and the table), with model error, wind and
+    actuators drawn per flight, give the numpy period's states, finite or not alike."""
+    n = len(flights)
+    rng = np.random.default_rng(seed)
+    plant = _plant(n, rng, actuators=True)
+    cols = np.array(flights, float).T
+    s = PlantState(cols[0], cols[1] / LENGTH_SCALE_FT, cols[2], cols[3], np.zeros(n))
+    eta, alpha = cols[4], cols[5]
+    act = _act_state(n, rng, eta, alpha)
+    py = _batch(plant, s, "python")
+    c = _batch(plant, s, "compiled")
+    with np.errstate(all="ignore"):
+        want, want_act = py._advance(s, act, eta, alpha)
+        got, got_act = c._advance(s, act, eta, alpha)
+    for a, b in zip((*got, *got_act), (*want, *want_act), strict=True):
+        ok = np.isfinite(b)
+        assert np.array_equal(np.isfinite(a), ok)
+        _same(a[ok], b[ok])
