@@ -296,3 +296,24 @@ def test_fuzz_any_states_give_numpys_period(flights, seed):
         ok = np.isfinite(b)
         assert np.array_equal(np.isfinite(a), ok)
         _same(a[ok], b[ok])
+
+
+def test_a_batch_of_one_model_for_every_flight(cache):
+    """Float factors (the same model and wind for every flight) with array states: each flight gets
+    its row, as numpy broadcasts the floats."""
+    rng = np.random.default_rng(9)
+    n = 100
+    plant = FlightPlant(
+        PlantModel(load_aircraft(), 0.9, 1.4, 1.05, 0.97), DispersedWind(30.0, 6_000.0, 0.3), None
+    )
+    s, eta, alpha = _states(n, rng)
+    s = PlantState(*(v[: n - 1] for v in s))  # not the diverging one
+    eta, alpha = eta[: n - 1], alpha[: n - 1]
+    py = _batch(plant, s, "python")
+    c = SampledBatch(plant, load_terrain(), s, X_FINAL, 1.0 / DT_S, SUBSTEPS, False, 600.0, "compiled")
+    assert c.compiled.rows.shape[0] == n - 1
+    with np.errstate(all="ignore"):
+        want, _ = py._advance(s, None, eta, alpha)
+        got, _ = c._advance(s, None, eta, alpha)
+    for a, b in zip(got, want, strict=True):
+        _same(a, b)

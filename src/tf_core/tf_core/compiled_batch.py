@@ -273,12 +273,21 @@ class CompiledBatch:
         End of the flight, dimensionless X.
     directory : Path, optional
         Library cache (:func:`tf_core.compiled_plant.cache_dir` by default).
+    flights : int, optional
+        Flights in the batch (default: the length of the model's per-flight factors; a batch whose
+        factors are floats, the same for every flight, needs it).
 
     Raises PlantCompileError when the plant is not covered, there is no compiler or the build fails.
     """
 
     def __init__(
-        self, plant, substeps: int, dt_s: float, x_final: float, directory: Path | None = None
+        self,
+        plant,
+        substeps: int,
+        dt_s: float,
+        x_final: float,
+        directory: Path | None = None,
+        flights: int | None = None,
     ) -> None:
         from .units import TIME_SCALE_S
 
@@ -293,13 +302,13 @@ class CompiledBatch:
         self._step = _Entry(lib, "tf_batch_step", (self.layout.width, m, 1), m)
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
         self.substeps = substeps
-        self.rows = self._constant_rows(plant, dt_s / TIME_SCALE_S / substeps, x_final)
+        self.rows = self._constant_rows(plant, dt_s / TIME_SCALE_S / substeps, x_final, flights)
 
-    def _constant_rows(self, plant, dtau: float, x_final: float) -> np.ndarray:
-        """The rows' columns that hold over a flight: sub-step, x_f, model, wind."""
+    def _constant_rows(self, plant, dtau: float, x_final: float, flights: int | None) -> np.ndarray:
+        """The rows' columns that hold over a flight: sub-step, x_f, model, wind, actuators."""
         _, model, kind = _structure(plant)
         ac = model.aircraft
-        n = max(np.size(f) for f in model.factors)
+        n = flights if flights is not None else max(np.size(f) for f in model.factors)
         sl = self.layout.slices
         rows = np.zeros((n, self.layout.width))
         rows[:, sl["dtau"]] = dtau
@@ -397,7 +406,15 @@ class CompiledBatch:
         return y if all(math.isfinite(v) for v in y) else None
 
 
-def select_batch(plant, substeps: int, dt_s: float, x_final: float, code: str, directory: Path | None = None):
+def select_batch(
+    plant,
+    substeps: int,
+    dt_s: float,
+    x_final: float,
+    code: str,
+    directory: Path | None = None,
+    flights: int | None = None,
+):
     """``(CompiledBatch or None, report)`` for ``code`` in :data:`~tf_core.parameters.MODEL_CODES`, as
     :func:`tf_core.compiled_plant.select` says it: ``compiled`` raises PlantCompileError when it can
     not be, ``auto`` falls back to numpy with the reason, ``python`` is numpy."""
@@ -406,7 +423,7 @@ def select_batch(plant, substeps: int, dt_s: float, x_final: float, code: str, d
     if code == "python":
         return None, "python"
     try:
-        fast = CompiledBatch(plant, substeps, dt_s, x_final, directory)
+        fast = CompiledBatch(plant, substeps, dt_s, x_final, directory, flights)
     except PlantCompileError as exc:
         if code == "compiled":
             raise

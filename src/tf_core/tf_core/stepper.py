@@ -506,7 +506,9 @@ class SampledBatch:
         from .compiled_batch import select_batch
 
         # the periods in C where the plant is covered (tf_core.compiled_batch), else numpy's
-        self.compiled, self.model_report = select_batch(plant, substeps, self.dt_s, x_final, model_code)
+        self.compiled, self.model_report = select_batch(
+            plant, substeps, self.dt_s, x_final, model_code, flights=n
+        )
 
     @property
     def flying(self) -> bool:
