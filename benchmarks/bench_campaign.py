@@ -113,13 +113,11 @@ def main() -> None:
             thinned[0] += now - thinned[1]
         thinned[1] = now
 
-    from tf_core.compiled_batch import select_batch
-
-    setup = BatchSetup(aircraft, reference, [spec.flight(k) for k in range(n)])
-    print(f"batch plant: {select_batch(setup.plant, 10, 0.01, reference.x_final, args.model_code)[1]}")
     t0 = time.process_time()
     res = fly_chunk(spec, world, 0, n, tick)
     t_batch = time.process_time() - t0
+    ran = ", ".join(sorted(set(res["columns"]["plant_code"])))
+    print(f"batch plant: {ran} (model_code {args.model_code})")
     steps_batch = int(np.sum(res["columns"]["samples"]))
     per_step_batch = t_batch / steps_batch
     mean_steps = steps_batch / n

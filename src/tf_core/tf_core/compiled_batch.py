@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .aircraft import ThrustSample
+from .aircraft import ThrustSample, ThrustTable
 from .compiled_plant import BuildInfo, PlantCompileError, _c_source, _Entry, _load_built, _traced_source
 from .parameters import MODEL_CODES
 from .simulation import Plant, PlantState, advance_held
@@ -123,7 +123,7 @@ def _structure(plant):
     model = plant.model
     if not isinstance(model, PlantModel):
         raise PlantCompileError(f"a plant model of type {type(model).__name__} is not covered")
-    if type(model.aircraft.thrust).__name__ != "ThrustTable":
+    if type(model.aircraft.thrust) is not ThrustTable:
         raise PlantCompileError("a thrust model other than the table is not covered")
     wind = plant.wind
     if wind is None or isinstance(wind, SinusoidalVerticalWind):
@@ -161,10 +161,9 @@ def _traced_plant(plant, layout: _Layout, row, thrust):
         wind._w0, wind._k, wind.phase_rad = part("wind")
         if wind.turbulence is not None:
             for name in ("a", "k", "p"):
-                held = np.empty(
-                    layout.slices[f"turb_{name}"].stop - layout.slices[f"turb_{name}"].start, object
-                )
-                for i, v in enumerate(part(f"turb_{name}")):
+                symbols = part(f"turb_{name}")
+                held = np.empty(len(symbols), object)  # filled one by one: numpy would unpack an SX
+                for i, v in enumerate(symbols):
                     held[i] = v
                 setattr(wind, f"_t{name}", held)
     traced = copy.copy(plant)
@@ -351,9 +350,11 @@ class CompiledBatch:
         # the numpy path's cell of each flight's start, as its own look-up leaves it
         thrust = plant.model.aircraft.thrust
         thrust._lookup_array(s.V, s.h * LENGTH_SCALE_FT)
-        start = (*s, *act[:_ACT]) if lay.actuators else tuple(s)
-        for k, v in enumerate(start):
-            rows[:, sl["state"].start + k if k < _STATE else sl["act"].start + k - _STATE] = v
+        for k, v in enumerate(s):
+            rows[:, sl["state"].start + k] = v
+        if lay.actuators:
+            for k, v in enumerate(act[:_ACT]):
+                rows[:, sl["act"].start + k] = v
         rows[:, sl["command"].start] = eta
         rows[:, sl["command"].start + 1] = alpha
         at = sl["cell"].start

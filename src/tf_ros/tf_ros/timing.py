@@ -90,7 +90,7 @@ class LoopStats:
 
     def finish(self, now_s: float) -> bool:
         """Register the end of the callback's work; True (and counted) if it ran past the next release."""
-        missed = now_s > self.t0_s + (self._slot + 1) * self.period_s
+        missed = now_s > self.next_release_s()
         if missed:
             self.deadline_misses += 1
         return missed
