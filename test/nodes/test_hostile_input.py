@@ -164,9 +164,11 @@ def test_tf_fly_reports_a_second_command_writer_as_compromised(tmp_path, context
     ex.add_node(rogue)
     timer = rogue.create_timer(0.05, lambda: pub.publish(encode_command(10_000_000, 50.0, 1.2)))
     proc = subprocess.Popen(
-        # 10 s of flight (about 2 s of wall time in lock-step): the sim's reader must discover the
-        # rogue before the flight ends; a 3 s flight ended before it once in a full suite run.
-        [sys.executable, "-m", "tf_bringup.fly", "--max-flight-time", "10", "--json"],
+        # The sim's process must discover the rogue before the flight ends. If Fast DDS's first
+        # participant announcements are missed, the next come every 3 s; 3 s and 10 s flights (about
+        # 0.6 and 2 s of wall time in lock-step) ended before that in full suite runs. 30 s of flight
+        # lasts 4-6 s of wall time, past two announcement periods.
+        [sys.executable, "-m", "tf_bringup.fly", "--max-flight-time", "30", "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
