@@ -68,7 +68,15 @@ def test_tf_paper_flies_an_overlays_model_error_estimate_in_sampled_mode_and_say
     captured = capsys.readouterr()
     assert rc == 0, captured.err
     me = json.loads(captured.out)["model_error"]
-    assert me["sampled"] == {"rate_hz": 100.0, "plant_substeps": 10, "bias_time_constant_s": 0.1}
+    assert me["sampled"] == {
+        "rate_hz": 100.0,
+        "plant_substeps": 10,
+        "bias_time_constant_s": 0.1,
+        "why": "bias_time_constant_s = 0.1: the model-error estimate",
+    }
     assert not me["crashed"] and me["min_dh_ft"] > -50.0
     assert abs(me["dy_f_ft"]) < 6.94 and abs(me["dv_f_fps"]) < 30.7 and abs(me["dgamma_f_deg"]) < 0.0010
-    assert "**Sampled mode, with the model-error estimate**" in (tmp_path / "report.md").read_text("utf-8")
+    report = (tmp_path / "report.md").read_text("utf-8")
+    assert "**Sampled mode, with the model-error estimate" in report
+    why = "bias_time_constant_s = 0.1: the model-error estimate"
+    assert f"model_error (100 Hz, 10 RK4 sub-steps; {why})" in report

@@ -56,7 +56,13 @@ def test_score_constraints_nominal_exact_and_terminal_errors_no_worse():
     ok = score_metrics([_m("nominal", max_dh=1e-6), _m("case1", dy=0.005, dv=0.05, dg=1e-4)], base)
     assert ok.nominal_exact and ok.terminal_violations == 0.0  # all within the floors
     worse = score_metrics([_m("nominal", max_dh=1e-6), _m("case1", dy=0.02, dv=0.05, dg=1e-4)], base)
-    assert worse.terminal_violations == pytest.approx(1.0)  # 0.02 against the 0.01 ft floor
+    assert worse.terminal_violations == pytest.approx(0.02 / 0.0101 - 1.0)  # 0.02 against 1e-4 + 0.01 ft
+    # Larger errors: worse only by more than the floor (wind600: 0.6181 ft against the paper's 0.6161)
+    base = {"wind600": _m("wind600", dy=0.6161, dv=-21.26, dg=-0.1484)}
+    close = score_metrics([_m("wind600", dy=0.6181, dv=-20.65, dg=-0.1482)], base)
+    assert close.terminal_violations == 0.0
+    far = score_metrics([_m("wind600", dy=0.6361, dv=-20.65, dg=-0.1502)], base)
+    assert far.terminal_violations == pytest.approx(0.6361 / 0.6261 - 1.0 + 0.1502 / 0.1494 - 1.0)
     inexact = score_metrics([_m("nominal", max_dh=0.5)], base)
     assert not inexact.nominal_exact and inexact.value > ok.value and worse.value > ok.value
 

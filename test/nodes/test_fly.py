@@ -268,3 +268,20 @@ def test_the_model_error_estimate_through_the_nodes_reproduces_the_core(domain_i
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert s["ended"] == "x_final" and s["max_rel_diff_vs_core"] < 1e-9
     assert abs(s["dy_f_ft"]) < 0.05 and abs(s["dv_f_fps"]) < 1.0  # README: -6.94 ft, -30.7 ft/s without
+
+
+def test_a_gain_schedule_through_the_nodes_reproduces_the_core(domain_id, tmp_path):
+    """An overlay's gain schedule (tf_core.schedule: far weights and a band in ft, node parameters in m)
+    reaches the controller node: wind600, the paper's wind weights near the reference and softer ones
+    far from it, through the processes equals the core's flight, and it stays clear of the ground that
+    the paper's weights alone hit 100 ft deep (README)."""
+    from tf_core.overlay import overlay_text
+
+    schedule = {"schedule_near_ft": 40.0, "schedule_far_ft": 120.0, "far_delta": 0.0075, "far_q_h": 2845.0}
+    schedule.update(far_q_v=2.41, far_q_gamma=0.707, far_r_eta=3.7e-4, far_r_alpha=0.629)
+    ov = tmp_path / "schedule.yaml"
+    ov.write_text(overlay_text(schedule, "test"), encoding="utf-8")
+    proc, s = _fly("--scenario", "wind600", "--overlay", str(ov), "--fly-up", "off")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert s["ended"] == "x_final" and s["max_rel_diff_vs_core"] < 1e-9
+    assert s["crashed"] is False and s["min_dh_ft"] > -50.0

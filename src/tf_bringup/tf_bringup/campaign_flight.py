@@ -17,7 +17,7 @@ from tf_core.campaign.run import CampaignRun, World, campaign_flight_plant, repl
 from tf_core.config import load_aircraft
 from tf_core.errors import InputError
 from tf_core.metrics import compare_logs
-from tf_core.parameters import NMPC, Law, ground_contact_mode
+from tf_core.parameters import LAW, NMPC, Law, ground_contact_mode, to_node_parameters
 from tf_core.reference import ReferenceTable
 from tf_core.simulation import ground_clearance_ft
 from tf_core.units import dimensionless_to_ft
@@ -54,7 +54,7 @@ def _as_flown(args, run: CampaignRun, spec) -> list[str]:
         )
     args.fly_up = flew
     overlay = run.options().get("controller_overlay", {})
-    params = [f"tf_controller_node:{k}:={v!r}" for k, v in overlay.items()]
+    params = [f"tf_controller_node:{k}:={v!r}" for k, v in to_node_parameters(LAW, overlay).items()]
     if spec.fly_up:
         from tf_core.protection import SI_FIELDS, FlyUpParameters
         from tf_core.protection_batch import campaign_fly_up_parameters

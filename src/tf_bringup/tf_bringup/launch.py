@@ -220,8 +220,10 @@ def overlay_controller(args) -> dict:
 
 def _overlay_params(args) -> list[str]:
     """The overlay's weights as the controller's -p arguments (they override the scenario's)."""
+    from tf_core.parameters import LAW, to_node_parameters
+
     out = []
-    for k, v in overlay_controller(args).items():
+    for k, v in to_node_parameters(LAW, overlay_controller(args)).items():
         out += ["-p", f"{k}:={v!r}"]
     return out
 

@@ -47,7 +47,7 @@ from tf_core.interface import (
     TOPIC_STATE,
 )
 from tf_core.nmpc import NmpcController, NmpcParameters, NmpcProblem
-from tf_core.parameters import NMPC, Law
+from tf_core.parameters import LAW, NMPC, Law, from_node_parameters
 from tf_core.protection import FlyUpMonitor, parameters_from_si
 from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore
@@ -67,7 +67,6 @@ from .parameters import specs as parameter_specs  # the name tf_bag.regress impo
 
 NODE_NAME = "tf_controller_node"
 """Default node name, also the executable name."""
-LAW_FIELDS = tuple(LawParameters.__dataclass_fields__)
 REJECT_REASONS = STATE_REJECT_KINDS
 TRACE_COLUMNS = ("release", "start", "solved", "published", "gc")
 """Stamps of one solve in the ``TF_LOOP_TRACE`` file (:class:`tf_ros.realtime.PeriodTrace`)."""
@@ -97,7 +96,7 @@ class ControllerNode(FlightNode):
                 "aircraft_file": str(aircraft_file or ""),
                 "aircraft_sha256": content_hash(self.aircraft),
             }
-            self.law_params = LawParameters(**{k: p[k] for k in LAW_FIELDS})
+            self.law_params = LawParameters(**from_node_parameters(LAW, p))
             # One terrain for the fly-up and the NMPC's clearance: the flight's own (same as the sim's).
             terrain_file = p["terrain_file"] or scenario_files.terrain
             self.fly_up = None
@@ -139,7 +138,7 @@ class ControllerNode(FlightNode):
 
     def on_weights(self, changes: dict) -> str | None:
         """New weights mid-flight: validated by LawParameters; applied from the next solve."""
-        changed = {k: v for k, v in changes.items() if k in LAW_FIELDS}
+        changed = from_node_parameters(LAW, changes)
         if not changed:
             return None
         if self.law == Law.NMPC:

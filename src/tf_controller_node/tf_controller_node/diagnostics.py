@@ -46,6 +46,8 @@ def solve_diagnostics(node, res, solve_s: float, fly) -> tuple[int, str, dict]:
                 "nmpc_held_total": core.held,
             }
         )
+    elif node.core.law.params.scheduled:  # tf_core.schedule: the far weights' share of this command
+        values["schedule_blend"] = float(node.core.blend)
     if fly is not None:
         values.update(fly_up_values(node.fly_up, fly))
     converged = bool(res.converged)

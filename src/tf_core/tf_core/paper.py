@@ -116,8 +116,9 @@ def run_scenario(
         model, which cannot be solved at every right-hand-side evaluation, so it flies the sampled loop
         (``simulate_sampled``, the nodes' loop) at ``nmpc_rate_hz`` (default the scenario's rate) with
         the scenario's plant step; its solve statistics go into ``metrics["nmpc"]``. The law with the
-        model-error estimate (the scenario's ``bias_time_constant_s`` > 0, e.g. from an overlay) also
-        flies the sampled loop, at the scenario's rate (``metrics["sampled"]``).
+        model-error estimate (the scenario's ``bias_time_constant_s`` > 0) or a gain schedule
+        (``schedule_far_ft`` > 0, :mod:`tf_core.schedule`), e.g. from an overlay, also flies the sampled
+        loop, at the scenario's rate (``metrics["sampled"]``)
     nmpc : NmpcParameters, optional
         The NMPC's settings (default :class:`~tf_core.nmpc.NmpcParameters`).
     max_time_s : float
@@ -130,7 +131,7 @@ def run_scenario(
         return _run_nmpc(sc, aircraft, terrain, reference, progress, nmpc, nmpc_rate_hz, max_time_s)
     if law != parameters.Law.PREDICTIVE:
         raise InputError(f"law = {law!r}: allowed {' or '.join(parameters.RUN['law'].choices)}")
-    if sc.law.bias_time_constant_s > 0.0:
+    if sc.law.sampled_only:
         return _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s)
     t0 = time.perf_counter()
     log = simulate_paper(
@@ -152,8 +153,9 @@ def run_scenario(
 
 
 def _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s) -> ScenarioRun:
-    """The law with the model-error estimate (an overlay's ``bias_time_constant_s``): it works from a
-    sampled controller's samples, so the flight is the sampled loop at the scenario's rate and step."""
+    """The law with the model-error estimate or a gain schedule (an overlay's ``bias_time_constant_s``,
+    ``schedule_far_ft``): a sampled controller's, so the flight is the sampled loop at the scenario's
+    rate and step."""
     s = sc.simulation
     ctl = sc.controller(aircraft, reference)
     run = _fly_sampled(sc, ctl, aircraft, terrain, reference, s.rate_hz, s.substeps, progress, max_time_s)
@@ -161,6 +163,7 @@ def _run_sampled(sc, aircraft, terrain, reference, progress, max_time_s) -> Scen
         "rate_hz": s.rate_hz,
         "plant_substeps": s.substeps,
         "bias_time_constant_s": sc.law.bias_time_constant_s,
+        "why": sc.law.sampled_only,
     }
     return run
 
@@ -661,19 +664,20 @@ def _switches_text(reference: ReferenceTable) -> str:
 
 
 def _sampled_note(runs: dict[str, ScenarioRun]) -> list[str]:
-    """The report's statement that flights with the model-error estimate flew the sampled loop."""
+    """The report's statement that flights with the model-error estimate or a gain schedule flew the
+    sampled loop."""
     sampled = {n: r.metrics["sampled"] for n, r in runs.items() if "sampled" in r.metrics}
     if not sampled:
         return []
-    text = ", ".join(
-        f"{n} ({s['rate_hz']:g} Hz, {s['plant_substeps']} RK4 sub-steps, τ = {s['bias_time_constant_s']:g} s)"
+    text = "; ".join(
+        f"{n} ({s['rate_hz']:g} Hz, {s['plant_substeps']} RK4 sub-steps; {s['why']})"
         for n, s in sampled.items()
     )
     return [
-        f"**Sampled mode, with the model-error estimate** (`bias_time_constant_s`, "
-        f"`tf_core.model_error_aware`, not in the paper): {text}. The estimate works from a sampled "
-        "controller's samples, so these flights are the sampled loop (`simulate_sampled`, the nodes' "
-        "loop), not paper mode; the paper's columns are the paper's law's values, for comparison.",
+        "**Sampled mode, with the model-error estimate (`tf_core.model_error_aware`) or a gain schedule "
+        f"(`tf_core.schedule`), neither in the paper**: {text}. Both work from a sampled controller's "
+        "samples, so these flights are the sampled loop (`simulate_sampled`, the nodes' loop), not paper "
+        "mode; the paper's columns are the paper's law's values, for comparison.",
         "",
     ]
 

@@ -219,6 +219,22 @@ def defaults(fields: Mapping[str, Field]) -> dict[str, Any]:
     return {name: f.default for name, f in fields.items()}
 
 
+def to_node_parameters(fields: Mapping[str, Field], values: Mapping[str, Any]) -> dict[str, Any]:
+    """Core values (core names and units) as node parameters: SI names and values (REP 103)."""
+    return {fields[k].si().name: fields[k].to_si(v) for k, v in values.items()}
+
+
+def from_node_parameters(fields: Mapping[str, Field], values: Mapping[str, Any]) -> dict[str, Any]:
+    """The core values (core names and units) of those ``fields`` present among node parameters
+    ``values`` (SI names and values)."""
+    out = {}
+    for k, f in fields.items():
+        name = f.si().name
+        if name in values:
+            out[k] = f.from_si(values[name])
+    return out
+
+
 def check_all(obj, fields: Mapping[str, Field], label: str) -> None:
     """Check every field of a dataclass instance (the config dataclasses' ``__post_init__``)."""
     for name, f in fields.items():
@@ -269,9 +285,39 @@ LAW = group(
         lo=0.0,
         hi=1e4,
     ),
+    Field(
+        "schedule_near_ft",
+        0.0,
+        "ft",
+        "gain schedule on the altitude error (tf_core.schedule; not in the paper): at |h - h*| up to "
+        "this, {unit}, the law flies its own weights",
+        lo=0.0,
+        hi=1e5,
+    ),
+    Field(
+        "schedule_far_ft",
+        0.0,
+        "ft",
+        "gain schedule: from |h - h*| = this on, {unit}, the law flies the far_* weights; between the "
+        "two edges the two solves' commands are blended linearly in |h - h*|; 0: no schedule, the "
+        "paper's law",
+        lo=0.0,
+        hi=1e5,
+    ),
 )
 """The law's horizon and weights (:class:`tf_core.tf_law.LawParameters`, a scenario's ``controller``,
 an overlay, the controller node)."""
+SCHEDULED_WEIGHTS = ("delta", "q_h", "q_v", "q_gamma", "r_eta", "r_alpha")
+"""The weights a gain schedule changes (:mod:`tf_core.schedule`): far from the reference the law
+flies ``far_<name>`` for each of these."""
+LAW.update(
+    {
+        f"far_{k}": dataclasses.replace(
+            LAW[k], name=f"far_{k}", description="gain schedule, far from the reference: " + LAW[k].text
+        )
+        for k in SCHEDULED_WEIGHTS
+    }
+)
 
 THEOREM2 = {k: dataclasses.replace(LAW[k], lo_open=True) for k in ("delta", "q_h", "q_v", "q_gamma")}
 """Theorem 2's weights (:class:`tf_core.theorem2.Theorem2Parameters`): the law's, each strictly positive

@@ -29,8 +29,9 @@ from .errors import InputError
 from .events import FlightEvent
 from .model_error_aware import RateBias
 from .reference import ReferencePoint, ReferenceTable
+from .schedule import blend_weight, blended
 from .terrain import Terrain
-from .tf_law import LawResult, TerrainFollowingLaw
+from .tf_law import LawParameters, LawResult, TerrainFollowingLaw
 from .units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS, TIME_SCALE_S
 from .wind import VerticalWind
 
@@ -229,35 +230,65 @@ class ControllerCore:
         self.reference = reference
         self._offset: tuple[float, float] | None = None
         self.bias = RateBias()
+        self._far: TerrainFollowingLaw | None = None  # the gain schedule's far law (tf_core.schedule)
+        self._far_offset: tuple[float, float] | None = None
+        self._far_of: LawParameters | None = None  # the parameters self._far was made from
+        self.blend: float | np.ndarray = 0.0
+        """The gain schedule's share of the far law in the last command (0 without a schedule)."""
 
     def reset(self) -> None:
-        self._offset = None
+        self._offset = self._far_offset = None
         self.bias.reset()
+        self.blend = 0.0
 
     def take(self, keep) -> None:
         """A batch controller keeps the warm starts of the flights ``keep`` (index or mask) only."""
         if self._offset is not None:
             self._offset = (self._offset[0][keep], self._offset[1][keep])
+        if self._far_offset is not None:
+            self._far_offset = (self._far_offset[0][keep], self._far_offset[1][keep])
+        if isinstance(self.blend, np.ndarray):
+            self.blend = self.blend[keep]
         self.bias.take(keep)
 
     def solve(
         self, X: float, h: float, V: float, gamma: float, ref: ReferencePoint | None = None
     ) -> LawResult:
         ref = self.reference.at(X) if ref is None else ref
-        tau_s = self.law.params.bias_time_constant_s
+        params = self.law.params
+        tau_s = params.bias_time_constant_s
         if tau_s > 0.0:  # the model-error estimate (tf_core.model_error_aware; off in the paper's law)
             self.bias.update(self.law.aircraft, X, h, V, gamma, tau_s)
-            ref = self.bias.shifted(self.law, ref)
         elif self.bias.started:  # turned off mid-flight (a node's parameter): on again, it starts afresh
             self.bias.reset()
-        warm = None
-        if self._offset is not None:
-            warm = (ref.eta + self._offset[0], ref.alpha + self._offset[1])
-        res = self.law.solve(h, V, gamma, ref, warm)
-        self._offset = (res.eta - ref.eta, res.alpha - ref.alpha)
+        res, self._offset = self._solve(self.law, h, V, gamma, ref, self._offset, tau_s > 0.0)
+        if params.scheduled:  # tf_core.schedule: the far weights' solve too, blended by |h - h*|
+            far = self._far_law(params)
+            res_far, self._far_offset = self._solve(far, h, V, gamma, ref, self._far_offset, tau_s > 0.0)
+            self.blend = blend_weight(h, ref.h, params.schedule_near_ft, params.schedule_far_ft)
+            res = blended(res, res_far, self.blend)
+        elif self._far is not None:  # turned off mid-flight: the far law's warm start is stale
+            self._far = self._far_offset = self._far_of = None
+            self.blend = 0.0
         if tau_s > 0.0:
             self.bias.solved(X, h, V, gamma, res.eta, res.alpha)
         return res
+
+    def _solve(self, law, h, V, gamma, ref, offset, biased):
+        """One law's solve from its own warm start; returns the result and the new offset."""
+        if biased:
+            ref = self.bias.shifted(law, ref)
+        warm = None if offset is None else (ref.eta + offset[0], ref.alpha + offset[1])
+        res = law.solve(h, V, gamma, ref, warm)
+        return res, (res.eta - ref.eta, res.alpha - ref.alpha)
+
+    def _far_law(self, params: LawParameters) -> TerrainFollowingLaw:
+        if params is not self._far_of:  # new weights (a node's parameter change): the far law anew
+            far = params.far()
+            if self._far is None or self._far.params != far:
+                self._far, self._far_offset = TerrainFollowingLaw(self.law.aircraft, far), None
+            self._far_of = params
+        return self._far
 
     def applied(self, eta, alpha) -> None:
         """The command applied over the coming period, where it is not the law's (a fly-up's)."""
@@ -501,11 +532,10 @@ def simulate_paper(
     """
     check_state(initial, "initial")
     parameters.SIMULATION["step"].check(step, "paper-mode")  # the registry's range
-    if law.params.bias_time_constant_s > 0.0:
+    if law.params.sampled_only:
         raise InputError(
-            f"controller bias_time_constant_s = {law.params.bias_time_constant_s!r}: the model-error "
-            "estimate works from the samples of a sampled controller; paper mode solves the law at every "
-            "RK4 stage (use sampled mode, or 0)"
+            f"controller {law.params.sampled_only} works from the samples of a sampled controller; paper "
+            "mode solves the law alone at every RK4 stage (use sampled mode, or 0)"
         )
     grid = _paper_grid(reference, step)
     mids = 0.5 * (grid[:-1] + grid[1:])

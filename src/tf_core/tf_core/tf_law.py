@@ -23,6 +23,7 @@ converged or hit the cap, converged flights holding their value.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import asdict, dataclass
 from typing import NamedTuple
@@ -32,8 +33,9 @@ import numpy as np
 from .aircraft import Aircraft, StateTerms
 from .dynamics import control_sensitivities, specific_forces
 from .elementary import MATH_OPS, clip_float, ops_for
+from .errors import InputError
 from .held_ops import HeldOps
-from .parameters import LAW, check_all
+from .parameters import LAW, SCHEDULED_WEIGHTS, check_all
 from .reference import ReferencePoint
 
 
@@ -74,6 +76,13 @@ class LawParameters:
     bias_time_constant_s : float
         Time constant of the model-error estimate, s (:mod:`tf_core.model_error_aware`, applied by
         :class:`~tf_core.simulation.ControllerCore`); 0, the default, is the paper's law.
+    schedule_near_ft, schedule_far_ft : float
+        Gain schedule on the altitude error |h - h*|, ft (:mod:`tf_core.schedule`, applied by
+        :class:`~tf_core.simulation.ControllerCore`): the weights above up to ``schedule_near_ft``,
+        the ``far_*`` weights from ``schedule_far_ft`` on, the two commands blended between.
+        ``schedule_far_ft`` = 0, the default, is no schedule (the paper's law).
+    far_delta, far_q_h, far_q_v, far_q_gamma, far_r_eta, far_r_alpha : float
+        The far weights of the schedule (ranges those of the weights above).
     """
 
     delta: float = LAW["delta"].default
@@ -85,12 +94,46 @@ class LawParameters:
     tolerance: float = LAW["tolerance"].default
     max_iterations: int = LAW["max_iterations"].default
     bias_time_constant_s: float = LAW["bias_time_constant_s"].default
+    schedule_near_ft: float = LAW["schedule_near_ft"].default
+    schedule_far_ft: float = LAW["schedule_far_ft"].default
+    far_delta: float = LAW["far_delta"].default
+    far_q_h: float = LAW["far_q_h"].default
+    far_q_v: float = LAW["far_q_v"].default
+    far_q_gamma: float = LAW["far_q_gamma"].default
+    far_r_eta: float = LAW["far_r_eta"].default
+    far_r_alpha: float = LAW["far_r_alpha"].default
 
     def __post_init__(self) -> None:
         check_all(self, LAW, "controller")  # defaults and ranges: tf_core.parameters.LAW
+        if self.scheduled and not self.schedule_near_ft < self.schedule_far_ft:
+            raise InputError(
+                f"controller schedule_near_ft = {self.schedule_near_ft!r}, schedule_far_ft = "
+                f"{self.schedule_far_ft!r}: a gain schedule needs schedule_near_ft < schedule_far_ft "
+                "(schedule_far_ft = 0: no schedule)"
+            )
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+    @property
+    def scheduled(self) -> bool:
+        """Whether the law flies a gain schedule (:mod:`tf_core.schedule`)."""
+        return self.schedule_far_ft > 0.0
+
+    @property
+    def sampled_only(self) -> str | None:
+        """Why these parameters need a sampled controller (a state history, or two solves blended),
+        or None: paper mode, which solves the law alone at every RK4 stage, can fly them."""
+        if self.bias_time_constant_s > 0.0:
+            return f"bias_time_constant_s = {self.bias_time_constant_s!r}: the model-error estimate"
+        if self.scheduled:
+            return f"schedule_far_ft = {self.schedule_far_ft!r}: the gain schedule"
+        return None
+
+    def far(self) -> LawParameters:
+        """The law of the schedule's far weights (the same tolerance, cap and estimate; no schedule)."""
+        far = {k: getattr(self, f"far_{k}") for k in SCHEDULED_WEIGHTS}
+        return dataclasses.replace(self, **far, schedule_near_ft=0.0, schedule_far_ft=0.0)
 
 
 class LawResult(NamedTuple):

@@ -11,7 +11,7 @@ in sampled mode (what the nodes run); the score is lexicographic, folded into on
 with two constraints: nominal tracking stays exact (|Δy| at most :data:`NOMINAL_TOLERANCE_FT` on the
 nominal flight, above everything; with Δ = 0 the law returns r* for any weights, so only the
 fixed-point tolerance can spoil it), and the terminal errors of each paper scenario are no worse than
-with the paper's gains (each |e| at most max(|e_paper|, floor), floors in :data:`TERMINAL_FLOORS`),
+with the paper's gains (each |e| at most |e_paper| + floor, floors in :data:`TERMINAL_FLOORS`),
 ranked after the contacts and before the undershoot.
 
 The search space is log-uniform in each weight, inside the ranges of
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -53,6 +53,14 @@ SEARCH_SPACE = {
     "r_alpha": (1e-3, 1e1),
 }
 """Default log-uniform bounds of each weight (inside LawParameters' ranges)."""
+SCHEDULE_SPACE = {
+    "schedule_near_ft": (10.0, 500.0),
+    "schedule_width_ft": (10.0, 1000.0),
+}
+"""``tf-tune --schedule``: log-uniform bounds of the gain schedule's band (:mod:`tf_core.schedule`), ft:
+its near edge, and its width (``schedule_far_ft`` = near + width, so the band is never empty). The far
+weights are searched in :data:`SEARCH_SPACE` under ``far_<name>``; the near weights are each
+scenario's own."""
 SETTLE_BAND_FT = 20.0
 """|Δy| band of the settling distance, ft."""
 NOMINAL_TOLERANCE_FT = 0.05
@@ -60,7 +68,10 @@ NOMINAL_TOLERANCE_FT = 0.05
 own error with the paper's gains (0.025 ft at 100 Hz, measured on this version), far below any
 tracking error that matters."""
 TERMINAL_FLOORS = {"dy_f_ft": 0.01, "dv_f_fps": 0.1, "dgamma_f_deg": 0.001}
-"""Terminal errors below these count as equal (no worse) whatever the paper gains' value."""
+"""The resolution of "no worse than the paper gains'": a terminal error counts as worse only where it
+exceeds the paper gains' by more than this, so errors below it are equal whatever the paper gains'
+value, and so are two errors this close (until 2026-12-24 the floor applied to small errors only:
+|e| <= max(|e_paper|, floor); README, gains by search)."""
 CONTACT_WEIGHT = 1e6
 VIOLATION_WEIGHT = 1e4
 UNDERSHOOT_WEIGHT = 100.0
@@ -121,7 +132,7 @@ def settling_distance_ft(arrays: dict, reference: ReferenceTable, band_ft: float
 
 def fly(
     flight: TuningFlight,
-    law: LawParameters | None,
+    law: LawParameters | Mapping[str, float] | None,
     aircraft: Aircraft,
     terrain: Terrain,
     reference: ReferenceTable,
@@ -129,10 +140,13 @@ def fly(
     substeps: int | None = None,
     stop_on_contact: bool = False,
 ) -> dict[str, Any]:
-    """Fly one flight in sampled mode with weights ``law`` (None: the scenario's) and score it.
+    """Fly one flight in sampled mode with weights ``law`` (None: the scenario's; a mapping: fields laid
+    over the scenario's own law, as a gain schedule's far weights and band) and score it.
 
     ``stop_on_contact`` ends the flight at a ground contact (a search need not fly on: the contact
     decides the score; the undershoot is then the depth reached)."""
+    if isinstance(law, Mapping):
+        law = dataclasses.replace(flight.scenario.law, **law)
     sc = flight.scenario if law is None else dataclasses.replace(flight.scenario, law=law)
     monitor = None if protection is None else FlyUpMonitor(aircraft, terrain, protection)
     log = simulate_sampled(
@@ -194,7 +208,7 @@ def score_metrics(results: Sequence[dict], baseline: dict[str, dict] | None = No
             if m[key] is None:
                 violations += 1.0
                 continue
-            limit = max(abs(b[key]) if b[key] is not None else math.inf, floor)
+            limit = (abs(b[key]) if b[key] is not None else math.inf) + floor
             violations += max(0.0, abs(m[key]) / limit - 1.0)
     value = fold(contacts, worst, settle, exact, violations)
     return Score(value, contacts, worst, settle, exact, violations, len(results))
@@ -257,6 +271,36 @@ def law_from_trial_params(params: dict, base: LawParameters | None = None) -> La
     return LawParameters(
         **{**base.as_dict(), **{k: float(v) for k, v in params.items() if k in SEARCH_SPACE}}
     )
+
+
+def schedule_search_space() -> dict[str, tuple[float, float]]:
+    """``tf-tune --schedule``'s parameters and bounds: the far weights, then the band."""
+    return {**{f"far_{k}": b for k, b in SEARCH_SPACE.items()}, **SCHEDULE_SPACE}
+
+
+def schedule_from_trial_params(params: dict, bias_time_constant_s: float = 0.0) -> dict[str, float]:
+    """The fields a ``--schedule`` trial lays over each scenario's own law (checked by LawParameters):
+    the far weights, the band's edges, and the model-error estimate held for the study."""
+    near = float(params["schedule_near_ft"])
+    out = {f"far_{k}": float(params[f"far_{k}"]) for k in SEARCH_SPACE}
+    out.update(schedule_near_ft=near, schedule_far_ft=near + float(params["schedule_width_ft"]))
+    out["bias_time_constant_s"] = float(bias_time_constant_s)
+    LawParameters(**out)  # every range, and near < far
+    return out
+
+
+def shown_law(law: LawParameters | Mapping[str, float]) -> LawParameters:
+    """The law a report shows for ``law``: itself, or a mapping laid over Eq. 52's defaults."""
+    return LawParameters(**law) if isinstance(law, Mapping) else law
+
+
+def searched_weights(law: LawParameters) -> dict[str, float]:
+    """The weights the search chose: a schedule's far weights and band, else the law's weights."""
+    if law.scheduled:
+        out = {f"far_{k}": getattr(law, f"far_{k}") for k in SEARCH_SPACE}
+        out.update(schedule_near_ft=law.schedule_near_ft, schedule_far_ft=law.schedule_far_ft)
+        return out
+    return {k: getattr(law, k) for k in SEARCH_SPACE}
 
 
 def pareto_front(points: np.ndarray) -> np.ndarray:

@@ -90,6 +90,12 @@ class WindAwareController(ControllerCore):
                 f"wind source {source!r} with bias_time_constant_s = {law.params.bias_time_constant_s!r}: "
                 "the model-error estimate already follows the wind; use one of them"
             )
+        if source != "none" and law.params.scheduled:
+            # The wind shift moves the reference by the near law's horizon; the far law's differs.
+            raise ValueError(
+                f"wind source {source!r} with a gain schedule (schedule_far_ft = "
+                f"{law.params.schedule_far_ft!r}): not supported together; use one of them"
+            )
         super().__init__(law, reference)
         self.source = source
         self.wind = wind

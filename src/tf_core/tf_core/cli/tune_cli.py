@@ -79,6 +79,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=BIAS.default,
         help=f"{BIAS.text} (held fixed while the weights are searched; default 0)",
     )
+    p.add_argument(
+        "--schedule",
+        action="store_true",
+        help="search a gain schedule (tf_core.schedule): each scenario keeps its own weights near the "
+        "reference; the far weights and the band's edges are searched",
+    )
     p.add_argument("--no-report", action="store_true", help="only search; write tuned.yaml")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     return p
@@ -86,6 +92,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 SUBSTEPS = SIMULATION["substeps"]
 BIAS = LAW["bias_time_constant_s"]
+SCHEDULE_SEED_BAND = {"schedule_near_ft": 50.0, "schedule_width_ft": 100.0}
+"""``--schedule``: the band of the enqueued first trials, ft (near edge, width)."""
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -132,21 +140,33 @@ def _fly_job(job: tuple) -> dict:
 
 
 def _run_trials(
-    storage: str, study_name: str, n_trials: int, reference_csv: str, flights, baseline, substeps, bias_s
+    storage: str,
+    study_name: str,
+    n_trials: int,
+    reference_csv: str,
+    flights,
+    baseline,
+    substeps,
+    bias_s,
+    schedule=False,
 ):
     import optuna
 
+    from .. import tuning
     from ..tf_law import LawParameters
-    from ..tuning import SEARCH_SPACE, law_from_trial_params, score_metrics
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.load_study(study_name=study_name, storage=storage)
+    space = tuning.schedule_search_space() if schedule else tuning.SEARCH_SPACE
 
     def objective(trial):
-        params = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in SEARCH_SPACE.items()}
-        law = law_from_trial_params(params, LawParameters(bias_time_constant_s=bias_s))
+        params = {k: trial.suggest_float(k, lo, hi, log=True) for k, (lo, hi) in space.items()}
+        if schedule:
+            law = tuning.schedule_from_trial_params(params, bias_s)
+        else:
+            law = tuning.law_from_trial_params(params, LawParameters(bias_time_constant_s=bias_s))
         results = [_fly_job((reference_csv, f, law, False, substeps, True)) for f in flights]
-        score = score_metrics(results, baseline)
+        score = tuning.score_metrics(results, baseline)
         for k, v in score.as_dict().items():
             trial.set_user_attr(k, v)
         return score.value
@@ -181,6 +201,9 @@ def run(args: argparse.Namespace) -> int:
         dispersed_flights,
         law_from_trial_params,
         paper_flights,
+        schedule_from_trial_params,
+        searched_weights,
+        shown_law,
     )
 
     _check(args)
@@ -229,9 +252,18 @@ def run(args: argparse.Namespace) -> int:
             f"--bias-time-constant {args.bias_time_constant:g}: study {args.study!r} in {storage} searched "
             f"with {held:g}; give that, or another --study"
         )
+    scheduled = study.user_attrs.get("schedule")
+    if scheduled is None:
+        scheduled = False if study.trials else args.schedule
+        study.set_user_attr("schedule", scheduled)
+    if scheduled != args.schedule:
+        raise TfCoreError(
+            f"study {args.study!r} in {storage} searched {'a gain schedule' if scheduled else 'one set'}"
+            f"; {'give' if scheduled else 'leave out'} --schedule, or another --study"
+        )
     if not study.trials:
-        # Start from the paper's gains (Eq. 52), so the best found is never worse than them.
-        study.enqueue_trial({k: getattr(LawParameters(), k) for k in SEARCH_SPACE})
+        # Start from the paper's gains (Eq. 52), so the best found is never worse than them,
+        seeds = [{k: getattr(LawParameters(), k) for k in SEARCH_SPACE}]
         # and from Eq. 38's guideline: longer horizons, Q_h at or below its critical value.
         for delta, ratio, q_gamma in (
             (0.0075, 0.5, 1.0),
@@ -239,9 +271,13 @@ def run(args: argparse.Namespace) -> int:
             (0.006, 0.7, 2.0),
             (0.01, 1.0, 4.0),
         ):
-            guide = {k: getattr(LawParameters(), k) for k in SEARCH_SPACE}
+            guide = dict(seeds[0])
             guide.update(delta=delta, q_gamma=q_gamma, q_h=ratio * critical_q_h(delta, q_gamma))
-            study.enqueue_trial(guide)
+            seeds.append(guide)
+        for seed in seeds:  # a schedule: these as the far weights, over a 50-150 ft band
+            if args.schedule:
+                seed = {**{f"far_{k}": v for k, v in seed.items()}, **SCHEDULE_SEED_BAND}
+            study.enqueue_trial(seed)
     base = LawParameters(bias_time_constant_s=args.bias_time_constant)
     done = sum(t.state.is_finished() for t in study.trials)
     todo = max(0, args.trials - done)
@@ -259,6 +295,7 @@ def run(args: argparse.Namespace) -> int:
                     paper_only,
                     args.substeps,
                     args.bias_time_constant,
+                    args.schedule,
                 ),
             )
             for n in per
@@ -286,14 +323,20 @@ def run(args: argparse.Namespace) -> int:
     if not finished:
         raise TfCoreError(f"study {args.study!r} in {storage} has no complete trial")
     best = min(finished, key=lambda t: refolded(t.user_attrs))
-    law = law_from_trial_params(best.params, base)
-    tuned = {k: getattr(law, k) for k in SEARCH_SPACE}
-    if law.bias_time_constant_s > 0.0:
-        tuned["bias_time_constant_s"] = law.bias_time_constant_s
+    if args.schedule:
+        law = schedule_from_trial_params(best.params, args.bias_time_constant)
+        what = "a gain schedule found by search: each scenario's own weights near the reference"
+    else:
+        law = law_from_trial_params(best.params, base)
+        what = "the law's weights found by search (one set for every scenario)"
+    shown = shown_law(law)
+    tuned = searched_weights(shown)
+    if shown.bias_time_constant_s > 0.0:
+        tuned["bias_time_constant_s"] = shown.bias_time_constant_s
     (out / "tuned.yaml").write_text(
         overlay_text(
             tuned,
-            "tf-tune: the law's weights found by search (one set for every scenario)",
+            f"tf-tune: {what}",
             {
                 "study": args.study,
                 "trial": best.number,

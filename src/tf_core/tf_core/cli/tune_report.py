@@ -21,10 +21,11 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
 
     from ..tuning import (
         PAPER_SCENARIOS,
-        SEARCH_SPACE,
         damping_ratio_to_critical,
         dispersed_flights,
         paper_flights,
+        searched_weights,
+        shown_law,
     )
 
     six = paper_flights()
@@ -81,17 +82,20 @@ def write_report(out: Path, study, best, law, ref: str, args, ctx, fly_job, wils
                 },
             }
     trials = [t for t in study.trials if t.value is not None and "contacts" in t.user_attrs]
+    shown = shown_law(law)
     report = {
-        "tuned": {k: getattr(law, k) for k in SEARCH_SPACE},
-        "tuned_bias_time_constant_s": law.bias_time_constant_s,
-        "tuned_q_h_over_critical": damping_ratio_to_critical(law),
+        "tuned": searched_weights(shown),
+        "tuned_bias_time_constant_s": shown.bias_time_constant_s,
+        # a schedule's damping is its far law's (near the reference each scenario keeps its own)
+        "tuned_q_h_over_critical": damping_ratio_to_critical(shown.far() if shown.scheduled else shown),
         "paper_q_h_over_critical": damping_ratio_to_critical(six[2].scenario.law),
         "best_trial": best.number,
         "trials": len(trials),
         "results": rows,
     }
     (out / "report.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
-    _pareto_png(out / "pareto.png", trials, best, law, damping_ratio_to_critical)
+    chosen = report["tuned_q_h_over_critical"]
+    _pareto_png(out / "pareto.png", trials, best, chosen, damping_ratio_to_critical)
     (out / "report.md").write_text(_markdown(report, args, len(campaign)), encoding="utf-8")
     return report
 
@@ -166,10 +170,9 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
         f"| paper (Eq. 52{_paper_exceptions()}) | "
         + " | ".join(f"{getattr(paper, k):g}" for k in _WEIGHT_NAMES)
         + f" | {report['paper_q_h_over_critical']:.3f} |",
-        "| tuned (one set for all) | "
-        + " | ".join(f"{t[k]:.4g}" for k in _WEIGHT_NAMES)
-        + f" | {report['tuned_q_h_over_critical']:.3f} |",
+        _tuned_row(t, report["tuned_q_h_over_critical"]),
         "",
+        *_schedule_note(t),
         *_estimate_note(report),
         "## The six scenarios",
         "",
@@ -218,18 +221,48 @@ def _markdown(report: dict, args, n_campaign: int) -> str:
     return "\n".join(lines)
 
 
-def _pareto_png(path: Path, trials, best, law, ratio) -> None:
+def _tuned_row(t: dict, q_ratio: float) -> str:
+    if "schedule_far_ft" not in t:
+        weights = " | ".join(f"{t[k]:.4g}" for k in _WEIGHT_NAMES)
+        return f"| tuned (one set for all) | {weights} | {q_ratio:.3f} |"
+    return (
+        f"| tuned schedule, far weights (\\|Δy\\| ≥ {t['schedule_far_ft']:.4g} ft) | "
+        + " | ".join(f"{t['far_' + k]:.4g}" for k in _WEIGHT_NAMES)
+        + f" | {q_ratio:.3f} |"
+    )
+
+
+def _schedule_note(t: dict) -> list[str]:
+    if "schedule_far_ft" not in t:
+        return []
+    return [
+        f"The tuned gains are a gain schedule (`tf_core.schedule`, not in the paper): within "
+        f"{t['schedule_near_ft']:.4g} ft of the reference each scenario flies its own (the paper's) "
+        f"weights, from {t['schedule_far_ft']:.4g} ft on the far weights above, and between the two "
+        "solves' commands are blended linearly in |Δy|.",
+        "",
+    ]
+
+
+def _trial_ratio(params: dict, ratio) -> float:
+    """Q_h / Q_h,crit of a trial's (far) weights."""
+    from ..tuning import SEARCH_SPACE, law_from_trial_params
+
+    return ratio(law_from_trial_params({k: params.get(f"far_{k}", params.get(k)) for k in SEARCH_SPACE}))
+
+
+def _pareto_png(path: Path, trials, best, chosen_ratio: float, ratio) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..tuning import law_from_trial_params, pareto_front
+    from ..tuning import pareto_front
 
     und = np.array([t.user_attrs.get("worst_undershoot_ft", np.nan) for t in trials], float)
     settle = np.array([t.user_attrs.get("mean_settling_ft", np.nan) for t in trials], float)
     contacts = np.array([t.user_attrs.get("contacts", 0) for t in trials], int)
-    ratios = np.array([ratio(law_from_trial_params(t.params)) for t in trials], float)
+    ratios = np.array([_trial_ratio(t.params, ratio) for t in trials], float)
     fig, axes = plt.subplots(1, 2, figsize=(12, 5), constrained_layout=True)
     ax = axes[0]
     clean = contacts == 0
@@ -261,7 +294,7 @@ def _pareto_png(path: Path, trials, best, law, ratio) -> None:
     ax.scatter(ratios[clean], und[clean], c="C0", s=25, label="no contact")
     ax.axvline(1.0, color="r", ls="--", lw=1.0, label="critical damping, Eq. 38")
     ax.scatter(
-        [ratio(law)],
+        [chosen_ratio],
         [best.user_attrs.get("worst_undershoot_ft")],
         s=120,
         facecolors="none",
