@@ -3,9 +3,10 @@
 In Eq. 59's wind (60 ft/s, 3,500 ft) the flight oscillates about the reference to the end, so its
 terminal errors are one point of that oscillation. For each scenario (wind0, wind600) and controller
 (the paper's gains; the tuned overlay's set for the scenario; each also with the wind-aware prediction,
-the wind from the scenario), sampled at the scenario's rate and plant step, no protection, this prints
-one Markdown table: the terminal errors, how the flight crosses x_f (:func:`tf_core.metrics.
-terminal_crossing`: the rate of Δy and the ground-track path angle against the reference's), the
+the wind from the scenario, except a tuned gain schedule, which the wind-aware controller refuses),
+sampled at the scenario's rate and plant step, no protection, this prints one Markdown table: the
+terminal errors, how the flight crosses x_f (:func:`tf_core.metrics.terminal_crossing`: the rate of Δy
+and the ground-track path angle against the reference's), the
 terminal errors had the run ended 100, 250 or 500 ft earlier (the flight's own samples there: the law
 does not look at x_f), and the envelope over the last 10 % of x_f (``metrics.END_FRACTION``); and
 draws Δy and Δγ over that stretch (``end_of_flight_<scenario>.png``)::
@@ -77,16 +78,19 @@ def main(argv: list[str] | None = None) -> int:
         aircraft, terrain, load_reference_problem(config_dir() / "reference.yaml")
     ).generate()
     args.out.mkdir(parents=True, exist_ok=True)
-    labels = ("paper gains", "paper gains, wind-aware", "tuned set", "tuned set, wind-aware")
     rows: dict = {}
-    with tqdm(total=len(SCENARIOS) * len(labels), desc="flights", file=sys.stderr) as bar:
+    with tqdm(total=len(SCENARIOS) * 4, desc="flights", file=sys.stderr) as bar:
         for name in SCENARIOS:
             paper = load_scenario(name)
             tuned = apply_overlay(paper, load_overlay(args.overlay, name))
+            variants = [("paper gains", paper, False), ("paper gains, wind-aware", paper, True)]
+            if tuned.law.scheduled:  # the wind shift uses one horizon; a schedule flies two (refused)
+                variants.append(("tuned gain schedule", tuned, False))
+                bar.update()
+            else:
+                variants += [("tuned set", tuned, False), ("tuned set, wind-aware", tuned, True)]
             figure = {}
-            for label, sc, aware in zip(
-                labels, (paper, paper, tuned, tuned), (False, True, False, True), strict=True
-            ):
+            for label, sc, aware in variants:
                 rows.setdefault(name, {})[label], arrays = fly(sc, aware, aircraft, terrain, table)
                 figure[label] = (arrays, sc.wind)
                 bar.update()
@@ -104,8 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     lines = [head, "| --- " * 8 + "|"]
     for name in SCENARIOS:
-        for label in labels:
-            r = rows[name][label]
+        for label, r in rows[name].items():
             before = " / ".join(
                 f"{r[f'dy_{d:g}ft_before']:.1f}, {r[f'dgamma_{d:g}ft_before']:.2f}" for d in EARLIER_FT
             )

@@ -6,7 +6,8 @@ overlays with one set of weights per scenario (class), as the paper has.
 * a protected campaign's table has ``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft``
   per flight, the summary counts the fly-ups, a flight replayed on the scalar path matches its row,
   and a resume with other options is refused with one line (exit 2);
-* the default stays the law alone (the shipped campaign measures the paper's law).
+* the default stays the law alone (the shipped campaign measures the paper's law);
+* an overlay's gain schedule (tf_core.schedule) flies in the batch as in the scalar replay.
 """
 
 from __future__ import annotations
@@ -123,3 +124,39 @@ def test_protected_campaign_records_and_counts_fly_ups(
     t2 = pq.read_table(out2 / "flights.parquet").to_pydict()
     assert t2["fly_ups"] == [0, 0] and all(math.isnan(c) for c in t2["min_predicted_clearance_ft"])
     assert s2["fly_up"] is False and s2["fly_ups"] == 0
+
+
+def test_a_campaign_flies_an_overlays_gain_schedule_as_its_replay(
+    tmp_path, capsys, monkeypatch, aircraft, terrain, reference_table
+):
+    """The shipped tuned overlay's wind600 entry is a gain schedule (tf_core.schedule): a batch of
+    wind600 starts 500-700 ft high flies it (no contact: the paper's weights alone dive into the
+    ground from 600 ft), records it in run.json, and the scalar replay of a flight equals its row."""
+    from tf_core.config import config_dir
+
+    world = World(aircraft, terrain, reference_table)
+    monkeypatch.setattr(campaign_cli, "_world_factory", lambda reference=True: world)
+    doc = {
+        "name": "schedule",
+        "scenario": "wind600",
+        "flights": 3,
+        "seed": 5,
+        "batch_size": 3,
+        "max_flight_time_s": 15.0,
+        "initial": {"altitude_ft": {"dist": "uniform", "low": 500.0, "high": 700.0}},
+    }
+    path = tmp_path / "schedule.yaml"
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    overlay = config_dir() / "overlays" / "tuned.yaml"
+    out = tmp_path / "run"
+    args = ["run", str(path), "--out", str(out), "--overlay", str(overlay), "--no-progress", "--json"]
+    assert campaign_cli.main(args) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["ground_contacts"] == 0
+    flown = json.loads((out / "run.json").read_text())["options"]["controller_overlay"]
+    assert flown == load_overlay(overlay, "wind600") and flown["schedule_far_ft"] > flown["schedule_near_ft"]
+    t = pq.read_table(out / "flights.parquet").to_pydict()
+    assert campaign_cli.main(["replay", str(out), "--flight", "2", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["campaign_row_diffs"]["min_clearance_ft"] <= 1e-6
+    assert rep["row"]["min_clearance_ft"] == pytest.approx(t["min_clearance_ft"][2], abs=1e-6)

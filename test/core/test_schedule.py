@@ -176,3 +176,32 @@ def test_node_parameters_are_si_and_come_back_to_the_core_units():
     back = from_node_parameters(LAW, node)
     assert back.keys() == core.keys()
     assert all(back[k] == pytest.approx(v, rel=1e-15) for k, v in core.items())
+
+
+def test_the_shipped_wind_schedule_meets_the_tuned_gains_targets(aircraft, terrain, reference_table):
+    """config/overlays/tuned.yaml's wind entries (tf-tune --schedule, README): against the paper's
+    gains on the same flight, sampled at 100 Hz with 2 RK4 sub-steps: no ground contact (the paper's
+    gains go 100 ft into it from 600 ft), at most 50 ft below the reference, and terminal errors no
+    worse by more than tuning.TERMINAL_FLOORS. wind0 never leaves the near band, so it is the paper's
+    flight itself; wind600 ends on that flight (Δv_f, Δγ_f better than the paper gains' own wind600,
+    Δy_f 2 mm above their 0.6161 ft, which their 300 ft dive below the reference set)."""
+    from tf_core.config import config_dir
+    from tf_core.overlay import load_overlay
+    from tf_core.tuning import TuningFlight, fly, score_metrics
+
+    overlay = config_dir() / "overlays" / "tuned.yaml"
+    for name in ("wind0", "wind600"):
+        flight = TuningFlight(name, load_scenario(name))
+        law = load_overlay(overlay, name)
+        paper = fly(flight, None, aircraft, terrain, reference_table, substeps=2)
+        tuned = fly(flight, law, aircraft, terrain, reference_table, substeps=2)
+        assert not tuned["crashed"] and tuned["ended"] == "x_final" and tuned["min_dh_ft"] > -50.0, tuned
+        assert score_metrics([tuned], {name: paper}).terminal_violations == 0.0
+        assert abs(tuned["dv_f_fps"]) <= abs(paper["dv_f_fps"])
+        assert abs(tuned["dgamma_f_deg"]) <= abs(paper["dgamma_f_deg"])
+        assert abs(tuned["dy_f_ft"]) - abs(paper["dy_f_ft"]) <= 0.003
+        if name == "wind0":
+            for k in ("min_dh_ft", "dy_f_ft", "dv_f_fps", "dgamma_f_deg"):
+                assert tuned[k] == paper[k], k
+        else:
+            assert paper["crashed"] and paper["min_dh_ft"] < -300.0

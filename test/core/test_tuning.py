@@ -263,6 +263,33 @@ def test_report_tables_and_pareto_figure(tmp_path):
     )
     md = (tmp_path / "report.md").read_text()
     assert "fly with the model-error estimate (`bias_time_constant_s` = 0.1 s" in md
+    # A gain schedule (tf-tune --schedule): the trials' parameters are far_* and the band; the report
+    # shows the far weights, the band, and the far law's Q_h / Q_h,crit.
+    from tf_core.tuning import schedule_from_trial_params, schedule_search_space
+
+    space = schedule_search_space()
+    sched_study = optuna.create_study(storage=f"sqlite:///{tmp_path / 's2.db'}", study_name="t")
+    for i in range(3):
+        t = sched_study.ask(
+            {k: optuna.distributions.FloatDistribution(lo, hi, log=True) for k, (lo, hi) in space.items()}
+        )
+        for k, v in {"contacts": 0, "worst_undershoot_ft": 20.0 + i, "mean_settling_ft": 8000.0}.items():
+            t.set_user_attr(k, v)
+        sched_study.tell(t, float(i))
+    best = sched_study.trials[0]
+    law = schedule_from_trial_params(best.params)
+    assert law["schedule_far_ft"] == best.params["schedule_near_ft"] + best.params["schedule_width_ft"]
+    report = write_report(
+        tmp_path, sched_study, best, law, "u.csv", args, _SerialContext(), _fake_fly_job, _wilson
+    )
+    assert report["tuned"]["far_q_h"] == best.params["far_q_h"]
+    far = LawParameters(
+        delta=best.params["far_delta"], q_h=best.params["far_q_h"], q_gamma=best.params["far_q_gamma"]
+    )
+    assert report["tuned_q_h_over_critical"] == pytest.approx(damping_ratio_to_critical(far))
+    md = (tmp_path / "report.md").read_text()
+    assert f"| tuned schedule, far weights (\\|Δy\\| ≥ {law['schedule_far_ft']:.4g} ft) |" in md
+    assert "The tuned gains are a gain schedule" in md
 
 
 def _fake_fly_job(job):
