@@ -7,6 +7,7 @@ Generating the default reference takes about 1 s, so the table is built once per
 from __future__ import annotations
 
 import pathlib
+import sys
 
 import pytest
 
@@ -15,6 +16,9 @@ from tf_core.reference import ReferenceGenerator
 
 REPO = pathlib.Path(__file__).resolve().parents[2]
 CONFIG_DIR = REPO / "config"
+# pytest runs with --import-mode=importlib, which puts no test directory on sys.path; the helper
+# module beside this file (batch_support) is shared by the test modules, so put this directory there.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
 
 
 def pytest_configure(config: pytest.Config) -> None:

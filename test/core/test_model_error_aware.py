@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 import pytest
+from batch_support import assert_batch_flight_is_the_flight_alone
 
 from tf_core.dynamics import path_rates
 from tf_core.metrics import flight_metrics
@@ -23,7 +24,7 @@ from tf_core.scenarios import load_scenario
 from tf_core.simulation import ControllerCore, Plant, PlantState, simulate_sampled
 from tf_core.stepper import FlightPlant, PlantModel, simulate_batch
 from tf_core.tf_law import LawParameters, TerrainFollowingLaw
-from tf_core.units import LENGTH_SCALE_FT, SPEED_OF_SOUND_FTPS
+from tf_core.units import LENGTH_SCALE_FT
 
 
 def test_off_by_default_and_range_checked():
@@ -148,15 +149,7 @@ def test_a_batch_flies_the_estimate_as_each_flight_alone(aircraft, terrain, refe
     for i in range(3):
         one = PlantState(*(float(v[i]) for v in initial))
         log = simulate_sampled(plant.item(i), ControllerCore(law, ref), terrain, one, 100.0, 10, False, 3.0)
-        a = np.array(rows[i])
-        b = np.column_stack([log.h, log.V, log.eta, log.alpha, log.solve_iterations])
-        assert a.shape == b.shape
-        if np.array_equal(a[:, 4], b[:, 4]):
-            rel = np.abs(a[:, :4] - b[:, :4]).max(0) / np.abs(b[:, :4]).max(0)
-            assert rel.max() <= 1e-12, (i, rel)
-        else:
-            assert abs(a[-1, 0] - b[-1, 0]) * LENGTH_SCALE_FT <= 1e-6
-            assert abs(a[-1, 1] - b[-1, 1]) * SPEED_OF_SOUND_FTPS <= 1e-6
+        assert_batch_flight_is_the_flight_alone(rows[i], log, i)
     assert math.isfinite(float(np.array(rows[0])[-1, 0]))
 
 

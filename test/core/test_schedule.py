@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import pytest
+from batch_support import assert_batch_flight_is_the_flight_alone
 
 from tf_core.errors import InputError
 from tf_core.scenarios import load_scenario
@@ -140,14 +141,7 @@ def test_a_batch_flies_the_schedule_as_each_flight_alone(aircraft, terrain, refe
         alone = ControllerCore(law, ref)
         log = simulate_sampled(plant.item(i), alone, terrain, one, 100.0, 2, False, 6.0)
         blends.append(alone.blend)
-        a = np.array(rows[i])
-        b = np.column_stack([log.h, log.V, log.eta, log.alpha, log.solve_iterations])
-        assert a.shape == b.shape
-        if np.array_equal(a[:, 4], b[:, 4]):
-            rel = np.abs(a[:, :4] - b[:, :4]).max(0) / np.abs(b[:, :4]).max(0)
-            assert rel.max() <= 1e-12, (i, rel)
-        else:
-            assert abs(a[-1, 0] - b[-1, 0]) * LENGTH_SCALE_FT <= 1e-6
+        assert_batch_flight_is_the_flight_alone(rows[i], log, i)
     assert blends[0] == 0.0 and blends[2] == 1.0  # after 6 s: still near, and still far
 
 

@@ -186,6 +186,20 @@ def test_tf_tune_searches_resumes_and_writes_an_overlay(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert load_overlay(out / "tuned.yaml")["bias_time_constant_s"] == 0.1  # the overlay carries it
+    # A study of one set is not resumed as a gain schedule, and a schedule study writes its far weights
+    # and band, to be laid over each scenario's own weights.
+    proc = subprocess.run([*base, "--trials", "4", "--schedule"], capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 2 and "searched one set; leave out --schedule" in proc.stderr
+    proc = subprocess.run(
+        [*base, "--trials", "1", "--schedule", "--study", "schedule"],
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    ctl = load_overlay(out / "tuned.yaml")
+    assert ctl["schedule_near_ft"] == 50.0 and ctl["schedule_far_ft"] == 150.0  # the first, enqueued trial
+    assert ctl["far_q_h"] == 30_000.0 and "q_h" not in ctl
 
 
 def test_report_tables_and_pareto_figure(tmp_path):

@@ -3,9 +3,9 @@
 Sec. IV flies each scenario with one set of weights, and the paper calls tuning open. In Eq. 59's wind
 the paper's stiff set (Q_h = 5e5, delta = 0.0025) tracks closely, and its terminal errors are small
 because the flight passes through the reference at x_f; but started 600 ft high it dives at both
-control limits and goes 300 ft into the ground. A softer set stays clear and within 50 ft, but it ends
-the flight at another point of the gusts' oscillation. The schedule flies the stiff set near the
-reference and the soft one far from it:
+control limits and goes 300 ft into the ground. A single set that stays clear and within 50 ft ends the
+flight at another point of the gusts' oscillation (README, the wind's terminal errors). The schedule
+flies the scenario's own set near the reference and another set, tuned for the approach, far from it:
 
     s = clip((|h - h*| - near) / (far - near), 0, 1)          (ft; near < far)
     u = (1 - s) u_near + s u_far

@@ -1,15 +1,18 @@
 """``tf-tune``: search the law's weights with Optuna and report paper against tuned gains.
 
     tf-tune --out DIR [--trials N] [--storage URL] [--study NAME] [--workers N] [--dispersed K]
-            [--seed S] [--substeps N] [--report-flights K] [--no-report] [--json]
+            [--seed S] [--substeps N] [--report-flights K] [--schedule] [--bias-time-constant S]
+            [--no-report] [--json]
 
 Each trial flies the scoring set (the six scenarios of Sec. IV in sampled mode plus ``--dispersed``
 flights drawn around them; :func:`tf_core.tuning.score_flights`) with the trial's weights and is
 scored lexicographically: ground contacts, then the worst undershoot below the reference, then the
 settling distance, with nominal tracking exact and the paper scenarios' terminal errors no worse than
-the paper gains' as constraints. The study lives in ``--storage`` (default: SQLite ``DIR/study.db``),
-so a stopped run resumes where it stopped and several machines can share one study (any Optuna
-storage URL); ``--workers`` processes run trials in parallel on it. Progress goes to stderr.
+the paper gains' as constraints (``--schedule``: the trial is a gain schedule, :mod:`tf_core.schedule`,
+its far weights and band laid over each scenario's own weights). The study lives in ``--storage``
+(default: SQLite ``DIR/study.db``), so a stopped run resumes where it stopped and several machines can
+share one study (any Optuna storage URL); ``--workers`` processes run trials in parallel on it.
+Progress goes to stderr.
 
 Writes into DIR: ``tuned.yaml`` (the best weights as a scenario overlay for ``tf-paper --overlay``,
 ``tf-fly --overlay``, :func:`tf_core.overlay.apply_overlay`), ``report.md`` and ``report.json`` (paper
