@@ -160,3 +160,45 @@ def test_a_campaign_flies_an_overlays_gain_schedule_as_its_replay(
     rep = json.loads(capsys.readouterr().out)
     assert rep["campaign_row_diffs"]["min_clearance_ft"] <= 1e-6
     assert rep["row"]["min_clearance_ft"] == pytest.approx(t["min_clearance_ft"][2], abs=1e-6)
+
+
+def test_a_campaign_over_another_terrain_keeps_it_for_replay_and_resume(tmp_path, capsys, aircraft):
+    """tf-campaign run --terrain: the flights fly over that terrain with a reference generated over it;
+    run.json keeps the file and its content hash, the summary names it, a replay flies over it (its
+    row again), a resume without it is refused, and a terrain file changed since is refused by name."""
+    import shutil
+
+    from tf_core.config import config_dir
+
+    src = config_dir() / "terrain_profiles"
+    terrain_dir = tmp_path / "terrain"
+    terrain_dir.mkdir()
+    for name in ("ridges_profile.yaml", "ridges.csv"):
+        shutil.copyfile(src / name, terrain_dir / name)
+    terrain_file = terrain_dir / "ridges_profile.yaml"
+    path = _campaign(tmp_path)
+    out = tmp_path / "run"
+    args = ["run", str(path), "--out", str(out), "--terrain", str(terrain_file), "--no-progress", "--json"]
+    assert campaign_cli.main(args) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["terrain"] == str(terrain_file.resolve())
+    assert f"Terrain: {terrain_file.resolve()}" in (out / "summary.md").read_text()
+    kept = json.loads((out / "run.json").read_text())["options"]["terrain"]
+    assert kept["file"] == str(terrain_file.resolve()) and len(kept["sha256"]) == 64
+    t = pq.read_table(out / "flights.parquet").to_pydict()
+    assert campaign_cli.main(["replay", str(out), "--flight", "1", "--json"]) == 0
+    rep = json.loads(capsys.readouterr().out)
+    assert rep["campaign_row_diffs"]["min_clearance_ft"] <= 1e-6
+    # the default terrain gives another lowest clearance: the replay did fly over the campaign's
+    default = tmp_path / "default"
+    assert campaign_cli.main(["run", str(path), "--out", str(default), "--no-progress", "--json"]) == 0
+    capsys.readouterr()
+    t_default = pq.read_table(default / "flights.parquet").to_pydict()
+    assert abs(t_default["min_clearance_ft"][1] - t["min_clearance_ft"][1]) > 1.0
+    assert campaign_cli.main(["run", str(path), "--out", str(out), "--no-progress"]) == 2
+    assert "other options" in capsys.readouterr().err
+    csv = terrain_dir / "ridges.csv"
+    csv.write_text(csv.read_text().replace("\n0.0,", "\n0.0,1", 1), encoding="utf-8")
+    assert campaign_cli.main(["replay", str(out), "--flight", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "that file now holds another terrain" in err and str(terrain_file.resolve()) in err

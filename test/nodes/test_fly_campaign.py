@@ -124,3 +124,25 @@ def test_an_nmpc_campaign_flight_is_flown_by_the_nmpc_through_the_nodes(domain_i
     assert s["rate_hz"] == 20.0
     assert s["samples"] == s["replay_samples"] == 21
     assert s["max_rel_diff_vs_replay"] < 1e-9
+
+
+def test_a_campaign_over_another_terrain_flies_so_through_the_nodes(domain_id, tmp_path):
+    """A campaign flown with tf-campaign run --terrain: its flight through the nodes flies over that
+    terrain (every node loads it, the reference is the campaign's) and equals its replay and row; a
+    contrary --terrain is refused with one line."""
+    from tf_core.config import config_dir
+
+    terrain = config_dir() / "terrain_profiles" / "ridges_profile.yaml"
+    doc = {**CAMPAIGN, "name": "fly_terrain"}
+    path = tmp_path / "fly_terrain.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    out = tmp_path / "fly_terrain"
+    argv = ["run", str(path), "--out", str(out), "--terrain", str(terrain), "--no-progress"]
+    assert campaign_cli.main(argv) == 0
+    proc, s = _fly(out)
+    assert proc.returncode == 0 and s is not None, proc.stderr[-3000:]
+    assert s["max_rel_diff_vs_replay"] < 1e-9 and max(s["campaign_row_diff_ft"].values()) <= 1e-6
+    assert s["terrain"]["kind"] == "profile"  # the lowest safe profile over ridges.csv, not the default
+    proc, _ = _fly(out, "--terrain", str(config_dir() / "terrain.yaml"), timeout=60)
+    assert proc.returncode == 2 and "the campaign flew over" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1

@@ -23,6 +23,12 @@ from tf_core.simulation import ground_clearance_ft
 from tf_core.units import dimensionless_to_ft
 
 
+def _terrain_world(reference: bool = False, terrain_file: Path | None = None) -> World:
+    from tf_core.config import load_terrain
+
+    return World(load_aircraft(), load_terrain(terrain_file), None)
+
+
 def apply_campaign(args) -> None:
     """Set the flight's scenario, rate, time limit and ground-contact mode from the campaign (checked)."""
     args.campaign = str(Path(args.campaign).resolve())  # the nodes may start elsewhere
@@ -34,6 +40,16 @@ def apply_campaign(args) -> None:
     campaign_flight_plant(
         args.campaign, args.flight, load_aircraft(), ReferenceTable.load(run.out / "reference.csv")
     )
+    flown = run.options().get("terrain")  # tf-campaign run --terrain: every node flies over it
+    if flown is not None:
+        given = getattr(args, "terrain", None)
+        if given is not None and Path(given).resolve() != Path(flown["file"]):
+            raise InputError(
+                f"--terrain {given}: the campaign flew over {flown['file']}, so its replay would not be "
+                "this flight; leave --terrain out"
+            )
+        run.world(spec, _terrain_world)  # refuses a terrain file changed since the campaign
+        args.terrain = flown["file"]
     args.scenario = spec.scenario.name
     args.rate = spec.scenario.simulation.rate_hz
     args.max_flight_time = spec.max_flight_time_s

@@ -96,6 +96,8 @@ def summary_markdown(s: dict) -> str:
     lines = [
         f"# Campaign {s['campaign']} (scenario {s['scenario']}, seed {s['seed']})",
         "",
+        f"Terrain: {s.get('terrain') or 'the default (config/terrain.yaml)'}",
+        "",
         f"Flights: {s['flights_done']} of {s['flights_total']}" + ("" if s["complete"] else " (incomplete)"),
         "",
         f"P(ground contact) = {s['ground_contacts']}/{s['flights_done']} = {s['p_ground_contact']:.4f}, "

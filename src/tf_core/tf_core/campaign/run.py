@@ -303,14 +303,25 @@ class CampaignRun:
         controller: dict | None = None,
         law: str | None = None,
         nmpc: dict | None = None,
+        terrain_file: str | Path | None = None,
     ) -> tuple[CampaignRun, CampaignSpec, World]:
         """Create (or reopen, to resume) a run directory for the campaign file, with the run's options
-        (see :func:`with_options`; a resume must give the same)."""
+        (see :func:`with_options`; a resume must give the same). ``terrain_file``: fly over this
+        terrain (a terrain YAML, e.g. from ``tf-terrain profile``) instead of the default, with a
+        reference generated over it; the run keeps the file's path and content hash."""
         run = cls(out)
         spec = with_options(load_campaign(spec_path), fly_up, controller, law, nmpc)
         options = {"fly_up": spec.fly_up, "controller_overlay": dict(controller or {})}
         if spec.law != Law.PREDICTIVE:  # (the paper's law is what a run without the key flew)
             options.update(law=spec.law, nmpc=spec.nmpc)
+        terrain_kw = {}
+        if terrain_file is not None:  # (the default terrain is what a run without the key flew)
+            from ..config import load_terrain
+            from ..flight_files import content_hash
+
+            path = Path(terrain_file).resolve()
+            options["terrain"] = {"file": str(path), "sha256": content_hash(load_terrain(path))}
+            terrain_kw = {"terrain_file": path}
         digest = spec_digest(Path(spec_path))
         meta_path = run.out / "run.json"
         if meta_path.is_file():
@@ -328,13 +339,13 @@ class CampaignRun:
             if had != options:
                 raise InputError(
                     f"{out}: holds a run with other options ({json.dumps(had)}; now {json.dumps(options)}); "
-                    "give the same --fly-up, --overlay and --law, or use a new --out directory"
+                    "give the same --fly-up, --overlay, --law and --terrain, or use a new --out directory"
                 )
             world = run.world(spec, world_factory)
             return run, spec, world
         run.chunk_dir.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(spec_path, run.out / "campaign.yaml")
-        world = world_factory()
+        world = world_factory(**terrain_kw)
         world.reference.save(run.out / "reference.csv")
         meta = {
             "format": FORMAT,
@@ -347,7 +358,19 @@ class CampaignRun:
         return run, spec, world
 
     def world(self, spec: CampaignSpec, world_factory) -> World:
-        base = world_factory(reference=False)
+        """The run's aircraft, terrain (its ``--terrain``, checked against the hash the run kept) and
+        reference table."""
+        terrain = self.options().get("terrain")
+        kw = {} if terrain is None else {"terrain_file": Path(terrain["file"])}
+        base = world_factory(reference=False, **kw)
+        if terrain is not None:
+            from ..flight_files import content_hash
+
+            if content_hash(base.terrain) != terrain["sha256"]:
+                raise InputError(
+                    f"{self.out}: flew the terrain {terrain['file']} with sha256 {terrain['sha256'][:12]}; "
+                    f"that file now holds another terrain (sha256 {content_hash(base.terrain)[:12]})"
+                )
         return World(base.aircraft, base.terrain, ReferenceTable.load(self.out / "reference.csv"))
 
     def spec(self) -> CampaignSpec:
@@ -364,8 +387,9 @@ class CampaignRun:
         return with_options(spec, o("fly_up"), o("controller_overlay"), o("law"), o("nmpc"))
 
     def options(self) -> dict:
-        """The run's options as ``run.json`` keeps them (``fly_up``, ``controller_overlay``, and for
-        another law than the paper's ``law`` and ``nmpc``); empty where there is no ``run.json``."""
+        """The run's options as ``run.json`` keeps them (``fly_up``, ``controller_overlay``, for
+        another law than the paper's ``law`` and ``nmpc``, and for another terrain than the default
+        ``terrain``: its file and content hash); empty where there is no ``run.json``."""
         meta_path = self.out / "run.json"
         return json.loads(meta_path.read_text()).get("options", {}) if meta_path.is_file() else {}
 

@@ -1,6 +1,7 @@
 """``tf-campaign``: Monte Carlo campaigns of dispersed flights (batched; in-process or on dask).
 
     tf-campaign run FILE --out DIR [--workers N | --scheduler ADDRESS] [--fly-up on|off] [--overlay FILE]
+                    [--terrain FILE]
                     [--law predictive|nmpc [--nmpc-rate HZ] [--nmpc-clearance]]
                     [--model-code auto|compiled|python] [--no-progress] [--json]
     tf-campaign replay DIR --flight K [--json]
@@ -12,7 +13,9 @@ dask.distributed scheduler) with a progress bar, and writes into DIR the per-fli
 ``min_clearance_hist.png``, ``min_clearance_vs_params.png``. Ctrl-C keeps the finished chunks (and
 writes the summary of those, exit 130); running again on DIR resumes. ``--fly-up on`` flies every flight
 with the fly-up monitor (default: the file's ``fly_up`` field, else off) and ``--overlay`` lays an
-overlay's weights (tf-tune's, the entry of the campaign's scenario) over the law's; the table then has
+overlay's weights (tf-tune's, the entry of the campaign's scenario) over the law's, and ``--terrain``
+flies over another terrain (with a reference generated over it; a replay and a resume use it, checked
+by its content hash); with the fly-up the table has
 ``fly_ups``, ``fly_up_samples`` and ``min_predicted_clearance_ft`` per flight. ``--law nmpc`` flies
 every flight with the NMPC peer instead (flight by flight, the NMPC cannot batch; default: the file's
 ``law``), with its solve counts and times per flight; ``--nmpc-rate`` and ``--nmpc-clearance`` set
@@ -39,11 +42,11 @@ from ..parameters import MODEL_CODES, NMPC, RUN, SIMULATION, Law
 from ..reference import ReferenceGenerator
 
 
-def _world_factory(reference: bool = True):
+def _world_factory(reference: bool = True, terrain_file: Path | None = None):
     from ..campaign.run import World
 
     aircraft = load_aircraft()
-    terrain = load_terrain()
+    terrain = load_terrain(terrain_file)
     ref = ReferenceGenerator(aircraft, terrain, load_reference_problem()).generate() if reference else None
     return World(aircraft, terrain, ref)
 
@@ -57,6 +60,7 @@ def finish(run, spec, world) -> dict | None:
     if table is None:
         return None
     s = summarize(table, spec, spec.flights)
+    s["terrain"] = run.options().get("terrain", {}).get("file", "")  # "": the default terrain
     (run.out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
     (run.out / "summary.md").write_text(summary_markdown(s))
     cols = {n: table.column(n).to_numpy(zero_copy_only=False) for n in table.column_names}
@@ -94,7 +98,7 @@ def cmd_run(args) -> int:
     if nmpc and (args.law or load_campaign(path).law) != Law.NMPC:
         raise TfCoreError("--nmpc-rate / --nmpc-clearance: only with --law nmpc (or a file's law: nmpc)")
     run, spec, world = CampaignRun.prepare(
-        path, Path(args.out), _world_factory, fly_up, controller, args.law, nmpc or None
+        path, Path(args.out), _world_factory, fly_up, controller, args.law, nmpc or None, args.terrain
     )
     if args.model_code is not None:  # how, not what: a resume may change it (the rows are the same)
         spec = replace(spec, model_code=args.model_code)
@@ -207,6 +211,11 @@ def main(argv: list[str] | None = None) -> int:
         help="fly-up protection on every flight (default: the campaign file's fly_up, else off)",
     )
     r.add_argument("--overlay", help="scenario overlay YAML (tf-tune's tuned.yaml): the law's weights")
+    r.add_argument(
+        "--terrain",
+        help="terrain YAML to fly over (e.g. from tf-terrain profile; default config/terrain.yaml), with "
+        "a reference generated over it",
+    )
     r.add_argument(
         "--law",
         choices=RUN["law"].choices,
