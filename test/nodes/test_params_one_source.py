@@ -14,7 +14,18 @@ from tf_bringup.fly_args import build_parser, check_arguments
 from tf_controller_node import parameters as controller_parameters
 from tf_controller_node.controller_node import ControllerNode
 from tf_core.errors import InputError
-from tf_core.parameters import DISPERSION, FLIGHT, FLY_UP, LAW, NMPC, PLANT_ERROR, SIMULATION, WIND, Field
+from tf_core.parameters import (
+    DISPERSION,
+    FLIGHT,
+    FLY_UP,
+    LAW,
+    NMPC,
+    PLANT_ERROR,
+    SIMULATION,
+    WIND,
+    Field,
+    from_node_parameters,
+)
 from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_sim_node import parameters as sim_parameters
@@ -76,7 +87,10 @@ def test_controller_parameters_are_the_core_fields_in_si(scenario):
     assert set(CONTROLLER_FIELDS) <= set(specs)
     for name, field in CONTROLLER_FIELDS.items():
         _same_range(specs[name], field)
-    assert {k: specs[k].default for k in LAW} == sc.law.as_dict()
+    # the scenario's law, back from the node's SI defaults (the schedule's edges are in m on the node)
+    node_law = from_node_parameters(LAW, {n: spec.default for n, spec in specs.items()})
+    assert node_law.keys() == sc.law.as_dict().keys()
+    assert all(node_law[k] == pytest.approx(v, rel=1e-15) for k, v in sc.law.as_dict().items())
     assert specs["nmpc_clearance_margin_m"].default == NMPC["clearance_margin_ft"].default * 0.3048
 
 
