@@ -5,7 +5,9 @@ else (dispersion, model error, wind, simulation settings)::
 
     format: tf-overlay/1
     description: str                    # optional
-    controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, tolerance, max_iterations}   # any subset
+    controller: {delta, q_h, q_v, q_gamma, r_eta, r_alpha, ...}   # any subset of tf_core.parameters.LAW
+    # (also tolerance, max_iterations, bias_time_constant_s, and a gain schedule's schedule_near_ft,
+    # schedule_far_ft and far_* weights, tf_core.schedule)
     scenarios:                          # optional: weights of one scenario (class), over `controller`
       model_error: {q_gamma: 4.0, ...}  # same keys as controller
     # anything under `tuning:` is provenance (study, trials, score) and is not applied
