@@ -23,9 +23,8 @@ converged or hit the cap, converged flights holding their value.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -133,7 +132,7 @@ class LawParameters:
     def far(self) -> LawParameters:
         """The law of the schedule's far weights (the same tolerance, cap and estimate; no schedule)."""
         far = {k: getattr(self, f"far_{k}") for k in SCHEDULED_WEIGHTS}
-        return dataclasses.replace(self, **far, schedule_near_ft=0.0, schedule_far_ft=0.0)
+        return replace(self, **far, schedule_near_ft=0.0, schedule_far_ft=0.0)
 
 
 class LawResult(NamedTuple):

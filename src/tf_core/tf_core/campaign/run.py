@@ -316,11 +316,8 @@ class CampaignRun:
             options.update(law=spec.law, nmpc=spec.nmpc)
         terrain_kw = {}
         if terrain_file is not None:  # (the default terrain is what a run without the key flew)
-            from ..config import load_terrain
-            from ..flight_files import content_hash
-
             path = Path(terrain_file).resolve()
-            options["terrain"] = {"file": str(path), "sha256": content_hash(load_terrain(path))}
+            options["terrain"] = {"file": str(path)}  # and its hash, from the terrain the run loads
             terrain_kw = {"terrain_file": path}
         digest = spec_digest(Path(spec_path))
         meta_path = run.out / "run.json"
@@ -336,6 +333,8 @@ class CampaignRun:
             if "law" not in had and meta.get("spec", {}).get("law", Law.PREDICTIVE.value) != Law.PREDICTIVE:
                 # a run directory from before the law was an option flew the file's law
                 had = {**had, "law": meta["spec"]["law"], "nmpc": meta["spec"].get("nmpc", {})}
+            if "terrain" in had:  # the same file; run.world below checks that it holds the same terrain
+                had = {**had, "terrain": {"file": had["terrain"]["file"]}}
             if had != options:
                 raise InputError(
                     f"{out}: holds a run with other options ({json.dumps(had)}; now {json.dumps(options)}); "
@@ -346,6 +345,10 @@ class CampaignRun:
         run.chunk_dir.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(spec_path, run.out / "campaign.yaml")
         world = world_factory(**terrain_kw)
+        if terrain_file is not None:
+            from ..flight_files import content_hash
+
+            options["terrain"]["sha256"] = content_hash(world.terrain)
         world.reference.save(run.out / "reference.csv")
         meta = {
             "format": FORMAT,
