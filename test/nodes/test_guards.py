@@ -108,6 +108,25 @@ def test_writer_watch_names_each_writer_once_and_ignores_a_restart_under_the_sam
     assert watch.check() == [] and watch.compromised  # reported once
 
 
+def test_writer_watch_check_next_asks_one_topic_at_a_time_in_turn():
+    asked = []
+    graph = {"/tf/state": [_info("tf_sim_node", 1)], "/tf/command": [_info("tf_controller_node", 2)]}
+
+    def query(topic):
+        asked.append(topic)
+        return graph.get(topic, [])
+
+    watch = WriterWatch(
+        SimpleNamespace(get_publishers_info_by_topic=query), topics=["/tf/state", "/tf/command"]
+    )
+    assert watch.check_next() == [] and asked == ["/tf/state"]
+    graph["/tf/state"].append(_info("rogue", 3))
+    assert watch.check_next() == [] and asked == ["/tf/state", "/tf/command"]  # not its turn yet
+    (alarm,) = watch.check_next()
+    assert asked[-1] == "/tf/state" and "/tf/state has writers of 2 nodes" in alarm
+    assert watch.compromised and watch.alarms == [alarm]
+
+
 def test_writer_watch_counts_a_writer_of_unknown_node_only_after_the_lease_grace(monkeypatch):
     """A killed node's lingering endpoint, whose node rmw no longer knows, is not a second writer
     while a DDS lease could still hold it; one that stays longer is reported (measured: the restart

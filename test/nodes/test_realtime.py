@@ -56,6 +56,45 @@ def test_stall_log_names_the_largest_cause_and_keeps_the_worst_five():
     assert "t=0.07s" not in s["stalls_worst"] and "t=0.05s 3.05 ms" in s["stalls_worst"]
 
 
+def test_a_late_wake_up_is_put_down_to_other_work_or_to_the_host_by_what_was_measured():
+    log = StallLog(threshold_s=0.002, keep=5)
+    # 10 ms late, not preempted: the thread ran 9 ms since the last output (executor callbacks).
+    assert log.period(0.1, 0, 10 * MS, 10 * MS, 10 * MS, 0, -1, 0, busy_ns=9 * MS, steal_ns=0) == "wake-up"
+    # 18 ms late, the thread idle, 20 ms of steal: the hypervisor.
+    assert log.period(0.2, 0, 18 * MS, 18 * MS, 18 * MS, 0, -1, 0, busy_ns=100_000, steal_ns=20 * MS)
+    # 4 ms late, neither: the timer's own wake-up.
+    assert log.period(0.3, 0, 4 * MS, 4 * MS, 4 * MS, 0, -1, 0, busy_ns=100_000, steal_ns=0)
+    # Preempted wins over both.
+    assert log.period(0.4, 0, 3 * MS, 3 * MS, 3 * MS, 0, -1, 2, busy_ns=3 * MS, steal_ns=10 * MS)
+    texts = log.worst()
+    assert texts[0].startswith(
+        "t=0.20s 18.00 ms: wake-up 18.00 ms late (not preempted, slept late: the hypervisor"
+    )
+    assert "CPU steal 20 ms" in texts[0]
+    assert texts[1].startswith("t=0.10s 10.00 ms: wake-up 10.00 ms late (not preempted, busy between periods")
+    assert "thread ran 9.00 ms since the last output" in texts[1]
+    assert (
+        "t=0.30s 4.00 ms: wake-up 4.00 ms late (not preempted: executor/timer wake-up; thread ran 0.10"
+        in texts[2]
+    )
+    assert "t=0.40s 3.00 ms: wake-up 3.00 ms late (preempted, 2 involuntary" in texts[3]
+
+
+def test_steal_clock_reads_the_machines_steal_in_ns_and_none_without_the_file(tmp_path):
+    from tf_ros.realtime import StealClock
+
+    fake = tmp_path / "stat"
+    fake.write_text("cpu  10 0 5 100 0 0 0 7 0 0\ncpu0 5 0 2 50 0 0 0 3 0 0\n")
+    clock = StealClock(str(fake))
+    assert clock.read() == 7 * clock.tick_ns
+    fake.write_text("cpu  10 0 5 100 0 0 0 9 0 0\n")
+    assert clock.read() == 9 * clock.tick_ns  # read again from the start of the file
+    clock.close()
+    assert clock.read() is None
+    assert StealClock(str(tmp_path / "missing")).read() is None
+    assert StealClock(str(tmp_path)).read() is None  # not a stat file
+
+
 def test_gc_watch_times_every_pass_and_gc_control_idle_collects_only_when_called():
     watch = GcWatch()
     control = GcControl("idle")

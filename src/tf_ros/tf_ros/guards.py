@@ -244,11 +244,13 @@ class WriterWatch:
         self.alarms: list[str] = []
         self._seen: dict[str, frozenset[str]] = {}
         self._unknown_since: dict[str, float] = {}
+        self._next = 0
 
-    def check(self) -> list[str]:
-        """Ask the graph once; returns the new alarms (also appended to :attr:`alarms`)."""
+    def check(self, topics: Iterable[str] | None = None) -> list[str]:
+        """Ask the graph once about ``topics`` (default: every watched one); returns the new alarms
+        (also appended to :attr:`alarms`)."""
         new = []
-        for topic in self.topics:
+        for topic in self.topics if topics is None else topics:
             try:
                 found = writers(self.node, topic)
             except Exception:  # noqa: BLE001 - a graph query during shutdown: nothing to judge
@@ -266,6 +268,13 @@ class WriterWatch:
                 new.append(text)
         self.alarms += new
         return new
+
+    def check_next(self) -> list[str]:
+        """:meth:`check` of the next watched topic only, in turn: a loop's thread pays a sixth of a
+        whole check's 1-2 ms at a time (the graph query builds every endpoint's info in Python)."""
+        topic = self.topics[self._next % len(self.topics)]
+        self._next += 1
+        return self.check((topic,))
 
     @property
     def compromised(self) -> bool:

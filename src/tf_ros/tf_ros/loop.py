@@ -101,6 +101,7 @@ class NodeLoop:
         self.stats: LoopStats | None = None  # real time only
         self.timer = None
         self.period_ns = 0
+        self._start_cpu_ns: int | None = None
 
     def start(self) -> None:
         """At the start of the flight: real-time priority and CPU affinity (reported), gc frozen."""
@@ -165,12 +166,15 @@ class NodeLoop:
         is the timer's phase too (rcl keeps it: the next call is one period after this one's).
         """
         start_ns = time.monotonic_ns()
+        self._start_cpu_ns = time.thread_time_ns()  # what the thread ran since the last output
         late_s = self.stats.start(start_ns * 1e-9)
         return start_ns, start_ns - round(late_s * 1e9)
 
     def period(self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int) -> None:
         """A real-time period's output is out: classify it (stall or not), then collect if due."""
-        self.hygiene.period(t_s, release_ns, start_ns, done_ns, published_ns, self.period_ns)
+        self.hygiene.period(
+            t_s, release_ns, start_ns, done_ns, published_ns, self.period_ns, self._start_cpu_ns
+        )
 
     def summary(self) -> dict[str, object]:
         """Real time: the loop's timing and hygiene figures (empty in lock-step)."""

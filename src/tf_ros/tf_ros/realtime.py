@@ -9,9 +9,12 @@ and each leaves a different trace, so every period is stamped and a stall says w
   (``gc.freeze``: never traversed again) and, in mode ``idle``, turns the automatic collector off and
   runs the collections its thresholds would have run *between* periods, after the period's output is
   published; :class:`GcWatch` times every pass through ``gc.callbacks``.
-* **wake-up**: the period's callback starts late, because the process was preempted (the thread's
-  involuntary context switches, ``getrusage(RUSAGE_THREAD)``, went up) or because the executor took
-  long to get to it (none did);
+* **wake-up**: the period's callback starts late. Three traces tell why: the thread was preempted
+  (its involuntary context switches, ``getrusage(RUSAGE_THREAD)``, went up); it ran other work
+  between the periods (its CPU time since the previous period's output, ``time.thread_time_ns``,
+  covers most of the delay: the executor's other callbacks); or it slept past its release without
+  either, and then the machine's CPU steal since the previous period (``/proc/stat``,
+  :class:`StealClock`) says whether the hypervisor had taken the virtual CPU away;
 * **work**: the solve or the plant step itself took long (minus any collection inside it);
 * **publish**: ``publish`` blocked (a reliable writer with a full history blocks; the streams' writer
   histories are deep for that reason, :mod:`tf_ros.qos`);
@@ -243,6 +246,40 @@ def configure_os(priority: int, cpus: str) -> list[str]:
     return report
 
 
+class StealClock:
+    """CPU time the hypervisor gave to other guests ("steal", all CPUs of the machine) so far, ns.
+
+    Read from the ``cpu`` line of ``/proc/stat`` through a kept descriptor (about 10 us a read). The
+    kernel counts in ns but shows ticks of ``1 / SC_CLK_TCK`` s (10 ms), so a difference of k ticks
+    means between (k - 1) and (k + 1) ticks of steal. :meth:`read` is None where there is no such
+    file (then no stall is put down to the host).
+    """
+
+    def __init__(self, path: str = "/proc/stat") -> None:
+        self.tick_ns = round(1e9 / os.sysconf("SC_CLK_TCK"))
+        try:
+            self._fd: int | None = os.open(path, os.O_RDONLY)
+        except OSError:
+            self._fd = None
+        if self.read() is None:
+            self.close()
+
+    def read(self) -> int | None:
+        if self._fd is None:
+            return None
+        try:
+            head = os.pread(self._fd, 256, 0).split(b"\n", 1)[0].split()
+            # cpu user nice system idle iowait irq softirq steal ...
+            return int(head[8]) * self.tick_ns if head[0] == b"cpu" and len(head) > 8 else None
+        except (OSError, ValueError):
+            return None
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
 def involuntary_switches() -> int:
     """Involuntary context switches of the calling thread so far (preemptions)."""
     return resource.getrusage(resource.RUSAGE_THREAD).ru_nivcsw
@@ -365,12 +402,16 @@ class StallLog:
         gc_generation: int,
         preemptions: int,
         log_ns: int = 0,
+        busy_ns: int | None = None,
+        steal_ns: int | None = None,
     ) -> str | None:
         """Register one period; returns the cause if it was a stall.
 
         ``t_s`` is the flight time of the period (to find it in a bag); ``gc_ns`` the collection time
         inside it, ``preemptions`` the thread's involuntary context switches during it and the wait
-        before it, ``log_ns`` the time spent logging in it.
+        before it, ``log_ns`` the time spent logging in it. For a late wake-up, ``busy_ns`` is the
+        thread's CPU time between the previous period's output and this period's start, and
+        ``steal_ns`` the machine's CPU steal over the same span (None: not measured).
         """
         delay = published_ns - release_ns
         if delay <= self.threshold_ns:
@@ -381,12 +422,9 @@ class StallLog:
         parts = {"wake-up": wake, "gc": gc_ns, "work": work, "publish": publish, "logging": log_ns}
         cause = max(parts, key=parts.get)
         if cause == "wake-up":
-            how = (
-                f"preempted, {preemptions} involuntary context switch(es)"
-                if preemptions
-                else "not preempted: executor/timer wake-up"
+            detail = (
+                f"wake-up {wake / 1e6:.2f} ms late ({_late_wake_up(wake, preemptions, busy_ns, steal_ns)})"
             )
-            detail = f"wake-up {wake / 1e6:.2f} ms late ({how})"
         elif cause == "gc":
             detail = f"gc generation {gc_generation} pass(es) {gc_ns / 1e6:.2f} ms"
         elif cause == "work":
@@ -422,6 +460,24 @@ class StallLog:
         return out
 
 
+def _late_wake_up(wake_ns: int, preemptions: int, busy_ns: int | None, steal_ns: int | None) -> str:
+    """Why a period started ``wake_ns`` late: preempted, busy with other work, or the host (see
+    :meth:`StallLog.period`); the measured figures are named with the verdict."""
+    if preemptions:
+        return f"preempted, {preemptions} involuntary context switch(es)"
+    figures = []
+    if busy_ns is not None:
+        figures.append(f"thread ran {busy_ns / 1e6:.2f} ms since the last output")
+    if steal_ns is not None:
+        figures.append(f"CPU steal {steal_ns / 1e6:.0f} ms")
+    seen = "; ".join(figures)
+    if busy_ns is not None and 2 * busy_ns >= wake_ns:
+        return f"not preempted, busy between periods: executor callbacks; {seen}"
+    if steal_ns is not None and 2 * steal_ns >= wake_ns:
+        return f"not preempted, slept late: the hypervisor ran another guest; {seen}"
+    return "not preempted: executor/timer wake-up" + (f"; {seen}" if seen else "")
+
+
 class LoopHygiene:
     """What a node's loop does per period for all of the above: one object per node.
 
@@ -444,6 +500,9 @@ class LoopHygiene:
         self._switches = involuntary_switches()
         self.log_ns = 0
         self._prev_start_ns = 0
+        self.steal = StealClock()
+        self._out_cpu_ns = time.thread_time_ns()  # thread CPU time and steal at the last output
+        self._out_steal_ns = self.steal.read()
 
     def start(self) -> None:
         self.gc.start()
@@ -458,19 +517,29 @@ class LoopHygiene:
             raise KeyboardInterrupt
 
     def period(
-        self, t_s: float, release_ns: int, start_ns: int, done_ns: int, published_ns: int, period_ns: int = 0
+        self,
+        t_s: float,
+        release_ns: int,
+        start_ns: int,
+        done_ns: int,
+        published_ns: int,
+        period_ns: int = 0,
+        start_cpu_ns: int | None = None,
     ) -> None:
         """After a real-time period's output is out: classify it, then collect in the idle time.
 
         With ``period_ns``, a start more than a period after the previous one (rcl skipped the
         periods in between) counts from the release that followed the previous start, so a stall of
-        several periods is not taken for one of a fraction of a period.
+        several periods is not taken for one of a fraction of a period. ``start_cpu_ns``: the
+        thread's CPU time (``time.thread_time_ns``) at the period's start, for a late wake-up.
         """
         if period_ns and self._prev_start_ns:
             release_ns = min(release_ns, self._prev_start_ns + period_ns)
         self._prev_start_ns = start_ns
         gc_ns, gen = self.gc_watch.take()
         switches = involuntary_switches()
+        steal = self.steal.read()
+        prev_steal = self._out_steal_ns
         self.stalls.period(
             t_s,
             release_ns,
@@ -481,12 +550,16 @@ class LoopHygiene:
             gen,
             switches - self._switches,
             self.log_ns,
+            None if start_cpu_ns is None else start_cpu_ns - self._out_cpu_ns,
+            None if steal is None or prev_steal is None else steal - prev_steal,
         )
         self._switches = switches
         self.log_ns = 0
+        self._out_steal_ns = steal
         if self.trace is not None:
             self.trace.row(release_ns, start_ns, done_ns, published_ns, gc_ns)
         self.gc.idle()
+        self._out_cpu_ns = time.thread_time_ns()
         self.check_interrupt()
 
     def summary(self) -> dict[str, object]:
@@ -503,6 +576,7 @@ class LoopHygiene:
     def close(self) -> None:
         self.gc.stop()
         self.gc_watch.close()
+        self.steal.close()
         if self.trace is not None and self.trace_path is not None:
             self.trace.save(self.trace_path)
             self.trace = None

@@ -80,8 +80,9 @@ SUPERVISOR_PERIOD_S = 0.05
 """Period of the wall-clock check for timeouts and for the subscribers to start, s."""
 LINGER_S = 0.5
 """With exit_on_end: time between the final status and the exit, so subscribers receive it, s."""
-WRITER_CHECK_EVERY = 10
-"""The graph is asked for the flight topics' writers every this many supervisor periods (0.5 s)."""
+WRITER_CHECK_EVERY = 2
+"""The graph is asked for one flight topic's writers every this many supervisor periods (0.1 s; all
+six in 0.6 s), so that no one turn of the executor holds the loop's thread for a whole check."""
 TRACE_COLUMNS = ("release", "start", "stepped", "published", "gc")
 """Stamps of one step in the ``TF_LOOP_TRACE`` file (:class:`tf_ros.realtime.PeriodTrace`)."""
 
@@ -214,9 +215,10 @@ class SimNode(FlightNode):
         self.rejected_by_kind[kind] += 1
         self.get_logger().warning(f"{TOPIC_COMMAND} rejected ({kind}): {why}", throttle_duration_sec=1.0)
 
-    def check_writers(self) -> None:
-        """Ask the graph for the flight topics' writers; a second node's writer is reported at once."""
-        for alarm in self.writers.check():
+    def check_writers(self, one_topic: bool = False) -> None:
+        """Ask the graph for the flight topics' writers (``one_topic``: the next topic's only); a second
+        node's writer is reported at once."""
+        for alarm in self.writers.check_next() if one_topic else self.writers.check():
             self.publish_status(Ev.COMPROMISED, LEVEL_ERROR, f"second writer: {alarm}")
 
     # --- the flight -----------------------------------------------------------------------------------
@@ -226,7 +228,7 @@ class SimNode(FlightNode):
         now = time.monotonic()
         self.supervised += 1
         if self.supervised % WRITER_CHECK_EVERY == 0:
-            self.check_writers()
+            self.check_writers(one_topic=True)
         if self.flight is None:
             if now - self.waiting_since > self.p["reference_timeout_s"]:
                 self.get_logger().error(
