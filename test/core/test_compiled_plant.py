@@ -232,7 +232,32 @@ def test_the_compiled_recovery_is_the_float_paths_nodes(kw, wind, aircraft, terr
             want = mon._path_floats(*args, steps)
             assert mon.compiled.path(*args, steps) == want
             ended_early += len(want[0]) < len(steps) + 1
-    assert ended_early > 0 or wind is not None  # calm air: the early end inside a chunk was taken
+    assert ended_early > 0 or wind is not None  # calm air: the early end was taken
+
+
+def _outcome(path, *args):
+    """The nodes as text (a NaN equals a NaN), or the exception's type."""
+    try:
+        return repr(path(*args))
+    except (ArithmeticError, ValueError) as exc:
+        return type(exc)
+
+
+def test_a_recovery_that_leaves_the_floats_is_the_python_paths_own(aircraft, terrain, cache):
+    """A path whose node is not finite is handed to the Python steps, which decide what it does
+    (here: the same nodes, or the same exception); nothing of the C path's half-way nodes is kept."""
+    mon = FlyUpMonitor(aircraft, terrain)
+    assert cp.select_recovery(mon, "compiled", cache).startswith("compiled (")
+    extreme = [
+        (0.5, 0.05, 1e-160, 0.0),
+        (0.5, 0.05, 1e154, 0.1),
+        (0.5, -40.0, 0.9, 1.5),
+        (0.5, 0.05, 0.9, 0.0),
+    ]
+    for X, h, V, gamma in extreme:
+        for steps in (mon._steps, mon._release_steps):
+            args = (X, h, V, gamma, 1.0, 0.3, steps)
+            assert _outcome(mon.compiled.path, *args) == _outcome(mon._path_floats, *args), (V, gamma)
 
 
 def test_a_protected_flight_decides_alike_with_the_compiled_recovery(

@@ -458,45 +458,92 @@ def select(plant, substeps: int, code: str, directory: Path | None = None):
     return fast, f"compiled ({how} in {info.seconds:.2f} s: {info.library})"
 
 
-RECOVERY_CHUNK = 8
-"""RK4 steps of a fly-up recovery per call of its compiled function: a prediction mostly ends early
-(its climb passes the terrain's steepest upslope within a few steps: 4.4 steps on average over case 1),
-so the steps go in chunks and the rest of a chunk past the end is computed but not used."""
+RECOVERY_STEPS_MAX = 4096
+"""Most RK4 steps a compiled recovery schedule may have (its node buffers are this long)."""
 
 _RECOVERY_STATE = 6  # X, h, V, gamma and the lagged alpha, eta
 
 
 def generate_recovery_source(monitor) -> str:
-    """C source of ``tf_recovery_chunk``: :data:`RECOVERY_CHUNK` steps of
-    :meth:`tf_core.protection.FlyUpMonitor.recovery_step` from state[6] with (alpha, eta, alpha_hold),
-    each step's dtau and held flag (1: the command held, 0: the pull-up) given; returns the 6 x chunk
-    states after each step."""
+    """C source of one fly-up prediction's path in one call.
+
+    * ``tf_recovery_step(st[6], c[3], dtau, held)``: one RK4 step of
+      :meth:`tf_core.protection.FlyUpMonitor.recovery_step` from st = (X, h, V, gamma, alpha, eta)
+      with c = (alpha, eta, alpha_hold), the command held (held 1) or the pull-up (0);
+    * ``tf_recovery_hold(hv[2])``: :meth:`~tf_core.protection.FlyUpMonitor.alpha_hold` at (h, V);
+    * ``tf_recovery_path(st0, cmd, dtau, held, n, exit_gamma, use_exit, xs, ys)`` (written here, no
+      equation in it): the hold at st0's (h, V), then the n steps of the schedule from st0 with
+      cmd = (alpha, eta), each node's X and h into xs and ys, ending after the first pull-up step whose
+      gamma reaches ``exit_gamma`` when ``use_exit`` is 1 (the Python path's early end). Returns the
+      nodes written, or -1 at the first node that is not finite (the caller then lets the Python steps
+      decide what such a path does), -2 if a generated function failed.
+    """
     import casadi
 
     from .elementary import ops_for
 
     tracer = copy.copy(monitor)
     tracer.recovery_aircraft = _cells(monitor.recovery_aircraft)
-    n, k = _RECOVERY_STATE, RECOVERY_CHUNK
+    n = _RECOVERY_STATE
     st, c = casadi.SX.sym("st", n), casadi.SX.sym("c", 3)
     dtau, held = casadi.SX.sym("dtau"), casadi.SX.sym("held")
     nxt = tracer.recovery_step([st[i] for i in range(n)], dtau, held, c[0], c[1], c[2], ops_for(st))
     step = casadi.Function("tf_recovery_step", [st, c, dtau, held], [casadi.vertcat(*nxt)])
-    loop = step.mapaccum("tf_recovery_loop", k)
-    st0, c0 = casadi.MX.sym("st0", n), casadi.MX.sym("c", 3)
-    d, hd = casadi.MX.sym("dtau", 1, k), casadi.MX.sym("held", 1, k)
-    chunk = casadi.Function(
-        "tf_recovery_chunk", [st0, c0, d, hd], [loop(st0, casadi.repmat(c0, 1, k), d, hd)]
+    hv = casadi.SX.sym("hv", 2)
+    hold = casadi.Function("tf_recovery_hold", [hv], [tracer.alpha_hold(hv[0], hv[1], ops_for(hv))])
+    work = {
+        f: (max(f.sz_arg(), 4), max(f.sz_res(), 1), max(f.sz_iw(), 1), max(f.sz_w(), 1)) for f in (step, hold)
+    }
+    (sa, sr, si, sw), (ha, hr, hi, hw) = work[step], work[hold]
+    return (
+        _c_source("tf_recovery", step, hold)
+        + f"""
+#include <math.h>
+int tf_recovery_path(const casadi_real* st0, const casadi_real* cmd, const casadi_real* dtau,
+                     const casadi_real* held, casadi_int n, casadi_real exit_gamma, casadi_int use_exit,
+                     casadi_real* xs, casadi_real* ys) {{
+  const casadi_real* arg[{max(sa, ha)}];
+  casadi_real* res[{max(sr, hr)}];
+  casadi_int iw[{max(si, hi)}];
+  casadi_real w[{max(sw, hw)}];
+  casadi_real hv[2], c[3], a[{n}], b[{n}], sum;
+  casadi_int k, j;
+  hv[0] = st0[1];
+  hv[1] = st0[2];
+  arg[0] = hv;
+  res[0] = c + 2;
+  if (tf_recovery_hold(arg, res, iw, w, 0)) return -2;
+  c[0] = cmd[0];
+  c[1] = cmd[1];
+  for (j = 0; j < {n}; ++j) a[j] = st0[j];
+  for (k = 0; k < n; ++k) {{
+    arg[0] = a;
+    arg[1] = c;
+    arg[2] = dtau + k;
+    arg[3] = held + k;
+    res[0] = b;
+    if (tf_recovery_step(arg, res, iw, w, 0)) return -2;
+    /* the Python path's test, math.isfinite(sum(node)), in its order */
+    sum = b[0];
+    for (j = 1; j < {n}; ++j) sum += b[j];
+    if (!isfinite(sum)) return -1;
+    xs[k] = b[0];
+    ys[k] = b[1];
+    if (use_exit && held[k] == 0.0 && b[3] >= exit_gamma) return k + 1;
+    for (j = 0; j < {n}; ++j) a[j] = b[j];
+  }}
+  return n;
+}}
+"""
     )
-    return _c_source("tf_recovery", step, chunk)
 
 
 class CompiledRecovery:
     """A :class:`~tf_core.protection.FlyUpMonitor`'s one-flight recovery path, compiled.
 
     :meth:`path` is the monitor's ``_path_floats`` (its nodes, bit for bit; the early end at the same
-    node). The monitor flies it where its float fast path would (``monitor.compiled``), through
-    :func:`select_recovery`. PlantCompileError as :class:`CompiledPlant`.
+    node), in one call of ``tf_recovery_path``. The monitor flies it where its float fast path would
+    (``monitor.compiled``), through :func:`select_recovery`. PlantCompileError as :class:`CompiledPlant`.
     """
 
     def __init__(self, monitor, directory: Path | None = None) -> None:
@@ -508,8 +555,24 @@ class CompiledRecovery:
         source = _traced_source(generate_recovery_source, monitor)
         self._lib, path, cached = _load_built(source, directory)
         self.monitor = monitor
-        k = RECOVERY_CHUNK
-        self._chunk = _Entry(self._lib, "tf_recovery_chunk", (_RECOVERY_STATE, 3, k, k), _RECOVERY_STATE * k)
+        fn = self._lib.tf_recovery_path
+        fn.restype = ctypes.c_int
+        ptr = ctypes.c_void_p
+        fn.argtypes = [ptr, ptr, ptr, ptr, _C_INT[1], ctypes.c_double, _C_INT[1], ptr, ptr]
+        self._st = (ctypes.c_double * _RECOVERY_STATE)()
+        self._cmd = (ctypes.c_double * 2)()
+        self._xs = (ctypes.c_double * RECOVERY_STEPS_MAX)()
+        self._ys = (ctypes.c_double * RECOVERY_STEPS_MAX)()
+        exit_gamma = monitor._exit_gamma
+        self._call = (
+            fn,
+            self._st,
+            self._cmd,
+            exit_gamma or 0.0,
+            int(exit_gamma is not None),
+            self._xs,
+            self._ys,
+        )
         self._plans: dict[int, tuple] = {}
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
         for s, eta, alpha in _CHECK_STATES:  # as CompiledPlant._self_check, on the recovery's nodes
@@ -523,48 +586,33 @@ class CompiledRecovery:
 
     def path(self, X, h, V, gamma, eta, alpha, steps):
         """The recovery's RK4 nodes (lists of X and h), as ``FlyUpMonitor._path_floats`` gives them."""
-        from .elementary import MATH_OPS
+        fn, st, cmd, exit_gamma, use_exit, xs, ys = self._call
+        dts, helds, n = self._plan(steps)
+        st[:] = (X, h, V, gamma, alpha, eta)
+        cmd[0] = alpha
+        cmd[1] = eta
+        k = fn(st, cmd, dts, helds, n, exit_gamma, use_exit, xs, ys)
+        if k < 0:
+            if k == -2:
+                raise PlantCompileError("the compiled recovery returned an error")
+            return self.monitor._path_floats(X, h, V, gamma, eta, alpha, steps)
+        return [X, *xs[:k]], [h, *ys[:k]]
 
-        mon = self.monitor
-        alpha_hold = mon.alpha_hold(h, V, MATH_OPS)
-        exit_gamma = mon._exit_gamma
-        st_in, c_in, d_in, held_in = self._chunk.ins
-        c_in[:] = (alpha, eta, alpha_hold)
-        st = (X, h, V, gamma, alpha, eta)
-        xs, ys = [X], [h]
-        n = _RECOVERY_STATE
-        for dts, helds, pulls in self._plan(steps):
-            st_in[:] = st
-            d_in[:] = dts
-            held_in[:] = helds
-            out = self._chunk()
-            for j, pull in enumerate(pulls):
-                col = out[j * n : (j + 1) * n]
-                if not math.isfinite(sum(col)):  # the Python steps decide what a diverging one does
-                    return mon._path_floats(X, h, V, gamma, eta, alpha, steps)
-                xs.append(col[0])
-                ys.append(col[1])
-                if pull and exit_gamma is not None and col[3] >= exit_gamma:
-                    return xs, ys
-            st = col
-        return xs, ys
-
-    def _plan(self, steps) -> list:
-        """The chunks of a schedule ``[(dtau, held), ...]``: per chunk its dtau and held inputs (padded
-        to the chunk with zero-length held steps, whose results are not used) and which of its steps
-        are pull-ups; kept for the monitor's schedules, which are fixed."""
+    def _plan(self, steps) -> tuple:
+        """A schedule ``[(dtau, held), ...]`` as the C function takes it (dtau and held arrays and the
+        step count), kept for the monitor's schedules, which are fixed."""
         key = id(steps)
         kept = self._plans.get(key)
         if kept is not None and kept[0] is steps:
             return kept[1]
-        k = RECOVERY_CHUNK
-        plan = []
-        for start in range(0, len(steps), k):
-            part = steps[start : start + k]
-            pad = k - len(part)
-            dts = tuple(dt for dt, _ in part) + (0.0,) * pad
-            helds = tuple(1.0 if held else 0.0 for _, held in part) + (1.0,) * pad
-            plan.append((dts, helds, [not held for _, held in part]))
+        n = len(steps)
+        if n > RECOVERY_STEPS_MAX:
+            raise PlantCompileError(f"a recovery of {n} steps: at most {RECOVERY_STEPS_MAX} are compiled")
+        plan = (
+            (ctypes.c_double * n)(*(dt for dt, _ in steps)),
+            (ctypes.c_double * n)(*(1.0 if held else 0.0 for _, held in steps)),
+            n,
+        )
         self._plans[key] = (steps, plan)
         return plan
 

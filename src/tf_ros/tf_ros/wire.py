@@ -28,7 +28,9 @@ Kept hand-written for speed over rosbags' serializer (``Typestore.serialize_cdr`
 to bytes and back; the rosbags side builds its message objects, ours includes the decoders' checks):
 encode state 6.7 us against 73 us (11x), decode state 26 us against 49 us (1.9x), encode command
 1.5 us against 42 us (28x), decode command 22 us against 39 us (1.8x). rclpy's ``serialize_message``
-of a built ``Odometry`` took 248 us (37x) in the same run.
+of a built ``Odometry`` took 248 us (37x) in the same run. The decoders read the exact layout the
+encoders write with one ``struct`` unpack before any general parse (the same checks after it): decode
+state 9.0 -> 6.1 us, decode command 7.0 -> 2.7 us (two runs each, alternately, 2026-12-24).
 """
 
 from __future__ import annotations
@@ -179,6 +181,11 @@ def decode_state(data: bytes) -> tuple[int, PlantState]:
     StateError
         As :func:`tf_ros.messages.state_from_msg`; ``malformed`` also for truncated or invalid CDR.
     """
+    if len(data) == _STATE.size and data[:_HEADER] == ENCAPSULATION_LE:
+        # The layout encode_state writes (every state of the flight): one unpack, the same checks.
+        _, sec, nanosec, frames, px, _py, pz, qx, qy, qz, qw, v, *_ = _STATE.unpack(data)
+        if frames == _STATE_FRAMES:
+            return checked_state(sec * NS_PER_S + nanosec, FRAME_TERRAIN, px, pz, qx, qy, qz, qw, v)
     try:
         little = _little_endian(data)
     except InputError as exc:
@@ -234,6 +241,11 @@ _F64 = struct.Struct("<d")
 
 def decode_command(data: bytes) -> tuple[int, CommandSI]:
     """CDR of a ``sensor_msgs/JointState`` to (stamp in ns, command); errors as ``command_from_msg``."""
+    if len(data) == _COMMAND.size and data[:_HEADER] == ENCAPSULATION_LE:
+        # The layout encode_command writes: one unpack, the same checks.
+        _, sec, nanosec, fields, eta, alpha, _, _ = _COMMAND.unpack(data)
+        if fields == _COMMAND_FIELDS:
+            return checked_command(sec * NS_PER_S + nanosec, COMMAND_NAMES, (eta, alpha))
     try:
         little = _little_endian(data)
     except InputError as exc:
