@@ -11,6 +11,7 @@ import gc
 import os
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -119,6 +120,61 @@ def test_gc_watch_times_every_pass_and_gc_control_idle_collects_only_when_called
     assert gc.isenabled() == was
     with pytest.raises(ValueError, match="gc mode"):
         GcControl("sometimes")
+
+
+def _in_a_thread(fn):
+    """``fn()`` on a thread of its own (scheduler settings are per thread: the test's stays as it was)."""
+    out = []
+    t = threading.Thread(target=lambda: out.append(fn()))
+    t.start()
+    t.join()
+    return out[0]
+
+
+def _own_slice_ns() -> int | None:
+    """The calling thread's fair-scheduler slice from /proc (None where the kernel does not show it)."""
+    for line in Path("/proc/thread-self/sched").read_text().splitlines():
+        if line.startswith("se.slice"):
+            return int(line.split(":")[1])
+    return None
+
+
+def test_a_loop_threads_fair_slice_is_set_and_read_back_or_reported_not_applied():
+    report, slice_ns = _in_a_thread(lambda: (configure_os(0, "", 0.0005), _own_slice_ns()))
+    (line,) = report
+    assert line.startswith("sched_slice_s 0.0005 ")
+    if "applied: slice" in line:  # Linux >= 6.12: the kernel's own view agrees
+        assert line == "sched_slice_s 0.0005 applied: slice 0.5 ms"
+        assert slice_ns in (None, 500_000)
+    else:
+        assert "not applied" in line or "refused" in line
+    # Below the kernel's floor the slice is clamped to 0.1 ms, and the report says what it got.
+    (low,) = _in_a_thread(lambda: configure_os(0, "", 0.00001))
+    assert low in ("sched_slice_s 1e-05 applied: slice 0.1 ms",) or "not applied" in low
+    assert _in_a_thread(lambda: configure_os(0, "", 0.0)) == []
+
+
+def test_run_delay_reads_the_threads_own_schedstat():
+    from tf_ros.realtime import RunDelay
+
+    def reads():
+        r = RunDelay()
+        first = r.read()
+        sum(range(200_000))
+        second = r.read()
+        r.close()
+        return first, second, r.read()
+
+    first, second, closed = _in_a_thread(reads)
+    assert isinstance(first, int) and second >= first >= 0 and closed is None
+
+
+def test_a_wake_up_kept_off_the_cpu_by_another_task_says_so():
+    log = StallLog(threshold_s=0.002, keep=5)
+    log.period(0.5, 0, 5 * MS, 5 * MS, 5 * MS, 0, -1, 0, busy_ns=200_000, steal_ns=0, queued_ns=4_900_000)
+    (text,) = log.worst()
+    assert text.startswith("t=0.50s 5.00 ms: wake-up 5.00 ms late (not preempted, woken but kept waiting")
+    assert "waited runnable 4.90 ms" in text and "thread ran 0.20 ms" in text
 
 
 def test_os_settings_are_applied_or_reported_refused_never_raised():

@@ -564,15 +564,9 @@ class CompiledRecovery:
         self._xs = (ctypes.c_double * RECOVERY_STEPS_MAX)()
         self._ys = (ctypes.c_double * RECOVERY_STEPS_MAX)()
         exit_gamma = monitor._exit_gamma
-        self._call = (
-            fn,
-            self._st,
-            self._cmd,
-            exit_gamma or 0.0,
-            int(exit_gamma is not None),
-            self._xs,
-            self._ys,
-        )
+        at = ctypes.addressof  # ctypes passes an int as a pointer faster than it converts an array
+        self._call = (fn, at(self._st), at(self._cmd), exit_gamma or 0.0, int(exit_gamma is not None))
+        self._out = (at(self._xs), at(self._ys))
         self._plans: dict[int, tuple] = {}
         self.build_info = BuildInfo(str(path), cached, time.perf_counter() - t0)
         for s, eta, alpha in _CHECK_STATES:  # as CompiledPlant._self_check, on the recovery's nodes
@@ -586,12 +580,12 @@ class CompiledRecovery:
 
     def path(self, X, h, V, gamma, eta, alpha, steps):
         """The recovery's RK4 nodes (lists of X and h), as ``FlyUpMonitor._path_floats`` gives them."""
-        fn, st, cmd, exit_gamma, use_exit, xs, ys = self._call
+        fn, st, cmd, exit_gamma, use_exit = self._call
         dts, helds, n = self._plan(steps)
-        st[:] = (X, h, V, gamma, alpha, eta)
-        cmd[0] = alpha
-        cmd[1] = eta
-        k = fn(st, cmd, dts, helds, n, exit_gamma, use_exit, xs, ys)
+        self._st[:] = (X, h, V, gamma, alpha, eta)
+        self._cmd[:] = (alpha, eta)
+        k = fn(st, cmd, dts, helds, n, exit_gamma, use_exit, *self._out)
+        xs, ys = self._xs, self._ys
         if k < 0:
             if k == -2:
                 raise PlantCompileError("the compiled recovery returned an error")
@@ -608,12 +602,10 @@ class CompiledRecovery:
         n = len(steps)
         if n > RECOVERY_STEPS_MAX:
             raise PlantCompileError(f"a recovery of {n} steps: at most {RECOVERY_STEPS_MAX} are compiled")
-        plan = (
-            (ctypes.c_double * n)(*(dt for dt, _ in steps)),
-            (ctypes.c_double * n)(*(1.0 if held else 0.0 for _, held in steps)),
-            n,
-        )
-        self._plans[key] = (steps, plan)
+        dts = (ctypes.c_double * n)(*(dt for dt, _ in steps))
+        helds = (ctypes.c_double * n)(*(1.0 if held else 0.0 for _, held in steps))
+        plan = (ctypes.addressof(dts), ctypes.addressof(helds), n)
+        self._plans[key] = (steps, plan, (dts, helds))  # the arrays live as long as their addresses
         return plan
 
 

@@ -24,6 +24,7 @@ arrays (a batch of flights, one recovery each); the stateful engage/release logi
 
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import asdict, dataclass, field
 from typing import NamedTuple
@@ -229,6 +230,8 @@ class _RangeMax:
             prev, k = self.table[-1], 2 ** (len(self.table) - 1)
             self.table.append(np.maximum(prev[:-k], prev[k:]))
         self.n = n
+        # The same doubles for the float path: indexing an array.array gives a float, not a numpy scalar.
+        self._lists = [array.array("d", t) for t in self.table]
 
     def _cell(self, x_ft):
         """Cell indices of ``x_ft`` in the table (arrays), clipped to it; clipped before the cast to
@@ -246,8 +249,8 @@ class _RangeMax:
             a = min(max(math.floor(lo_ft / self.CELL_FT), 0), last)
             b = max(a, min(max(math.floor(hi_ft / self.CELL_FT), 0), last))
             level = (b - a + 1).bit_length() - 1
-            t = self.table[level]
-            return float(max(t[a], t[b - 2**level + 1]))
+            t = self._lists[level]
+            return max(t[a], t[b - 2**level + 1])
         a, b = self._cell(lo_ft), self._cell(hi_ft)
         b = np.maximum(a, b)
         level = np.floor(np.log2(b - a + 1)).astype(int)

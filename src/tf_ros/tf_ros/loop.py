@@ -105,7 +105,7 @@ class NodeLoop:
 
     def start(self) -> None:
         """At the start of the flight: real-time priority and CPU affinity (reported), gc frozen."""
-        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"])
+        self.os_report = configure_os(self.p["rt_priority"], self.p["cpu_affinity"], self.p["sched_slice_s"])
         for line in self.os_report:
             if "refused" in line:
                 self.node.get_logger().warning(f"loop scheduling: {line}")

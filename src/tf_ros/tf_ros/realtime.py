@@ -34,9 +34,11 @@ never raised: the loop then runs as it would have without.
 
 from __future__ import annotations
 
+import ctypes
 import gc
 import heapq
 import os
+import platform
 import queue
 import resource
 import sys
@@ -52,6 +54,8 @@ and the collections run between periods only."""
 STALL_THRESHOLD_S = 0.002
 """Default: a period whose output is published this late after its release is a stall, s."""
 WORST_STALLS = 5
+SCHED_SLICE_S = 0.0005
+"""Default fair-scheduler slice of a loop's thread at normal priority, s (:func:`set_fair_slice`)."""
 LOCKSTEP_SPIN_S = 0.0
 """Default of the lock-step nodes' poll before a blocking wait for the answer, s."""
 TRACE_ENV = "TF_LOOP_TRACE"
@@ -219,8 +223,64 @@ def yield_to_loops(who: str, nice: int = OBSERVER_NICE) -> str:
     return f"nice {nice} ({changed} of {len(tids)} thread(s) lowered)"
 
 
-def configure_os(priority: int, cpus: str) -> list[str]:
-    """SCHED_FIFO at ``priority`` (0: leave the scheduler alone) and the CPU affinity ``cpus`` ("" none).
+class _SchedAttr(ctypes.Structure):
+    """Linux ``struct sched_attr`` (include/uapi/linux/sched/types.h)."""
+
+    _fields_ = [
+        ("size", ctypes.c_uint32),
+        ("sched_policy", ctypes.c_uint32),
+        ("sched_flags", ctypes.c_uint64),
+        ("sched_nice", ctypes.c_int32),
+        ("sched_priority", ctypes.c_uint32),
+        ("sched_runtime", ctypes.c_uint64),
+        ("sched_deadline", ctypes.c_uint64),
+        ("sched_period", ctypes.c_uint64),
+        ("sched_util_min", ctypes.c_uint32),
+        ("sched_util_max", ctypes.c_uint32),
+    ]
+
+
+_SCHED_ATTR_CALLS = {"x86_64": (314, 315), "aarch64": (274, 275)}
+"""(sched_setattr, sched_getattr) system call numbers by machine; glibc has no wrapper."""
+
+
+def set_fair_slice(slice_s: float) -> str:
+    """Ask the kernel's fair scheduler (EEVDF, Linux >= 6.12) for a time slice of ``slice_s`` for the
+    calling thread, and read it back; returns what was done. Never raises.
+
+    Why: a thread whose slice is shorter than the running task's may preempt it when it wakes
+    (EEVDF's PREEMPT_SHORT), so a loop woken on a core that a longer-slice task holds (the kernel
+    thread ``kdamond.0`` here, 3.4-4.2 ms every 0.51 s, slice 1.4 ms) runs at once instead of after
+    that task's slice. Unprivileged: no capability is needed for a fair thread's own slice. The
+    kernel clamps the slice to [0.1, 100] ms; an older kernel ignores the request, which the read-back
+    shows.
+    """
+    calls = _SCHED_ATTR_CALLS.get(platform.machine())
+    if calls is None or not sys.platform.startswith("linux"):
+        return (
+            f"sched_slice_s {slice_s:g} not applied: no sched_setattr on {sys.platform}/{platform.machine()}"
+        )
+    libc = ctypes.CDLL(None, use_errno=True)
+    attr = _SchedAttr(
+        size=ctypes.sizeof(_SchedAttr),
+        sched_policy=os.SCHED_OTHER,
+        sched_nice=os.getpriority(os.PRIO_PROCESS, 0),
+        sched_runtime=round(slice_s * 1e9),
+    )
+    if libc.syscall(calls[0], 0, ctypes.byref(attr), 0) != 0:
+        return f"sched_slice_s {slice_s:g} refused: {os.strerror(ctypes.get_errno())}"
+    got = _SchedAttr()
+    if libc.syscall(calls[1], 0, ctypes.byref(got), ctypes.sizeof(got), 0) != 0:
+        return f"sched_slice_s {slice_s:g} asked; not read back: {os.strerror(ctypes.get_errno())}"
+    if got.sched_runtime == 0:
+        return f"sched_slice_s {slice_s:g} not applied: this kernel has no custom fair slices (Linux < 6.12)"
+    return f"sched_slice_s {slice_s:g} applied: slice {got.sched_runtime / 1e6:g} ms"
+
+
+def configure_os(priority: int, cpus: str, slice_s: float = 0.0) -> list[str]:
+    """SCHED_FIFO at ``priority`` (0: leave the scheduler alone), the CPU affinity ``cpus`` ("" none),
+    and, at normal priority, the fair scheduler's slice ``slice_s`` (0: the kernel's;
+    :func:`set_fair_slice`) for the calling thread.
 
     Returns what was applied and what was refused, one line each (empty if nothing was asked).
     """
@@ -243,6 +303,8 @@ def configure_os(priority: int, cpus: str) -> list[str]:
             )
         except OSError as exc:
             report.append(f"rt_priority SCHED_FIFO {priority} refused: {exc}; running at normal priority")
+    if slice_s > 0.0 and os.sched_getscheduler(0) not in (os.SCHED_FIFO, os.SCHED_RR):
+        report.append(set_fair_slice(slice_s))
     return report
 
 
@@ -272,6 +334,35 @@ class StealClock:
             # cpu user nice system idle iowait irq softirq steal ...
             return int(head[8]) * self.tick_ns if head[0] == b"cpu" and len(head) > 8 else None
         except (OSError, ValueError):
+            return None
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+class RunDelay:
+    """The calling thread's time spent runnable but waiting for a CPU so far, ns (the second field of
+    ``/proc/thread-self/schedstat``: the run queue's delay), through a descriptor kept for the
+    thread that first reads it. :meth:`read` is None where the kernel has no schedstat."""
+
+    def __init__(self) -> None:
+        self._fd: int | None = None
+        self._tried = False
+
+    def read(self) -> int | None:
+        if self._fd is None:
+            if self._tried:
+                return None
+            self._tried = True
+            try:
+                self._fd = os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
+            except OSError:
+                return None
+        try:
+            return int(os.pread(self._fd, 128, 0).split()[1])
+        except (OSError, ValueError, IndexError):
             return None
 
     def close(self) -> None:
@@ -404,6 +495,7 @@ class StallLog:
         log_ns: int = 0,
         busy_ns: int | None = None,
         steal_ns: int | None = None,
+        queued_ns: int | None = None,
     ) -> str | None:
         """Register one period; returns the cause if it was a stall.
 
@@ -411,7 +503,8 @@ class StallLog:
         inside it, ``preemptions`` the thread's involuntary context switches during it and the wait
         before it, ``log_ns`` the time spent logging in it. For a late wake-up, ``busy_ns`` is the
         thread's CPU time between the previous period's output and this period's start, and
-        ``steal_ns`` the machine's CPU steal over the same span (None: not measured).
+        ``steal_ns`` the machine's CPU steal and ``queued_ns`` its time runnable waiting for a CPU over
+        the same span (None: not measured).
         """
         delay = published_ns - release_ns
         if delay <= self.threshold_ns:
@@ -422,9 +515,8 @@ class StallLog:
         parts = {"wake-up": wake, "gc": gc_ns, "work": work, "publish": publish, "logging": log_ns}
         cause = max(parts, key=parts.get)
         if cause == "wake-up":
-            detail = (
-                f"wake-up {wake / 1e6:.2f} ms late ({_late_wake_up(wake, preemptions, busy_ns, steal_ns)})"
-            )
+            how = _late_wake_up(wake, preemptions, busy_ns, steal_ns, queued_ns)
+            detail = f"wake-up {wake / 1e6:.2f} ms late ({how})"
         elif cause == "gc":
             detail = f"gc generation {gc_generation} pass(es) {gc_ns / 1e6:.2f} ms"
         elif cause == "work":
@@ -460,19 +552,25 @@ class StallLog:
         return out
 
 
-def _late_wake_up(wake_ns: int, preemptions: int, busy_ns: int | None, steal_ns: int | None) -> str:
-    """Why a period started ``wake_ns`` late: preempted, busy with other work, or the host (see
-    :meth:`StallLog.period`); the measured figures are named with the verdict."""
+def _late_wake_up(
+    wake_ns: int, preemptions: int, busy_ns: int | None, steal_ns: int | None, queued_ns: int | None = None
+) -> str:
+    """Why a period started ``wake_ns`` late: preempted, busy with other work, runnable but kept off
+    the CPU, or the host (see :meth:`StallLog.period`); the measured figures come with the verdict."""
     if preemptions:
         return f"preempted, {preemptions} involuntary context switch(es)"
     figures = []
     if busy_ns is not None:
         figures.append(f"thread ran {busy_ns / 1e6:.2f} ms since the last output")
+    if queued_ns is not None:
+        figures.append(f"waited runnable {queued_ns / 1e6:.2f} ms")
     if steal_ns is not None:
         figures.append(f"CPU steal {steal_ns / 1e6:.0f} ms")
     seen = "; ".join(figures)
     if busy_ns is not None and 2 * busy_ns >= wake_ns:
         return f"not preempted, busy between periods: executor callbacks; {seen}"
+    if queued_ns is not None and 2 * queued_ns >= wake_ns:
+        return f"not preempted, woken but kept waiting for a CPU another task held; {seen}"
     if steal_ns is not None and 2 * steal_ns >= wake_ns:
         return f"not preempted, slept late: the hypervisor ran another guest; {seen}"
     return "not preempted: executor/timer wake-up" + (f"; {seen}" if seen else "")
@@ -501,8 +599,10 @@ class LoopHygiene:
         self.log_ns = 0
         self._prev_start_ns = 0
         self.steal = StealClock()
-        self._out_cpu_ns = time.thread_time_ns()  # thread CPU time and steal at the last output
+        self.run_delay = RunDelay()
+        self._out_cpu_ns = time.thread_time_ns()  # thread CPU time, steal, run delay at the last output
         self._out_steal_ns = self.steal.read()
+        self._out_queued_ns: int | None = None
 
     def start(self) -> None:
         self.gc.start()
@@ -540,6 +640,7 @@ class LoopHygiene:
         switches = involuntary_switches()
         steal = self.steal.read()
         prev_steal = self._out_steal_ns
+        queued, prev_queued = self.run_delay.read(), self._out_queued_ns
         self.stalls.period(
             t_s,
             release_ns,
@@ -552,10 +653,12 @@ class LoopHygiene:
             self.log_ns,
             None if start_cpu_ns is None else start_cpu_ns - self._out_cpu_ns,
             None if steal is None or prev_steal is None else steal - prev_steal,
+            None if queued is None or prev_queued is None else queued - prev_queued,
         )
         self._switches = switches
         self.log_ns = 0
         self._out_steal_ns = steal
+        self._out_queued_ns = queued
         if self.trace is not None:
             self.trace.row(release_ns, start_ns, done_ns, published_ns, gc_ns)
         self.gc.idle()
@@ -577,6 +680,7 @@ class LoopHygiene:
         self.gc.stop()
         self.gc_watch.close()
         self.steal.close()
+        self.run_delay.close()
         if self.trace is not None and self.trace_path is not None:
             self.trace.save(self.trace_path)
             self.trace = None
@@ -602,6 +706,16 @@ def loop_specs(default_gc_mode: str = "idle") -> list:
             "needs CAP_SYS_NICE, refused otherwise and reported",
             lo=0,
             hi=99,
+            read_only=True,
+        ),
+        ParamSpec(
+            "sched_slice_s",
+            SCHED_SLICE_S,
+            "normal priority: the loop thread's time slice in the kernel's fair scheduler (EEVDF, "
+            "Linux >= 6.12; shorter than another task's, a wake-up preempts it), s (0: the kernel's "
+            "default); reported as applied or not",
+            lo=0.0,
+            hi=0.1,
             read_only=True,
         ),
         ParamSpec(
