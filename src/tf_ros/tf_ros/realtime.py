@@ -9,12 +9,13 @@ and each leaves a different trace, so every period is stamped and a stall says w
   (``gc.freeze``: never traversed again) and, in mode ``idle``, turns the automatic collector off and
   runs the collections its thresholds would have run *between* periods, after the period's output is
   published; :class:`GcWatch` times every pass through ``gc.callbacks``.
-* **wake-up**: the period's callback starts late. Three traces tell why: the thread was preempted
+* **wake-up**: the period's callback starts late. The traces tell why: the thread was preempted
   (its involuntary context switches, ``getrusage(RUSAGE_THREAD)``, went up); it ran other work
   between the periods (its CPU time since the previous period's output, ``time.thread_time_ns``,
   covers most of the delay: the executor's other callbacks); or it slept past its release without
-  either, and then the machine's CPU steal since the previous period (``/proc/stat``,
-  :class:`StealClock`) says whether the hypervisor had taken the virtual CPU away;
+  either, and then its time runnable without a CPU (:class:`RunDelay`: another task held the core)
+  or the machine's CPU steal since the previous period (``/proc/stat``, :class:`StealClock`: the
+  hypervisor had taken the virtual CPU away) says which;
 * **work**: the solve or the plant step itself took long (minus any collection inside it);
 * **publish**: ``publish`` blocked (a reliable writer with a full history blocks; the streams' writer
   histories are deep for that reason, :mod:`tf_ros.qos`);
@@ -308,67 +309,72 @@ def configure_os(priority: int, cpus: str, slice_s: float = 0.0) -> list[str]:
     return report
 
 
-class StealClock:
+class _ProcCounter:
+    """A counter of one ``/proc`` file, read through a descriptor kept open: opened at the first read
+    (so by the thread that reads it, for a per-thread file), closed for good at the first read that
+    fails. :meth:`read` is the subclass's :meth:`_parse` of the file's first bytes, or None."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self._fd: int | None = None
+        self._done = False
+
+    def read(self) -> int | None:
+        if self._done:
+            return None
+        try:
+            if self._fd is None:
+                self._fd = os.open(self.path, os.O_RDONLY)
+            return self._parse(os.pread(self._fd, 256, 0))
+        except (OSError, ValueError, IndexError):
+            self.close()
+            return None
+
+    def _parse(self, data: bytes) -> int:
+        raise NotImplementedError
+
+    def close(self) -> None:
+        self._done = True
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+class StealClock(_ProcCounter):
     """CPU time the hypervisor gave to other guests ("steal", all CPUs of the machine) so far, ns.
 
-    Read from the ``cpu`` line of ``/proc/stat`` through a kept descriptor (about 10 us a read). The
-    kernel counts in ns but shows ticks of ``1 / SC_CLK_TCK`` s (10 ms), so a difference of k ticks
-    means between (k - 1) and (k + 1) ticks of steal. :meth:`read` is None where there is no such
-    file (then no stall is put down to the host).
+    Read from the ``cpu`` line of ``/proc/stat`` (about 10 us a read). The kernel counts in ns but
+    shows ticks of ``1 / SC_CLK_TCK`` s (10 ms), so a difference of k ticks means between (k - 1) and
+    (k + 1) ticks of steal. :meth:`read` is None where there is no such file (then no stall is put
+    down to the host).
     """
 
     def __init__(self, path: str = "/proc/stat") -> None:
+        super().__init__(path)
         self.tick_ns = round(1e9 / os.sysconf("SC_CLK_TCK"))
-        try:
-            self._fd: int | None = os.open(path, os.O_RDONLY)
-        except OSError:
-            self._fd = None
-        if self.read() is None:
-            self.close()
 
-    def read(self) -> int | None:
-        if self._fd is None:
-            return None
-        try:
-            head = os.pread(self._fd, 256, 0).split(b"\n", 1)[0].split()
-            # cpu user nice system idle iowait irq softirq steal ...
-            return int(head[8]) * self.tick_ns if head[0] == b"cpu" and len(head) > 8 else None
-        except (OSError, ValueError):
-            return None
-
-    def close(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+    def _parse(self, data: bytes) -> int:
+        head = data.split(b"\n", 1)[0].split()
+        if head[0] != b"cpu":  # cpu user nice system idle iowait irq softirq steal ...
+            raise ValueError(f"{self.path}: no cpu line first")
+        return int(head[8]) * self.tick_ns
 
 
-class RunDelay:
+class RunDelay(_ProcCounter):
     """The calling thread's time spent runnable but waiting for a CPU so far, ns (the second field of
-    ``/proc/thread-self/schedstat``: the run queue's delay), through a descriptor kept for the
-    thread that first reads it. :meth:`read` is None where the kernel has no schedstat."""
+    its ``schedstat``: the run queue's delay), for the thread that first reads it. :meth:`read` is
+    None where the kernel has no schedstat."""
 
     def __init__(self) -> None:
-        self._fd: int | None = None
-        self._tried = False
+        super().__init__("")
 
     def read(self) -> int | None:
-        if self._fd is None:
-            if self._tried:
-                return None
-            self._tried = True
-            try:
-                self._fd = os.open(f"/proc/self/task/{threading.get_native_id()}/schedstat", os.O_RDONLY)
-            except OSError:
-                return None
-        try:
-            return int(os.pread(self._fd, 128, 0).split()[1])
-        except (OSError, ValueError, IndexError):
-            return None
+        if not self.path:  # the file of the thread that reads first
+            self.path = f"/proc/self/task/{threading.get_native_id()}/schedstat"
+        return super().read()
 
-    def close(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+    def _parse(self, data: bytes) -> int:
+        return int(data.split()[1])
 
 
 def involuntary_switches() -> int:
