@@ -116,11 +116,25 @@ def test_shipped_nodes_yaml_loads_in_every_node(domain_id):
         (ControllerNode, "r_eta", 0.0, r"r_eta.*\(0, 1e\+12\]"),
         (ControllerNode, "max_iterations", 0, r"max_iterations.*\[1, 10000\]"),
         (ReferenceNode, "path_poses", 1, r"path_poses.*\[2, 100000\]"),
+        (SimNode, "cpu_affinity", 1.5, r"cpu_affinity = 1.5: allowed a str or an integer"),
+        (ControllerNode, "cpu_affinity", True, r"cpu_affinity = True: allowed a str or an integer"),
+        (SimNode, "cpu_affinity", "0-x", r"cpu_affinity"),
     ],
 )
 def test_bad_value_at_start_is_refused_naming_the_parameter_and_range(context, cls, name, value, match):
     with pytest.raises(ParameterError, match=match):
         cls(context=context, parameter_overrides=[Parameter(name, value=value)])
+
+
+@pytest.mark.parametrize("cls", [SimNode, ControllerNode])
+def test_a_single_cpu_given_as_an_integer_is_taken_as_its_text(context, cls):
+    # `-p cpu_affinity:=1` is YAML, so the node gets the integer 1, not the text "1".
+    node = cls(context=context, parameter_overrides=[Parameter("cpu_affinity", value=1)])
+    try:
+        assert node.p["cpu_affinity"] == "1"
+        assert node.describe_parameters(["cpu_affinity"])[0].dynamic_typing
+    finally:
+        node.destroy_node()
 
 
 def test_bad_value_at_start_exits_the_process_with_status_2(domain_id):

@@ -48,6 +48,10 @@ class ParamSpec:
         Allowed values of a string.
     read_only : bool
         True where changing the value mid-flight makes no sense.
+    integer_as_text : bool
+        A string parameter that also takes an integer, kept as its decimal text: ``-p name:=1``
+        reaches the node as the integer 1 (the command line's values are YAML), e.g. one CPU of a
+        CPU list.
     """
 
     name: str
@@ -59,6 +63,7 @@ class ParamSpec:
     hi_open: bool = False
     choices: tuple[str, ...] = ()
     read_only: bool = False
+    integer_as_text: bool = False
 
     @classmethod
     def from_field(
@@ -114,6 +119,8 @@ class ParamSpec:
         """Human-readable allowed values, e.g. ``(0, 1000]`` or ``one of lockstep, realtime``."""
         if self.choices:
             return "one of " + ", ".join(self.choices)
+        if self.integer_as_text:
+            return "a str or an integer"
         if self.lo is None and self.hi is None:
             return (
                 "any finite value" if isinstance(self.default, float) else f"a {type(self.default).__name__}"
@@ -122,6 +129,10 @@ class ParamSpec:
 
     def check(self, value) -> str | None:
         """Reason the value is refused, or None if it is allowed."""
+        if self.integer_as_text:
+            if isinstance(value, str) or (isinstance(value, int) and not isinstance(value, bool)):
+                return None
+            return self._reason(value)
         if self.choices:
             return None if value in self.choices else self._reason(value)
         if isinstance(self.default, bool) or isinstance(self.default, str):
@@ -137,6 +148,9 @@ class ParamSpec:
 
     def descriptor(self) -> ParameterDescriptor:
         d = ParameterDescriptor(name=self.name, description=self.description, read_only=self.read_only)
+        # rclpy checks a value's type against the default's unless the type is dynamic: the check of
+        # the type is then check()'s.
+        d.dynamic_typing = self.integer_as_text
         if self.choices:
             d.additional_constraints = "one of: " + ", ".join(self.choices)
         elif isinstance(self.default, bool | str):
@@ -193,7 +207,8 @@ def declare(
     values: dict[str, object] = {}
     for spec in specs:
         try:
-            values[spec.name] = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+            value = node.declare_parameter(spec.name, spec.default, spec.descriptor()).value
+            values[spec.name] = str(value) if spec.integer_as_text else value
         except InvalidParameterTypeException as exc:
             raise ParameterError(
                 f"parameter {spec.name}: expected a {type(spec.default).__name__} "

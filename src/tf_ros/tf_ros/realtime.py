@@ -729,6 +729,7 @@ def loop_specs(default_gc_mode: str = "idle") -> list:
             "",
             "CPUs the process runs on from the start of the flight, e.g. 1, 0,1 or 0-3 (empty: any)",
             read_only=True,
+            integer_as_text=True,  # -p cpu_affinity:=1 arrives as an integer
         ),
         ParamSpec(
             "lockstep_spin_s",
