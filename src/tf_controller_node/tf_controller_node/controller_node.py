@@ -194,8 +194,9 @@ class ControllerNode(FlightNode):
         )
         # Subscribe to the state only now, so that a state is never received without a reference
         # to solve it against (the sim's transient_local history delivers the newest one on matching).
-        self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, qos.STREAM_PUB)
-        self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, qos.STREAM_PUB)
+        stream = qos.stream_pub(self.mode, self.p["rate_hz"])
+        self.command_pub = self.create_publisher(JointState, TOPIC_COMMAND, stream)
+        self.diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, stream)
         if self.fly_up is not None:
             self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.STATUS)
         # State and command travel as CDR bytes packed by tf_ros.wire (the lock-step hot path).

@@ -131,7 +131,7 @@ class SimNode(FlightNode):
         # of this node never run at the same time, so the flight state needs no lock.
         self.group = MutuallyExclusiveCallbackGroup()
         self.steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.state_pub = self.create_publisher(Odometry, TOPIC_STATE, qos.STREAM_PUB)
+        self.state_pub = self.create_publisher(Odometry, TOPIC_STATE, qos.stream_pub(self.mode, self.rate_hz))
         self.clock_pub = self.create_publisher(ClockMsg, TOPIC_CLOCK, qos.CLOCK)
         self.status_pub = self.create_publisher(DiagnosticStatus, TOPIC_FLIGHT_STATUS, qos.STATUS)
         self.create_subscription(
