@@ -17,9 +17,8 @@ replay a long history.
 In real time the writers keep :data:`REALTIME_HISTORY_S` of periods instead (:func:`stream_pub`): a
 reader that matches while the flight runs (a recorder or a live view started late, ``ros2 topic
 echo``) is sent the writer's whole history at once, and Fast DDS does it holding the writer's lock,
-so the loop's next ``publish`` waits for it. Measured with a reader of /tf/command joining case 1 at
-t = 37 s (3,700 commands written): the controller's publish blocked 33 ms (3 deadline misses); with
-200 kept, 4.2 ms and no miss.
+so the loop's next ``publish`` waits for it: tens of ms, deadline misses, with a few thousand samples
+kept (``benchmarks/late_joiner.py``; the figures in docs/measurements/late_joiner.md).
 """
 
 from __future__ import annotations
