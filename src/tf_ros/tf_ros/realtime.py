@@ -17,8 +17,8 @@ and each leaves a different trace, so every period is stamped and a stall says w
   or the machine's CPU steal since the previous period (``/proc/stat``, :class:`StealClock`: the
   hypervisor had taken the virtual CPU away) says which;
 * **work**: the solve or the plant step itself took long (minus any collection inside it);
-* **publish**: ``publish`` blocked (a reliable writer with a full history blocks; the streams' writer
-  histories are deep for that reason, :mod:`tf_ros.qos`);
+* **publish**: ``publish`` blocked on the writer's lock, which the middleware holds e.g. while it
+  sends a reader that matched late the writer's kept history (bounded in real time, :mod:`tf_ros.qos`);
 * **logging**: a log call in the period (rcutils writes to stderr, the log file and /rosout
   synchronously; behind a slow stderr pipe one call took 0.6-0.9 s in the soak on a loaded host).
   :class:`LogThread` takes the loop's event messages off the loop's thread (rclpy's logging call
