@@ -171,6 +171,52 @@ def test_a_child_that_ignores_sigint_and_sigterm_prints_its_stacks_before_sigkil
     assert "in hung_in_here" in child.proc.stderr.read()
 
 
+def test_hung_children_print_their_stacks_one_after_the_other(monkeypatch, tmp_path):
+    """Children share tf-fly's stderr: each one's dump comes whole, after the previous one's (three
+    hung nodes signalled at once wrote their dumps interleaved line by line)."""
+    import tf_bringup.launch as launch
+
+    monkeypatch.setattr(launch, "SIGINT_GRACE_S", 0.2)
+    monkeypatch.setattr(launch, "SIGTERM_GRACE_S", 0.2)
+    template = textwrap.dedent(
+        """
+        import faulthandler, signal, threading, time
+        from tf_ros.runner import STACKS_SIGNAL
+        faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        def deep_NAME(n):  # a node's dump is long: several threads, deep stacks
+            return deep_NAME(n - 1) if n else time.sleep(60)
+        for _ in range(4):
+            threading.Thread(target=deep_NAME, args=(30,), daemon=True).start()
+        def hung_in_NAME():
+            print("ready", flush=True)
+            time.sleep(60)
+        hung_in_NAME()
+        """
+    )
+    names = ("alpha", "bravo", "charlie")
+    shared = tmp_path / "stderr.txt"
+    children = [
+        launch.Child(f"tf_hung_{n}", [sys.executable, "-c", template.replace("NAME", n)]) for n in names
+    ]
+    with shared.open("wb") as err:  # one open file, as tf-fly's stderr is for its children
+        for child in children:
+            child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=err, text=True)
+        for child in children:
+            assert child.proc.stdout.readline().strip() == "ready"
+        codes = launch._stop(children)
+    assert codes == {c.name: -9 for c in children}
+    lines = [line for line in shared.read_text().splitlines() if line.strip()]
+    text = "\n".join(lines)
+    for line in lines:  # no line broken into by another dump
+        assert line.startswith('  File "') or line.endswith("(most recent call first):"), text
+    owners = [n for line in lines for n in names if f"_{n}" in line]
+    grouped = [n for k, n in enumerate(owners) if k == 0 or owners[k - 1] != n]
+    assert grouped == list(names), text  # whole dumps, in the order the children were signalled
+    assert all(f"in hung_in_{n}" in text for n in names)
+
+
 def test_a_node_run_by_the_runner_prints_its_stacks_on_the_stacks_signal(domain_id):
     import signal
     import time

@@ -428,10 +428,13 @@ def _stop(children: list[Child]) -> dict[str, int | None]:
         if not running:
             break
         if sig == signal.SIGKILL:
+            # One child at a time: the children share tf-fly's stderr, and dumps written at once
+            # interleave line by line (seen with three hung nodes), which no one can read.
             for c in running:
                 print(f"tf-fly: {c.name} did not stop on SIGINT and SIGTERM; its stacks:", file=sys.stderr)
+                sys.stderr.flush()
                 c.proc.send_signal(STACKS_SIGNAL)
-            time.sleep(STACKS_WAIT_S)
+                time.sleep(STACKS_WAIT_S)
         for c in running:
             c.proc.send_signal(sig)
         deadline = time.monotonic() + grace
