@@ -10,7 +10,14 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import UInt32
 
-from tf_ros.polling import DirectWait, PolledGroup, has_executor_to_itself, take_all
+from tf_ros.polling import (
+    DirectWait,
+    PolledGroup,
+    clock_subscriptions,
+    has_executor_to_itself,
+    take_all,
+    until_next_timer_s,
+)
 
 pytestmark = pytest.mark.ros
 N = 500
@@ -119,3 +126,86 @@ def test_direct_wait_returns_at_its_budget_when_messages_keep_coming(context):
     finally:
         wait.destroy()
         node.destroy_node()
+
+
+def test_direct_wait_hands_inline_messages_to_their_callbacks_and_waits_on(context):
+    """The inline subscriptions (the node's /clock) are taken on the way: their messages go to their
+    own callbacks, and one arriving does not end the wait for the main subscription."""
+    import threading
+
+    node = Node("direct_inline_test", context=context)
+    sub = node.create_subscription(UInt32, "/inline_main", lambda m: None, QOS)
+    side_got = []
+    side = node.create_subscription(UInt32, "/inline_side", side_got.append, QOS)
+    main_pub = node.create_publisher(UInt32, "/inline_main", QOS)
+    side_pub = node.create_publisher(UInt32, "/inline_side", QOS)
+    wait = DirectWait(sub, context, inline=[side])
+    try:
+        side_pub.publish(UInt32(data=1))
+        assert side_pub.wait_for_all_acked()
+        t0 = time.monotonic()
+        assert wait.take(0.3) is None  # only an inline message came: the wait ran to its timeout
+        assert 0.25 < time.monotonic() - t0 < 5.0
+        assert [m.data for m in side_got] == [1]
+
+        def later():
+            time.sleep(0.2)
+            side_pub.publish(UInt32(data=2))
+            time.sleep(0.2)
+            main_pub.publish(UInt32(data=7))
+
+        feeder = threading.Thread(target=later)
+        feeder.start()
+        got = wait.take(10.0)
+        feeder.join()
+        assert got is not None and got[0].data == 7  # woken by the side message, it waited on
+        assert [m.data for m in side_got] == [1, 2]
+        assert wait.take(0.0) is None
+    finally:
+        wait.destroy()
+        node.destroy_node()
+
+
+def test_until_next_timer_is_the_time_to_the_first_due_timer(context):
+    node = Node("direct_timer_test", context=context)
+    try:
+        assert until_next_timer_s(node, 0.1) == 0.1  # no timer: the cap
+        slow = node.create_timer(5.0, lambda: None)
+        fast = node.create_timer(0.05, lambda: None)
+        assert 0.0 < until_next_timer_s(node, 0.1) <= 0.05
+        fast.cancel()  # a cancelled timer is never due
+        assert until_next_timer_s(node, 0.1) == 0.1
+        assert until_next_timer_s(node, 10.0) <= 5.0
+        overdue = node.create_timer(0.01, lambda: None)
+        time.sleep(0.05)  # due and not called: overdue
+        assert until_next_timer_s(node, 0.1) == 0.0
+        for t in (slow, fast, overdue):
+            node.destroy_timer(t)
+    finally:
+        node.destroy_node()
+
+
+@pytest.mark.parametrize("executor_type", [SingleThreadedExecutor, MultiThreadedExecutor])
+def test_clock_subscriptions_are_the_time_sources_on_a_single_threaded_executor(context, executor_type):
+    from rclpy.parameter import Parameter
+
+    node = Node(
+        "direct_clock_test", context=context, parameter_overrides=[Parameter("use_sim_time", value=True)]
+    )
+    plain = Node("direct_noclock_test", context=context)
+    executor, other = executor_type(context=context), SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    other.add_node(plain)
+    try:
+        subs = clock_subscriptions(node)
+        if executor_type is SingleThreadedExecutor:
+            assert [s.topic_name for s in subs] == ["/clock"]
+            assert subs[0].callback.__func__.__name__ == "clock_callback"  # rclpy's TimeSource
+        else:
+            assert subs == []  # another thread may run the time source's callback meanwhile
+        assert clock_subscriptions(plain) == []  # no use_sim_time: no /clock subscription
+    finally:
+        executor.shutdown()
+        other.shutdown()
+        node.destroy_node()
+        plain.destroy_node()

@@ -11,14 +11,21 @@ from __future__ import annotations
 import time
 
 from tf_core.parameters import TimeMode
-from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
+from tf_ros.polling import (
+    DIRECT_BUDGET_S,
+    DirectWait,
+    clock_subscriptions,
+    has_executor_to_itself,
+    until_next_timer_s,
+)
 
 
 class Lockstep:
     """Lock-step: solve on every new state (the sim waits for the answer; run with use_sim_time).
 
     With its executor to itself, the node then waits for the next state on the subscription directly
-    (:class:`tf_ros.polling.DirectWait`) for up to :data:`tf_ros.polling.DIRECT_BUDGET_S`.
+    (:class:`tf_ros.polling.DirectWait`) for up to :data:`tf_ros.polling.DIRECT_BUDGET_S`, or until
+    one of its timers is due, taking ``/clock`` on the way (the stamp guard's bound).
     """
 
     solve_budget_s = None
@@ -34,7 +41,9 @@ class Lockstep:
         """The reference is in and the state subscribed: the loop's hygiene starts."""
         node = self.node
         if has_executor_to_itself(node):
-            self.direct = DirectWait(state_sub, node.context, node.p["lockstep_spin_s"])
+            self.direct = DirectWait(
+                state_sub, node.context, node.p["lockstep_spin_s"], inline=clock_subscriptions(node)
+            )
         node.loop.start()
 
     def on_state(self, data: bytes) -> None:
@@ -42,7 +51,7 @@ class Lockstep:
         if self.direct is not None:
             # The next states, straight from the subscription; past the budget, or with the sim
             # quiet, the executor runs and delivers the next one.
-            self.direct.serve(self.node.take_state, DIRECT_BUDGET_S)
+            self.direct.serve(self.node.take_state, until_next_timer_s(self.node, DIRECT_BUDGET_S))
 
     def state_in(self) -> None:
         """A state passed the guards: solve on it at once."""

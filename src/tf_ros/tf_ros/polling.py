@@ -16,15 +16,21 @@ holds what arrives between polls; messages keep their arrival order within a top
 needs nothing but the answer waits on that one subscription with a wait set of its own, as rclpy's
 ``wait_for_message`` does, instead of going back through the executor, whose wait-set rebuild,
 callback-group bookkeeping and task machinery cost about 0.2 ms per message here, twice per
-lock-step control step.
+lock-step control step. It goes back to the executor when a timer of the node is due
+(:func:`until_next_timer_s`) or after :data:`DIRECT_BUDGET_S`; the node's ``/clock`` is taken on the
+way (``inline``, :func:`clock_subscriptions`), so that its ROS time keeps up meanwhile. Each return
+to the executor costs 0.5-0.6 ms here: with a 20 ms budget, the hop spikes they made took 3-10 % of
+a lock-step flight's wall time (``docs/measurements/lockstep_compiled/executor_turns.md``).
 """
 
 from __future__ import annotations
 
 import time
+from contextlib import ExitStack
 
 from rclpy.callback_groups import CallbackGroup
 from rclpy.exceptions import InvalidHandle
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
@@ -74,9 +80,33 @@ def take_all(sub: Subscription, limit: int | None = None) -> list[tuple[object, 
     return out
 
 
-DIRECT_BUDGET_S = 0.02
+DIRECT_BUDGET_S = 0.1
 """Lock-step nodes: longest run of handling on direct waits before their executor runs again, s (the
-longest a timer or a parameter request waits behind the loop)."""
+longest a parameter request, a second reference or a QoS event waits behind the loop; a timer waits
+for none of it: :func:`until_next_timer_s`)."""
+
+CLOCK_TOPIC = "/clock"
+
+
+def clock_subscriptions(node) -> list[Subscription]:
+    """``node``'s subscriptions to ``/clock`` (its time source's, with ``use_sim_time``), for
+    :class:`DirectWait`'s ``inline``: the node's ROS time then keeps up while its executor waits.
+    Empty unless the node is on a single-threaded executor (on another, one of its threads may run
+    the time source's callback meanwhile)."""
+    if not isinstance(node.executor, SingleThreadedExecutor):
+        return []
+    return [s for s in node.subscriptions if s.topic_name == CLOCK_TOPIC]
+
+
+def until_next_timer_s(node, cap_s: float) -> float:
+    """Time until the first of ``node``'s timers is due, s: at most ``cap_s``, 0 if one is overdue
+    (a cancelled timer never is)."""
+    left = cap_s
+    for timer in node.timers:
+        ns = timer.time_until_next_call()
+        if ns is not None:
+            left = min(left, max(ns, 0) * 1e-9)
+    return left
 
 
 class DirectWait:
@@ -95,52 +125,86 @@ class DirectWait:
         of a peer that is working on the other core then costs no wake-up of this thread; a blocked
         wait is woken by the middleware's listener thread through a condition variable, one more
         scheduling round trip per message.
+    inline : sequence of rclpy Subscription
+        Other subscriptions of the node whose messages are handed to their own callbacks on the
+        way, as the executor would (e.g. :func:`clock_subscriptions`); only for a node alone on a
+        single-threaded executor, where no callback of it runs meanwhile.
     """
 
-    def __init__(self, sub: Subscription, context, spin_s: float = 0.0) -> None:
+    def __init__(self, sub: Subscription, context, spin_s: float = 0.0, inline=()) -> None:
         self.sub = sub
         self.spin_s = spin_s
-        # The wait set rclpy's wait_for_message builds: one subscription, one guard condition.
-        self._wait_set = _rclpy.WaitSet(1, 1, 0, 0, 0, 0, context.handle)
+        self.inline = tuple(inline)
+        # The wait set rclpy's wait_for_message builds (one subscription, one guard condition), and
+        # the inline subscriptions.
+        self._wait_set = _rclpy.WaitSet(1 + len(self.inline), 1, 0, 0, 0, 0, context.handle)
         self._sigint = SignalHandlerGuardCondition(context=context)
         self._destroyed = False
 
+    def _take_inline(self) -> int:
+        """Hand what the inline subscriptions hold to their callbacks; how many messages."""
+        n = 0
+        for sub in self.inline:
+            for msg, _info in take_all(sub):
+                sub.callback(msg)
+                n += 1
+        return n
+
     def take(self, timeout_s: float) -> tuple[object, dict] | None:
         """The next message and its info, waiting at most ``timeout_s`` seconds; None if none came."""
+        if self.inline:
+            self._take_inline()
         got = take_all(self.sub, limit=1)
         if got:
             return got[0]
         if timeout_s <= 0.0:
             return None
+        end = time.monotonic() + timeout_s
         if self.spin_s > 0.0:
             now = time.monotonic()
-            end = now + min(self.spin_s, timeout_s)
-            while now < end:
+            spin_end = min(now + self.spin_s, end)
+            while now < spin_end:
                 got = take_all(self.sub, limit=1)
                 if got:
                     return got[0]
                 now = time.monotonic()
-            timeout_s -= self.spin_s
-            if timeout_s <= 0.0:
+        while True:
+            left = end - time.monotonic()
+            if left <= 0.0:
                 return None
+            try:
+                self._wait(int(left * 1e9))
+            except InvalidHandle:
+                return None
+            inline = self._take_inline() if self.inline else 0
+            got = take_all(self.sub, limit=1)
+            if got:
+                return got[0]
+            if not inline:
+                return None  # the timeout, or a Ctrl-C: the caller's executor looks at it
+
+    def _wait(self, timeout_ns: int) -> None:
         ws = self._wait_set
         ws.clear_entities()
-        try:
-            with self.sub.handle, self._sigint.handle:
-                ws.add_subscription(self.sub.handle)
-                ws.add_guard_condition(self._sigint.handle)
-                ws.wait(int(timeout_s * 1e9))
-        except InvalidHandle:
-            return None
-        got = take_all(self.sub, limit=1)
-        return got[0] if got else None
+        with self.sub.handle, self._sigint.handle:
+            ws.add_subscription(self.sub.handle)
+            ws.add_guard_condition(self._sigint.handle)
+            if not self.inline:
+                ws.wait(timeout_ns)
+                return
+            with ExitStack() as handles:
+                for sub in self.inline:
+                    handles.enter_context(sub.handle)
+                    ws.add_subscription(sub.handle)
+                ws.wait(timeout_ns)
 
     def serve(self, handle, budget_s: float, more=lambda: True) -> int:
         """Hand each message to ``handle`` as it comes, for up to ``budget_s`` seconds.
 
         Stops early when no message comes within the budget, when ``more()`` turns false, or when
         ``handle`` destroyed this wait; returns how many messages were handled. The caller's executor
-        runs again afterwards, so its timers and services wait at most ``budget_s``.
+        runs again afterwards, so its timers and services wait at most ``budget_s``
+        (:func:`until_next_timer_s` gives a budget that ends when the next timer is due).
         """
         end = time.monotonic() + budget_s
         handled = 0

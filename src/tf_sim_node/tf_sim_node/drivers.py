@@ -14,7 +14,7 @@ from tf_core.events import FlightEvent as Ev
 from tf_core.interface import TOPIC_COMMAND
 from tf_core.parameters import TimeMode
 from tf_ros.messages import LEVEL_ERROR, LEVEL_OK, LEVEL_WARN, stamp_ns
-from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself
+from tf_ros.polling import DIRECT_BUDGET_S, DirectWait, has_executor_to_itself, until_next_timer_s
 from tf_ros.wire import encode_clock, encode_state
 
 
@@ -23,7 +23,8 @@ class Lockstep:
     it held, repeat; /clock every ``clock_period_s`` of simulated time and at the end of the flight.
 
     With its executor to itself, the node waits for the commands on the subscription directly
-    (:class:`tf_ros.polling.DirectWait`), for up to :data:`tf_ros.polling.DIRECT_BUDGET_S` at a time.
+    (:class:`tf_ros.polling.DirectWait`), for up to :data:`tf_ros.polling.DIRECT_BUDGET_S` at a time,
+    or until one of its timers (the supervisor) is due.
     """
 
     stale_events = 0
@@ -48,7 +49,8 @@ class Lockstep:
         if self.direct is not None:
             # The commands of the next states, straight from the subscription; past the budget, or
             # with no answer yet, the executor runs and delivers the next one.
-            self.direct.serve(self.node.take_command, DIRECT_BUDGET_S, lambda: self.pending_ns is not None)
+            budget = until_next_timer_s(self.node, DIRECT_BUDGET_S)  # the supervisor's next check
+            self.direct.serve(self.node.take_command, budget, lambda: self.pending_ns is not None)
 
     def command(self, ns: int, eta: float, alpha: float) -> None:
         """A command that passed the guards: the awaited one advances the plant."""
