@@ -28,6 +28,11 @@ from pathlib import Path
 
 import numpy as np
 
+HOP_STATE = "hop state -> controller (DDS, wake-up, take, decode, guards)"
+HOP_COMMAND = "hop command -> sim (DDS, wake-up, take, decode, guards)"
+SPIKE_NS = 300_000
+"""A hop longer than this, ns, is counted as a spike (the node was in its executor, or off the CPU)."""
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -62,16 +67,24 @@ def main() -> None:
     parts = {
         "sim plant step": s_step - s_rx,
         "sim encode+publish state": s_pub - s_step,
-        "hop state -> controller (DDS, wake-up, take, decode, guards)": c_rx - s_pub,
+        HOP_STATE: c_rx - s_pub,
         "controller solve (law + fly-up)": c_solve - c_rx,
         "controller encode+publish command": c_pub - c_solve,
-        "hop command -> sim (DDS, wake-up, take, decode, guards)": s_rx[1:] - c_pub0[1:] if n > 1 else s_rx,
+        HOP_COMMAND: s_rx[1:] - c_pub0[1:] if n > 1 else s_rx,
     }
-    parts["hop command -> sim (DDS, wake-up, take, decode, guards)"] = np.concatenate(
-        [parts["hop command -> sim (DDS, wake-up, take, decode, guards)"], [0]]
-    )
+    parts[HOP_COMMAND] = np.concatenate([parts[HOP_COMMAND], [0]])
     step = np.diff(s_rx)
     total = float(np.median(step))
+    loop_s = float(step.sum()) / 1e9
+    spikes = {}
+    for name, hop in (("state -> controller", parts[HOP_STATE]), ("command -> sim", parts[HOP_COMMAND][:-1])):
+        # A hop this long is a node that was elsewhere: in its executor, or off the CPU.
+        big = hop > SPIKE_NS
+        spikes[name] = {
+            "count": int(big.sum()),
+            "per_s": float(big.sum()) / loop_s,
+            "excess_ms": float(np.sum(hop[big] - np.median(hop))) / 1e6,
+        }
     out = {
         "real_time_factor": summary.get("real_time_factor"),
         "max_rel_diff_vs_core": summary.get("max_rel_diff_vs_core"),
@@ -84,6 +97,9 @@ def main() -> None:
         "gc_controller_total_ms": float(c_gc.sum() + ctl[0, 4]) / 1e6,
         "controller_rx_to_rx_median_us": float(np.median(np.diff(c_rx0))) / 1e3,
         "load_average": list(os.getloadavg()),
+        "step_mean_us": float(np.mean(step)) / 1e3,
+        "loop_s": loop_s,
+        "hop_spikes": spikes,
     }
     if args.json:
         print(json.dumps(out))
@@ -99,6 +115,12 @@ def main() -> None:
         print(f"  {k:62s} median {med:7.1f} us  p90 {p90:7.1f} us  ({100 * med / (total / 1e3):4.1f} %)")
     gc_s, gc_c = out["gc_sim_total_ms"], out["gc_controller_total_ms"]
     print(f"  gc inside the loop: sim {gc_s:.1f} ms, controller {gc_c:.1f} ms")
+    print(f"  mean step {out['step_mean_us']:.0f} us over {loop_s:.2f} s of loop")
+    for name, sp in spikes.items():
+        print(
+            f"  hops {name} over {SPIKE_NS / 1e3:.0f} us: {sp['count']} ({sp['per_s']:.1f}/s), "
+            f"{sp['excess_ms']:.0f} ms over the hop's median"
+        )
 
 
 if __name__ == "__main__":
