@@ -11,7 +11,11 @@ release), the stalls (output more than ``stall_threshold_s`` after the release) 
 each loop and what each was (``tf_ros.realtime``: wake-up late with or without preemption, a
 garbage-collector pass, the work itself, a blocked publish, logging), and the collector's figures. The
 load average before and after and the CPU share stolen by the hypervisor are part of the result: a
-figure measured on a loaded host is not one of a quiet host.
+figure measured on a loaded host is not one of a quiet host. Beside the flights, one thread per CPU
+at the highest SCHED_FIFO priority wakes every 5 ms (``hostload.VcpuCanary``; ``--no-canary``: none):
+the worst periods of each loop are listed with how late each CPU's canary woke in their window, so a
+stall in which a CPU ran nothing of the guest's (the hypervisor, which a nested guest's steal does not
+show) is told from one that a task or the guest's kernel caused.
 
 Run from a shell with the environment set (``. scripts/env.sh``)::
 
@@ -36,7 +40,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from hostload import cpu_times, steal_share  # benchmarks/hostload.py, beside this script
+from hostload import VcpuCanary, cpu_times, steal_share  # benchmarks/hostload.py, beside this script
 
 TARGET_P999_MS = 2.0
 TARGET_MAX_MS = 5.0
@@ -114,6 +118,37 @@ def loop_figures(flights: list[dict], traces: list[np.ndarray], prefix: str, per
     }
 
 
+def canary_figures(canary: VcpuCanary, traces: dict[str, list[np.ndarray]], period_ns: int) -> dict:
+    """The canaries' record, and beside each loop's five worst periods (output after release, from
+    the traces) how late each CPU's canary woke in that period's window."""
+    worst = {}
+    for key, name, _ in LOOPS:
+        rows = []
+        for k, t in enumerate(traces[name]):
+            if len(t):
+                delay = t[:, 3] - t[:, 0]
+                for i in np.argsort(delay)[-5:]:
+                    rows.append((int(delay[i]), k, int(i), int(t[i, 0]), int(t[i, 3])))
+        rows.sort(reverse=True)
+        lines = []
+        for delay, k, i, release, published in rows[:5]:
+            late = canary.late_within(release - period_ns, published)
+            said = ", ".join(f"cpu{c} {v:.1f} ms late" if v else f"cpu{c} on time" for c, v in late.items())
+            lines.append(
+                f"flight {k + 1}, period {i}: output {delay / 1e6:.2f} ms after its release; canaries: {said}"
+            )
+        worst[key] = lines
+    lates = [late for _, _, late in canary.late]
+    return {
+        "scheduling": canary.scheduling,
+        "period_s": canary.period_s,
+        "wakeups": canary.wakeups,
+        "late_wakeups_over_1ms": len(lates),
+        "max_late_ms": max(lates) / 1e6 if lates else 0.0,
+        "worst_periods": worst,
+    }
+
+
 def markdown(result: dict) -> str:
     """The README table of one soak."""
 
@@ -150,6 +185,17 @@ def markdown(result: dict) -> str:
     for name in ("controller", "sim"):
         for w in result[name]["worst_stalls"] or ["none"]:
             worst.append(f"- {name}: {w}")
+    can = result.get("canary")
+    if can:
+        worst += [
+            "",
+            f"vCPU canaries ({can['scheduling']}, one per CPU, every {can['period_s'] * 1e3:g} ms; "
+            f"hostload.VcpuCanary): {can['late_wakeups_over_1ms']} of {can['wakeups']} wake-ups more "
+            f"than 1 ms late, the latest {can['max_late_ms']:.1f} ms. The worst periods beside them:",
+            "",
+        ]
+        for name in ("controller", "sim"):
+            worst += [f"- {name}: {w}" for w in can["worst_periods"][name]]
     verdict = [
         "",
         f"Targets (quiet host): 0 misses, p99.9 jitter <= {TARGET_P999_MS:g} ms, "
@@ -167,6 +213,9 @@ def main() -> None:
     ap.add_argument("--out", help="directory for soak.json and soak.md")
     ap.add_argument("-p", dest="params", action="append", default=[], help="tf-fly -p pass-through")
     ap.add_argument("--json", action="store_true", help="print the result as one JSON object")
+    ap.add_argument(
+        "--no-canary", action="store_true", help="no vCPU canaries (hostload.VcpuCanary) beside the flights"
+    )
     args = ap.parse_args()
     if not 1.0 <= args.duration_s <= 86_400.0:
         sys.exit(f"soak_realtime: --duration-s {args.duration_s}: allowed range [1, 86400] s")
@@ -175,6 +224,7 @@ def main() -> None:
         sys.exit("soak_realtime: tf-fly is not on PATH; source scripts/env.sh first")
     work = Path(tempfile.mkdtemp(prefix="tf-soak-"))
     load_before, steal0 = os.getloadavg(), cpu_times()
+    canary = None if args.no_canary else VcpuCanary().start()
     flights, traces, failures = [], {name: [] for _, name, _ in LOOPS}, []
     flown = 0.0
     t0 = time.monotonic()
@@ -212,6 +262,8 @@ def main() -> None:
         bar.close()
     wall = time.monotonic() - t0
     load_after, steal1 = os.getloadavg(), cpu_times()
+    if canary is not None:
+        canary.stop()
     shutil.rmtree(work, ignore_errors=True)
     period_ns = round(1e9 / args.rate)
     figures = {key: loop_figures(flights, traces[name], prefix, period_ns) for key, name, prefix in LOOPS}
@@ -241,6 +293,7 @@ def main() -> None:
         **figures,
         "stale_events": sum(int(s.get("stale_events") or 0) for s in flights),
         "targets_met": {k: met(x) for k, x in figures.items()},
+        "canary": None if canary is None else canary_figures(canary, traces, period_ns),
     }
     table = markdown(result)
     if args.out:
