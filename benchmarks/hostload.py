@@ -46,8 +46,9 @@ class VcpuCanary:
         self.period_s, self.late_ns = period_s, int(late_s * 1e9)
         self.cpus = sorted(os.sched_getaffinity(0))
         self.late: list[tuple[int, int, int]] = []  # (cpu, expected wake-up ns, lateness ns)
-        self.wakeups = 0
-        self.scheduling = "not started"
+        # Each thread writes only its own CPU's entries.
+        self._wakeups = dict.fromkeys(self.cpus, 0)
+        self._scheduling = dict.fromkeys(self.cpus, "not started")
         self._stop = threading.Event()
         self._threads = [threading.Thread(target=self._run, args=(c,), daemon=True) for c in self.cpus]
 
@@ -57,10 +58,11 @@ class VcpuCanary:
 
         os.sched_setaffinity(0, {cpu})  # 0: this thread
         try:
-            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(os.sched_get_priority_max(os.SCHED_FIFO)))
-            self.scheduling = "SCHED_FIFO 99"
+            top = os.sched_get_priority_max(os.SCHED_FIFO)
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(top))
+            self._scheduling[cpu] = f"SCHED_FIFO {top}"
         except (OSError, AttributeError) as exc:
-            self.scheduling = f"normal priority (SCHED_FIFO refused: {exc})"
+            self._scheduling[cpu] = f"normal priority (SCHED_FIFO refused: {exc})"
         period = int(self.period_s * 1e9)
         due = time.monotonic_ns() + period
         while not self._stop.is_set():
@@ -68,10 +70,20 @@ class VcpuCanary:
             if left > 0:
                 time.sleep(left / 1e9)
             now = time.monotonic_ns()
-            self.wakeups += 1
+            self._wakeups[cpu] += 1
             if now - due > self.late_ns:
                 self.late.append((cpu, due, now - due))
             due = max(due + period, now)  # after a long pause: one record, not a burst of catch-ups
+
+    @property
+    def wakeups(self) -> int:
+        return sum(self._wakeups.values())
+
+    @property
+    def scheduling(self) -> str:
+        """How the canaries run (one text if all CPUs' agree)."""
+        said = sorted(set(self._scheduling.values()))
+        return said[0] if len(said) == 1 else "; ".join(f"cpu{c}: {v}" for c, v in self._scheduling.items())
 
     def start(self) -> VcpuCanary:
         for t in self._threads:
