@@ -209,3 +209,36 @@ def test_clock_subscriptions_are_the_time_sources_on_a_single_threaded_executor(
         other.shutdown()
         node.destroy_node()
         plain.destroy_node()
+
+
+def test_direct_wait_asks_a_callable_inline_again_at_every_serve(context):
+    """use_sim_time switched on mid-flight adds the node's /clock subscription: the next serve
+    takes it on the way too."""
+    node = Node("direct_inline_again_test", context=context)
+    sub = node.create_subscription(UInt32, "/again_main", lambda m: None, QOS)
+    side_got = []
+    side = node.create_subscription(UInt32, "/again_side", side_got.append, QOS)
+    main_pub = node.create_publisher(UInt32, "/again_main", QOS)
+    side_pub = node.create_publisher(UInt32, "/again_side", QOS)
+    current = []
+    wait = DirectWait(sub, context, inline=lambda: list(current))
+    try:
+        side_pub.publish(UInt32(data=1))
+        main_pub.publish(UInt32(data=10))
+        assert side_pub.wait_for_all_acked() and main_pub.wait_for_all_acked()
+        got = []
+        assert wait.serve(lambda m: got.append(m.data), 0.2) == 1
+        assert got == [10] and side_got == []  # not inline yet: the side message waits
+        current.append(side)
+        main_pub.publish(UInt32(data=11))
+        assert main_pub.wait_for_all_acked()
+        assert wait.serve(lambda m: got.append(m.data), 0.2) == 1
+        assert got == [10, 11] and [m.data for m in side_got] == [1]
+        current.clear()  # and gone again (use_sim_time off)
+        side_pub.publish(UInt32(data=2))
+        assert side_pub.wait_for_all_acked()
+        assert wait.serve(lambda m: got.append(m.data), 0.2) == 0
+        assert [m.data for m in side_got] == [1]
+    finally:
+        wait.destroy()
+        node.destroy_node()

@@ -42,7 +42,7 @@ class Lockstep:
         node = self.node
         if has_executor_to_itself(node):
             self.direct = DirectWait(
-                state_sub, node.context, node.p["lockstep_spin_s"], inline=clock_subscriptions(node)
+                state_sub, node.context, node.p["lockstep_spin_s"], inline=lambda: clock_subscriptions(node)
             )
         node.loop.start()
 

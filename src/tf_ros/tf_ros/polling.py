@@ -125,21 +125,33 @@ class DirectWait:
         of a peer that is working on the other core then costs no wake-up of this thread; a blocked
         wait is woken by the middleware's listener thread through a condition variable, one more
         scheduling round trip per message.
-    inline : sequence of rclpy Subscription
+    inline : sequence of rclpy Subscription, or a callable returning one
         Other subscriptions of the node whose messages are handed to their own callbacks on the
         way, as the executor would (e.g. :func:`clock_subscriptions`); only for a node alone on a
-        single-threaded executor, where no callback of it runs meanwhile.
+        single-threaded executor, where no callback of it runs meanwhile. A callable is asked again
+        at every :meth:`serve` (``use_sim_time`` switched on or off meanwhile adds or removes the
+        node's ``/clock`` subscription).
     """
 
     def __init__(self, sub: Subscription, context, spin_s: float = 0.0, inline=()) -> None:
         self.sub = sub
         self.spin_s = spin_s
-        self.inline = tuple(inline)
-        # The wait set rclpy's wait_for_message builds (one subscription, one guard condition), and
-        # the inline subscriptions.
-        self._wait_set = _rclpy.WaitSet(1 + len(self.inline), 1, 0, 0, 0, 0, context.handle)
+        self._context = context
+        self._inline_source = inline if callable(inline) else None
+        self.inline: tuple[Subscription, ...] = ()
+        self._wait_set = None
+        self._set_inline(inline() if callable(inline) else inline)
         self._sigint = SignalHandlerGuardCondition(context=context)
         self._destroyed = False
+
+    def _set_inline(self, subs) -> None:
+        subs = tuple(subs)
+        if self._wait_set is not None and subs == self.inline:
+            return
+        self.inline = subs
+        # The wait set rclpy's wait_for_message builds (one subscription, one guard condition), and
+        # the inline subscriptions.
+        self._wait_set = _rclpy.WaitSet(1 + len(subs), 1, 0, 0, 0, 0, self._context.handle)
 
     def _take_inline(self) -> int:
         """Hand what the inline subscriptions hold to their callbacks; how many messages."""
@@ -206,6 +218,8 @@ class DirectWait:
         runs again afterwards, so its timers and services wait at most ``budget_s``
         (:func:`until_next_timer_s` gives a budget that ends when the next timer is due).
         """
+        if self._inline_source is not None:
+            self._set_inline(self._inline_source())
         end = time.monotonic() + budget_s
         handled = 0
         while more() and not self._destroyed:
