@@ -128,17 +128,23 @@ def test_direct_wait_returns_at_its_budget_when_messages_keep_coming(context):
         node.destroy_node()
 
 
+def _main_and_side(context, name: str):
+    """A node with a main and a side subscription (the side's messages kept in a list) and their writers."""
+    node = Node(f"direct_{name}_test", context=context)
+    sub = node.create_subscription(UInt32, f"/{name}_main", lambda m: None, QOS)
+    side_got = []
+    side = node.create_subscription(UInt32, f"/{name}_side", side_got.append, QOS)
+    main_pub = node.create_publisher(UInt32, f"/{name}_main", QOS)
+    side_pub = node.create_publisher(UInt32, f"/{name}_side", QOS)
+    return node, sub, side, side_got, main_pub, side_pub
+
+
 def test_direct_wait_hands_inline_messages_to_their_callbacks_and_waits_on(context):
     """The inline subscriptions (the node's /clock) are taken on the way: their messages go to their
     own callbacks, and one arriving does not end the wait for the main subscription."""
     import threading
 
-    node = Node("direct_inline_test", context=context)
-    sub = node.create_subscription(UInt32, "/inline_main", lambda m: None, QOS)
-    side_got = []
-    side = node.create_subscription(UInt32, "/inline_side", side_got.append, QOS)
-    main_pub = node.create_publisher(UInt32, "/inline_main", QOS)
-    side_pub = node.create_publisher(UInt32, "/inline_side", QOS)
+    node, sub, side, side_got, main_pub, side_pub = _main_and_side(context, "inline")
     wait = DirectWait(sub, context, inline=[side])
     try:
         side_pub.publish(UInt32(data=1))
@@ -214,12 +220,7 @@ def test_clock_subscriptions_are_the_time_sources_on_a_single_threaded_executor(
 def test_direct_wait_asks_a_callable_inline_again_at_every_serve(context):
     """use_sim_time switched on mid-flight adds the node's /clock subscription: the next serve
     takes it on the way too."""
-    node = Node("direct_inline_again_test", context=context)
-    sub = node.create_subscription(UInt32, "/again_main", lambda m: None, QOS)
-    side_got = []
-    side = node.create_subscription(UInt32, "/again_side", side_got.append, QOS)
-    main_pub = node.create_publisher(UInt32, "/again_main", QOS)
-    side_pub = node.create_publisher(UInt32, "/again_side", QOS)
+    node, sub, side, side_got, main_pub, side_pub = _main_and_side(context, "again")
     current = []
     wait = DirectWait(sub, context, inline=lambda: list(current))
     try:

@@ -143,6 +143,38 @@ def test_a_destroy_node_that_hangs_after_ctrl_c_does_not_keep_the_process(domain
     assert took < 30.0
 
 
+HUNG_CHILD = textwrap.dedent(
+    """
+    import faulthandler, signal, threading, time
+    from tf_ros.runner import STACKS_SIGNAL
+    faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    def deep_NAME(n):  # a node's dump is long: several threads, deep stacks
+        return deep_NAME(n - 1) if n else time.sleep(60)
+    for _ in range(4):
+        threading.Thread(target=deep_NAME, args=(30,), daemon=True).start()
+    def hung_in_NAME():
+        print("ready", flush=True)
+        time.sleep(60)
+    hung_in_NAME()
+    """
+)
+"""A child that ignores SIGINT and SIGTERM and prints its stacks on the stacks signal; NAME names
+its functions."""
+
+
+def _hung_children(launch, names, stderr) -> list:
+    children = [
+        launch.Child(f"tf_hung_{n}", [sys.executable, "-c", HUNG_CHILD.replace("NAME", n)]) for n in names
+    ]
+    for child in children:
+        child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=stderr, text=True)
+    for child in children:
+        assert child.proc.stdout.readline().strip() == "ready"
+    return children
+
+
 def test_a_child_that_ignores_sigint_and_sigterm_prints_its_stacks_before_sigkill(monkeypatch):
     """tf-fly's stop sequence: SIGINT, SIGTERM, then the stacks signal (tf_ros.runner.STACKS_SIGNAL,
     which run() registers with faulthandler) and SIGKILL, so that a hung node's log says where it hung."""
@@ -150,24 +182,9 @@ def test_a_child_that_ignores_sigint_and_sigterm_prints_its_stacks_before_sigkil
 
     monkeypatch.setattr(launch, "SIGINT_GRACE_S", 0.5)
     monkeypatch.setattr(launch, "SIGTERM_GRACE_S", 0.5)
-    code = textwrap.dedent(
-        """
-        import faulthandler, signal, sys, time
-        from tf_ros.runner import STACKS_SIGNAL
-        faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        def hung_in_here():
-            print("ready", flush=True)
-            time.sleep(60)
-        hung_in_here()
-        """
-    )
-    child = launch.Child("tf_hung_node", [sys.executable, "-c", code])
-    child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert child.proc.stdout.readline().strip() == "ready"
+    (child,) = _hung_children(launch, ["here"], subprocess.PIPE)
     codes = launch._stop([child])
-    assert codes == {"tf_hung_node": -9}
+    assert codes == {"tf_hung_here": -9}
     assert "in hung_in_here" in child.proc.stderr.read()
 
 
@@ -178,33 +195,10 @@ def test_hung_children_print_their_stacks_one_after_the_other(monkeypatch, tmp_p
 
     monkeypatch.setattr(launch, "SIGINT_GRACE_S", 0.2)
     monkeypatch.setattr(launch, "SIGTERM_GRACE_S", 0.2)
-    template = textwrap.dedent(
-        """
-        import faulthandler, signal, threading, time
-        from tf_ros.runner import STACKS_SIGNAL
-        faulthandler.register(STACKS_SIGNAL, all_threads=True, chain=False)
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        def deep_NAME(n):  # a node's dump is long: several threads, deep stacks
-            return deep_NAME(n - 1) if n else time.sleep(60)
-        for _ in range(4):
-            threading.Thread(target=deep_NAME, args=(30,), daemon=True).start()
-        def hung_in_NAME():
-            print("ready", flush=True)
-            time.sleep(60)
-        hung_in_NAME()
-        """
-    )
     names = ("alpha", "bravo", "charlie")
     shared = tmp_path / "stderr.txt"
-    children = [
-        launch.Child(f"tf_hung_{n}", [sys.executable, "-c", template.replace("NAME", n)]) for n in names
-    ]
     with shared.open("wb") as err:  # one open file, as tf-fly's stderr is for its children
-        for child in children:
-            child.proc = subprocess.Popen(child.argv, stdout=subprocess.PIPE, stderr=err, text=True)
-        for child in children:
-            assert child.proc.stdout.readline().strip() == "ready"
+        children = _hung_children(launch, names, err)
         codes = launch._stop(children)
     assert codes == {c.name: -9 for c in children}
     lines = [line for line in shared.read_text().splitlines() if line.strip()]
