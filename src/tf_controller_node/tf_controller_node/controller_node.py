@@ -12,8 +12,9 @@ Topics (layout and units in :mod:`tf_core.interface`, QoS in :mod:`tf_ros.qos`):
 
 Modes: ``lockstep`` solves on every new state (the sim waits for the answer; run with
 ``use_sim_time:=true``): with its executor to itself (its own process) the node then waits for the
-next state on the subscription directly (:class:`tf_ros.polling.DirectWait`) for up to
-:data:`tf_ros.polling.DIRECT_BUDGET_S` before letting the executor run. ``realtime`` solves on the
+next state on the subscription directly (:class:`tf_ros.polling.DirectWait`), taking ``/clock`` on
+the way, until one of its timers is due or for up to :data:`tf_ros.polling.DIRECT_BUDGET_S` before
+letting the executor run. ``realtime`` solves on the
 latest state from a steady wall-clock timer at ``rate_hz`` and counts deadline misses, loop latency
 and jitter.
 

@@ -13,8 +13,8 @@ Modes (parameter ``mode``):
   reproduces :func:`tf_core.simulation.simulate_sampled`. No command within ``controller_timeout_s``
   ends the flight with ``controller_timeout``. A node that has its executor to itself (its own
   process) waits for the command on the subscription directly (:class:`tf_ros.polling.DirectWait`)
-  for up to :data:`tf_ros.polling.DIRECT_BUDGET_S` at a time before letting the executor run its timers and
-  services; composed with other nodes on one executor, every command comes through the executor.
+  until one of its timers is due, or for up to :data:`tf_ros.polling.DIRECT_BUDGET_S`, before letting
+  the executor run; composed with other nodes on one executor, every command comes through the executor.
 * ``realtime``: a steady wall-clock timer at ``rate_hz`` advances the plant with the last command
   received. A command older than ``stale_command_timeout_s`` is reported (``stale_command``, the flight
   goes on with the held command); a fresh command reports ``flying`` again (a restarted controller
