@@ -23,6 +23,7 @@ from pathlib import Path
 import pytest
 
 from tf_bag.reader import Reader
+from tf_ros.runner import STACKS_SIGNAL
 
 ROOT = Path(__file__).resolve().parents[1]
 pytestmark = [pytest.mark.slow, pytest.mark.ros]
@@ -198,9 +199,12 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
             try:
                 codes[name] = proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
+                # Where it hung, into its log (the assertion below shows the log's end).
+                proc.send_signal(STACKS_SIGNAL)
+                time.sleep(1.0)
                 proc.kill()
                 codes[name] = proc.wait()
-    out = {name: path.read_text(errors="replace")[-2000:] for name, path in logs.items()}
+    out = {name: path.read_text(errors="replace")[-6000:] for name, path in logs.items()}
     assert sim_status == 0, f"the installed sim ended with status {sim_status}:\n{out}"
     assert listened, f"the installed live view never listened on 127.0.0.1:{port} (and only there)"
     assert codes == dict.fromkeys(commands, 0), f"exit codes {codes}:\n{out}"
