@@ -6,6 +6,10 @@ Shared by the benchmarks that report it beside their figures (``bench_nodes.py``
 
 from __future__ import annotations
 
+import os
+import threading
+import time
+
 
 def cpu_times() -> tuple[int, int]:
     """(steal, total) jiffies of all CPUs from /proc/stat ((0, 0) where there is none)."""
@@ -40,9 +44,6 @@ class VcpuCanary:
     """
 
     def __init__(self, period_s: float = 0.005, late_s: float = 0.001) -> None:
-        import os
-        import threading
-
         self.period_s, self.late_ns = period_s, int(late_s * 1e9)
         self.cpus = sorted(os.sched_getaffinity(0))
         self.late: list[tuple[int, int, int]] = []  # (cpu, expected wake-up ns, lateness ns)
@@ -53,9 +54,6 @@ class VcpuCanary:
         self._threads = [threading.Thread(target=self._run, args=(c,), daemon=True) for c in self.cpus]
 
     def _run(self, cpu: int) -> None:
-        import os
-        import time
-
         os.sched_setaffinity(0, {cpu})  # 0: this thread
         try:
             top = os.sched_get_priority_max(os.SCHED_FIFO)
@@ -96,7 +94,8 @@ class VcpuCanary:
             t.join(timeout=1.0)
 
     def late_within(self, t0_ns: int, t1_ns: int) -> dict[int, float]:
-        """Each CPU's latest wake-up, ms, among those due in [t0_ns, t1_ns] (monotonic ns); 0 if on time."""
+        """Each CPU's latest wake-up, ms, among those due or woken in [t0_ns, t1_ns] (monotonic ns);
+        0 if on time."""
         out = dict.fromkeys(self.cpus, 0.0)
         for cpu, due, late in self.late:
             if t0_ns <= due <= t1_ns or t0_ns <= due + late <= t1_ns:
