@@ -243,3 +243,43 @@ def test_direct_wait_asks_a_callable_inline_again_at_every_serve(context):
     finally:
         wait.destroy()
         node.destroy_node()
+
+
+def test_direct_wait_polls_while_the_answers_come_within_the_poll(context):
+    """``spin_s``: the wait polls (spends its CPU) for an answer that comes within it; one poll that
+    ends without the answer makes the next waits block (no CPU) until an answer comes within
+    ``spin_s`` of its wait's start again."""
+    import threading
+
+    node = Node("direct_poll_test", context=context)
+    sub = node.create_subscription(UInt32, "/poll", lambda m: None, QOS)
+    pub = node.create_publisher(UInt32, "/poll", QOS)
+    spin_s = 0.5
+    wait = DirectWait(sub, context, spin_s=spin_s)
+    blocking = DirectWait(sub, context)
+    assert blocking.polling is False  # spin_s 0: never
+    blocking.destroy()
+
+    def take_answered_after(delay_s: float, value: int) -> float:
+        """The thread CPU time of one take whose answer is published ``delay_s`` after it starts."""
+        feeder = threading.Timer(delay_s, lambda: pub.publish(UInt32(data=value)))
+        cpu0 = time.thread_time()
+        feeder.start()
+        got = wait.take(10.0)
+        cpu = time.thread_time() - cpu0
+        feeder.join()
+        assert got is not None and got[0].data == value
+        return cpu
+
+    try:
+        assert wait.polling
+        polled = take_answered_after(0.2, 1)
+        assert wait.polling and polled > 0.05  # polled for it: the CPU of most of the 0.2 s
+        take_answered_after(1.0, 2)  # later than the poll
+        assert not wait.polling
+        blocked = take_answered_after(0.2, 3)  # blocked for it, and it came within spin_s
+        assert blocked < 0.05 and wait.polling
+        assert take_answered_after(0.2, 4) > 0.05  # polling again
+    finally:
+        wait.destroy()
+        node.destroy_node()

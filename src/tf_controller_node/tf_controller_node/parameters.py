@@ -11,7 +11,7 @@ from tf_core.parameters import CODE, FLIGHT, FLY_UP, LAW, NMPC, RUN, SIMULATION
 from tf_core.protection import SI_FIELDS
 from tf_core.scenarios import load_scenario
 from tf_ros.params import ParamSpec
-from tf_ros.realtime import loop_specs
+from tf_ros.realtime import CONTROLLER_LOCKSTEP_SPIN_S, loop_specs
 
 MODES = RUN["mode"].choices
 LAWS = RUN["law"].choices
@@ -60,7 +60,7 @@ def specs(scenario_name: str) -> list[ParamSpec]:
         ),
         *fly_up_specs(),
         ParamSpec.from_field(CODE["model_code"], read_only=True),
-        *loop_specs(),
+        *loop_specs(lockstep_spin_s=CONTROLLER_LOCKSTEP_SPIN_S),
     ]
 
 

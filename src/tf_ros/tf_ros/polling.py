@@ -124,7 +124,10 @@ class DirectWait:
         Before blocking, poll the subscription for up to this long, s (0: block at once). The answer
         of a peer that is working on the other core then costs no wake-up of this thread; a blocked
         wait is woken by the middleware's listener thread through a condition variable, one more
-        scheduling round trip per message.
+        scheduling round trip per message, and on a virtual machine whose idle CPUs halt, the wake-up
+        of a halted CPU. A poll that ends without the answer makes the waits block at once until an
+        answer comes within ``spin_s`` of its wait's start again (:attr:`polling`), so a slow peer or
+        a loaded host costs at most one poll's CPU now and then.
     inline : sequence of rclpy Subscription, or a callable returning one
         Other subscriptions of the node whose messages are handed to their own callbacks on the
         way, as the executor would (e.g. :func:`clock_subscriptions`); only for a node alone on a
@@ -136,6 +139,8 @@ class DirectWait:
     def __init__(self, sub: Subscription, context, spin_s: float = 0.0, inline=()) -> None:
         self.sub = sub
         self.spin_s = spin_s
+        self.polling = spin_s > 0.0
+        """Whether the next wait polls before it blocks (see ``spin_s``)."""
         self._context = context
         self._inline_source = inline if callable(inline) else None
         self.inline: tuple[Subscription, ...] = ()
@@ -171,15 +176,16 @@ class DirectWait:
             return got[0]
         if timeout_s <= 0.0:
             return None
-        end = time.monotonic() + timeout_s
-        if self.spin_s > 0.0:
-            now = time.monotonic()
+        start = now = time.monotonic()
+        end = start + timeout_s
+        if self.polling:
             spin_end = min(now + self.spin_s, end)
             while now < spin_end:
                 got = take_all(self.sub, limit=1)
                 if got:
                     return got[0]
                 now = time.monotonic()
+            self.polling = False  # the answer is later than a poll: block until one comes within it
         while True:
             left = end - time.monotonic()
             if left <= 0.0:
@@ -191,6 +197,9 @@ class DirectWait:
             inline = self._take_inline() if self.inline else 0
             got = take_all(self.sub, limit=1)
             if got:
+                if self.spin_s > 0.0:
+                    # re-armed by an answer that a poll would have caught
+                    self.polling = time.monotonic() - start <= self.spin_s
                 return got[0]
             if not inline:
                 return None  # the timeout, or a Ctrl-C: the caller's executor looks at it

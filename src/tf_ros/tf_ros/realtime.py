@@ -58,7 +58,14 @@ WORST_STALLS = 5
 SCHED_SLICE_S = 0.0005
 """Default fair-scheduler slice of a loop's thread at normal priority, s (:func:`set_fair_slice`)."""
 LOCKSTEP_SPIN_S = 0.0
-"""Default of the lock-step nodes' poll before a blocking wait for the answer, s."""
+"""Default of the sim's poll before a blocking wait for the command in lock-step, s: none."""
+CONTROLLER_LOCKSTEP_SPIN_S = 0.0003
+"""Default of the controller's poll before a blocking wait for the state in lock-step, s. With it the
+state reaches the controller in 40-60 us (median) instead of 70-120 us: a blocked controller's virtual
+CPU halts, and the state's writer and hop pay for waking it (case 1 with the fly-up, 2026-12-25: median
+23.5, 23.7 and 22.8x against 21.0, 22.5 and 21.8x in three sittings of 8-10 rotating rounds,
+docs/measurements/lockstep_compiled/controller_poll.md). The sim does not poll: with both polling, the
+two cores leave the listener threads and the monitor no room (the steps' p90 over 700 us)."""
 TRACE_ENV = "TF_LOOP_TRACE"
 TRACE_CAPACITY = 1 << 17
 """Periods a trace holds (about 22 minutes at 100 Hz); later periods overwrite the oldest."""
@@ -692,8 +699,9 @@ class LoopHygiene:
             self.trace = None
 
 
-def loop_specs(default_gc_mode: str = "idle") -> list:
-    """The loop-hygiene parameters both loop nodes declare (one place for their defaults and ranges)."""
+def loop_specs(default_gc_mode: str = "idle", lockstep_spin_s: float = LOCKSTEP_SPIN_S) -> list:
+    """The loop-hygiene parameters both loop nodes declare (one place for their ranges; the defaults
+    that differ between the nodes are passed in)."""
     from .params import ParamSpec
 
     return [
@@ -733,9 +741,9 @@ def loop_specs(default_gc_mode: str = "idle") -> list:
         ),
         ParamSpec(
             "lockstep_spin_s",
-            LOCKSTEP_SPIN_S,
-            "lock-step, own process: poll for the answer this long before blocking in the wait "
-            "(tf_ros.polling.DirectWait), s (0: block at once)",
+            lockstep_spin_s,
+            "lock-step, own process: poll for the answer this long before blocking in the wait, "
+            "while the answers come within it (tf_ros.polling.DirectWait), s (0: block at once)",
             lo=0.0,
             hi=0.1,
             read_only=True,
