@@ -23,6 +23,7 @@ from pathlib import Path
 import pytest
 
 from tf_bag.reader import Reader
+from tf_bringup.launch import STACKS_WAIT_S
 from tf_ros.runner import STACKS_SIGNAL
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -201,7 +202,7 @@ def test_every_node_runs_from_the_install(workspace, tmp_path):
             except subprocess.TimeoutExpired:
                 # Where it hung, into its log (the assertion below shows the log's end).
                 proc.send_signal(STACKS_SIGNAL)
-                time.sleep(1.0)
+                time.sleep(STACKS_WAIT_S)
                 proc.kill()
                 codes[name] = proc.wait()
     out = {name: path.read_text(errors="replace")[-6000:] for name, path in logs.items()}
